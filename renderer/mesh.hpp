@@ -1,0 +1,47 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+namespace roomcast::render {
+
+// An axis-aligned box; empty (min > max) until a point is added.
+struct aabb {
+  glm::vec3 min{1e30f};
+  glm::vec3 max{-1e30f};
+
+  bool empty() const { return min.x > max.x; }
+  void add(const glm::vec3& p);
+  glm::vec3 center() const { return (min + max) * 0.5f; }
+};
+
+// An indexed triangle mesh loaded from one OBJ file. Immutable once built and
+// shared (through shared_ptr<const mesh>) by every model that uses the asset,
+// and by every frame in flight.
+struct mesh {
+  std::string name;  // the file it came from, for diagnostics
+
+  // Unique vertices: one per (position index, normal index) pair of the file.
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;  // unit length, or zero (ambient only)
+
+  // Three vertex indices per triangle, in file order.
+  std::vector<std::uint32_t> indices;
+  // Per triangle: an index into `materials`.
+  std::vector<std::uint32_t> triangle_material;
+  // Each material's diffuse colour (MTL Kd); materials[0] is (1,1,1), used by
+  // triangles without a material.
+  std::vector<glm::vec3> materials{glm::vec3(1.0f)};
+
+  // Over every `v` of the file, used or not (rendering-v1: pivots, bare OBJ).
+  aabb bounds;
+
+  std::size_t triangle_count() const { return indices.size() / 3; }
+  std::size_t vertex_count() const { return positions.size(); }
+};
+
+}  // namespace roomcast::render

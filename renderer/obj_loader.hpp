@@ -1,0 +1,37 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "renderer/mesh.hpp"
+#include "renderer/result.hpp"
+
+namespace roomcast::render {
+
+// Limits for untrusted OBJ files; passing one is an error that says which.
+struct obj_limits {
+  std::uint64_t max_bytes = 256ull << 20;
+  std::uint64_t max_triangles = 8'000'000;
+};
+
+struct loaded_mesh {
+  std::shared_ptr<const mesh> mesh;
+  std::vector<std::string> warnings;  // each names the file (and line where known)
+};
+
+// Loads an OBJ (and the MTL files it names, from its folder) the way
+// rendering-v1.md says: tinyobjloader with triangulation, `vn` where present,
+// area-weighted normals otherwise, Kd per triangle. A file that cannot be used
+// is an error naming the file and, where there is one, the line.
+result<loaded_mesh> load_obj(const std::filesystem::path& path, const obj_limits& limits = {});
+
+// The same from memory (uploads are checked before they are stored).
+// `name` is used in messages; `mtl_dir` is where MTL files are looked for
+// (empty: materials are not loaded, with a warning per missing library).
+result<loaded_mesh> load_obj_from_string(const std::string& obj_text, const std::string& name,
+                                         const std::filesystem::path& mtl_dir, const obj_limits& limits = {});
+
+}  // namespace roomcast::render

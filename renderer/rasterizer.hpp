@@ -1,0 +1,52 @@
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "renderer/image.hpp"
+#include "renderer/scene.hpp"
+
+namespace roomcast::render {
+
+// What one frame cost and drew.
+struct frame_stats {
+  std::uint64_t triangles_submitted = 0;  // every triangle of every model, culled or not
+  std::uint64_t triangles_drawn = 0;      // after culling and clipping, reaching the tiles
+  std::uint32_t models_culled = 0;        // whole models outside the view frustum
+  double ms = 0.0;
+};
+
+// Where a frame goes: the colour image (RGBA, alpha 255) and, if wanted, an
+// id per pixel (the model's or sprite's `id`, 0 for background) for picking.
+struct frame_target {
+  image* color = nullptr;
+  std::vector<std::uint32_t>* ids = nullptr;
+};
+
+// The reusable working memory of one frame pipeline: vertex and bin buffers,
+// the depth buffer. It grows to the largest frame seen and is then reused, so
+// frames do not allocate. One context renders one frame at a time; several
+// contexts render concurrently (they share nothing).
+class render_context {
+ public:
+  // threads: how many threads a frame may use (0 or 1: the calling thread only).
+  explicit render_context(int threads = 0);
+  ~render_context();
+  render_context(const render_context&) = delete;
+  render_context& operator=(const render_context&) = delete;
+
+  int threads() const;
+
+  struct impl;
+  impl& get() { return *impl_; }
+
+ private:
+  std::unique_ptr<impl> impl_;
+};
+
+// Renders `s` seen from `cam` into `target` (whose colour image sets the size)
+// following rendering-v1.md exactly.
+frame_stats render_frame(const scene& s, const camera& cam, frame_target target, render_context& ctx);
+
+}  // namespace roomcast::render

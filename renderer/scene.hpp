@@ -1,0 +1,74 @@
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "renderer/image.hpp"
+#include "renderer/mesh.hpp"
+
+namespace roomcast::render {
+
+// Where a model's own origin sits before it is placed (rendering-v1 "Geometry").
+enum class pivot_mode { base, center, origin };
+
+// The first-person camera of protocol-v1: degrees; yaw 0 looks toward -Z,
+// positive yaw turns left, positive pitch looks up.
+struct camera {
+  glm::vec3 position{0.0f, 1.7f, 4.0f};
+  float yaw = 0.0f;
+  float pitch = 0.0f;
+};
+
+// One placed instance of a mesh.
+struct model_instance {
+  std::shared_ptr<const mesh> mesh;
+  glm::vec3 position{0.0f};
+  glm::vec3 rotation{0.0f};  // [rx, ry, rz] degrees, applied x, then y, then z
+  glm::vec3 scale{1.0f};
+  glm::vec3 color{200.0f / 255.0f};  // base colour, multiplied by each material's Kd
+  pivot_mode pivot = pivot_mode::base;
+  bool backface_cull = false;
+  std::uint32_t id = 0;  // written to the id buffer (picking); 0 means none
+};
+
+struct point_light {
+  glm::vec3 position{0.0f};
+  float power = 5.0f;
+  glm::vec3 color{1.0f};
+};
+
+// A light at infinity; `direction` is the way its light travels.
+struct sun_light {
+  glm::vec3 direction{0.0f, -1.0f, 0.0f};
+  float power = 0.0f;
+  glm::vec3 color{1.0f};
+};
+
+// A textured upright quad, its bottom centre at `position`.
+struct sprite_instance {
+  std::shared_ptr<const image> texture;
+  glm::vec3 position{0.0f};
+  glm::vec2 size{1.0f, 1.0f};
+  bool billboard = true;  // turned about +Y to face the camera
+  float yaw = 0.0f;       // without billboard: the way it faces (0 faces +Z)
+  std::uint32_t id = 0;
+};
+
+// Everything a frame shows, as the renderer reads it. A snapshot: the server
+// builds a new one per edit and frames in flight keep the one they started with.
+struct scene {
+  std::vector<model_instance> models;
+  std::vector<sprite_instance> sprites;
+  std::vector<point_light> lights;
+  std::optional<sun_light> sun;
+  float ambient = 0.0f;
+  float fov = 60.0f;  // vertical, degrees
+  glm::vec3 background{32.0f / 255.0f, 36.0f / 255.0f, 40.0f / 255.0f};
+};
+
+}  // namespace roomcast::render
