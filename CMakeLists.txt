@@ -16,6 +16,11 @@ option(ROOMCAST_BUILD_TESTS "Build the tests" ON)
 option(ROOMCAST_BUILD_BENCH "Build the micro-benchmarks" ON)
 
 add_compile_options(-Wall -Wextra)
+# g++ 12 reports std::string appends at -O3 as overlapping memcpy calls (GCC
+# bug 105329, a false positive inside libstdc++); the check is off for that.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  add_compile_options(-Wno-restrict)
+endif()
 if(ROOMCAST_WERROR)
   add_compile_options(-Werror)
 endif()

@@ -1,10 +1,14 @@
 # The renderer: maths, meshes, OBJ/MTL, images, the rasterizer. No sockets, no JSON.
 add_library(roomcast_renderer STATIC
+  clipper.cpp
   image_compare.cpp
   image_io.cpp
   mesh.cpp
   obj_loader.cpp
   rasterizer.cpp
+  tile_raster.cpp
+  tile_raster_avx2.cpp
+  tile_raster_generic.cpp
   transform.cpp
 )
 target_include_directories(roomcast_renderer PUBLIC ${PROJECT_SOURCE_DIR})
@@ -12,4 +16,7 @@ target_link_libraries(roomcast_renderer
   PUBLIC glm::glm
   PRIVATE TBB::tbb PNG::PNG PkgConfig::TURBOJPEG tinyobjloader::tinyobjloader Threads::Threads)
 # glm's experimental extensions (quaternions, matrix decompositions) are used.
-target_compile_definitions(roomcast_renderer PUBLIC GLM_ENABLE_EXPERIMENTAL GLM_FORCE_XYZW_ONLY)
+target_compile_definitions(roomcast_renderer PUBLIC GLM_ENABLE_EXPERIMENTAL)
+# The AVX2 kernels; no FMA contraction, so both kernel sets give the same pixels.
+set_source_files_properties(tile_raster_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
+set_source_files_properties(tile_raster_generic.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")

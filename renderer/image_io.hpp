@@ -13,7 +13,7 @@ namespace roomcast::render {
 
 // Limits for decoding untrusted images (sprite textures, uploads).
 struct image_limits {
-  std::uint64_t max_bytes = 32ull << 20;   // the encoded file
+  std::uint64_t max_bytes = 32ull << 20;  // the encoded file
   std::uint64_t max_pixels = 4096ull * 4096ull;
 };
 

@@ -15,10 +15,15 @@ namespace roomcast::render {
 struct obj_limits {
   std::uint64_t max_bytes = 256ull << 20;
   std::uint64_t max_triangles = 8'000'000;
+  // tinyobjloader ear-clips a polygon in time quadratic in its vertex count,
+  // so one long `f` line could stall the loader for minutes; with this cap a
+  // file's ear clipping costs at most ~2 ns x max_triangles x this (~4 s).
+  std::uint64_t max_face_vertices = 256;
 };
 
 struct loaded_mesh {
-  std::shared_ptr<const mesh> mesh;
+  // Qualified: an unqualified `mesh` here would change meaning (the member).
+  std::shared_ptr<const render::mesh> mesh;
   std::vector<std::string> warnings;  // each names the file (and line where known)
 };
 

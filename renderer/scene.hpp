@@ -26,7 +26,7 @@ struct camera {
 
 // One placed instance of a mesh.
 struct model_instance {
-  std::shared_ptr<const mesh> mesh;
+  std::shared_ptr<const render::mesh> mesh;
   glm::vec3 position{0.0f};
   glm::vec3 rotation{0.0f};  // [rx, ry, rz] degrees, applied x, then y, then z
   glm::vec3 scale{1.0f};

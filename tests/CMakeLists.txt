@@ -13,7 +13,7 @@ set(ROOMCAST_TEST_SOURCES
 
 add_executable(roomcast_tests ${ROOMCAST_TEST_SOURCES} test_support.cpp)
 target_include_directories(roomcast_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(roomcast_tests PRIVATE roomcast_level roomcast_renderer GTest::gtest_main GTest::gmock)
+target_link_libraries(roomcast_tests PRIVATE roomcast_render_tool roomcast_level roomcast_renderer PNG::PNG TBB::tbb GTest::gtest_main GTest::gmock)
 target_compile_definitions(roomcast_tests PRIVATE
   ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ROOMCAST_SHARED_DIR="${ROOMCAST_SHARED_DIR}")

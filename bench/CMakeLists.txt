@@ -1,0 +1,1 @@
+# Micro-benchmarks of the renderer's stages (Google Benchmark).

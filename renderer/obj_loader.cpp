@@ -1,0 +1,426 @@
+#include "renderer/obj_loader.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <streambuf>
+#include <system_error>
+#include <unordered_map>
+#include <utility>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
+// Declarations only (no TINYOBJLOADER_IMPLEMENTATION): the code is Debian's
+// libtinyobjloader, the same build glref links, so both parse alike. The
+// header compiles cleanly under -Wall -Wextra.
+#include <tiny_obj_loader.h>
+
+namespace roomcast::render {
+namespace {
+
+// Materials: mesh::materials holds materials[0] = (1,1,1) for "no material",
+// then one entry per material tinyobjloader read, in its order, whether a face
+// uses it or not (materials[i + 1] is tinyobjloader's material i). Keeping
+// every entry makes the mapping a plain offset and the result independent of
+// which faces were skipped.
+constexpr std::uint32_t no_material = 0;
+
+std::string os_reason(int code) {
+  return std::system_category().message(code);
+}
+
+// A read-only stream buffer over memory the caller keeps alive, so that
+// tinyobjloader can parse a large upload without a second copy of it.
+// std::streambuf never writes into the get area (putback of a different
+// character fails rather than storing), so the const_cast is safe.
+class memory_buffer final : public std::streambuf {
+ public:
+  memory_buffer(const char* data, std::size_t size) {
+    char* begin = const_cast<char*>(data);
+    setg(begin, begin, begin + size);
+  }
+};
+
+// Adds each line of tinyobjloader's message text to `out`, prefixed.
+// tinyobjloader ends one of its warnings with "\n." ("Degenerated face
+// found\n."); a line that is only "." is glued back onto the one before.
+void add_lines(const std::string& text, const std::string& prefix, std::vector<std::string>& out) {
+  std::istringstream lines(text);
+  std::string line;
+  bool previous_is_ours = false;
+  while (std::getline(lines, line)) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (line.empty()) continue;
+    if (line == "." && previous_is_ours) {
+      out.back() += '.';
+      continue;
+    }
+    out.push_back(prefix + line);
+    previous_is_ours = true;
+  }
+}
+
+std::string strip_trailing_newlines(std::string s) {
+  while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
+  return s;
+}
+
+// Reads a whole regular file, refusing one larger than max_bytes before
+// reading it. Special files are refused too: a FIFO or a device such as
+// /dev/zero reports size 0 and would otherwise be read until memory runs out.
+// O_NONBLOCK keeps open() from waiting for a FIFO's writer; it changes nothing
+// for a regular file.
+result<std::string> read_bounded(const std::filesystem::path& path, std::uint64_t max_bytes) {
+  const std::string name = path.string();
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) return error{name + ": cannot open: " + os_reason(errno)};
+  struct fd_closer {
+    int fd;
+    ~fd_closer() { ::close(fd); }
+  } closer{fd};
+
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) return error{name + ": cannot read: " + os_reason(errno)};
+  if (S_ISDIR(st.st_mode)) return error{name + ": cannot read: " + os_reason(EISDIR)};
+  if (!S_ISREG(st.st_mode)) return error{name + ": cannot read: not a regular file"};
+  const auto size = static_cast<std::uint64_t>(st.st_size);
+  if (size > max_bytes) {
+    return error{name + ": file is " + std::to_string(size) + " bytes, over the limit of " +
+                 std::to_string(max_bytes) + " bytes"};
+  }
+
+  // The file may grow between fstat and read; reading one byte past the limit
+  // tells that apart from a file that is exactly at it.
+  std::string text(static_cast<std::size_t>(size), '\0');
+  std::size_t got = 0;
+  for (;;) {
+    if (got == text.size()) {
+      if (text.size() > max_bytes) break;
+      text.resize(text.size() + 1);
+    }
+    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return error{name + ": cannot read: " + os_reason(errno)};
+    }
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  text.resize(got);
+  if (text.size() > max_bytes) {
+    return error{name + ": file is over the limit of " + std::to_string(max_bytes) + " bytes"};
+  }
+  return text;
+}
+
+// Reads the MTL libraries an OBJ names (`mtllib`) from one folder, the way
+// tinyobjloader's MaterialFileReader does (folder + "/" + name), with the
+// same checks as the OBJ itself: regular files only, at most max_bytes.
+// It exists because ObjReader::ParseFromString ignores the names in `mtllib`
+// and MaterialFileReader would read /dev/zero, or split a folder at ':'.
+// An empty folder means "do not load materials".
+class mtl_folder_reader final : public tinyobj::MaterialReader {
+ public:
+  mtl_folder_reader(std::filesystem::path folder, std::uint64_t max_bytes)
+      : folder_(std::move(folder)), max_bytes_(max_bytes) {}
+
+  bool operator()(const std::string& mtl_name, std::vector<tinyobj::material_t>* materials,
+                  std::map<std::string, int>* material_map, std::string* warn,
+                  std::string* /*err: LoadMtl never fails, problems are warnings*/) override {
+    if (folder_.empty()) {
+      append(warn, "material library '" + mtl_name + "' not loaded: no folder to look for it in");
+      return false;
+    }
+    // As tinyobjloader's JoinPath: a leading '/' does not escape the folder.
+    const std::filesystem::path path = folder_ / std::filesystem::path(mtl_name).relative_path();
+    auto text = read_bounded(path, max_bytes_);
+    if (!text) {
+      append(warn, "material library '" + mtl_name + "' not loaded: " + text.message());
+      return false;
+    }
+    memory_buffer buffer(text->data(), text->size());
+    std::istream in(&buffer);
+    std::string mtl_warn;
+    tinyobj::LoadMtl(material_map, materials, &in, &mtl_warn, nullptr);
+    // LoadMtl's warnings do not say which library they are about.
+    std::vector<std::string> lines;
+    add_lines(mtl_warn, path.string() + ": ", lines);
+    for (const auto& line : lines) append(warn, line);
+    return true;
+  }
+
+ private:
+  static void append(std::string* warn, const std::string& line) {
+    if (warn) *warn += line + "\n";
+  }
+
+  std::filesystem::path folder_;
+  std::uint64_t max_bytes_;
+};
+
+bool is_blank(char c) {
+  return c == ' ' || c == '\t';
+}
+
+// Counts the triangles tinyobjloader's triangulation can make (k - 2 for a
+// face of k vertices) before it runs, so that a file over the limits is
+// refused before it is parsed, ear-clipped and held in memory. Lines and face
+// vertices are split as tinyobjloader splits them ('\n', '\r' or "\r\n" end a
+// line, a NUL ends its text, vertices are separated by spaces and tabs), so
+// the line numbers match its own messages.
+result<std::uint64_t> count_triangles(const char* data, std::size_t size, const std::string& prefix,
+                                      const obj_limits& limits) {
+  std::uint64_t triangles = 0;
+  std::size_t line = 0;
+  const char* p = data;
+  const char* const end = data + size;
+  while (p < end) {
+    ++line;
+    const char* eol = p;
+    while (eol < end && *eol != '\n' && *eol != '\r') ++eol;
+    const char* q = p;
+    while (q < eol && is_blank(*q)) ++q;
+    if (eol - q >= 2 && q[0] == 'f' && is_blank(q[1])) {
+      std::uint64_t vertices = 0;
+      bool in_token = false;
+      for (const char* c = q + 2; c < eol && *c != '\0'; ++c) {
+        const bool blank = is_blank(*c);
+        if (!blank && !in_token) ++vertices;
+        in_token = !blank;
+      }
+      if (vertices > limits.max_face_vertices) {
+        return error{prefix + "line " + std::to_string(line) + ": a face of " + std::to_string(vertices) +
+                     " vertices, over the limit of " + std::to_string(limits.max_face_vertices)};
+      }
+      if (vertices >= 3) triangles += vertices - 2;
+    }
+    p = eol;
+    if (p < end) p += (*p == '\r' && p + 1 < end && p[1] == '\n') ? 2 : 1;
+  }
+  return triangles;
+}
+
+std::string over_triangle_limit(const std::string& prefix, std::uint64_t count, std::uint64_t limit) {
+  return prefix + std::to_string(count) + " triangles, over the limit of " + std::to_string(limit) +
+         " triangles";
+}
+
+// One kept triangle, as tinyobjloader's indices.
+struct triangle {
+  int v[3];
+  int n[3];  // -1: no usable `vn`, the computed normal is used
+  std::uint32_t material;
+};
+
+glm::vec3 position_of(const tinyobj::attrib_t& at, int i) {
+  const std::size_t k = 3 * static_cast<std::size_t>(i);
+  return {at.vertices[k], at.vertices[k + 1], at.vertices[k + 2]};
+}
+
+// Normalised in double as glref does, so that both renderers light the same
+// vertex the same way; a zero or non-finite sum becomes zero (ambient only).
+glm::vec3 unit_or_zero(const glm::dvec3& v) {
+  const double length = std::sqrt(glm::dot(v, v));
+  if (!(length > 0.0) || !std::isfinite(length)) return glm::vec3(0.0f);
+  return glm::vec3(v * (1.0 / length));
+}
+
+// Everything after reading: parse, check, and build the mesh exactly as
+// glref's load_mesh does (same triangles, normals, Kd and vertex order).
+result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::string& name,
+                              const std::filesystem::path& mtl_dir, const obj_limits& limits) {
+  const std::string prefix = name + ": ";
+  if (size > limits.max_bytes) {
+    return error{prefix + "file is " + std::to_string(size) + " bytes, over the limit of " +
+                 std::to_string(limits.max_bytes) + " bytes"};
+  }
+
+  // 32-bit vertex indices: three per triangle must fit.
+  constexpr std::uint64_t index_cap = std::numeric_limits<std::uint32_t>::max() / 3;
+  const std::uint64_t triangle_limit = std::min<std::uint64_t>(limits.max_triangles, index_cap);
+  auto predicted = count_triangles(data, size, prefix, limits);
+  if (!predicted) return predicted.err();
+  if (*predicted > triangle_limit) return error{over_triangle_limit(prefix, *predicted, triangle_limit)};
+
+  tinyobj::attrib_t at;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> tiny_materials;
+  std::string tiny_warn, tiny_err;
+  memory_buffer buffer(data, size);
+  std::istream in(&buffer);
+  mtl_folder_reader mtl_reader(mtl_dir, limits.max_bytes);
+  // The call ObjReader::ParseFromFile makes with glref's configuration
+  // (triangulate = true, vertex_color = false), but from memory and with the
+  // MTL reader above.
+  const bool parsed = tinyobj::LoadObj(&at, &shapes, &tiny_materials, &tiny_warn, &tiny_err, &in, &mtl_reader,
+                                       /*triangulate=*/true, /*default_vcols_fallback=*/false);
+  if (!parsed) {
+    const std::string why = strip_trailing_newlines(tiny_err);
+    return error{prefix + (why.empty() ? std::string("tinyobjloader could not read it") : why)};
+  }
+
+  loaded_mesh out;
+  add_lines(tiny_warn, prefix, out.warnings);
+  // Text in err after a successful parse was not fatal, so it is a warning.
+  add_lines(tiny_err, prefix, out.warnings);
+
+  const std::size_t nv = at.vertices.size() / 3;
+  const std::size_t nn = at.normals.size() / 3;
+
+  std::size_t tiny_triangles = 0;
+  for (const auto& shape : shapes) tiny_triangles += shape.mesh.num_face_vertices.size();
+  // tinyobjloader's ear clipper gives up on some polygons (self-intersecting
+  // ones, say) and drops what is left of them without a word; glref draws the
+  // same triangles, but the user should hear of it.
+  if (tiny_triangles < *predicted) {
+    out.warnings.push_back(prefix + "triangulation made " + std::to_string(tiny_triangles) +
+                           " triangle(s) where the faces have " + std::to_string(*predicted) +
+                           "; tinyobjloader dropped polygons it could not split (self-intersecting ones, or "
+                           "quads with an out-of-range index)");
+  }
+  if (tiny_triangles == 0) {
+    std::string message = prefix + "no faces found (is this an OBJ file?)";
+    // tinyobjloader drops some faces itself (a quad with a bad index, a face
+    // of fewer than three vertices) and its warnings say why; an error result
+    // carries no warnings, so the first few go into the message.
+    constexpr std::size_t shown = 3;
+    for (std::size_t i = 0; i < out.warnings.size() && i < shown; ++i)
+      message += (i == 0 ? "; tinyobjloader: " : "; ") + out.warnings[i].substr(prefix.size());
+    if (out.warnings.size() > shown)
+      message += " (and " + std::to_string(out.warnings.size() - shown) + " more)";
+    return error{std::move(message)};
+  }
+  // The count above is an upper bound; this guards the indexing below should
+  // tinyobjloader ever make more triangles than it.
+  if (tiny_triangles > triangle_limit)
+    return error{over_triangle_limit(prefix, tiny_triangles, triangle_limit)};
+
+  auto m = std::make_shared<mesh>();
+  m->name = name;
+  for (std::size_t i = 0; i < nv; ++i) m->bounds.add(position_of(at, static_cast<int>(i)));
+  m->materials.reserve(tiny_materials.size() + 1);
+  for (const auto& tm : tiny_materials)
+    m->materials.emplace_back(tm.diffuse[0], tm.diffuse[1], tm.diffuse[2]);
+
+  // Pass 1: the triangles to keep, in file order.
+  std::vector<triangle> tris;
+  tris.reserve(tiny_triangles);
+  std::size_t bad_faces = 0, bad_normals = 0, non_triangles = 0;
+  for (const auto& shape : shapes) {
+    const auto& sm = shape.mesh;
+    std::size_t offset = 0;
+    for (std::size_t f = 0; f < sm.num_face_vertices.size(); ++f) {
+      const std::size_t fv = sm.num_face_vertices[f];
+      // Triangulation should leave only triangles; never trust it with indexing.
+      if (fv != 3 || offset + fv > sm.indices.size()) {
+        ++non_triangles;
+        offset += fv;
+        continue;
+      }
+      triangle t{};
+      bool valid = true;
+      for (int k = 0; k < 3; ++k) {
+        const tinyobj::index_t& ix = sm.indices[offset + static_cast<std::size_t>(k)];
+        // Relative indices past the start come out below -1 (or as -1).
+        if (ix.vertex_index < 0 || static_cast<std::size_t>(ix.vertex_index) >= nv) valid = false;
+        t.v[k] = ix.vertex_index;
+        t.n[k] = -1;
+        if (ix.normal_index >= 0 && static_cast<std::size_t>(ix.normal_index) < nn) {
+          t.n[k] = ix.normal_index;
+        } else if (ix.normal_index != -1) {
+          ++bad_normals;
+        }
+      }
+      offset += fv;
+      if (!valid) {
+        ++bad_faces;
+        continue;
+      }
+      const int id = f < sm.material_ids.size() ? sm.material_ids[f] : -1;
+      t.material = (id >= 0 && static_cast<std::size_t>(id) < tiny_materials.size())
+                       ? static_cast<std::uint32_t>(id) + 1
+                       : no_material;
+      tris.push_back(t);
+    }
+  }
+  if (bad_faces) {
+    out.warnings.push_back(prefix + "skipped " + std::to_string(bad_faces) +
+                           " triangle(s) with an out-of-range vertex index");
+  }
+  if (bad_normals) {
+    out.warnings.push_back(prefix + "ignored " + std::to_string(bad_normals) +
+                           " out-of-range normal index(es); computed normals used there");
+  }
+  if (non_triangles) {
+    out.warnings.push_back(prefix + "skipped " + std::to_string(non_triangles) +
+                           " face(s) that were not triangles after triangulation");
+  }
+  if (tris.empty()) {
+    std::string why = std::to_string(bad_faces) + " triangle(s) with an out-of-range vertex index";
+    if (non_triangles)
+      why += ", " + std::to_string(non_triangles) + " face(s) not triangles after triangulation";
+    return error{prefix + "no usable faces: " + why};
+  }
+
+  // Pass 2: area-weighted normals per position index: the unnormalised cross
+  // products are summed in double, in file order, as glref sums them.
+  std::vector<glm::dvec3> sums(nv, glm::dvec3(0.0));
+  for (const triangle& t : tris) {
+    const glm::dvec3 a(position_of(at, t.v[0])), b(position_of(at, t.v[1])), c(position_of(at, t.v[2]));
+    const glm::dvec3 n = glm::cross(b - a, c - a);
+    for (int k = 0; k < 3; ++k) sums[static_cast<std::size_t>(t.v[k])] += n;
+  }
+
+  // Pass 3: one vertex per (position index, normal index or none), numbered in
+  // order of first use, which is glref's vertex order.
+  std::unordered_map<std::uint64_t, std::uint32_t> vertex_of;
+  vertex_of.reserve(tris.size() * 2);
+  m->indices.reserve(tris.size() * 3);
+  m->triangle_material.reserve(tris.size());
+  for (const triangle& t : tris) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint64_t key = (std::uint64_t(std::uint32_t(t.v[k])) << 32) | std::uint32_t(t.n[k] + 1);
+      auto [it, inserted] = vertex_of.try_emplace(key, static_cast<std::uint32_t>(m->positions.size()));
+      if (inserted) {
+        m->positions.push_back(position_of(at, t.v[k]));
+        if (t.n[k] >= 0) {
+          const std::size_t q = 3 * static_cast<std::size_t>(t.n[k]);
+          m->normals.push_back(unit_or_zero(glm::dvec3(at.normals[q], at.normals[q + 1], at.normals[q + 2])));
+        } else {
+          m->normals.push_back(unit_or_zero(sums[static_cast<std::size_t>(t.v[k])]));
+        }
+      }
+      m->indices.push_back(it->second);
+    }
+    m->triangle_material.push_back(t.material);
+  }
+
+  out.mesh = std::move(m);
+  return out;
+}
+
+}  // namespace
+
+result<loaded_mesh> load_obj(const std::filesystem::path& path, const obj_limits& limits) {
+  auto text = read_bounded(path, limits.max_bytes);
+  if (!text) return text.err();
+  // glref looks for MTL files in "." when the path has no folder part.
+  const std::filesystem::path folder = path.has_parent_path() ? path.parent_path() : ".";
+  return parse_obj(text->data(), text->size(), path.string(), folder, limits);
+}
+
+result<loaded_mesh> load_obj_from_string(const std::string& obj_text, const std::string& name,
+                                         const std::filesystem::path& mtl_dir, const obj_limits& limits) {
+  return parse_obj(obj_text.data(), obj_text.size(), name, mtl_dir, limits);
+}
+
+}  // namespace roomcast::render

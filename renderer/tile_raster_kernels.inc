@@ -1,0 +1,295 @@
+// The tile kernels, compiled once per instruction set: included by
+// tile_raster_avx2.cpp and tile_raster_generic.cpp, each of which defines
+// ROOMCAST_KERNEL_NS. Not a header: it defines functions.
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "renderer/tile_raster.hpp"
+
+// The eight-lane helpers below pass vectors by value between functions that
+// are always inlined into one translation unit, so the ABI note GCC gives for
+// 32-byte vectors without AVX does not concern anything outside this file.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace roomcast::render::detail::ROOMCAST_KERNEL_NS {
+namespace {
+
+// Eight lanes through GCC's vector extensions: AVX2 registers where the
+// target has them, pairs of SSE registers otherwise, with the same code.
+using v8f = float __attribute__((vector_size(32)));
+using v8i = std::int32_t __attribute__((vector_size(32)));
+
+constexpr v8i lane_index = {0, 1, 2, 3, 4, 5, 6, 7};
+constexpr v8f lane_offset = {0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f};
+
+inline v8f load(const float* p) {
+  v8f v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline v8i load(const std::uint32_t* p) {
+  v8i v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void store(float* p, v8f v) { std::memcpy(p, &v, sizeof v); }
+inline void store(std::uint32_t* p, v8i v) { std::memcpy(p, &v, sizeof v); }
+inline v8f splat(float f) { return v8f{} + f; }
+inline v8i splat(std::int32_t i) { return v8i{} + i; }
+
+// round(255 c) per channel, packed as R | G << 8 | B << 16 | 0xff << 24.
+inline v8i pack_rgb(v8f r, v8f g, v8f b) {
+  const v8f lo = splat(0.0f), hi = splat(255.0f);
+  auto channel = [&](v8f c) {
+    v8f s = c * 255.0f + 0.5f;
+    s = s < lo ? lo : s;
+    s = s > hi ? hi : s;
+    return __builtin_convertvector(s, v8i);
+  };
+  return channel(r) | (channel(g) << 8) | (channel(b) << 16) | splat(std::int32_t(0xff000000u));
+}
+
+// The three edge functions of a triangle, E(P) = A Px + B Py + C over
+// sub-pixel coordinates, positive inside, and its pixel bounds in a tile.
+//
+// The top-left rule (as in the GL and D3D specifications): a pixel centre
+// exactly on an edge belongs to the triangle only if the edge is a top edge
+// (horizontal, the interior below it in y-down image coordinates) or a left
+// edge (the interior to its right). Shared edges are then drawn exactly once.
+// Non-top-left edges get a bias of -1, turning E >= 0 into E > 0 there.
+struct edge_setup {
+  std::int64_t a[3], b[3], c[3];
+  int x0, y0, x1, y1;  // pixels to visit, inclusive-exclusive
+  bool fits_int32;     // per-block stepping cannot overflow 32 bits
+};
+
+bool setup_edges(const std::int32_t* x, const std::int32_t* y, pixel_rect tile, edge_setup& e) {
+  const std::int32_t min_x = std::min({x[0], x[1], x[2]}), max_x = std::max({x[0], x[1], x[2]});
+  const std::int32_t min_y = std::min({y[0], y[1], y[2]}), max_y = std::max({y[0], y[1], y[2]});
+  // Pixel p's centre is at p * 256 + 128: the first centre at or after min.
+  const int half = subpixel_one / 2;
+  auto first_pixel = [&](std::int32_t v) { return int((std::int64_t(v) - half + subpixel_one - 1) >> subpixel_bits); };
+  auto last_pixel = [&](std::int32_t v) { return int((std::int64_t(v) - half) >> subpixel_bits); };
+  e.x0 = std::max(tile.x0, first_pixel(min_x));
+  e.y0 = std::max(tile.y0, first_pixel(min_y));
+  e.x1 = std::min(tile.x1, last_pixel(max_x) + 1);
+  e.y1 = std::min(tile.y1, last_pixel(max_y) + 1);
+  if (e.x0 >= e.x1 || e.y0 >= e.y1) return false;
+  std::int64_t span = 0;
+  for (int k = 0; k < 3; ++k) {
+    const int n = (k + 1) % 3;
+    const std::int64_t dx = std::int64_t(x[n]) - x[k], dy = std::int64_t(y[n]) - y[k];
+    const bool top_left = dy < 0 || (dy == 0 && dx > 0);
+    e.a[k] = -dy;
+    e.b[k] = dx;
+    e.c[k] = dy * x[k] - dx * y[k] - (top_left ? 0 : 1);
+    span = std::max(span, std::abs(dx) + std::abs(dy));
+  }
+  // Inside a block an edge that crosses it stays within 8 pixel steps of
+  // zero: (|A| + |B|) * 256 * 16 must fit in 31 bits.
+  e.fits_int32 = span < (std::int64_t(1) << 18);
+  return true;
+}
+
+inline std::int64_t edge_at_pixel(const edge_setup& e, int k, int px, int py) {
+  return e.a[k] * (std::int64_t(px) * subpixel_one + subpixel_one / 2) +
+         e.b[k] * (std::int64_t(py) * subpixel_one + subpixel_one / 2) + e.c[k];
+}
+
+// Coverage of one 8x8 block, a lane mask (all ones or zero) per pixel row.
+struct block_coverage {
+  v8i rows[block_size];
+};
+
+enum class block_class { outside, partial, full };
+
+// Classifies the block at (bx, by) against the edges and, when it is
+// partial, computes its coverage. Whole blocks outside or inside an edge are
+// decided from the edge's extreme corner without visiting pixels.
+block_class cover_block(const edge_setup& e, int bx, int by, block_coverage& cov) {
+  std::int64_t e0[3];
+  bool crosses[3];
+  bool any_cross = false;
+  constexpr int last = block_size - 1;
+  for (int k = 0; k < 3; ++k) {
+    e0[k] = edge_at_pixel(e, k, bx, by);
+    const std::int64_t sx = e.a[k] * subpixel_one, sy = e.b[k] * subpixel_one;
+    const std::int64_t lo = e0[k] + std::min<std::int64_t>(0, sx) * last + std::min<std::int64_t>(0, sy) * last;
+    const std::int64_t hi = e0[k] + std::max<std::int64_t>(0, sx) * last + std::max<std::int64_t>(0, sy) * last;
+    if (hi < 0) return block_class::outside;
+    crosses[k] = lo < 0;
+    any_cross |= crosses[k];
+  }
+  if (!any_cross) return block_class::full;
+  if (e.fits_int32) {
+    v8i acc_row[3], step_y[3];
+    for (int k = 0; k < 3; ++k) {
+      if (crosses[k]) {
+        acc_row[k] = splat(std::int32_t(e0[k])) + lane_index * std::int32_t(e.a[k] * subpixel_one);
+        step_y[k] = splat(std::int32_t(e.b[k] * subpixel_one));
+      } else {
+        acc_row[k] = splat(0);
+        step_y[k] = splat(0);
+      }
+    }
+    for (int j = 0; j < block_size; ++j) {
+      cov.rows[j] = (acc_row[0] | acc_row[1] | acc_row[2]) >= 0;
+      for (int k = 0; k < 3; ++k) acc_row[k] += step_y[k];
+    }
+  } else {
+    // Very long edges (thousands of pixels): exact 64-bit arithmetic, per pixel.
+    for (int j = 0; j < block_size; ++j) {
+      for (int i = 0; i < block_size; ++i) {
+        bool in = true;
+        for (int k = 0; k < 3; ++k)
+          if (crosses[k]) in &= e0[k] + e.a[k] * subpixel_one * i + e.b[k] * subpixel_one * j >= 0;
+        cov.rows[j][i] = in ? -1 : 0;
+      }
+    }
+  }
+  return block_class::partial;
+}
+
+// A value that varies linearly over the screen, evaluated at pixel centres:
+// v(px, py) = at00 + dx px + dy py.
+struct plane {
+  float at00, dx, dy;
+};
+
+// The plane through three vertex values, from the snapped positions (in
+// double: the differences of large coordinates must not lose bits).
+struct plane_builder {
+  double x0, y0, x10, y10, x20, y20, inv_det;
+
+  plane_builder(const std::int32_t* x, const std::int32_t* y) {
+    const double s = 1.0 / subpixel_one;
+    x0 = x[0] * s;
+    y0 = y[0] * s;
+    x10 = (x[1] - x[0]) * s;
+    y10 = (y[1] - y[0]) * s;
+    x20 = (x[2] - x[0]) * s;
+    y20 = (y[2] - y[0]) * s;
+    inv_det = 1.0 / (x10 * y20 - x20 * y10);
+  }
+  plane make(const float* v) const {
+    const double v10 = double(v[1]) - v[0], v20 = double(v[2]) - v[0];
+    const double dx = (v10 * y20 - v20 * y10) * inv_det;
+    const double dy = (v20 * x10 - v10 * x20) * inv_det;
+    // Pixel (px, py)'s centre is (px + 0.5, py + 0.5).
+    const double at00 = v[0] + dx * (0.5 - x0) + dy * (0.5 - y0);
+    return {float(at00), float(dx), float(dy)};
+  }
+};
+
+// Walks the blocks of a triangle's bounds in a tile, handing each covered
+// block and its coverage to `shade`.
+template <class Shade>
+void walk_blocks(const edge_setup& e, Shade&& shade) {
+  const int bx0 = e.x0 & ~(block_size - 1), by0 = e.y0 & ~(block_size - 1);
+  block_coverage cov;
+  for (int by = by0; by < e.y1; by += block_size) {
+    for (int bx = bx0; bx < e.x1; bx += block_size) {
+      const block_class c = cover_block(e, bx, by, cov);
+      if (c == block_class::outside) continue;
+      shade(bx, by, c == block_class::full, cov);
+    }
+  }
+}
+
+}  // namespace
+
+void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triangle& t) {
+  edge_setup e;
+  if (!setup_edges(t.x, t.y, tile, e)) return;
+  const plane_builder pb(t.x, t.y);
+  // Perspective-correct colour: c/w and 1/w are linear on the screen.
+  float rw[3], gw[3], bw[3];
+  for (int k = 0; k < 3; ++k) {
+    rw[k] = t.r[k] * t.inv_w[k];
+    gw[k] = t.g[k] * t.inv_w[k];
+    bw[k] = t.b[k] * t.inv_w[k];
+  }
+  const plane p_iw = pb.make(t.inv_w), p_r = pb.make(rw), p_g = pb.make(gw), p_b = pb.make(bw);
+  const v8i id = splat(std::int32_t(t.id));
+  const v8f ones = splat(1.0f);
+
+  walk_blocks(e, [&](int bx, int by, bool full, const block_coverage& cov) {
+    const v8f fx = lane_offset + float(bx);
+    v8f iw_row = splat(p_iw.at00 + p_iw.dy * float(by)) + fx * p_iw.dx;
+    v8f r_row = splat(p_r.at00 + p_r.dy * float(by)) + fx * p_r.dx;
+    v8f g_row = splat(p_g.at00 + p_g.dy * float(by)) + fx * p_g.dx;
+    v8f b_row = splat(p_b.at00 + p_b.dy * float(by)) + fx * p_b.dx;
+    for (int j = 0; j < block_size; ++j) {
+      const std::size_t offset = std::size_t(by + j) * fb.stride + bx;
+      float* depth = fb.depth + offset;
+      std::uint32_t* color = fb.color + offset;
+      const v8f old_depth = load(depth);
+      v8i pass = iw_row > old_depth;
+      if (!full) pass &= cov.rows[j];
+      if (!(pass[0] | pass[1] | pass[2] | pass[3] | pass[4] | pass[5] | pass[6] | pass[7])) {
+        iw_row += p_iw.dy;
+        r_row += p_r.dy;
+        g_row += p_g.dy;
+        b_row += p_b.dy;
+        continue;
+      }
+      const v8f w = ones / iw_row;
+      const v8i rgb = pack_rgb(r_row * w, g_row * w, b_row * w);
+      store(depth, pass ? iw_row : old_depth);
+      store(color, pass ? rgb : load(color));
+      if (fb.ids) {
+        std::uint32_t* ids = fb.ids + offset;
+        store(ids, pass ? id : load(ids));
+      }
+      iw_row += p_iw.dy;
+      r_row += p_r.dy;
+      g_row += p_g.dy;
+      b_row += p_b.dy;
+    }
+  });
+}
+
+void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_triangle& t) {
+  edge_setup e;
+  if (!setup_edges(t.x, t.y, tile, e)) return;
+  const plane_builder pb(t.x, t.y);
+  float uw[3], vw[3];
+  for (int k = 0; k < 3; ++k) {
+    uw[k] = t.u[k] * t.inv_w[k];
+    vw[k] = t.v[k] * t.inv_w[k];
+  }
+  const plane p_iw = pb.make(t.inv_w), p_u = pb.make(uw), p_v = pb.make(vw);
+  const image& tex = *t.texture;
+  const int tw = tex.width, th = tex.height;
+  // Sprites are few and small on the screen: a plain per-pixel loop.
+  walk_blocks(e, [&](int bx, int by, bool full, const block_coverage& cov) {
+    for (int j = 0; j < block_size; ++j) {
+      const int py = by + j;
+      for (int i = 0; i < block_size; ++i) {
+        if (!full && !cov.rows[j][i]) continue;
+        const int px = bx + i;
+        const std::size_t offset = std::size_t(py) * fb.stride + px;
+        const float iw = p_iw.at00 + p_iw.dx * float(px) + p_iw.dy * float(py);
+        if (!(iw > fb.depth[offset])) continue;
+        const float w = 1.0f / iw;
+        const float u = (p_u.at00 + p_u.dx * float(px) + p_u.dy * float(py)) * w;
+        const float v = (p_v.at00 + p_v.dx * float(px) + p_v.dy * float(py)) * w;
+        const int tx = std::clamp(int(std::floor(u * float(tw))), 0, tw - 1);
+        const int ty = std::clamp(int(std::floor(v * float(th))), 0, th - 1);
+        const std::uint8_t* texel = tex.pixel(tx, ty);
+        if (texel[3] < 128) continue;  // alpha < 0.5 is cut out
+        auto channel = [](std::uint8_t c, float l) {
+          return std::uint32_t(std::clamp(float(c) * l + 0.5f, 0.0f, 255.0f));
+        };
+        fb.color[offset] = channel(texel[0], t.light[0]) | channel(texel[1], t.light[1]) << 8 |
+                           channel(texel[2], t.light[2]) << 16 | 0xff000000u;
+        fb.depth[offset] = iw;
+        if (fb.ids) fb.ids[offset] = t.id;
+      }
+    }
+  });
+}
+
+}  // namespace roomcast::render::detail::ROOMCAST_KERNEL_NS

@@ -1,0 +1,42 @@
+# Shared by scripts/run and scripts/test: installing what is missing, building.
+# Sourced, not run.
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+
+# Debian 12 packages the build and the tests need.
+BUILD_PACKAGES=(
+  g++ cmake make pkg-config
+  libboost1.81-dev libboost-json1.81-dev
+  libtinyobjloader-dev libpng-dev libturbojpeg0-dev
+  libglm-dev libtbb-dev libcli11-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+log() { printf '\033[1m==> %s\033[0m\n' "$*" >&2; }
+
+# Installs the packages that `dpkg -s` says are missing, and nothing else.
+install_missing() {
+  local missing=() p
+  for p in "$@"; do
+    dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
+  done
+  ((${#missing[@]})) || return 0
+  log "installing missing packages: ${missing[*]}"
+  local sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  export DEBIAN_FRONTEND=noninteractive
+  if ! $sudo apt-get install -y --no-install-recommends "${missing[@]}" </dev/null; then
+    $sudo apt-get update </dev/null
+    $sudo apt-get install -y --no-install-recommends "${missing[@]}" </dev/null
+  fi
+}
+
+jobs() { nproc 2>/dev/null || echo 2; }
+
+# build DIR [cmake options...]: configure (once) and build everything.
+build() {
+  local dir="$1"
+  shift
+  cmake -S "$ROOT" -B "$dir" "$@" >/dev/null
+  cmake --build "$dir" --parallel "$(jobs)"
+}

@@ -1,0 +1,53 @@
+#include "server/asset_store.hpp"
+
+#include <utility>
+
+namespace roomcast::server {
+
+namespace {
+std::filesystem::path canonical_or_self(const std::filesystem::path& p) {
+  std::error_code ec;
+  auto c = std::filesystem::weakly_canonical(p, ec);
+  return ec ? p : c;
+}
+}  // namespace
+
+asset_store::asset_store(std::filesystem::path root, render::obj_limits obj_limits,
+                         render::image_limits image_limits)
+    : root_(canonical_or_self(root)), obj_limits_(obj_limits), image_limits_(image_limits) {}
+
+render::result<std::shared_ptr<const render::mesh>> asset_store::mesh(const std::filesystem::path& file) {
+  const auto key = canonical_or_self(file);
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = meshes_.find(key); it != meshes_.end()) return it->second;
+  }
+  // Loading happens outside the lock: a big OBJ must not stall other users.
+  auto loaded = render::load_obj(key, obj_limits_);
+  if (!loaded) return loaded.err();
+  std::lock_guard lock(mutex_);
+  for (auto& w : loaded->warnings) warnings_.push_back(std::move(w));
+  auto [it, inserted] = meshes_.emplace(key, loaded->mesh);
+  return it->second;
+}
+
+render::result<std::shared_ptr<const render::image>> asset_store::texture(const std::filesystem::path& file) {
+  const auto key = canonical_or_self(file);
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = textures_.find(key); it != textures_.end()) return it->second;
+  }
+  auto loaded = render::read_png(key, image_limits_);
+  if (!loaded) return loaded.err();
+  auto shared = std::make_shared<const render::image>(std::move(loaded).value());
+  std::lock_guard lock(mutex_);
+  auto [it, inserted] = textures_.emplace(key, std::move(shared));
+  return it->second;
+}
+
+std::vector<std::string> asset_store::take_warnings() {
+  std::lock_guard lock(mutex_);
+  return std::exchange(warnings_, {});
+}
+
+}  // namespace roomcast::server

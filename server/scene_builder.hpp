@@ -1,0 +1,37 @@
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "renderer/result.hpp"
+#include "renderer/scene.hpp"
+#include "server/asset_store.hpp"
+#include "server/level.hpp"
+
+namespace roomcast::server {
+
+// A level document turned into what the renderer draws.
+struct built_scene {
+  render::scene scene;
+  render::camera spawn;
+  std::vector<std::string> warnings;
+};
+
+// Loads every asset the level names (relative to `level_dir`, which lies
+// under the store's root) and builds the renderer's scene. Picking ids are
+// the model's index + 1 and, for sprites, sprite_id_bit | (index + 1).
+inline constexpr std::uint32_t sprite_id_bit = 0x80000000u;
+render::result<built_scene> build_scene(const level_doc& level, const std::filesystem::path& level_dir,
+                                        asset_store& assets);
+
+// A level file (.json) or an OBJ standing for the bare-OBJ level
+// (rendering-v1), read from under the store's root.
+struct opened_level {
+  level_doc level;
+  std::filesystem::path level_dir;
+  std::vector<std::string> warnings;
+};
+render::result<opened_level> open_level(const std::filesystem::path& file, asset_store& assets);
+
+}  // namespace roomcast::server

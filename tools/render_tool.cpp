@@ -1,0 +1,189 @@
+#include "tools/render_tool.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <optional>
+#include <ostream>
+#include <sstream>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "renderer/image_io.hpp"
+#include "renderer/rasterizer.hpp"
+#include "server/scene_builder.hpp"
+
+namespace roomcast::tools {
+namespace {
+
+struct options {
+  std::string level;
+  std::string size = "1280x720";
+  std::string camera;
+  int frames = 1;
+  std::optional<int> threads;
+  std::string out;
+  std::string root;
+  bool no_sprites = false;
+  int quality = 90;
+};
+
+struct failure {
+  std::string message;
+};
+
+std::vector<double> parse_numbers(const std::string& text, std::size_t count, const std::string& what) {
+  std::vector<double> values;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(part.c_str(), &end);
+    if (part.empty() || *end != '\0' || !std::isfinite(v))
+      throw failure{what + ": \"" + part + "\" is not a number"};
+    values.push_back(v);
+  }
+  if (values.size() != count)
+    throw failure{what + ": expected " + std::to_string(count) + " comma-separated numbers"};
+  return values;
+}
+
+void parse_size(const std::string& text, int& w, int& h) {
+  const auto x = text.find_first_of("xX");
+  auto number = [&](const std::string& s) {
+    char* end = nullptr;
+    const long v = std::strtol(s.c_str(), &end, 10);
+    if (s.empty() || *end != '\0' || v < 1 || v > 16384)
+      throw failure{"--size: expected WxH with each side in 1..16384, got \"" + text + "\""};
+    return int(v);
+  };
+  if (x == std::string::npos) throw failure{"--size: expected WxH, got \"" + text + "\""};
+  w = number(text.substr(0, x));
+  h = number(text.substr(x + 1));
+}
+
+std::string json_escape(const std::string& s) {
+  std::string o;
+  for (unsigned char c : s) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += char(c);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      o += buf;
+    } else {
+      o += char(c);
+    }
+  }
+  return o;
+}
+
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+int render(const options& opt, std::ostream& out, std::ostream& err) {
+  int width = 0, height = 0;
+  parse_size(opt.size, width, height);
+  std::optional<render::camera> camera_override;
+  if (!opt.camera.empty()) {
+    const auto v = parse_numbers(opt.camera, 5, "--camera");
+    camera_override = render::camera{{float(v[0]), float(v[1]), float(v[2])}, float(v[3]), float(v[4])};
+  }
+  const int threads = opt.threads.value_or(int(std::max(1u, std::thread::hardware_concurrency())));
+
+  const auto t_load = std::chrono::steady_clock::now();
+  std::error_code ec;
+  const std::filesystem::path level_path = std::filesystem::absolute(opt.level, ec);
+  if (ec || !std::filesystem::is_regular_file(level_path, ec)) throw failure{opt.level + ": no such file"};
+  const std::filesystem::path root =
+      opt.root.empty() ? level_path.parent_path() : std::filesystem::path(opt.root);
+  server::asset_store assets(root);
+  auto opened = server::open_level(level_path, assets);
+  if (!opened) throw failure{opened.message()};
+  for (const auto& w : opened->warnings) err << "roomcast-render: warning: " << w << "\n";
+  auto built = server::build_scene(opened->level, opened->level_dir, assets);
+  if (!built) throw failure{opt.level + ": " + built.message()};
+  for (const auto& w : built->warnings) err << "roomcast-render: warning: " << w << "\n";
+  if (opt.no_sprites) built->scene.sprites.clear();
+  const double load_ms = ms_since(t_load);
+
+  const render::camera cam = camera_override.value_or(built->spawn);
+  if (cam.pitch > 89.0f || cam.pitch < -89.0f)
+    err << "roomcast-render: warning: camera pitch clamped to [-89, 89]\n";
+
+  render::render_context ctx(threads);
+  render::image frame(width, height);
+  render::frame_stats stats;
+  for (int i = 0; i < 3; ++i) render::render_frame(built->scene, cam, {&frame, nullptr}, ctx);
+  std::vector<double> times;
+  times.reserve(std::size_t(opt.frames));
+  for (int i = 0; i < opt.frames; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    stats = render::render_frame(built->scene, cam, {&frame, nullptr}, ctx);
+    times.push_back(ms_since(t0));
+  }
+  if (!opt.out.empty()) {
+    auto written = render::write_image(opt.out, frame, opt.quality);
+    if (!written) throw failure{written.message()};
+  }
+  std::sort(times.begin(), times.end());
+  const std::size_t n = times.size();
+  const double median = (n % 2) ? times[n / 2] : 0.5 * (times[n / 2 - 1] + times[n / 2]);
+  const std::size_t p90_rank = std::max<std::size_t>(1, std::size_t(std::ceil(0.9 * double(n))));
+  const std::string name = "roomcast (" + std::to_string(threads) + (threads == 1 ? " thread)" : " threads)");
+  char line[512];
+  std::snprintf(line, sizeof line,
+                "{\"renderer\":\"%s\",\"width\":%d,\"height\":%d,\"frames\":%d,\"triangles\":%llu,"
+                "\"ms_median\":%.3f,\"ms_min\":%.3f,\"ms_p90\":%.3f,\"load_ms\":%.3f}",
+                json_escape(name).c_str(), width, height, opt.frames,
+                static_cast<unsigned long long>(stats.triangles_submitted), median, times.front(),
+                times[p90_rank - 1], load_ms);
+  out << line << std::endl;
+  return 0;
+}
+
+}  // namespace
+
+int run_render_tool(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  CLI::App app{"Renders a roomcast level (or an OBJ, as the bare-OBJ level) to an image and times it.",
+               "roomcast-render"};
+  options opt;
+  app.add_option("level", opt.level, "level file (.json) or model (.obj)")->required();
+  app.add_option("--size", opt.size, "image size WxH (default 1280x720)");
+  app.add_option("--camera", opt.camera, "camera x,y,z,yaw,pitch (replaces the level's spawn)");
+  app.add_option("--frames", opt.frames, "timed frames, after 3 untimed warm-up frames")
+      ->check(CLI::Range(1, 1000000));
+  app.add_option("--threads", opt.threads, "render threads (0 or 1: the calling thread only)")
+      ->check(CLI::Range(0, 1024));
+  app.add_option("--out", opt.out, "write the last frame as .png or .jpg");
+  app.add_option("--quality", opt.quality, "JPEG quality for --out FILE.jpg")->check(CLI::Range(1, 100));
+  app.add_option("--root", opt.root,
+                 "levels root that asset paths may not leave (default: the level's folder)");
+  app.add_flag("--no-sprites", opt.no_sprites, "leave sprites out (glref does not draw them)");
+
+  std::vector<std::string> reversed(args.rbegin(), args.rend());
+  try {
+    app.parse(reversed);
+  } catch (const CLI::CallForHelp&) {
+    out << app.help();
+    return 0;
+  } catch (const CLI::ParseError& e) {
+    err << "roomcast-render: error: " << e.what() << "\n";
+    return 2;
+  }
+  try {
+    return render(opt, out, err);
+  } catch (const failure& f) {
+    err << "roomcast-render: error: " << f.message << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    err << "roomcast-render: error: " << e.what() << "\n";
+    return 2;
+  }
+}
+
+}  // namespace roomcast::tools
