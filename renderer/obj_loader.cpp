@@ -304,6 +304,12 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   if (tiny_triangles > triangle_limit)
     return error{over_triangle_limit(prefix, tiny_triangles, triangle_limit)};
 
+  // A position beyond float's range (1e39, say) would poison the pivot and
+  // every transform of the model: refuse it, naming the vertex.
+  for (std::size_t i = 0; i < at.vertices.size(); ++i)
+    if (!std::isfinite(at.vertices[i]))
+      return error{prefix + "vertex " + std::to_string(i / 3 + 1) + " has a coordinate that is not a finite number"};
+
   auto m = std::make_shared<mesh>();
   m->name = name;
   for (std::size_t i = 0; i < nv; ++i) m->bounds.add(position_of(at, static_cast<int>(i)));

@@ -309,6 +309,12 @@ TEST(ObjLoader, VerticesWithoutFacesIsAnError) {
   EXPECT_TRUE(contains(f.r.message(), "no faces found")) << f.r.message();
 }
 
+TEST(ObjLoader, NonFiniteVertexIsAnErrorNamingIt) {
+  loaded_file f("v 0 0 0\nv 1 0 0\nv 0 1e39 0\nf 1 2 3\n");
+  ASSERT_FALSE(f.r.ok());
+  EXPECT_TRUE(contains(f.r.message(), "vertex 3 has a coordinate that is not a finite number")) << f.r.message();
+}
+
 TEST(ObjLoader, AllFacesInvalidIsAnError) {
   loaded_file f("v 0 0 0\nv 1 0 0\nf 1 2 3\nf 4 5 6\n");
   ASSERT_FALSE(f.r.ok());
