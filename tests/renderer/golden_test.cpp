@@ -1,0 +1,301 @@
+// Golden-image tests: the views of tests/golden/views.txt rendered by the
+// project's renderer and compared with glref's renders of them (the PNGs
+// beside the manifest, written by tests/golden/regenerate.sh).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cstdint>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "renderer/image_compare.hpp"
+#include "renderer/image_io.hpp"
+#include "renderer/rasterizer.hpp"
+#include "server/scene_builder.hpp"
+#include "test_support.hpp"
+
+namespace roomcast::render {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The acceptance measures, as glref compare computes them.
+constexpr double min_psnr_db = 35.0;
+constexpr double max_pct_pixels_over_16 = 0.5;
+constexpr int render_threads = 2;
+
+bool within_thresholds(const image_difference& d) {
+  return d.psnr_db >= min_psnr_db && d.pct_pixels_over_16 <= max_pct_pixels_over_16;
+}
+
+std::string describe(const image_difference& d) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(3) << "psnr_db " << d.psnr_db << " (need >= " << min_psnr_db
+    << "), pct_pixels_over_16 " << d.pct_pixels_over_16 << " (need <= " << max_pct_pixels_over_16
+    << "), max_abs " << d.max_abs << ", mean_abs " << std::setprecision(6) << d.mean_abs;
+  return s.str();
+}
+
+fs::path golden_dir() {
+  return test::source_dir() / "tests/golden";
+}
+
+// One line of the manifest. A line that cannot be read still becomes a view,
+// with `problem` set, so that its test fails and says why instead of the
+// whole suite vanishing.
+struct golden_view {
+  std::string name;
+  std::string level;  // as written: models:FILE or repo:PATH
+  int width = 0;
+  int height = 0;
+  std::optional<camera> cam;  // empty: the level's spawn
+  std::string where;          // views.txt:LINE, for messages
+  std::string problem;
+};
+
+// GoogleTest prints a parameter with this when a test fails; the default
+// would dump the struct's bytes.
+void PrintTo(const golden_view& v, std::ostream* os) {
+  *os << v.name << " (" << v.where << ")";
+}
+
+bool parse_size(const std::string& text, int& w, int& h) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) return false;
+  char* end = nullptr;
+  errno = 0;
+  const long pw = std::strtol(text.c_str(), &end, 10);
+  if (end != text.c_str() + x || errno != 0) return false;
+  const long ph = std::strtol(text.c_str() + x + 1, &end, 10);
+  if (*end != '\0' || errno != 0) return false;
+  if (pw < 1 || ph < 1 || pw > 8192 || ph > 8192) return false;
+  w = int(pw);
+  h = int(ph);
+  return true;
+}
+
+std::optional<camera> parse_camera(const std::string& text) {
+  std::vector<float> v;
+  std::stringstream ss(text);
+  std::string part;
+  while (std::getline(ss, part, ',')) {
+    char* end = nullptr;
+    const float f = std::strtof(part.c_str(), &end);
+    if (part.empty() || *end != '\0') return std::nullopt;
+    v.push_back(f);
+  }
+  if (v.size() != 5) return std::nullopt;
+  return camera{{v[0], v[1], v[2]}, v[3], v[4]};
+}
+
+bool valid_test_name(const std::string& name) {
+  if (name.empty()) return false;
+  for (char c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') return false;
+  return true;
+}
+
+// The one view that stands for a manifest that cannot be used at all.
+std::vector<golden_view> manifest_problem(const fs::path& path, std::string problem) {
+  golden_view v;
+  v.name = "manifest";
+  v.where = path.string();
+  v.problem = std::move(problem);
+  return {v};
+}
+
+std::vector<golden_view> read_manifest() {
+  const fs::path path = golden_dir() / "views.txt";
+  std::ifstream in(path);
+  if (!in) return manifest_problem(path, "cannot read the manifest");
+  std::vector<golden_view> views;
+  std::set<std::string> names;
+  std::string line;
+  for (int line_no = 1; std::getline(in, line); ++line_no) {
+    if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
+    std::istringstream fields(line);
+    golden_view v;
+    std::string size, cam, extra;
+    if (!(fields >> v.name)) continue;
+    fields >> v.level >> size >> cam >> extra;
+    v.where = "views.txt:" + std::to_string(line_no);
+    if (!valid_test_name(v.name) || names.count(v.name)) {
+      v.problem = "the name \"" + v.name + "\" is not a new [A-Za-z0-9_]+ name";
+      v.name = "line_" + std::to_string(line_no);
+    } else if (size.empty() || !extra.empty()) {
+      v.problem = "expected: name level WxH [camera]";
+    } else if (v.level.rfind("models:", 0) != 0 && v.level.rfind("repo:", 0) != 0) {
+      v.problem = "the level must start with models: or repo:, got \"" + v.level + "\"";
+    } else if (!parse_size(size, v.width, v.height)) {
+      v.problem = "the size must be WxH, got \"" + size + "\"";
+    } else if (!cam.empty() && cam != "-") {
+      v.cam = parse_camera(cam);
+      if (!v.cam) v.problem = "the camera must be x,y,z,yaw,pitch or -, got \"" + cam + "\"";
+    }
+    names.insert(v.name);
+    views.push_back(std::move(v));
+  }
+  if (views.empty()) return manifest_problem(path, "no views");
+  return views;
+}
+
+// Loads the view's level as the server would and renders it without sprites
+// (glref does not draw them). Fails the current test and returns nothing when
+// the level cannot be loaded.
+std::optional<image> render_view(const golden_view& v) {
+  fs::path file, root;
+  if (v.level.rfind("models:", 0) == 0) {
+    const fs::path models = test::shared_models_dir();
+    if (!fs::is_directory(models)) {
+      ADD_FAILURE() << "the shared models folder " << models
+                    << " is missing; the model views need it (configure with -DROOMCAST_SHARED_DIR=...)";
+      return std::nullopt;
+    }
+    file = models / v.level.substr(7);
+    root = file.parent_path();
+  } else {
+    file = test::source_dir() / v.level.substr(5);
+    root = test::source_dir() / "levels";
+  }
+  server::asset_store assets(root);
+  auto opened = server::open_level(file, assets);
+  if (!opened) {
+    ADD_FAILURE() << v.where << ": " << opened.message();
+    return std::nullopt;
+  }
+  auto built = server::build_scene(opened->level, opened->level_dir, assets);
+  if (!built) {
+    ADD_FAILURE() << v.where << ": " << file.string() << ": " << built.message();
+    return std::nullopt;
+  }
+  built->scene.sprites.clear();
+
+  render_context ctx(render_threads);
+  image frame(v.width, v.height);
+  render_frame(built->scene, v.cam.value_or(built->spawn), {&frame, nullptr}, ctx);
+  return frame;
+}
+
+std::optional<image> read_golden(const std::string& name) {
+  const fs::path path = golden_dir() / (name + ".png");
+  auto golden = read_png(path);
+  if (!golden) {
+    ADD_FAILURE() << golden.message() << " (tests/golden/regenerate.sh writes the golden images)";
+    return std::nullopt;
+  }
+  return std::move(*golden);
+}
+
+// Where a failing view's images go: outside the checkout, so a failed run
+// leaves nothing to commit by mistake.
+fs::path failure_dir() {
+  return fs::path(::testing::TempDir()) / "roomcast-golden";
+}
+
+class GoldenView : public ::testing::TestWithParam<golden_view> {};
+
+TEST_P(GoldenView, MatchesGlref) {
+  const golden_view& v = GetParam();
+  if (!v.problem.empty()) FAIL() << v.where << ": " << v.problem;
+  const auto rendered = render_view(v);
+  if (!rendered) return;
+  const auto golden = read_golden(v.name);
+  if (!golden) return;
+  ASSERT_EQ(golden->width, v.width) << v.name << ".png does not have the size of " << v.where;
+  ASSERT_EQ(golden->height, v.height) << v.name << ".png does not have the size of " << v.where;
+
+  // A is the reference, as in `glref compare golden.png rendered.png`.
+  const auto diff = compare_images(*golden, *rendered);
+  ASSERT_TRUE(diff.ok()) << diff.message();
+  std::cout << "[ measures ] " << v.name << ": " << describe(*diff) << "\n";
+  RecordProperty("psnr_db", std::to_string(diff->psnr_db));
+  RecordProperty("pct_pixels_over_16", std::to_string(diff->pct_pixels_over_16));
+  RecordProperty("max_abs", diff->max_abs);
+  if (within_thresholds(*diff)) return;
+
+  std::error_code ec;
+  fs::create_directories(failure_dir(), ec);
+  const fs::path rendered_png = failure_dir() / (v.name + ".rendered.png");
+  const fs::path diff_png = failure_dir() / (v.name + ".diff.png");
+  const auto wrote_rendered = write_image(rendered_png, *rendered);
+  const auto wrote_diff = write_image(diff_png, difference_image(*golden, *rendered));
+  ADD_FAILURE() << v.name << " (" << v.level << ", " << v.where << ") differs from glref's "
+                << (golden_dir() / (v.name + ".png")).string() << ": " << describe(*diff) << "\n"
+                << "  rendered:   "
+                << (wrote_rendered ? fs::absolute(rendered_png).string() : wrote_rendered.message()) << "\n"
+                << "  difference: " << (wrote_diff ? fs::absolute(diff_png).string() : wrote_diff.message())
+                << " (red: 1..16, yellow to white: more)";
+}
+
+INSTANTIATE_TEST_SUITE_P(Golden, GoldenView, ::testing::ValuesIn(read_manifest()),
+                         [](const ::testing::TestParamInfo<golden_view>& info) { return info.param.name; });
+
+const golden_view* find_view(const std::vector<golden_view>& views, const std::string& name) {
+  for (const auto& v : views)
+    if (v.name == name && v.problem.empty()) return &v;
+  return nullptr;
+}
+
+// `img` moved right by `dx` pixels, the uncovered columns in `fill`.
+image shifted(const image& img, int dx, const std::uint8_t* fill) {
+  image out(img.width, img.height);
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x) {
+      const std::uint8_t* src = x - dx >= 0 && x - dx < img.width ? img.pixel(x - dx, y) : fill;
+      std::copy(src, src + 4, out.pixel(x, y));
+    }
+  return out;
+}
+
+// The thresholds are not so loose that every image passes: a render that is
+// right but a few pixels off, or of another view, must fail them.
+TEST(GoldenThresholds, RejectAShiftedRender) {
+  const auto views = read_manifest();
+  const golden_view* bunny = find_view(views, "bunny");
+  ASSERT_NE(bunny, nullptr) << "views.txt has no view \"bunny\"";
+  const auto rendered = render_view(*bunny);
+  if (!rendered) return;
+  const auto golden = read_golden(bunny->name);
+  if (!golden) return;
+
+  const auto same = compare_images(*golden, *rendered);
+  ASSERT_TRUE(same.ok()) << same.message();
+  EXPECT_TRUE(within_thresholds(*same)) << describe(*same);
+
+  const auto moved = compare_images(*golden, shifted(*rendered, 3, rendered->pixel(0, 0)));
+  ASSERT_TRUE(moved.ok()) << moved.message();
+  std::cout << "[ measures ] bunny shifted by 3 pixels: " << describe(*moved) << "\n";
+  EXPECT_FALSE(within_thresholds(*moved)) << "a 3-pixel shift passes: " << describe(*moved);
+}
+
+TEST(GoldenThresholds, RejectAnotherView) {
+  const auto views = read_manifest();
+  const golden_view* teapot = find_view(views, "teapot");
+  const golden_view* back = find_view(views, "teapot_back");
+  ASSERT_NE(teapot, nullptr) << "views.txt has no view \"teapot\"";
+  ASSERT_NE(back, nullptr) << "views.txt has no view \"teapot_back\"";
+  ASSERT_EQ(teapot->width, back->width);
+  ASSERT_EQ(teapot->height, back->height);
+  const auto rendered = render_view(*back);
+  if (!rendered) return;
+  const auto golden = read_golden(teapot->name);
+  if (!golden) return;
+
+  const auto d = compare_images(*golden, *rendered);
+  ASSERT_TRUE(d.ok()) << d.message();
+  std::cout << "[ measures ] teapot_back against teapot: " << describe(*d) << "\n";
+  EXPECT_FALSE(within_thresholds(*d)) << "teapot_back's render passes as teapot: " << describe(*d);
+}
+
+}  // namespace
+}  // namespace roomcast::render
