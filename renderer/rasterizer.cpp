@@ -449,6 +449,10 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   }
 
   const std::size_t tile_count = std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y);
+  auto since = [](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+  };
+  std::chrono::steady_clock::time_point t_stage;
   ctx.arena.execute([&] {
     // Vertex stage: every vertex of every visible model, once.
     tbb::parallel_for(std::size_t(0), ctx.models.size(), [&](std::size_t mi) {
@@ -460,6 +464,8 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
                           transform_vertices(w, rig, vp, r.begin(), r.end(), base);
                         });
     });
+    stats.vertex_ms = since(t0);
+    t_stage = std::chrono::steady_clock::now();
     // Triangle setup and binning, chunk by chunk.
     tbb::parallel_for(std::size_t(0), ctx.chunk_count, [&](std::size_t ci) {
       chunk& c = ctx.chunks[ci];
@@ -468,6 +474,8 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
     });
   });
   setup_sprites(s, cam, view_proj, rig, vp, ctx);
+  stats.setup_ms = since(t_stage);
+  t_stage = std::chrono::steady_clock::now();
 
   const std::uint32_t background = pack_color(s.background);
   const float far_inv_w = float(1.0 / far_plane);
@@ -498,9 +506,10 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
       std::memcpy(target.ids->data() + std::size_t(y) * vp.width, fb.ids + std::size_t(y) * fb.stride,
                   std::size_t(vp.width) * 4);
   }
+  stats.raster_ms = since(t_stage);
   for (std::size_t ci = 0; ci < ctx.chunk_count; ++ci) stats.triangles_drawn += ctx.chunks[ci].drawn;
   stats.triangles_drawn += ctx.sprite_triangles.size();
-  stats.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  stats.ms = since(t0);
   return stats;
 }
 

@@ -14,7 +14,10 @@ struct frame_stats {
   std::uint64_t triangles_submitted = 0;  // every triangle of every model, culled or not
   std::uint64_t triangles_drawn = 0;      // after culling and clipping, reaching the tiles
   std::uint32_t models_culled = 0;        // whole models outside the view frustum
-  double ms = 0.0;
+  double ms = 0.0;                        // the whole frame
+  double vertex_ms = 0.0;                 // culling, vertex transform and lighting
+  double setup_ms = 0.0;                  // clipping, triangle setup, binning (and sprites)
+  double raster_ms = 0.0;                 // tiles: clearing, rasterizing, copying out
 };
 
 // Where a frame goes: the colour image (RGBA, alpha 255) and, if wanted, an

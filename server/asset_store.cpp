@@ -26,8 +26,11 @@ render::result<std::shared_ptr<const render::mesh>> asset_store::mesh(const std:
   auto loaded = render::load_obj(key, obj_limits_);
   if (!loaded) return loaded.err();
   std::lock_guard lock(mutex_);
-  for (auto& w : loaded->warnings) warnings_.push_back(std::move(w));
   auto [it, inserted] = meshes_.emplace(key, loaded->mesh);
+  // Threads that loaded the same file at once keep the first mesh stored, and
+  // only its load's warnings: the user hears of each file's problems once.
+  if (inserted)
+    for (auto& w : loaded->warnings) warnings_.push_back(std::move(w));
   return it->second;
 }
 

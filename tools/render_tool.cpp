@@ -1,12 +1,12 @@
 #include "tools/render_tool.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
 #include <ostream>
-#include <sstream>
 #include <thread>
 
 #include <CLI/CLI.hpp>
@@ -21,7 +21,7 @@ namespace {
 struct options {
   std::string level;
   std::string size = "1280x720";
-  std::string camera;
+  std::optional<std::string> camera;
   int frames = 1;
   std::optional<int> threads;
   std::string out;
@@ -36,14 +36,17 @@ struct failure {
 
 std::vector<double> parse_numbers(const std::string& text, std::size_t count, const std::string& what) {
   std::vector<double> values;
-  std::stringstream ss(text);
-  std::string part;
-  while (std::getline(ss, part, ',')) {
+  // Split by hand: getline would drop an empty part after a trailing comma.
+  for (std::size_t start = 0;;) {
+    const std::size_t comma = text.find(',', start);
+    const std::string part = text.substr(start, comma == std::string::npos ? comma : comma - start);
     char* end = nullptr;
     const double v = std::strtod(part.c_str(), &end);
     if (part.empty() || *end != '\0' || !std::isfinite(v))
       throw failure{what + ": \"" + part + "\" is not a number"};
     values.push_back(v);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
   }
   if (values.size() != count)
     throw failure{what + ": expected " + std::to_string(count) + " comma-separated numbers"};
@@ -89,11 +92,23 @@ int render(const options& opt, std::ostream& out, std::ostream& err) {
   int width = 0, height = 0;
   parse_size(opt.size, width, height);
   std::optional<render::camera> camera_override;
-  if (!opt.camera.empty()) {
-    const auto v = parse_numbers(opt.camera, 5, "--camera");
+  if (opt.camera) {
+    const auto v = parse_numbers(*opt.camera, 5, "--camera");
     camera_override = render::camera{{float(v[0]), float(v[1]), float(v[2])}, float(v[3]), float(v[4])};
   }
   const int threads = opt.threads.value_or(int(std::max(1u, std::thread::hardware_concurrency())));
+  // Check the output before the frames are drawn, not after.
+  if (!opt.out.empty()) {
+    const std::filesystem::path out_path(opt.out);
+    std::string ext = out_path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext != ".png" && ext != ".jpg" && ext != ".jpeg")
+      throw failure{"--out: " + opt.out + ": expected a .png, .jpg or .jpeg file"};
+    std::error_code dir_ec;
+    const auto dir = out_path.has_parent_path() ? out_path.parent_path() : std::filesystem::path(".");
+    if (!std::filesystem::is_directory(dir, dir_ec)) throw failure{"--out: " + opt.out + ": no such folder"};
+  }
 
   const auto t_load = std::chrono::steady_clock::now();
   std::error_code ec;
