@@ -10,6 +10,9 @@ add_library(roomcast_renderer STATIC
   tile_raster_avx2.cpp
   tile_raster_generic.cpp
   transform.cpp
+  vertex_avx2.cpp
+  vertex_generic.cpp
+  vertex_stage.cpp
 )
 target_include_directories(roomcast_renderer PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roomcast_renderer
@@ -18,5 +21,8 @@ target_link_libraries(roomcast_renderer
 # glm's experimental extensions (quaternions, matrix decompositions) are used.
 target_compile_definitions(roomcast_renderer PUBLIC GLM_ENABLE_EXPERIMENTAL)
 # The AVX2 kernels; no FMA contraction, so both kernel sets give the same pixels.
-set_source_files_properties(tile_raster_avx2.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-ffp-contract=off")
-set_source_files_properties(tile_raster_generic.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# errno is never read after maths calls, so sqrt may use vector instructions.
+set_source_files_properties(tile_raster_avx2.cpp vertex_avx2.cpp PROPERTIES
+  COMPILE_OPTIONS "-mavx2;-ffp-contract=off;-fno-math-errno")
+set_source_files_properties(tile_raster_generic.cpp vertex_generic.cpp PROPERTIES
+  COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno")

@@ -15,6 +15,7 @@
 #include "renderer/raster_types.hpp"
 #include "renderer/tile_raster.hpp"
 #include "renderer/transform.hpp"
+#include "renderer/vertex_stage.hpp"
 
 namespace roomcast::render {
 namespace {
@@ -27,15 +28,6 @@ using detail::textured_triangle;
 // enough to balance two cores on a single big model.
 constexpr std::size_t triangles_per_chunk = 4096;
 constexpr std::size_t vertices_per_task = 4096;
-
-// A vertex after the vertex stage.
-struct transformed_vertex {
-  glm::vec4 clip;
-  glm::vec3 front, back;  // light from each side, not yet times the base colour
-  std::int32_t sx, sy;    // snapped window position; valid when no clipping plane is crossed
-  float inv_w;
-  std::uint32_t outcode;
-};
 
 // One visible model of this frame.
 struct model_work {
@@ -61,6 +53,7 @@ struct chunk {
 struct viewport {
   int width, height, tiles_x, tiles_y;
   detail::clip_bounds bounds;
+  float snap_x, snap_y;  // half the window in sub-pixels
 };
 
 }  // namespace
@@ -70,7 +63,8 @@ struct render_context::impl {
   tbb::task_arena arena;
   std::vector<std::uint32_t> color, ids;
   std::vector<float> depth;
-  std::vector<transformed_vertex> vertices;
+  std::vector<detail::vertex_hot> hot;
+  std::vector<detail::vertex_cold> cold;
   std::vector<model_work> models;
   std::vector<chunk> chunks;
   std::size_t chunk_count = 0;
@@ -118,15 +112,9 @@ light_rig make_light_rig(const scene& s, std::vector<float>& soa) {
   return rig;
 }
 
-// Window position, snapped to the sub-pixel grid; y = 0 is the top row.
 inline void snap(const glm::vec4& clip, const viewport& vp, std::int32_t& sx, std::int32_t& sy,
                  float& inv_w) {
-  const double iw = 1.0 / double(clip.w);
-  const double x = (double(clip.x) * iw * 0.5 + 0.5) * vp.width;
-  const double y = (0.5 - double(clip.y) * iw * 0.5) * vp.height;
-  sx = std::int32_t(std::lrint(x * detail::subpixel_one));
-  sy = std::int32_t(std::lrint(y * detail::subpixel_one));
-  inv_w = float(iw);
+  detail::snap_vertex(clip, vp.snap_x, vp.snap_y, sx, sy, inv_w);
 }
 
 // Whether any pixel centre of the screen can lie in the snapped bounds; if
@@ -153,6 +141,9 @@ inline bool tile_range(const std::int32_t* x, const std::int32_t* y, const viewp
 inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[3],
                           const std::int32_t (&y)[3], const float (&inv_w)[3], const float* const (&light)[3],
                           const glm::vec3& base, bool cull, std::uint32_t id) {
+  // Most triangles of a dense mesh far away cover no pixel centre: that test first.
+  int tx0, ty0, tx1, ty1;
+  if (!tile_range(x, y, vp, tx0, ty0, tx1, ty1)) return;
   const std::int64_t area = (std::int64_t(x[1]) - x[0]) * (std::int64_t(y[2]) - y[0]) -
                             (std::int64_t(y[1]) - y[0]) * (std::int64_t(x[2]) - x[0]);
   if (area == 0) return;
@@ -160,8 +151,6 @@ inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[
   // coordinates, where the area above is then negative: that is the front.
   const bool front = area < 0;
   if (cull && !front) return;
-  int tx0, ty0, tx1, ty1;
-  if (!tile_range(x, y, vp, tx0, ty0, tx1, ty1)) return;
   shaded_triangle t;
   // Wind every triangle the same way (positive area) for the edge functions.
   static constexpr int order_front[3] = {0, 2, 1};
@@ -201,7 +190,8 @@ void sort_bins(chunk& c, std::size_t tiles) {
   for (std::size_t i = 0; i < cursor.size(); ++i) c.sorted[next[cursor[i]]++] = c.entry_triangle[i];
 }
 
-void setup_chunk(chunk& c, const model_work& w, const transformed_vertex* verts, const viewport& vp) {
+void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
+                 const detail::vertex_cold* cold, const viewport& vp) {
   c.triangles.clear();
   c.entry_tile.clear();
   c.entry_triangle.clear();
@@ -211,7 +201,7 @@ void setup_chunk(chunk& c, const model_work& w, const transformed_vertex* verts,
   const std::uint32_t id = w.model->id;
   for (std::uint32_t t = c.first_triangle; t < c.end_triangle; ++t) {
     const std::uint32_t* idx = &m.indices[std::size_t(t) * 3];
-    const transformed_vertex* v[3] = {&verts[idx[0]], &verts[idx[1]], &verts[idx[2]]};
+    const detail::vertex_hot* v[3] = {&hot[idx[0]], &hot[idx[1]], &hot[idx[2]]};
     if (v[0]->outcode & v[1]->outcode & v[2]->outcode & detail::frustum_planes) continue;
     const glm::vec3 base = w.model->color * m.materials[m.triangle_material[t]];
     const std::uint32_t crossing = (v[0]->outcode | v[1]->outcode | v[2]->outcode) & detail::clipping_planes;
@@ -219,14 +209,16 @@ void setup_chunk(chunk& c, const model_work& w, const transformed_vertex* verts,
       const std::int32_t x[3] = {v[0]->sx, v[1]->sx, v[2]->sx};
       const std::int32_t y[3] = {v[0]->sy, v[1]->sy, v[2]->sy};
       const float iw[3] = {v[0]->inv_w, v[1]->inv_w, v[2]->inv_w};
-      const float* const light[3] = {&v[0]->front.x, &v[1]->front.x, &v[2]->front.x};
+      // Addresses only: the light is read once the triangle proves visible.
+      const float* const light[3] = {cold[idx[0]].light, cold[idx[1]].light, cold[idx[2]].light};
       emit_triangle(c, vp, x, y, iw, light, base, cull, id);
       continue;
     }
     clip_vertex in[3];
     for (int k = 0; k < 3; ++k) {
-      in[k].pos = v[k]->clip;
-      in[k].attr = {v[k]->front.r, v[k]->front.g, v[k]->front.b, v[k]->back.r, v[k]->back.g, v[k]->back.b};
+      const detail::vertex_cold& vc = cold[idx[k]];
+      in[k].pos = vc.clip;
+      std::copy(std::begin(vc.light), std::end(vc.light), in[k].attr.begin());
     }
     clip_vertex poly[detail::max_clipped_vertices];
     const int n = detail::clip_triangle(in, crossing, vp.bounds, poly);
@@ -256,25 +248,6 @@ bool outside_frustum(const mesh& m, const glm::mat4& mvp, const detail::clip_bou
     all &= detail::outcode(mvp * glm::vec4(p, 1.0f), b);
   }
   return (all & detail::frustum_planes) != 0;
-}
-
-void transform_vertices(const model_work& w, const light_rig& rig, const viewport& vp, std::size_t begin,
-                        std::size_t end, transformed_vertex* out) {
-  const mesh& m = *w.model->mesh;
-  for (std::size_t i = begin; i < end; ++i) {
-    transformed_vertex& v = out[i];
-    const glm::vec4 p(m.positions[i], 1.0f);
-    v.clip = w.mvp * p;
-    const glm::vec3 world = glm::vec3(w.world * p);
-    glm::vec3 n = w.normal * m.normals[i];
-    const float len2 = glm::dot(n, n);
-    n = len2 > 0.0f ? n / std::sqrt(len2) : glm::vec3(0.0f);
-    const two_sided_light l = light_vertex(rig, world, n);
-    v.front = l.front;
-    v.back = l.back;
-    v.outcode = detail::outcode(v.clip, vp.bounds);
-    if (!(v.outcode & detail::clipping_planes)) snap(v.clip, vp, v.sx, v.sy, v.inv_w);
-  }
 }
 
 // Sprites: upright quads, built and set up on one thread (they are few).
@@ -399,6 +372,8 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   constexpr float guard_pixels = 8192.0f;
   vp.bounds = {float(near_plane), float(far_plane), guard_pixels / (0.5f * float(vp.width)),
                guard_pixels / (0.5f * float(vp.height))};
+  vp.snap_x = 0.5f * float(vp.width) * float(detail::subpixel_one);
+  vp.snap_y = 0.5f * float(vp.height) * float(detail::subpixel_one);
 
   detail::frame_buffers fb;
   fb.width = vp.width;
@@ -435,7 +410,8 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
     ctx.models.push_back({&m, vertex_total, mvp, glm::mat4(world), glm::mat3(normal_matrix(world))});
     vertex_total += m.mesh->vertex_count();
   }
-  ctx.vertices.resize(vertex_total);
+  ctx.hot.resize(vertex_total);
+  ctx.cold.resize(vertex_total);
   ctx.chunk_count = 0;
   for (std::size_t i = 0; i < ctx.models.size(); ++i) {
     const std::size_t tris = ctx.models[i].model->mesh->triangle_count();
@@ -458,10 +434,21 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
     tbb::parallel_for(std::size_t(0), ctx.models.size(), [&](std::size_t mi) {
       const model_work& w = ctx.models[mi];
       const std::size_t n = w.model->mesh->vertex_count();
-      transformed_vertex* base = ctx.vertices.data() + w.first_vertex;
+      detail::vertex_job job;
+      job.positions = w.model->mesh->positions.data();
+      job.normals = w.model->mesh->normals.data();
+      std::memcpy(job.mvp, glm::value_ptr(w.mvp), sizeof job.mvp);
+      std::memcpy(job.world, glm::value_ptr(w.world), sizeof job.world);
+      std::memcpy(job.normal, glm::value_ptr(w.normal), sizeof job.normal);
+      job.rig = &rig;
+      job.bounds = vp.bounds;
+      job.snap_x = vp.snap_x;
+      job.snap_y = vp.snap_y;
+      job.hot = ctx.hot.data() + w.first_vertex;
+      job.cold = ctx.cold.data() + w.first_vertex;
       tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, vertices_per_task),
                         [&](const tbb::blocked_range<std::size_t>& r) {
-                          transform_vertices(w, rig, vp, r.begin(), r.end(), base);
+                          detail::transform_vertices(job, r.begin(), r.end());
                         });
     });
     stats.vertex_ms = since(t0);
@@ -470,7 +457,7 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
     tbb::parallel_for(std::size_t(0), ctx.chunk_count, [&](std::size_t ci) {
       chunk& c = ctx.chunks[ci];
       const model_work& w = ctx.models[c.model];
-      setup_chunk(c, w, ctx.vertices.data() + w.first_vertex, vp);
+      setup_chunk(c, w, ctx.hot.data() + w.first_vertex, ctx.cold.data() + w.first_vertex, vp);
     });
   });
   setup_sprites(s, cam, view_proj, rig, vp, ctx);

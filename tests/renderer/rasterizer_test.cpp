@@ -10,6 +10,7 @@
 
 #include <glm/glm.hpp>
 
+#include "renderer/tile_raster.hpp"
 #include "renderer/transform.hpp"
 
 namespace roomcast::render {
@@ -507,6 +508,21 @@ TEST(Concurrency, ThreadCountDoesNotChangeThePicture) {
   const frame four = draw(s, cam, 300, 170, 4);
   EXPECT_EQ(one.color.rgba, two.color.rgba);
   EXPECT_EQ(one.color.rgba, four.color.rgba);
+}
+
+TEST(Rasterizer, PortableAndAvx2KernelsDrawTheSamePixels) {
+  using detail::simd_level;
+  if (detail::detect_simd_support() != simd_level::avx2) GTEST_SKIP() << "this processor has no AVX2";
+  scene s = busy_scene();
+  s.lights.push_back({{1, -1, -5}, 2, {0.3f, 0.6f, 1.0f}});
+  const camera cam{{0.2f, 0.1f, 0.5f}, 8, -4};
+  detail::force_simd(simd_level::generic);
+  const frame generic = draw(s, cam, 331, 203, 2);
+  detail::force_simd(simd_level::avx2);
+  const frame avx2 = draw(s, cam, 331, 203, 2);
+  EXPECT_EQ(generic.color.rgba, avx2.color.rgba);
+  EXPECT_EQ(generic.ids, avx2.ids);
+  EXPECT_GT(std::count(avx2.ids.begin(), avx2.ids.end(), 1u), 1000);
 }
 
 TEST(Rasterizer, ReusedContextGivesTheSameFrameAtOtherSizes) {

@@ -1,0 +1,64 @@
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include <glm/vec3.hpp>
+#include <glm/vec4.hpp>
+
+#include "renderer/clipper.hpp"
+#include "renderer/lighting.hpp"
+
+namespace roomcast::render::detail {
+
+// What triangle setup reads of every vertex first: small, so rejecting the
+// many triangles that cover no pixel touches little memory.
+struct vertex_hot {
+  std::int32_t sx, sy;  // snapped window position; valid when no clipping plane is crossed
+  float inv_w;
+  std::uint32_t outcode;
+};
+
+// The rest, read only for triangles that are drawn or clipped.
+struct vertex_cold {
+  glm::vec4 clip;
+  float light[6];  // front r, g, b, then back r, g, b; not yet times the base colour
+};
+
+// One model's vertices to transform and light.
+struct vertex_job {
+  const glm::vec3* positions;
+  const glm::vec3* normals;
+  float mvp[16];  // column-major, as glm stores it
+  float world[16];
+  float normal[9];
+  const light_rig* rig;
+  clip_bounds bounds;
+  float snap_x, snap_y;  // half the window size in sub-pixels
+  vertex_hot* hot;
+  vertex_cold* cold;
+};
+
+// Rounds to the nearest integer (ties to even) for |v| < 2^22, with float
+// operations only, so scalar and vector code round the same way.
+inline float round_subpixel(float v) {
+  constexpr float magic = 12582912.0f;  // 1.5 * 2^23
+  return (v + magic) - magic;
+}
+
+// Window position of a clip-space point, snapped to the sub-pixel grid; y = 0
+// is the top row. The vertex kernels do the very same operations per lane, so
+// a vertex snapped here (after clipping) lands where they put it.
+inline void snap_vertex(const glm::vec4& clip, float snap_x, float snap_y, std::int32_t& sx, std::int32_t& sy,
+                        float& inv_w) {
+  const float iw = 1.0f / clip.w;
+  sx = std::int32_t(round_subpixel(clip.x * iw * snap_x + snap_x));
+  sy = std::int32_t(round_subpixel(snap_y - clip.y * iw * snap_y));
+  inv_w = iw;
+}
+
+// Transforms, lights and snaps vertices [begin, end) of the job, with the
+// kernels the processor supports best.
+void transform_vertices(const vertex_job& job, std::size_t begin, std::size_t end);
+
+}  // namespace roomcast::render::detail
