@@ -34,10 +34,18 @@ inline v8i load(const std::uint32_t* p) {
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-inline void store(float* p, v8f v) { std::memcpy(p, &v, sizeof v); }
-inline void store(std::uint32_t* p, v8i v) { std::memcpy(p, &v, sizeof v); }
-inline v8f splat(float f) { return v8f{} + f; }
-inline v8i splat(std::int32_t i) { return v8i{} + i; }
+inline void store(float* p, v8f v) {
+  std::memcpy(p, &v, sizeof v);
+}
+inline void store(std::uint32_t* p, v8i v) {
+  std::memcpy(p, &v, sizeof v);
+}
+inline v8f splat(float f) {
+  return v8f{} + f;
+}
+inline v8i splat(std::int32_t i) {
+  return v8i{} + i;
+}
 
 // round(255 c) per channel, packed as R | G << 8 | B << 16 | 0xff << 24.
 inline v8i pack_rgb(v8f r, v8f g, v8f b) {
@@ -70,7 +78,9 @@ bool setup_edges(const std::int32_t* x, const std::int32_t* y, pixel_rect tile, 
   const std::int32_t min_y = std::min({y[0], y[1], y[2]}), max_y = std::max({y[0], y[1], y[2]});
   // Pixel p's centre is at p * 256 + 128: the first centre at or after min.
   const int half = subpixel_one / 2;
-  auto first_pixel = [&](std::int32_t v) { return int((std::int64_t(v) - half + subpixel_one - 1) >> subpixel_bits); };
+  auto first_pixel = [&](std::int32_t v) {
+    return int((std::int64_t(v) - half + subpixel_one - 1) >> subpixel_bits);
+  };
   auto last_pixel = [&](std::int32_t v) { return int((std::int64_t(v) - half) >> subpixel_bits); };
   e.x0 = std::max(tile.x0, first_pixel(min_x));
   e.y0 = std::max(tile.y0, first_pixel(min_y));
@@ -116,8 +126,10 @@ block_class cover_block(const edge_setup& e, int bx, int by, block_coverage& cov
   for (int k = 0; k < 3; ++k) {
     e0[k] = edge_at_pixel(e, k, bx, by);
     const std::int64_t sx = e.a[k] * subpixel_one, sy = e.b[k] * subpixel_one;
-    const std::int64_t lo = e0[k] + std::min<std::int64_t>(0, sx) * last + std::min<std::int64_t>(0, sy) * last;
-    const std::int64_t hi = e0[k] + std::max<std::int64_t>(0, sx) * last + std::max<std::int64_t>(0, sy) * last;
+    const std::int64_t lo =
+        e0[k] + std::min<std::int64_t>(0, sx) * last + std::min<std::int64_t>(0, sy) * last;
+    const std::int64_t hi =
+        e0[k] + std::max<std::int64_t>(0, sx) * last + std::max<std::int64_t>(0, sy) * last;
     if (hi < 0) return block_class::outside;
     crosses[k] = lo < 0;
     any_cross |= crosses[k];

@@ -17,8 +17,12 @@ using v8f = float __attribute__((vector_size(32)));
 using v8i = std::int32_t __attribute__((vector_size(32)));
 constexpr int lanes = 8;
 
-inline v8f splat(float f) { return v8f{} + f; }
-inline v8f max(v8f a, v8f b) { return a > b ? a : b; }
+inline v8f splat(float f) {
+  return v8f{} + f;
+}
+inline v8f max(v8f a, v8f b) {
+  return a > b ? a : b;
+}
 
 // Eight lanes, one vertex each: clip position, light, outcode and snapping,
 // the same operations in the same order as the scalar code of the header.

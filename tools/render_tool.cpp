@@ -27,6 +27,7 @@ struct options {
   std::string out;
   std::string root;
   bool no_sprites = false;
+  bool stages = false;
   int quality = 90;
 };
 
@@ -135,11 +136,15 @@ int render(const options& opt, std::ostream& out, std::ostream& err) {
   render::frame_stats stats;
   for (int i = 0; i < 3; ++i) render::render_frame(built->scene, cam, {&frame, nullptr}, ctx);
   std::vector<double> times;
+  std::vector<double> stage_ms[3];
   times.reserve(std::size_t(opt.frames));
   for (int i = 0; i < opt.frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     stats = render::render_frame(built->scene, cam, {&frame, nullptr}, ctx);
     times.push_back(ms_since(t0));
+    stage_ms[0].push_back(stats.vertex_ms);
+    stage_ms[1].push_back(stats.setup_ms);
+    stage_ms[2].push_back(stats.raster_ms);
   }
   if (!opt.out.empty()) {
     auto written = render::write_image(opt.out, frame, opt.quality);
@@ -158,6 +163,19 @@ int render(const options& opt, std::ostream& out, std::ostream& err) {
                 static_cast<unsigned long long>(stats.triangles_submitted), median, times.front(),
                 times[p90_rank - 1], load_ms);
   out << line << std::endl;
+  if (opt.stages) {
+    auto median_of = [](std::vector<double>& v) {
+      std::sort(v.begin(), v.end());
+      return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+    };
+    char stage_line[256];
+    std::snprintf(stage_line, sizeof stage_line,
+                  "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"triangles_drawn\":%llu,"
+                  "\"models_culled\":%u}",
+                  median_of(stage_ms[0]), median_of(stage_ms[1]), median_of(stage_ms[2]),
+                  static_cast<unsigned long long>(stats.triangles_drawn), stats.models_culled);
+    err << stage_line << std::endl;
+  }
   return 0;
 }
 
@@ -179,6 +197,7 @@ int run_render_tool(const std::vector<std::string>& args, std::ostream& out, std
   app.add_option("--root", opt.root,
                  "levels root that asset paths may not leave (default: the level's folder)");
   app.add_flag("--no-sprites", opt.no_sprites, "leave sprites out (glref does not draw them)");
+  app.add_flag("--stages", opt.stages, "also print the median time of each stage, as JSON on stderr");
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
