@@ -164,10 +164,11 @@ block_class cover_block(const edge_setup& e, int bx, int by, block_coverage& cov
   return block_class::partial;
 }
 
-// A value that varies linearly over the screen, evaluated at pixel centres:
-// v(px, py) = at00 + dx px + dy py.
+// A value that varies linearly over the screen, evaluated at pixel centres
+// relative to an origin pixel near the triangle (so floats keep their
+// precision far from the screen's corner): v = at + dx (px - ox) + dy (py - oy).
 struct plane {
-  float at00, dx, dy;
+  float at, dx, dy;
 };
 
 // The plane through three vertex values, from the snapped positions (in
@@ -185,13 +186,13 @@ struct plane_builder {
     y20 = (y[2] - y[0]) * s;
     inv_det = 1.0 / (x10 * y20 - x20 * y10);
   }
-  plane make(const float* v) const {
+  plane make(const float* v, int ox, int oy) const {
     const double v10 = double(v[1]) - v[0], v20 = double(v[2]) - v[0];
     const double dx = (v10 * y20 - v20 * y10) * inv_det;
     const double dy = (v20 * x10 - v10 * x20) * inv_det;
     // Pixel (px, py)'s centre is (px + 0.5, py + 0.5).
-    const double at00 = v[0] + dx * (0.5 - x0) + dy * (0.5 - y0);
-    return {float(at00), float(dx), float(dy)};
+    const double at = v[0] + dx * (ox + 0.5 - x0) + dy * (oy + 0.5 - y0);
+    return {float(at), float(dx), float(dy)};
   }
 };
 
@@ -215,24 +216,37 @@ void walk_blocks(const edge_setup& e, Shade&& shade) {
 void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triangle& t) {
   edge_setup e;
   if (!setup_edges(t.x, t.y, tile, e)) return;
-  const plane_builder pb(t.x, t.y);
-  // Perspective-correct colour: c/w and 1/w are linear on the screen.
-  float rw[3], gw[3], bw[3];
-  for (int k = 0; k < 3; ++k) {
-    rw[k] = t.r[k] * t.inv_w[k];
-    gw[k] = t.g[k] * t.inv_w[k];
-    bw[k] = t.b[k] * t.inv_w[k];
-  }
-  const plane p_iw = pb.make(t.inv_w), p_r = pb.make(rw), p_g = pb.make(gw), p_b = pb.make(bw);
   const v8i id = splat(std::int32_t(t.id));
   const v8f ones = splat(1.0f);
+  const int ox = e.x0, oy = e.y0;
+  // The planes are built at the first block that is not outside: most small
+  // triangles' bounds in a tile hold no covered block at all.
+  bool have_planes = false;
+  plane p_iw{}, p_r{}, p_g{}, p_b{};
+  auto build_planes = [&] {
+    const plane_builder pb(t.x, t.y);
+    // Perspective-correct colour: c/w and 1/w are linear on the screen.
+    float rw[3], gw[3], bw[3];
+    for (int k = 0; k < 3; ++k) {
+      rw[k] = t.r[k] * t.inv_w[k];
+      gw[k] = t.g[k] * t.inv_w[k];
+      bw[k] = t.b[k] * t.inv_w[k];
+    }
+    p_iw = pb.make(t.inv_w, ox, oy);
+    p_r = pb.make(rw, ox, oy);
+    p_g = pb.make(gw, ox, oy);
+    p_b = pb.make(bw, ox, oy);
+    have_planes = true;
+  };
 
   walk_blocks(e, [&](int bx, int by, bool full, const block_coverage& cov) {
-    const v8f fx = lane_offset + float(bx);
-    v8f iw_row = splat(p_iw.at00 + p_iw.dy * float(by)) + fx * p_iw.dx;
-    v8f r_row = splat(p_r.at00 + p_r.dy * float(by)) + fx * p_r.dx;
-    v8f g_row = splat(p_g.at00 + p_g.dy * float(by)) + fx * p_g.dx;
-    v8f b_row = splat(p_b.at00 + p_b.dy * float(by)) + fx * p_b.dx;
+    if (!have_planes) build_planes();
+    const v8f fx = lane_offset + float(bx - ox);
+    const float fy = float(by - oy);
+    v8f iw_row = splat(p_iw.at + p_iw.dy * fy) + fx * p_iw.dx;
+    v8f r_row = splat(p_r.at + p_r.dy * fy) + fx * p_r.dx;
+    v8f g_row = splat(p_g.at + p_g.dy * fy) + fx * p_g.dx;
+    v8f b_row = splat(p_b.at + p_b.dy * fy) + fx * p_b.dx;
     for (int j = 0; j < block_size; ++j) {
       const std::size_t offset = std::size_t(by + j) * fb.stride + bx;
       float* depth = fb.depth + offset;
@@ -272,7 +286,8 @@ void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_tr
     uw[k] = t.u[k] * t.inv_w[k];
     vw[k] = t.v[k] * t.inv_w[k];
   }
-  const plane p_iw = pb.make(t.inv_w), p_u = pb.make(uw), p_v = pb.make(vw);
+  const int ox = e.x0, oy = e.y0;
+  const plane p_iw = pb.make(t.inv_w, ox, oy), p_u = pb.make(uw, ox, oy), p_v = pb.make(vw, ox, oy);
   const image& tex = *t.texture;
   const int tw = tex.width, th = tex.height;
   // Sprites are few and small on the screen: a plain per-pixel loop.
@@ -283,11 +298,12 @@ void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_tr
         if (!full && !cov.rows[j][i]) continue;
         const int px = bx + i;
         const std::size_t offset = std::size_t(py) * fb.stride + px;
-        const float iw = p_iw.at00 + p_iw.dx * float(px) + p_iw.dy * float(py);
+        const float fx = float(px - ox), fy = float(py - oy);
+        const float iw = p_iw.at + p_iw.dx * fx + p_iw.dy * fy;
         if (!(iw > fb.depth[offset])) continue;
         const float w = 1.0f / iw;
-        const float u = (p_u.at00 + p_u.dx * float(px) + p_u.dy * float(py)) * w;
-        const float v = (p_v.at00 + p_v.dx * float(px) + p_v.dy * float(py)) * w;
+        const float u = (p_u.at + p_u.dx * fx + p_u.dy * fy) * w;
+        const float v = (p_v.at + p_v.dx * fx + p_v.dy * fy) * w;
         const int tx = std::clamp(int(std::floor(u * float(tw))), 0, tw - 1);
         const int ty = std::clamp(int(std::floor(v * float(th))), 0, th - 1);
         const std::uint8_t* texel = tex.pixel(tx, ty);
