@@ -1,0 +1,161 @@
+// Shared pieces of the browser tests: the real server binary as a child
+// process, Debian's Chromium through playwright-core, and small probes of the
+// page's state and pixels.
+
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import { setTimeout as sleep } from 'node:timers/promises';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+export const repoRoot = path.resolve(here, '..', '..');
+export const serverBin = process.env.ROOMCAST_BIN
+  ? path.resolve(process.env.ROOMCAST_BIN)
+  : path.join(repoRoot, 'build', 'release', 'server', 'roomcast');
+const chromiumBin = process.env.CHROMIUM || '/usr/bin/chromium';
+export const artifactDir = process.env.ROOMCAST_ARTIFACTS || os.tmpdir();
+
+// The machine may have two cores shared with a render pool: be patient.
+export const STARTUP_MS = 30000;
+
+export { sleep };
+
+// Starts `roomcast --port 0` on the repo's levels and page and resolves once
+// it has printed its links. stop() ends it (SIGTERM, then SIGKILL).
+export async function startServer(extraArgs = []) {
+  if (!fs.existsSync(serverBin)) {
+    throw new Error(`no server binary at ${serverBin}: build it, or set ROOMCAST_BIN`);
+  }
+  const args = ['--port', '0', '--levels', path.join(repoRoot, 'levels'), '--level', 'default',
+    '--web', path.join(repoRoot, 'web'), ...extraArgs];
+  const child = spawn(serverBin, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  const killOnExit = () => child.kill('SIGKILL');
+  process.on('exit', killOnExit);
+
+  let stdout = '';
+  let stderr = '';
+  // Keep the tail of the server's log for failure messages, bounded.
+  child.stderr.on('data', (d) => { stderr = (stderr + d).slice(-65536); });
+  const links = await new Promise((resolve, reject) => {
+    const timer = setTimeout(() => fail(new Error('no editor link on stdout in time')), STARTUP_MS);
+    function fail(err) {
+      clearTimeout(timer);
+      child.kill('SIGKILL');
+      reject(new Error(`${err.message}\nstdout:\n${stdout}\nstderr:\n${stderr}`));
+    }
+    child.on('error', fail);
+    child.on('exit', (code, signal) => fail(new Error(`server exited (${code ?? signal})`)));
+    child.stdout.on('data', (d) => {
+      stdout = (stdout + d).slice(-65536);
+      const base = /roomcast listening on (http:\/\/\S+)/.exec(stdout);
+      const editor = /editor link: (http:\/\/\S+)/.exec(stdout);
+      const viewer = /viewer link: (http:\/\/\S+)/.exec(stdout);
+      if (base && editor && viewer) {
+        clearTimeout(timer);
+        child.removeAllListeners('exit');
+        resolve({ base: base[1], editor: editor[1], viewer: viewer[1] });
+      }
+    });
+  });
+
+  let exited = false;
+  child.on('exit', () => { exited = true; });
+  return {
+    ...links,
+    stderr: () => stderr,
+    async stop() {
+      process.off('exit', killOnExit);
+      if (exited) return;
+      const gone = new Promise((r) => child.once('exit', r));
+      child.kill('SIGTERM');
+      const t = setTimeout(() => child.kill('SIGKILL'), 5000);
+      await gone;
+      clearTimeout(t);
+    },
+  };
+}
+
+export function launchBrowser() {
+  return chromium.launch({
+    executablePath: chromiumBin,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+    timeout: STARTUP_MS,
+  });
+}
+
+// Polls fn until it returns a truthy value, which it resolves to; throws
+// with `what` (and the last value seen) after timeoutMs.
+export async function waitFor(fn, { timeoutMs = 20000, everyMs = 50, what = 'condition' } = {}) {
+  const end = Date.now() + timeoutMs;
+  let last;
+  for (;;) {
+    last = await fn();
+    if (last) return last;
+    if (Date.now() > end) {
+      throw new Error(`timed out after ${timeoutMs} ms waiting for ${what}; last: ${JSON.stringify(last)}`);
+    }
+    await sleep(everyMs);
+  }
+}
+
+export const pageState = (page) => page.evaluate(() => {
+  const s = window.roomcast;
+  return s ? JSON.parse(JSON.stringify(s)) : null;
+});
+
+// The canvas in numbers: its size, whether it holds more than one colour,
+// and a 16x16 grid of RGB samples to compare two moments with.
+export const canvasProbe = (page) => page.evaluate(() => {
+  const c = document.getElementById('view');
+  if (!c || !c.width || !c.height) return null;
+  const { data } = c.getContext('2d').getImageData(0, 0, c.width, c.height);
+  let uniform = true;
+  for (let i = 4; i < data.length; i += 4) {
+    if (data[i] !== data[0] || data[i + 1] !== data[1] || data[i + 2] !== data[2]) {
+      uniform = false;
+      break;
+    }
+  }
+  const samples = [];
+  for (let j = 0; j < 16; j++) {
+    for (let i = 0; i < 16; i++) {
+      const x = Math.floor(((i + 0.5) * c.width) / 16);
+      const y = Math.floor(((j + 0.5) * c.height) / 16);
+      const o = (y * c.width + x) * 4;
+      samples.push(data[o], data[o + 1], data[o + 2]);
+    }
+  }
+  return { width: c.width, height: c.height, uniform, samples };
+});
+
+// Mean absolute difference of two probes' samples, 0..255.
+export function pictureDifference(a, b) {
+  let sum = 0;
+  for (let i = 0; i < a.samples.length; i++) sum += Math.abs(a.samples[i] - b.samples[i]);
+  return sum / a.samples.length;
+}
+
+export function distance(a, b) {
+  return Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+}
+
+// Records the JSON text messages the page sends on its WebSockets, with the
+// time each was seen, without touching the traffic.
+export function recordSentMessages(page) {
+  const sent = [];
+  page.on('websocket', (ws) => {
+    ws.on('framesent', ({ payload }) => {
+      if (typeof payload !== 'string') return;
+      try {
+        sent.push({ at: Date.now(), message: JSON.parse(payload) });
+      } catch {
+        sent.push({ at: Date.now(), message: { type: '(not json)', payload } });
+      }
+    });
+  });
+  return sent;
+}

@@ -1,0 +1,115 @@
+// Keyboard and mouse input for the page's lifetime: held movement keys as
+// key/keys messages, and pointer-locked mouse movement as look messages.
+
+export const MOVEMENT_KEYS = new Set([
+  'KeyW', 'KeyA', 'KeyS', 'KeyD',
+  'KeyI', 'KeyJ', 'KeyK', 'KeyL',
+  'ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight',
+  'Space', 'KeyC', 'ShiftLeft',
+]);
+
+// The protocol asks for the held set at least every 250 ms; a little more
+// often leaves room for a busy main thread.
+const HELD_RESEND_MS = 200;
+// Degrees of turn per pixel of mouse movement.
+const LOOK_DEG_PER_PX = 0.15;
+
+function isTextField(target) {
+  if (!target || !(target instanceof Element)) return false;
+  return target.isContentEditable || target.matches('input, textarea, select');
+}
+
+export class Input {
+  // send(message) sends one message; canvas is the element that takes the
+  // pointer lock.
+  constructor({ send, canvas }) {
+    this.send_ = send;
+    this.canvas_ = canvas;
+    this.held_ = new Set();
+    this.lookX_ = 0;
+    this.lookY_ = 0;
+    this.lookQueued_ = false;
+  }
+
+  get held() { return [...this.held_]; }
+
+  start() {
+    window.addEventListener('keydown', (e) => this.onKeyDown_(e));
+    window.addEventListener('keyup', (e) => this.onKeyUp_(e));
+    window.addEventListener('blur', () => this.releaseAll());
+    document.addEventListener('visibilitychange', () => {
+      if (document.hidden) this.releaseAll();
+    });
+    setInterval(() => {
+      if (this.held_.size > 0) this.sendHeld();
+    }, HELD_RESEND_MS);
+
+    this.canvas_.addEventListener('click', () => {
+      if (document.pointerLockElement !== this.canvas_) {
+        // Chrome returns a promise that rejects when the lock is refused
+        // (e.g. right after Esc); other browsers return nothing.
+        const p = this.canvas_.requestPointerLock?.();
+        if (p && p.catch) p.catch(() => {});
+      }
+    });
+    document.addEventListener('mousemove', (e) => this.onMouseMove_(e));
+  }
+
+  // The full held set; after a reconnect this puts the server's set in step.
+  sendHeld() {
+    this.send_({ type: 'keys', down: [...this.held_] });
+  }
+
+  // Forgets every held key and tells the server, so no key stays stuck
+  // while the page cannot see the key going up.
+  releaseAll() {
+    this.held_.clear();
+    this.send_({ type: 'keys', down: [] });
+  }
+
+  onKeyDown_(e) {
+    if (!MOVEMENT_KEYS.has(e.code) || isTextField(e.target)) return;
+    // Leave the browser's own shortcuts (Ctrl+W, Cmd+L...) alone.
+    if (e.ctrlKey || e.metaKey || e.altKey) return;
+    e.preventDefault();
+    if (e.repeat || this.held_.has(e.code)) return;
+    this.held_.add(e.code);
+    this.send_({ type: 'key', code: e.code, down: true });
+  }
+
+  onKeyUp_(e) {
+    if (!MOVEMENT_KEYS.has(e.code)) return;
+    e.preventDefault();
+    if (!this.held_.delete(e.code)) return;
+    this.send_({ type: 'key', code: e.code, down: false });
+  }
+
+  onMouseMove_(e) {
+    if (document.pointerLockElement !== this.canvas_) return;
+    this.lookX_ += e.movementX;
+    this.lookY_ += e.movementY;
+    // One look message per animation frame at most, however fast the mouse
+    // reports.
+    if (!this.lookQueued_) {
+      this.lookQueued_ = true;
+      requestAnimationFrame(() => this.flushLook_());
+    }
+  }
+
+  flushLook_() {
+    this.lookQueued_ = false;
+    const dx = this.lookX_;
+    const dy = this.lookY_;
+    this.lookX_ = 0;
+    this.lookY_ = 0;
+    if (dx === 0 && dy === 0) return;
+    // Positive yaw turns left and positive pitch looks up, so a mouse moving
+    // right (dx > 0) or down (dy > 0) gives negative angles.
+    const round = (v) => Math.round(v * 1000) / 1000;
+    this.send_({
+      type: 'look',
+      dyaw: round(-dx * LOOK_DEG_PER_PX),
+      dpitch: round(-dy * LOOK_DEG_PER_PX),
+    });
+  }
+}

@@ -1,0 +1,143 @@
+// The canvas that shows the server's frames, for the page's lifetime: it
+// parses RCF1 frames, decodes and draws the newest, acks every frame, and
+// keeps the server's view size in step with the window.
+
+export const HEADER_BYTES = 28;
+const MAGIC = 0x31464352; // "RCF1" read as a little-endian u32
+const FORMATS = { 1: 'image/jpeg', 2: 'image/png' };
+
+// Larger views cost the server render time for little gain on the page.
+const MAX_VIEW = { width: 1920, height: 1080 };
+const PROTOCOL_MIN = 16;
+const PROTOCOL_MAX = { width: 3840, height: 2160 };
+const RESIZE_DEBOUNCE_MS = 200;
+
+// The header of one frame, or null when the bytes are not an RCF1 frame.
+export function parseHeader(buffer) {
+  if (buffer.byteLength < HEADER_BYTES) return null;
+  const v = new DataView(buffer);
+  if (v.getUint32(0, true) !== MAGIC) return null;
+  return {
+    frame: v.getUint32(4, true),
+    seq: v.getUint32(8, true),
+    width: v.getUint16(12, true),
+    height: v.getUint16(14, true),
+    format: v.getUint8(16),
+    renderUs: v.getUint32(20, true),
+    encodeUs: v.getUint32(24, true),
+  };
+}
+
+// The view size for the window: device pixels, scaled down to fit in
+// MAX_VIEW with the window's aspect, within the protocol's bounds.
+export function viewSizeFor(cssWidth, cssHeight, dpr) {
+  let w = Math.max(1, cssWidth * (dpr || 1));
+  let h = Math.max(1, cssHeight * (dpr || 1));
+  const scale = Math.min(1, MAX_VIEW.width / w, MAX_VIEW.height / h);
+  w = Math.round(w * scale);
+  h = Math.round(h * scale);
+  const clamp = (v, max) => Math.min(max, Math.max(PROTOCOL_MIN, v));
+  return { width: clamp(w, PROTOCOL_MAX.width), height: clamp(h, PROTOCOL_MAX.height) };
+}
+
+export function currentViewSize() {
+  return viewSizeFor(window.innerWidth, window.innerHeight, window.devicePixelRatio);
+}
+
+// Events: drawn [{header, receivedAt}] after a frame is on the canvas;
+//         resized [{width, height}] when the view size to ask for changed.
+export class Viewer extends EventTarget {
+  // ack(frameNumber, generation) acks one frame on the connection it came on.
+  constructor({ canvas, ack }) {
+    super();
+    this.canvas_ = canvas;
+    this.ctx_ = canvas.getContext('2d', { alpha: false });
+    // An opaque canvas starts black; until the first frame show the page's
+    // background instead.
+    this.ctx_.fillStyle = getComputedStyle(document.body).backgroundColor;
+    this.ctx_.fillRect(0, 0, canvas.width, canvas.height);
+    this.ack_ = ack;
+    this.decoding_ = false;
+    this.pending_ = null; // the newest frame received while decoding
+    this.framesDrawn = 0;
+    this.framesSkipped = 0;
+    this.decodeErrors = 0;
+    this.lastHeader = null;
+    this.viewSize_ = currentViewSize();
+    this.resizeTimer_ = null;
+  }
+
+  get viewSize() { return this.viewSize_; }
+
+  start() {
+    window.addEventListener('resize', () => {
+      clearTimeout(this.resizeTimer_);
+      this.resizeTimer_ = setTimeout(() => this.checkSize_(), RESIZE_DEBOUNCE_MS);
+    });
+  }
+
+  checkSize_() {
+    const size = currentViewSize();
+    if (size.width === this.viewSize_.width && size.height === this.viewSize_.height) return;
+    this.viewSize_ = size;
+    this.dispatchEvent(new CustomEvent('resized', { detail: size }));
+  }
+
+  // Takes one binary message. Frames that arrive while one is decoding wait
+  // in a one-frame slot; a newer one replaces it, and the replaced frame is
+  // acked at once so the server's window of un-acked frames keeps moving.
+  receive(buffer, generation) {
+    const header = parseHeader(buffer);
+    if (!header) {
+      console.warn('roomcast: binary message is not an RCF1 frame');
+      return;
+    }
+    const item = { header, buffer, generation, receivedAt: performance.now() };
+    if (this.decoding_) {
+      if (this.pending_) {
+        this.framesSkipped += 1;
+        this.ack_(this.pending_.header.frame, this.pending_.generation);
+      }
+      this.pending_ = item;
+      return;
+    }
+    this.decode_(item);
+  }
+
+  // Frames still waiting belong to a closed socket: drop them unacked.
+  reset() {
+    this.pending_ = null;
+  }
+
+  async decode_(item) {
+    this.decoding_ = true;
+    const { header, buffer } = item;
+    try {
+      const type = FORMATS[header.format] || 'image/jpeg';
+      const bytes = new Uint8Array(buffer);
+      const bitmap = await createImageBitmap(new Blob([bytes.subarray(HEADER_BYTES)], { type }));
+      this.draw_(bitmap);
+      bitmap.close();
+      this.framesDrawn += 1;
+      this.lastHeader = header;
+      this.dispatchEvent(new CustomEvent('drawn', { detail: item }));
+    } catch (e) {
+      this.decodeErrors += 1;
+      console.warn('roomcast: could not decode frame', header.frame, e);
+    }
+    this.ack_(header.frame, item.generation);
+    this.decoding_ = false;
+    const next = this.pending_;
+    this.pending_ = null;
+    if (next) this.decode_(next);
+  }
+
+  draw_(bitmap) {
+    const c = this.canvas_;
+    if (c.width !== bitmap.width || c.height !== bitmap.height) {
+      c.width = bitmap.width;
+      c.height = bitmap.height;
+    }
+    this.ctx_.drawImage(bitmap, 0, 0);
+  }
+}
