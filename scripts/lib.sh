@@ -8,9 +8,18 @@ BUILD_PACKAGES=(
   g++ cmake make pkg-config
   libboost1.81-dev libboost-json1.81-dev
   libtinyobjloader-dev libpng-dev libturbojpeg0-dev
-  libglm-dev libtbb-dev libcli11-dev
+  libglm-dev libtbb-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
 )
+
+# The browser tests: Debian's chromium (never a downloaded browser); Node and
+# npm for playwright-core, from Debian where the machine has none of its own.
+install_browser_test_tools() {
+  install_missing chromium
+  if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+    install_missing nodejs npm
+  fi
+}
 
 log() { printf '\033[1m==> %s\033[0m\n' "$*" >&2; }
 

@@ -1,0 +1,102 @@
+#include "server/http_session.hpp"
+
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+#include <boost/asio/dispatch.hpp>
+#include <boost/beast/core/bind_handler.hpp>
+#include <boost/beast/http/read.hpp>
+#include <boost/beast/http/write.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
+
+#include "server/http_handler.hpp"
+#include "server/websocket_session.hpp"
+
+namespace roomcast::server {
+namespace {
+
+namespace asio = boost::asio;
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+
+constexpr auto http_timeout = std::chrono::seconds(30);
+
+}  // namespace
+
+http_session::http_session(asio::ip::tcp::socket&& socket, server_state& state)
+    : stream_(std::move(socket)), state_(state) {}
+
+void http_session::run() {
+  // On the connection's strand, so nothing here races its handlers.
+  asio::dispatch(stream_.get_executor(),
+                 beast::bind_front_handler(&http_session::do_read, shared_from_this()));
+}
+
+void http_session::fail(beast::error_code ec, const char* what) {
+  if (ec == asio::error::operation_aborted || ec == http::error::end_of_stream || ec == beast::error::timeout)
+    return;
+  spdlog::debug("http: {}: {}", what, ec.message());
+}
+
+void http_session::do_read() {
+  parser_.emplace();
+  parser_->header_limit(header_limit);
+  parser_->body_limit(body_limit);
+  stream_.expires_after(http_timeout);
+  http::async_read(stream_, buffer_, *parser_,
+                   beast::bind_front_handler(&http_session::on_read, shared_from_this()));
+}
+
+void http_session::on_read(beast::error_code ec, std::size_t) {
+  if (ec == http::error::end_of_stream) return do_close();
+  if (ec == http::error::header_limit) return refuse(http::status::request_header_fields_too_large);
+  if (ec == http::error::body_limit) return refuse(http::status::payload_too_large);
+  if (ec && ec.category() == beast::error_code(http::error::bad_target).category() &&
+      ec != http::error::partial_message)
+    return refuse(http::status::bad_request);
+  if (ec) return fail(ec, "read");
+  state_.stats.http_requests.fetch_add(1);
+  auto& req = parser_->get();
+  if (websocket::is_upgrade(req)) {
+    const std::string_view target = req.target();
+    if (target.substr(0, target.find('?')) == "/ws") {
+      std::make_shared<websocket_session>(stream_.release_socket(), state_)->run(parser_->release());
+      return;
+    }
+  }
+  // The target may carry a token in its query: log the path only.
+  spdlog::debug("http: {} {}", std::string(req.method_string()),
+                std::string(req.target().substr(0, req.target().find('?'))));
+  const bool keep_alive = req.keep_alive();
+  beast::async_write(stream_, handle_http_request(parser_->release(), state_.web_root, state_.stats),
+                     beast::bind_front_handler(&http_session::on_write, shared_from_this(), keep_alive));
+}
+
+void http_session::on_write(bool keep_alive, beast::error_code ec, std::size_t) {
+  if (ec) return fail(ec, "write");
+  if (!keep_alive) return do_close();
+  do_read();
+}
+
+// Answers a request that could not be read, then closes: the rest of the
+// stream cannot be trusted to start a new request.
+void http_session::refuse(http::status status) {
+  auto res = std::make_shared<http::response<http::string_body>>(status, 11);
+  res->set(http::field::server, "roomcast");
+  res->set(http::field::content_type, "text/plain; charset=utf-8");
+  res->body() = std::string(http::obsolete_reason(status)) + "\n";
+  res->keep_alive(false);
+  res->prepare_payload();
+  http::async_write(stream_, *res, [self = shared_from_this(), res](beast::error_code ec, std::size_t) {
+    if (ec) return self->fail(ec, "write");
+    self->do_close();
+  });
+}
+
+void http_session::do_close() {
+  beast::error_code ec;
+  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ec);
+}
+
+}  // namespace roomcast::server

@@ -1,0 +1,41 @@
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core/flat_buffer.hpp>
+#include <boost/beast/core/tcp_stream.hpp>
+#include <boost/beast/http/parser.hpp>
+#include <boost/beast/http/string_body.hpp>
+
+#include "server/server_state.hpp"
+
+namespace roomcast::server {
+
+// One plain HTTP connection: reads requests (keep-alive) and answers them,
+// or hands the socket to a websocket_session on an upgrade to /ws. Lives
+// while an operation holds shared_from_this().
+class http_session : public std::enable_shared_from_this<http_session> {
+ public:
+  static constexpr std::uint32_t header_limit = 8 * 1024;
+  static constexpr std::uint64_t body_limit = 1024 * 1024;
+
+  http_session(boost::asio::ip::tcp::socket&& socket, server_state& state);
+  void run();
+
+ private:
+  void fail(boost::beast::error_code ec, const char* what);
+  void do_read();
+  void on_read(boost::beast::error_code ec, std::size_t bytes);
+  void on_write(bool keep_alive, boost::beast::error_code ec, std::size_t bytes);
+  void refuse(boost::beast::http::status status);
+  void do_close();
+
+  boost::beast::tcp_stream stream_;
+  boost::beast::flat_buffer buffer_;
+  server_state& state_;
+  std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
+};
+
+}  // namespace roomcast::server

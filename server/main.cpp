@@ -1,0 +1,54 @@
+// roomcast: serves the level editor page and streams rendered frames over WebSocket.
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "server/server.hpp"
+
+int main(int argc, char** argv) {
+  roomcast::server::server_options o;
+  o.port = 8080;
+  o.levels_dir = ROOMCAST_DEFAULT_LEVELS;
+  o.web_dir = ROOMCAST_DEFAULT_WEB;
+  std::string log_level = "info";
+
+  CLI::App app{"roomcast: a level editor server that renders and streams frames to a browser"};
+  app.add_option("--host", o.host, "Address to listen on")->capture_default_str();
+  app.add_option("--port", o.port, "Port (0 picks a free one)")->capture_default_str();
+  app.add_option("--levels", o.levels_dir, "The levels folder")->capture_default_str();
+  app.add_option("--level", o.level, "The level to open: <levels>/NAME.json")->capture_default_str();
+  app.add_option("--web", o.web_dir, "The folder of the browser page")->capture_default_str();
+  app.add_option("--threads", o.render_threads, "Render threads (0: every core)")->check(CLI::Range(0, 1024));
+  app.add_option("--token", o.editor_token, "The editor token (default: random)");
+  app.add_option("--session", o.session, "The session's name")->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help exits 0; bad arguments exit 2, as roomcast-render does.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  // stdout carries the three start lines that scripts read; logs go to stderr.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("roomcast"));
+  spdlog::set_level(spdlog::level::from_str(log_level));
+
+  o.handle_signals = true;
+  roomcast::server::server srv(o);
+  auto started = srv.start();
+  if (!started) {
+    std::cerr << "roomcast: " << started.message() << "\n";
+    return 1;
+  }
+  std::cout << "roomcast listening on " << srv.base_url() << "\n"
+            << "editor link: " << srv.link(srv.editor_token()) << "\n"
+            << "viewer link: " << srv.link(srv.viewer_token()) << std::endl;
+  srv.wait();
+  spdlog::info("stopped");
+  return 0;
+}

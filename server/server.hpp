@@ -1,0 +1,81 @@
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+
+#include "renderer/result.hpp"
+#include "server/asset_store.hpp"
+#include "server/protocol.hpp"
+#include "server/server_state.hpp"
+
+namespace roomcast::server {
+
+class listener;
+
+struct server_options {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 8080;  // 0 picks a free one
+  std::filesystem::path levels_dir;
+  std::string level = "default";  // levels_dir/<level>.json (or a .json/.obj file name)
+  std::filesystem::path web_dir;
+  int render_threads = 0;    // 0: every core
+  int io_threads = 0;        // 0: a few, by the core count
+  std::string editor_token;  // empty: random
+  std::string session = "lobby";
+  view_settings default_view;
+  bool handle_signals = false;  // stop on SIGINT and SIGTERM
+};
+
+// The whole server: the level session, the render pool, the listener and the
+// I/O threads. start() loads the level and listens; stop() (from any thread,
+// a signal, or the destructor) closes every client with "going away" and
+// lets the I/O threads finish; wait() returns when they have.
+class server {
+ public:
+  explicit server(server_options options);
+  ~server();
+  server(const server&) = delete;
+  server& operator=(const server&) = delete;
+
+  render::result<bool> start();
+  void stop();
+  void wait();
+
+  std::uint16_t port() const { return port_; }
+  std::string base_url() const;  // http://host:port
+  // The link a user shares: base_url()/?session=...&token=...
+  std::string link(const std::string& token) const;
+  const std::string& editor_token() const { return state_.tokens.editor(); }
+  const std::string& viewer_token() const { return state_.tokens.viewer(); }
+  const std::string& session_name() const { return options_.session; }
+  const metrics& stats() const { return state_.stats; }
+
+ private:
+  void poll_stopped();
+
+  server_options options_;
+  server_state state_;
+  std::unique_ptr<asset_store> assets_;
+  boost::asio::io_context ioc_;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_;
+  boost::asio::signal_set signals_;
+  boost::asio::steady_timer stop_timer_;
+  std::shared_ptr<listener> listener_;
+  std::vector<std::thread> threads_;
+  std::atomic<bool> stopping_{false};
+  std::chrono::steady_clock::time_point stop_deadline_{};
+  std::uint16_t port_ = 0;
+};
+
+}  // namespace roomcast::server
