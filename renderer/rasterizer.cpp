@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -38,15 +39,46 @@ struct model_work {
   glm::mat3 normal;
 };
 
+// Triangles binned by tile: (tile, triangle) entries as they come, then
+// grouped by tile with a counting sort that keeps their order.
+struct tile_bins {
+  std::vector<std::uint32_t> entry_tile, entry_triangle;
+  std::vector<std::uint32_t> sorted;      // triangle indices grouped by tile
+  std::vector<std::uint32_t> tile_start;  // tiles + 1 offsets into `sorted`
+  std::vector<std::uint32_t> next;        // write positions while sorting
+
+  void clear() {
+    entry_tile.clear();
+    entry_triangle.clear();
+  }
+  // The triangle touches tiles [tx0, tx1] x [ty0, ty1] (inclusive).
+  void add(std::uint32_t triangle, int tx0, int ty0, int tx1, int ty1, int tiles_x) {
+    for (int ty = ty0; ty <= ty1; ++ty)
+      for (int tx = tx0; tx <= tx1; ++tx) {
+        entry_tile.push_back(std::uint32_t(ty * tiles_x + tx));
+        entry_triangle.push_back(triangle);
+      }
+  }
+  void sort(std::size_t tiles) {
+    tile_start.assign(tiles + 1, 0);
+    for (std::uint32_t t : entry_tile) ++tile_start[t + 1];
+    for (std::size_t i = 0; i < tiles; ++i) tile_start[i + 1] += tile_start[i];
+    sorted.resize(entry_tile.size());
+    next.assign(tile_start.begin(), tile_start.end() - 1);
+    for (std::size_t i = 0; i < entry_tile.size(); ++i) sorted[next[entry_tile[i]]++] = entry_triangle[i];
+  }
+  // The triangles of tile `t`, in the order they were added.
+  std::pair<const std::uint32_t*, const std::uint32_t*> of_tile(std::size_t t) const {
+    return {sorted.data() + tile_start[t], sorted.data() + tile_start[t + 1]};
+  }
+};
+
 // A run of one model's triangles, set up by one task, binned by tile.
 struct chunk {
   std::uint32_t model;  // index into model_work
   std::uint32_t first_triangle, end_triangle;
   std::vector<shaded_triangle> triangles;
-  std::vector<std::uint32_t> entry_tile;  // parallel to `triangles` before sorting...
-  std::vector<std::uint32_t> entry_triangle;
-  std::vector<std::uint32_t> sorted;      // triangle indices grouped by tile
-  std::vector<std::uint32_t> tile_start;  // tiles + 1 offsets into `sorted`
+  tile_bins bins;
   std::uint64_t drawn = 0;
 };
 
@@ -70,7 +102,7 @@ struct render_context::impl {
   std::size_t chunk_count = 0;
   std::vector<float> light_soa;
   std::vector<textured_triangle> sprite_triangles;
-  std::vector<std::uint32_t> sprite_sorted, sprite_tile_start;
+  tile_bins sprite_bins;
 
   explicit impl(int t) : threads(std::max(1, t)), arena(std::max(1, t)) {}
 };
@@ -169,32 +201,14 @@ inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[
   t.id = id;
   const auto index = std::uint32_t(c.triangles.size());
   c.triangles.push_back(t);
-  for (int ty = ty0; ty <= ty1; ++ty)
-    for (int tx = tx0; tx <= tx1; ++tx) {
-      c.entry_tile.push_back(std::uint32_t(ty * vp.tiles_x + tx));
-      c.entry_triangle.push_back(index);
-    }
+  c.bins.add(index, tx0, ty0, tx1, ty1, vp.tiles_x);
   ++c.drawn;
-}
-
-// Groups a chunk's bin entries by tile (a counting sort), keeping their order.
-void sort_bins(chunk& c, std::size_t tiles) {
-  c.tile_start.assign(tiles + 1, 0);
-  for (std::uint32_t t : c.entry_tile) ++c.tile_start[t + 1];
-  for (std::size_t i = 0; i < tiles; ++i) c.tile_start[i + 1] += c.tile_start[i];
-  c.sorted.resize(c.entry_tile.size());
-  std::vector<std::uint32_t>& cursor = c.entry_tile;  // reused in place below
-  // Write positions: a copy of the starts, advanced per entry.
-  thread_local std::vector<std::uint32_t> next;
-  next.assign(c.tile_start.begin(), c.tile_start.end() - 1);
-  for (std::size_t i = 0; i < cursor.size(); ++i) c.sorted[next[cursor[i]]++] = c.entry_triangle[i];
 }
 
 void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
                  const detail::vertex_cold* cold, const viewport& vp) {
   c.triangles.clear();
-  c.entry_tile.clear();
-  c.entry_triangle.clear();
+  c.bins.clear();
   c.drawn = 0;
   const mesh& m = *w.model->mesh;
   const bool cull = w.model->backface_cull;
@@ -235,7 +249,7 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
       emit_triangle(c, vp, x, y, iw, light, base, cull, id);
     }
   }
-  sort_bins(c, std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
+  c.bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
 }
 
 // A model is culled when all eight corners of its box lie outside one plane.
@@ -254,7 +268,7 @@ bool outside_frustum(const mesh& m, const glm::mat4& mvp, const detail::clip_bou
 void setup_sprites(const scene& s, const camera& cam, const glm::mat4& view_proj, const light_rig& rig,
                    const viewport& vp, render_context::impl& ctx) {
   ctx.sprite_triangles.clear();
-  std::vector<std::uint32_t> entry_tile, entry_tri;
+  ctx.sprite_bins.clear();
   const glm::vec3 eye = cam.position;
   for (const sprite_instance& sp : s.sprites) {
     if (!sp.texture || sp.texture->width <= 0 || sp.texture->height <= 0) continue;
@@ -330,21 +344,11 @@ void setup_sprites(const scene& s, const camera& cam, const glm::mat4& view_proj
         t.id = sp.id;
         const auto index = std::uint32_t(ctx.sprite_triangles.size());
         ctx.sprite_triangles.push_back(t);
-        for (int ty = ty0; ty <= ty1; ++ty)
-          for (int tx = tx0; tx <= tx1; ++tx) {
-            entry_tile.push_back(std::uint32_t(ty * vp.tiles_x + tx));
-            entry_tri.push_back(index);
-          }
+        ctx.sprite_bins.add(index, tx0, ty0, tx1, ty1, vp.tiles_x);
       }
     }
   }
-  const std::size_t tiles = std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y);
-  ctx.sprite_tile_start.assign(tiles + 1, 0);
-  for (std::uint32_t t : entry_tile) ++ctx.sprite_tile_start[t + 1];
-  for (std::size_t i = 0; i < tiles; ++i) ctx.sprite_tile_start[i + 1] += ctx.sprite_tile_start[i];
-  ctx.sprite_sorted.resize(entry_tile.size());
-  std::vector<std::uint32_t> next(ctx.sprite_tile_start.begin(), ctx.sprite_tile_start.end() - 1);
-  for (std::size_t i = 0; i < entry_tile.size(); ++i) ctx.sprite_sorted[next[entry_tile[i]]++] = entry_tri[i];
+  ctx.sprite_bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
 }
 
 std::uint32_t pack_color(const glm::vec3& c) {
@@ -476,11 +480,12 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
       detail::clear_tile(fb, rect, background, far_inv_w);
       for (std::size_t ci = 0; ci < ctx.chunk_count; ++ci) {
         const chunk& c = ctx.chunks[ci];
-        for (std::uint32_t e = c.tile_start[ti]; e < c.tile_start[ti + 1]; ++e)
-          detail::raster_shaded(fb, rect, c.triangles[c.sorted[e]]);
+        const auto [first, last] = c.bins.of_tile(ti);
+        for (const std::uint32_t* e = first; e != last; ++e) detail::raster_shaded(fb, rect, c.triangles[*e]);
       }
-      for (std::uint32_t e = ctx.sprite_tile_start[ti]; e < ctx.sprite_tile_start[ti + 1]; ++e)
-        detail::raster_textured(fb, rect, ctx.sprite_triangles[ctx.sprite_sorted[e]]);
+      const auto [first, last] = ctx.sprite_bins.of_tile(ti);
+      for (const std::uint32_t* e = first; e != last; ++e)
+        detail::raster_textured(fb, rect, ctx.sprite_triangles[*e]);
     });
     // Out of the padded buffers into the caller's image (and ids).
     tbb::parallel_for(0, vp.height, [&](int y) {
