@@ -225,6 +225,13 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
     return reply_error(error_kind::invalid_argument,
                        "ack.frame: frame " + std::to_string(frame) + " was not sent", seq);
   if (frame > frames_acked_) frames_acked_ = frame;
+  // A frame that waited while the client was behind is stale once the view has
+  // changed since it was rendered: the newest picture wins, so render afresh
+  // rather than send the old one.
+  if (pending_ && dirty_ && !rendering_ && !frame_in_write_) {
+    pending_.reset();
+    state_.stats.frames_replaced.fetch_add(1);
+  }
   link_.frame_ready();
   maybe_render();
 }

@@ -62,6 +62,11 @@ void listener::on_accept(boost::system::error_code ec, tcp::socket socket) {
     });
     return;
   }
+  // Frames go out as several WebSocket fragments; with Nagle's algorithm the
+  // kernel would hold all but the first until the client's delayed ack, which
+  // adds tens of milliseconds to every frame. Input latency matters more here.
+  boost::system::error_code ignored;
+  socket.set_option(tcp::no_delay(true), ignored);
   std::make_shared<http_session>(std::move(socket), state_)->run();
   do_accept();
 }

@@ -283,6 +283,28 @@ TEST(Server, AckLetsTheNextFrameThrough) {
   c.send(R"({"type":"keys","down":[]})");
 }
 
+TEST(Server, ClientThatCatchesUpGetsTheNewestPictureNotAStaleOne) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token()));
+  auto first = c.next_frame();
+  ASSERT_TRUE(first);
+  c.send(R"({"type":"set_camera","seq":10,"position":[0,0.5,3.2],"yaw":0,"pitch":0})");
+  auto second = c.next_frame();
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->header.seq, 10u);
+  // Two frames un-acked: a third is rendered and waits; then the camera moves again.
+  c.send(R"({"type":"set_camera","seq":11,"position":[0,0.5,3.4],"yaw":0,"pitch":0})");
+  std::this_thread::sleep_for(500ms);
+  c.send(R"({"type":"set_camera","seq":12,"position":[0,0.5,3.6],"yaw":0,"pitch":0})");
+  std::this_thread::sleep_for(300ms);
+  c.ack(second->header.frame);
+  auto third = c.next_frame();
+  ASSERT_TRUE(third);
+  EXPECT_EQ(third->header.seq, 12u) << "the frame that waited showed an older camera";
+}
+
 TEST(Server, WrongTokenIsRefusedAndClosedWith1008) {
   tiny_site site;
   test_server srv(site);
