@@ -5,6 +5,7 @@ add_library(roomcast_renderer STATIC
   image_io.cpp
   mesh.cpp
   obj_loader.cpp
+  outline.cpp
   rasterizer.cpp
   tile_raster.cpp
   tile_raster_avx2.cpp

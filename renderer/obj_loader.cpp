@@ -128,6 +128,17 @@ result<std::string> read_bounded(const std::filesystem::path& path, std::uint64_
 // It exists because ObjReader::ParseFromString ignores the names in `mtllib`
 // and MaterialFileReader would read /dev/zero, or split a folder at ':'.
 // An empty folder means "do not load materials".
+// Whether `path`, with symlinks resolved, lies in `folder` or below it.
+bool stays_inside(const std::filesystem::path& folder, const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto root = std::filesystem::weakly_canonical(folder, ec);
+  if (ec) return false;
+  const auto target = std::filesystem::weakly_canonical(path, ec);
+  if (ec) return false;
+  const auto rel = target.lexically_relative(root);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
 class mtl_folder_reader final : public tinyobj::MaterialReader {
  public:
   mtl_folder_reader(std::filesystem::path folder, std::uint64_t max_bytes)
@@ -142,6 +153,12 @@ class mtl_folder_reader final : public tinyobj::MaterialReader {
     }
     // As tinyobjloader's JoinPath: a leading '/' does not escape the folder.
     const std::filesystem::path path = folder_ / std::filesystem::path(mtl_name).relative_path();
+    // Nor does '..' or a symlink: an OBJ (an upload, say) may only name
+    // material libraries in its own folder or below.
+    if (!stays_inside(folder_, path)) {
+      append(warn, "material library '" + mtl_name + "' not loaded: it lies outside the model's folder");
+      return false;
+    }
     auto text = read_bounded(path, max_bytes_);
     if (!text) {
       append(warn, "material library '" + mtl_name + "' not loaded: " + text.message());
@@ -308,7 +325,8 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   // every transform of the model: refuse it, naming the vertex.
   for (std::size_t i = 0; i < at.vertices.size(); ++i)
     if (!std::isfinite(at.vertices[i]))
-      return error{prefix + "vertex " + std::to_string(i / 3 + 1) + " has a coordinate that is not a finite number"};
+      return error{prefix + "vertex " + std::to_string(i / 3 + 1) +
+                   " has a coordinate that is not a finite number"};
 
   auto m = std::make_shared<mesh>();
   m->name = name;

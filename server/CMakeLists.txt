@@ -1,6 +1,7 @@
 # The level model: the level document, its JSON form, validation, assets.
 add_library(roomcast_level STATIC
   asset_store.cpp
+  edit_ops.cpp
   level.cpp
   scene_builder.cpp
 )
@@ -10,6 +11,9 @@ target_link_libraries(roomcast_level PUBLIC roomcast_renderer Boost::json)
 # The server: listener, HTTP, WebSocket sessions, the level sessions, the render pool.
 find_package(spdlog REQUIRED)
 add_library(roomcast_server STATIC
+  api_handler.cpp
+  asset_listing.cpp
+  asset_upload.cpp
   camera_rig.cpp
   client_session.cpp
   frame_header.cpp

@@ -78,10 +78,10 @@ void client_session::handle(client_message&& m) {
     return session_->select(client_id_, std::move(s->id), m.seq);
   } else if (auto* p = std::get_if<pick_cmd>(&c)) {
     return do_pick(*p, m.seq);
-  } else if (std::holds_alternative<edit_cmd>(c)) {
+  } else if (auto* e = std::get_if<edit_cmd>(&c)) {
     if (role_ == participant_role::viewer)
       return reply_error(error_kind::forbidden, "edit: viewers cannot edit", m.seq);
-    return reply_error(error_kind::invalid_argument, "editing is not available yet", m.seq);
+    return session_->edit(client_id_, std::move(e->op), m.seq);
   }
   if (input && m.seq) last_input_seq_ = *m.seq;
   if (rig_.camera() != before) camera_changed();
@@ -130,7 +130,14 @@ void client_session::on_joined(level_session::joined j) {
 
 void client_session::on_scene(std::shared_ptr<const scene_snapshot> scene) {
   if (closed_ || !joined_) return;
+  // A new level (load_level): start at its spawn.
+  const bool new_level = scene_ && scene->level_generation != scene_->level_generation;
   scene_ = std::move(scene);
+  if (new_level) {
+    const camera_doc& spawn = scene_->spawn;
+    rig_.teleport(spawn.position, spawn.yaw, spawn.pitch);
+    camera_changed();
+  }
   dirty_ = true;
   maybe_render();
 }
@@ -182,7 +189,9 @@ void client_session::start_render(clock::time_point now) {
   rendering_ = true;
   last_render_ = now;
   const frame_view v{to_render_camera(rig_.camera()), view_};
-  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt};
+  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}};
+  for (const auto& s : scene_->selections)
+    if (s.client_id == client_id_) job.outlines.push_back(s.mark);
   state_.renderer->submit(std::move(job),
                           [self = link_.self(), this, strand = strand_, v](frame_result r) mutable {
                             asio::post(strand, [self = std::move(self), this, r = std::move(r), v]() mutable {
@@ -262,7 +271,7 @@ void client_session::do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq
                        seq);
   if (picking_) return reply_error(error_kind::rate_limited, "pick: one pick at a time", seq);
   picking_ = true;
-  frame_job job{scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}};
+  frame_job job{scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}};
   state_.renderer->submit(std::move(job), [self = link_.self(), this, strand = strand_, snap = scene_,
                                            seq](frame_result r) mutable {
     asio::post(strand, [self = std::move(self), this, snap = std::move(snap), r = std::move(r), seq] {

@@ -59,7 +59,9 @@ http::message_generator file_response(const request& req, const std::filesystem:
 }  // namespace
 
 http::message_generator handle_http_request(request&& req, const std::filesystem::path& web_root,
-                                            const metrics& stats) {
+                                            const metrics& stats, const api_context& api) {
+  // The API answers its own methods (POST for uploads) and errors, in JSON.
+  if (is_api_target(req.target())) return handle_api_request(std::move(req), api);
   if (req.method() != http::verb::get && req.method() != http::verb::head)
     return text_response(req, http::status::method_not_allowed, "method not allowed\n");
   const std::string_view target = req.target();

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <boost/asio/dispatch.hpp>
 #include <boost/beast/core/bind_handler.hpp>
+#include <boost/beast/http/empty_body.hpp>
 #include <boost/beast/http/read.hpp>
 #include <boost/beast/http/write.hpp>
 #include <boost/beast/websocket/rfc6455.hpp>
@@ -42,8 +43,40 @@ void http_session::fail(beast::error_code ec, const char* what) {
 void http_session::do_read() {
   parser_.emplace();
   parser_->header_limit(header_limit);
-  parser_->body_limit(body_limit);
+  // No limit while the header is read: the route decides it (on_read_header).
+  parser_->body_limit(boost::none);
+  api_request_ = false;
   stream_.expires_after(http_timeout);
+  http::async_read_header(stream_, buffer_, *parser_,
+                          beast::bind_front_handler(&http_session::on_read_header, shared_from_this()));
+}
+
+void http_session::on_read_header(beast::error_code ec, std::size_t bytes) {
+  if (ec) return on_read(ec, bytes);
+  const auto& req = parser_->get();
+  api_request_ = is_api_target(req.target());
+  const std::uint64_t limit = body_limit_for(req, body_limit);
+  if (auto early = answer_before_body(req, api(), body_limit)) {
+    // The body stays unread, so the connection cannot carry another request.
+    return beast::async_write(stream_, std::move(*early),
+                              beast::bind_front_handler(&http_session::on_write, shared_from_this(), false));
+  }
+  const auto length = parser_->content_length();
+  if (length && *length > limit) return refuse(http::status::payload_too_large);
+  parser_->body_limit(limit);
+  if (req[http::field::expect] == "100-continue" && !parser_->is_done()) {
+    // curl waits a second for this before it sends a large body.
+    auto res = std::make_shared<http::response<http::empty_body>>(http::status::continue_, req.version());
+    return http::async_write(stream_, *res,
+                             [self = shared_from_this(), res](beast::error_code e, std::size_t) {
+                               if (e) return self->fail(e, "write");
+                               self->do_read_body();
+                             });
+  }
+  do_read_body();
+}
+
+void http_session::do_read_body() {
   http::async_read(stream_, buffer_, *parser_,
                    beast::bind_front_handler(&http_session::on_read, shared_from_this()));
 }
@@ -69,7 +102,7 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
   spdlog::debug("http: {} {}", std::string(req.method_string()),
                 std::string(req.target().substr(0, req.target().find('?'))));
   const bool keep_alive = req.keep_alive();
-  beast::async_write(stream_, handle_http_request(parser_->release(), state_.web_root, state_.stats),
+  beast::async_write(stream_, handle_http_request(parser_->release(), state_.web_root, state_.stats, api()),
                      beast::bind_front_handler(&http_session::on_write, shared_from_this(), keep_alive));
 }
 
@@ -82,6 +115,14 @@ void http_session::on_write(bool keep_alive, beast::error_code ec, std::size_t) 
 // Answers a request that could not be read, then closes: the rest of the
 // stream cannot be trusted to start a new request.
 void http_session::refuse(http::status status) {
+  if (api_request_ && status == http::status::payload_too_large) {
+    return beast::async_write(
+        stream_,
+        api_error(parser_->get(), status, "too_large",
+                  "the body is over the limit of " +
+                      std::to_string(body_limit_for(parser_->get(), body_limit)) + " bytes"),
+        beast::bind_front_handler(&http_session::on_write, shared_from_this(), false));
+  }
   auto res = std::make_shared<http::response<http::string_body>>(status, 11);
   res->set(http::field::server, "roomcast");
   res->set(http::field::content_type, "text/plain; charset=utf-8");

@@ -9,6 +9,7 @@
 #include <boost/beast/http/parser.hpp>
 #include <boost/beast/http/string_body.hpp>
 
+#include "server/api_handler.hpp"
 #include "server/server_state.hpp"
 
 namespace roomcast::server {
@@ -19,6 +20,7 @@ namespace roomcast::server {
 class http_session : public std::enable_shared_from_this<http_session> {
  public:
   static constexpr std::uint32_t header_limit = 8 * 1024;
+  // For every route but uploads (api_handler.hpp), which allow more.
   static constexpr std::uint64_t body_limit = 1024 * 1024;
 
   http_session(boost::asio::ip::tcp::socket&& socket, server_state& state);
@@ -27,8 +29,11 @@ class http_session : public std::enable_shared_from_this<http_session> {
  private:
   void fail(boost::beast::error_code ec, const char* what);
   void do_read();
+  void on_read_header(boost::beast::error_code ec, std::size_t bytes);
+  void do_read_body();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void on_write(bool keep_alive, boost::beast::error_code ec, std::size_t bytes);
+  api_context api() const { return {state_.levels_root, &state_.tokens}; }
   void refuse(boost::beast::http::status status);
   void do_close();
 
@@ -36,6 +41,7 @@ class http_session : public std::enable_shared_from_this<http_session> {
   boost::beast::flat_buffer buffer_;
   server_state& state_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
+  bool api_request_ = false;  // the request being read is for /api/: errors are JSON
 };
 
 }  // namespace roomcast::server

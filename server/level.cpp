@@ -378,8 +378,7 @@ bool read_light(checker& c, const json::object& o, const std::string& path, ligh
   return true;
 }
 
-bool read_sun(checker& c, const json::object& o, sun_doc& s) {
-  const std::string path = "sun";
+bool read_sun(checker& c, const json::object& o, const std::string& path, sun_doc& s) {
   c.warn_unknown_fields(o, path, {"direction", "power", "color"});
   if (auto v = field(o, "direction")) {
     if (!read_vec3(c, *v, sub(path, "direction"), coordinate_rule, s.direction)) return false;
@@ -484,7 +483,7 @@ bool read_level(checker& c, const json::value& root_value, level_doc& level) {
   if (const json::value* v = field(*root, "sun")) {
     const json::object* o = read_object(c, *v, "sun");
     sun_doc sun;
-    if (!o || !read_sun(c, *o, sun)) return false;
+    if (!o || !read_sun(c, *o, "sun", sun)) return false;
     level.sun = sun;
   }
   if (auto v = field(*root, "ambient"); v && !read_number(c, *v, "ambient", ambient_rule, level.ambient))
@@ -728,6 +727,38 @@ render::result<parsed_level> parse_level(std::string_view json_text, std::string
   if (!read_level(c, *root, parsed.level)) return render::error{c.error()};
   parsed.warnings = c.take_warnings();
   return parsed;
+}
+
+namespace {
+
+// Runs one of the element readers on a bare object: paths start at its fields.
+template <class Doc, class Reader>
+render::result<Doc> read_one(const json::object& o, Reader read) {
+  checker c("");
+  Doc d;
+  if (!read(c, o, std::string(), d)) return render::error{c.error()};
+  return d;
+}
+
+}  // namespace
+
+render::result<model_doc> read_model_object(const json::object& o) {
+  return read_one<model_doc>(o, read_model);
+}
+render::result<sprite_doc> read_sprite_object(const json::object& o) {
+  return read_one<sprite_doc>(o, read_sprite);
+}
+render::result<light_doc> read_light_object(const json::object& o) {
+  return read_one<light_doc>(o, read_light);
+}
+render::result<sun_doc> read_sun_object(const json::object& o) {
+  return read_one<sun_doc>(o, read_sun);
+}
+render::result<double> read_ambient_value(const json::value& v) {
+  checker c("");
+  double ambient = 0;
+  if (!read_number(c, v, "ambient", ambient_rule, ambient)) return render::error{c.error()};
+  return ambient;
 }
 
 json::object scene_to_json(const level_doc& level) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <boost/json/object.hpp>
+#include <boost/json/value.hpp>
 
 #include "renderer/result.hpp"
 
@@ -109,6 +110,17 @@ struct parsed_level {
 // ... skipping ids present); ids must be unique across models, sprites and
 // lights (selection refers to an id alone). Never throws on any input.
 render::result<parsed_level> parse_level(std::string_view json_text, std::string_view file_name);
+
+// One model, sprite, light or sun object, or the ambient value, checked with
+// the same field rules as parse_level, so an edit meets the limits a file
+// does. Paths in messages start at the object's fields ("position[1]: must be
+// a finite number within -1e6..1e6"); unknown fields are ignored; a model
+// needs "asset", a sprite "texture" and "position", a light "position".
+render::result<model_doc> read_model_object(const boost::json::object& o);
+render::result<sprite_doc> read_sprite_object(const boost::json::object& o);
+render::result<light_doc> read_light_object(const boost::json::object& o);
+render::result<sun_doc> read_sun_object(const boost::json::object& o);
+render::result<double> read_ambient_value(const boost::json::value& v);
 
 // The protocol's scene object: models, sprites, lights, sun (only when there is
 // one), ambient, spawn, fov, background, every field written. Integral numbers

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 
 #include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 #include <boost/json/serialize.hpp>
 
 #include "server/messages.hpp"
+#include "server/scene_builder.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -17,6 +19,27 @@ namespace asio = boost::asio;
 
 constexpr auto sprite_period = std::chrono::microseconds(1000000 / 30);
 constexpr auto presence_period = std::chrono::milliseconds(100);
+// Undo history kept per participant; older edits can no longer be undone.
+constexpr std::size_t max_history = 1000;
+constexpr std::size_t max_level_name_bytes = 64;
+
+error_kind to_kind(edit_error e) {
+  switch (e) {
+    case edit_error::not_found:
+      return error_kind::not_found;
+    case edit_error::asset_error:
+      return error_kind::asset_error;
+    case edit_error::invalid_argument:
+      break;
+  }
+  return error_kind::invalid_argument;
+}
+
+std::string describe(const std::string& target) {
+  if (target == "sun") return "the sun";
+  if (target == "ambient") return "the ambient light";
+  return target;
+}
 
 // Distinct colours for participants' markers, in the order they are handed out.
 constexpr std::array<const char*, 12> palette{"#e6194b", "#3cb44b", "#4363d8", "#f58231",
@@ -26,16 +49,22 @@ constexpr std::array<const char*, 12> palette{"#e6194b", "#3cb44b", "#4363d8", "
 }  // namespace
 
 level_session::level_session(asio::io_context& ioc, std::string name, level_doc level, render::scene scene,
-                             metrics& stats)
+                             metrics& stats, asset_store& assets, std::filesystem::path level_dir,
+                             std::optional<std::filesystem::path> level_file)
     : strand_(asio::make_strand(ioc)),
       name_(std::move(name)),
       level_(std::move(level)),
       stats_(stats),
+      assets_(assets),
+      level_dir_(std::move(level_dir)),
+      level_file_(std::move(level_file)),
       sprite_timer_(strand_),
       presence_timer_(strand_) {
+  ids_.observe(level_);
   auto snap = std::make_shared<scene_snapshot>();
   snap->scene = std::move(scene);
   snap->version = 1;
+  snap->spawn = level_.spawn;
   for (const model_doc& m : level_.models) snap->model_ids.push_back(m.id);
   for (const sprite_doc& s : level_.sprites) {
     snap->sprite_ids.push_back(s.id);
@@ -51,6 +80,7 @@ level_session::~level_session() {
 
 void level_session::start() {
   asio::post(strand_, [self = shared_from_this()] {
+    self->started_ = true;
     self->last_sprite_tick_ = clock::now();
     self->do_sprite_tick();
   });
@@ -88,7 +118,7 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
     w["session"] = self->name_;
     w["role"] = to_string(p.role);
     w["scene"] = scene_to_json(self->level_);
-    w["op_seq"] = 0;
+    w["op_seq"] = self->op_seq_;
     w["participants"] = self->participants_json();
     w["camera"] = camera_to_json(p.camera);
     spdlog::info("session {}: {} joined as {} ({} participants)", self->name_, p.id, to_string(p.role),
@@ -104,7 +134,9 @@ void level_session::leave(std::string client_id) {
     const auto it =
         std::find_if(ps.begin(), ps.end(), [&](const participant& p) { return p.id == client_id; });
     if (it == ps.end()) return;
+    const bool selected = it->selection.has_value();
     ps.erase(it);
+    if (selected && !self->stopped_) self->publish_selections();
     spdlog::info("session {}: {} left ({} participants)", self->name_, client_id, ps.size());
     if (!self->stopped_) self->broadcast_presence();
   });
@@ -133,8 +165,389 @@ void level_session::select(std::string client_id, std::optional<std::string> id,
     }
     if (p->selection == id) return;
     p->selection = id;
+    self->publish_selections();
     self->schedule_presence();
   });
+}
+
+void level_session::edit(std::string client_id, json::object op, std::optional<std::uint32_t> re) {
+  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), op = std::move(op), re] {
+    participant* p = self->find(client_id);
+    if (!p || self->stopped_) return;
+    if (p->role != participant_role::editor)
+      return self->reply_error(*p, error_kind::forbidden, "edit: viewers cannot edit", re);
+    const json::value* name = op.if_contains("op");
+    if (name && (*name == "undo" || *name == "redo")) return self->do_undo(*p, *name == "redo", re);
+    if (name && *name == "load_level") return self->do_load_level(*p, op, re);
+    if (name && *name == "save_level") return self->do_save_level(*p, op, re);
+    self->do_edit(*p, op, re);
+  });
+}
+
+void level_session::reply_error(const participant& p, error_kind kind, const std::string& message,
+                                std::optional<std::uint32_t> re) {
+  if (auto c = p.client.lock())
+    c->deliver_text(std::make_shared<const std::string>(error_message(kind, message, re)), false);
+}
+
+void level_session::do_edit(participant& p, const json::object& op, std::optional<std::uint32_t> re) {
+  edit_result r = apply_edit(level_, op, ids_, {assets_, level_dir_});
+  if (auto* f = std::get_if<edit_failure>(&r)) return reply_error(p, to_kind(f->code), f->message, re);
+  auto& a = std::get<applied_edit>(r);
+  history_entry undo{0, a.inverse, a.target};
+  const auto seq = commit(p, std::move(a), re);
+  if (!seq) return;
+  undo.op_seq = *seq;
+  p.undo.push_back(std::move(undo));
+  if (p.undo.size() > max_history) p.undo.erase(p.undo.begin());
+  p.redo.clear();  // a new edit starts a new branch: what was undone stays undone
+}
+
+// Undo applies the inverse of the participant's last edit as a new op, so
+// everyone sees it in order like any other; redo applies the inverse of that.
+// An entry that cannot be applied (someone else changed its object since) is
+// dropped, so the next undo reaches the edit before it.
+void level_session::do_undo(participant& p, bool redo, std::optional<std::uint32_t> re) {
+  auto& from = redo ? p.redo : p.undo;
+  auto& to = redo ? p.undo : p.redo;
+  const char* what = redo ? "redo" : "undo";
+  if (from.empty())
+    return reply_error(p, error_kind::invalid_argument, std::string(what) + ": nothing to " + what, re);
+  history_entry entry = std::move(from.back());
+  from.pop_back();
+  if (auto message = conflict(p, entry, redo)) return reply_error(p, error_kind::conflict, *message, re);
+  edit_result r = apply_edit(level_, entry.op, ids_, {assets_, level_dir_}, true);
+  if (auto* f = std::get_if<edit_failure>(&r))
+    return reply_error(p, to_kind(f->code), std::string(what) + " refused: " + f->message, re);
+  auto& a = std::get<applied_edit>(r);
+  history_entry back{0, a.inverse, a.target};
+  const auto seq = commit(p, std::move(a), re);
+  if (!seq) return;
+  back.op_seq = *seq;
+  to.push_back(std::move(back));
+}
+
+// Anyone else's change to the object after the edit wins; the latest such
+// change is the one named.
+std::optional<std::string> level_session::conflict(const participant& p, const history_entry& e,
+                                                   bool redo) const {
+  const auto it = changes_.find(e.target);
+  if (it == changes_.end()) return std::nullopt;
+  const change* last = nullptr;
+  for (const change& c : it->second)
+    if (c.by != p.id && c.op_seq > e.op_seq && (!last || c.op_seq > last->op_seq)) last = &c;
+  if (!last) return std::nullopt;
+  return describe(e.target) + " was " + last->verb + " by " + last->name + " (" + last->by + ") since; " +
+         (redo ? "redo" : "undo") + " refused";
+}
+
+// Makes `a` the session's state: rebuilds the scene (meshes come from the
+// asset store's cache), numbers the op and tells everyone. Returns the op's
+// number, or nothing when the scene cannot be built (then nothing changed).
+std::optional<std::uint64_t> level_session::commit(participant& p, applied_edit a,
+                                                   std::optional<std::uint32_t> re) {
+  auto built = next_scene(a.level);
+  if (!built) {
+    reply_error(p, error_kind::asset_error, built.message(), re);
+    return std::nullopt;
+  }
+  level_doc before = std::move(level_);
+  level_ = std::move(a.level);
+  ++op_seq_;
+  auto& changes = changes_[a.target];
+  const auto mine =
+      std::find_if(changes.begin(), changes.end(), [&](const change& c) { return c.by == p.id; });
+  if (mine != changes.end()) changes.erase(mine);
+  changes.push_back(change{op_seq_, p.id, p.name, a.verb});
+  if (a.verb == "removed") {
+    bool changed = false;
+    for (participant& q : participants_)
+      if (q.selection == a.target) {
+        q.selection.reset();
+        changed = true;
+      }
+    if (changed) schedule_presence();
+  }
+  install_scene(std::move(*built), before);
+  broadcast_applied(p, std::move(a.op), re);
+  return op_seq_;
+}
+
+void level_session::broadcast_applied(const participant& p, json::object op,
+                                      std::optional<std::uint32_t> re) {
+  json::object out;
+  out["type"] = "applied";
+  out["op_seq"] = op_seq_;
+  out["by"] = p.id;
+  set_re(out, re);
+  out["op"] = std::move(op);
+  const auto text = std::make_shared<const std::string>(json::serialize(out));
+  for (const participant& q : participants_)
+    if (auto c = q.client.lock()) c->deliver_text(text, false);
+}
+
+namespace {
+
+// How many elements at the front and at the back of two lists are equal,
+// without overlapping: an edit changes one place, so everything else matches.
+template <class T>
+std::pair<std::size_t, std::size_t> common_ends(const std::vector<T>& a, const std::vector<T>& b) {
+  const std::size_t n = std::min(a.size(), b.size());
+  std::size_t front = 0;
+  while (front < n && a[front] == b[front]) ++front;
+  std::size_t back = 0;
+  while (back < n - front && a[a.size() - 1 - back] == b[b.size() - 1 - back]) ++back;
+  return {front, back};
+}
+
+// The instances of `next` (new list) from those of `old` where the documents
+// are unchanged, and from `fresh` (built for the changed middle) elsewhere.
+template <class Doc, class Instance>
+std::vector<Instance> splice(const std::vector<Doc>& before, const std::vector<Doc>& after,
+                             const std::vector<Instance>& old, std::vector<Instance>& fresh,
+                             std::size_t front, std::size_t back) {
+  std::vector<Instance> out;
+  out.reserve(after.size());
+  for (std::size_t i = 0; i < front; ++i) out.push_back(old[i]);
+  for (auto& inst : fresh) out.push_back(std::move(inst));
+  for (std::size_t i = before.size() - back; i < before.size(); ++i) out.push_back(old[i]);
+  return out;
+}
+
+}  // namespace
+
+// The scene of `next`: only the models and sprites an edit changed are built
+// (resolving paths costs system calls); the rest keep their instances.
+render::result<render::scene> level_session::next_scene(const level_doc& next) {
+  const render::scene& old = snapshot_->scene;
+  if (old.models.size() != level_.models.size() || old.sprites.size() != level_.sprites.size()) {
+    auto all = build_scene(next, level_dir_, assets_);
+    if (!all) return all.err();
+    return std::move(all->scene);
+  }
+  const auto [mf, mb] = common_ends(level_.models, next.models);
+  const auto [sf, sb] = common_ends(level_.sprites, next.sprites);
+  level_doc changed = next;
+  changed.models.assign(next.models.begin() + std::ptrdiff_t(mf), next.models.end() - std::ptrdiff_t(mb));
+  changed.sprites.assign(next.sprites.begin() + std::ptrdiff_t(sf), next.sprites.end() - std::ptrdiff_t(sb));
+  auto built = build_scene(changed, level_dir_, assets_);
+  if (!built) return built.err();
+  for (const std::string& w : built->warnings) spdlog::warn("session {}: {}", name_, w);
+  render::scene scene = std::move(built->scene);
+  scene.models = splice(level_.models, next.models, old.models, scene.models, mf, mb);
+  scene.sprites = splice(level_.sprites, next.sprites, old.sprites, scene.sprites, sf, sb);
+  // Picking ids are positions in the lists (see build_scene).
+  for (std::size_t i = 0; i < scene.models.size(); ++i) scene.models[i].id = std::uint32_t(i + 1);
+  for (std::size_t i = 0; i < scene.sprites.size(); ++i)
+    scene.sprites[i].id = sprite_id_bit | std::uint32_t(i + 1);
+  return scene;
+}
+
+// Sprites the edit did not touch keep walking from where they are; changed
+// and new ones start their track afresh.
+void level_session::install_scene(render::scene scene, const level_doc& before) {
+  std::vector<sprite_track> tracks;
+  tracks.reserve(level_.sprites.size());
+  for (const sprite_doc& s : level_.sprites) {
+    const auto it = std::find(before.sprites.begin(), before.sprites.end(), s);
+    const auto j = std::size_t(it - before.sprites.begin());
+    tracks.push_back(it != before.sprites.end() && j < tracks_.size() ? tracks_[j] : make_track(s));
+  }
+  tracks_ = std::move(tracks);
+
+  auto next = std::make_shared<scene_snapshot>();
+  next->scene = std::move(scene);
+  next->version = snapshot_->version + 1;
+  next->level_generation = level_generation_;
+  next->spawn = level_.spawn;
+  for (const model_doc& m : level_.models) next->model_ids.push_back(m.id);
+  for (const sprite_doc& s : level_.sprites) next->sprite_ids.push_back(s.id);
+  refresh_selections(*next);
+  for (std::size_t i = 0; i < tracks_.size() && i < next->scene.sprites.size(); ++i) {
+    const vec3& pos = tracks_[i].position;
+    next->scene.sprites[i].position = {float(pos[0]), float(pos[1]), float(pos[2])};
+  }
+  snapshot_ = std::move(next);
+  for (const participant& q : participants_)
+    if (auto c = q.client.lock()) c->deliver_scene(snapshot_);
+
+  const bool moving =
+      std::any_of(tracks_.begin(), tracks_.end(), [](const sprite_track& t) { return t.moving; });
+  if (moving && started_ && !sprites_running_ && !stopped_) {
+    last_sprite_tick_ = clock::now();
+    do_sprite_tick();
+  }
+}
+
+// The selections as frames outline them: each participant's selected model
+// or sprite, in the participant's colour.
+void level_session::refresh_selections(scene_snapshot& s) const {
+  s.selections.clear();
+  for (const participant& p : participants_) {
+    if (!p.selection) continue;
+    std::uint32_t id = 0;
+    for (std::size_t i = 0; i < s.model_ids.size() && !id; ++i)
+      if (s.model_ids[i] == *p.selection) id = std::uint32_t(i + 1);
+    for (std::size_t i = 0; i < s.sprite_ids.size() && !id; ++i)
+      if (s.sprite_ids[i] == *p.selection) id = sprite_id_bit | std::uint32_t(i + 1);
+    if (!id) continue;
+    const rgb c = parse_hex_color(p.color).value_or(rgb{255, 160, 0});
+    s.selections.push_back({p.id, render::outline_mark{id, c.r, c.g, c.b}});
+  }
+}
+
+void level_session::publish_selections() {
+  auto next = std::make_shared<scene_snapshot>(*snapshot_);
+  next->version = snapshot_->version + 1;
+  refresh_selections(*next);
+  snapshot_ = std::move(next);
+  for (const participant& q : participants_)
+    if (auto c = q.client.lock()) c->deliver_scene(snapshot_);
+}
+
+namespace {
+
+// A level name as GET /api/levels lists it: a file directly in the levels
+// folder, without its ".json".
+bool valid_level_name(std::string_view name) {
+  if (name.empty() || name.size() > max_level_name_bytes || name.front() == '.') return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' ||
+           c == '-' || c == '.';
+  });
+}
+
+bool ends_with_icase(std::string_view s, std::string_view suffix) {
+  if (s.size() < suffix.size()) return false;
+  return std::equal(
+      suffix.begin(), suffix.end(), s.end() - std::ptrdiff_t(suffix.size()),
+      [](char a, char b) { return std::tolower((unsigned char)a) == std::tolower((unsigned char)b); });
+}
+
+// `path` (relative to from_dir) made relative to to_dir; both under one root.
+std::string rebase(const std::string& path, const std::filesystem::path& from_dir,
+                   const std::filesystem::path& to_dir) {
+  return (from_dir / path).lexically_normal().lexically_relative(to_dir).generic_string();
+}
+
+}  // namespace
+
+// Replaces the whole level with a level file or a bare OBJ. Edits made
+// before cannot be undone across it (their ids may mean other objects now),
+// so every participant's history starts afresh, and everyone's camera goes to
+// the new spawn.
+void level_session::do_load_level(participant& p, const json::object& op, std::optional<std::uint32_t> re) {
+  const json::value* field = op.if_contains("level");
+  if (!field || field->is_null()) return reply_error(p, error_kind::invalid_argument, "level: required", re);
+  if (!field->is_string())
+    return reply_error(p, error_kind::invalid_argument, "level: must be a level name or an OBJ asset path",
+                       re);
+  const std::string name(field->get_string());
+  const std::filesystem::path& root = assets_.root();
+  std::filesystem::path file;
+  if (ends_with_icase(name, ".obj")) {
+    auto path = resolve_under_root(root, root, name);
+    if (!path) return reply_error(p, error_kind::invalid_argument, "level: " + path.message(), re);
+    file = *path;
+  } else {
+    const std::string stem = ends_with_icase(name, ".json") ? name.substr(0, name.size() - 5) : name;
+    if (!valid_level_name(stem))
+      return reply_error(p, error_kind::invalid_argument,
+                         "level: \"" + name + "\" is not a level name (1.." +
+                             std::to_string(max_level_name_bytes) + " of A-Z a-z 0-9 . _ -)",
+                         re);
+    file = root / (stem + ".json");
+  }
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    return reply_error(p, error_kind::not_found, "level: no level \"" + name + "\"", re);
+  auto opened = open_level(file, assets_);
+  if (!opened) return reply_error(p, error_kind::invalid_argument, "level: " + opened.message(), re);
+  auto built = build_scene(opened->level, opened->level_dir, assets_);
+  if (!built) return reply_error(p, error_kind::asset_error, "level: " + built.message(), re);
+  for (const std::string& w : opened->warnings) spdlog::warn("session {}: {}", name_, w);
+  for (const std::string& w : built->warnings) spdlog::warn("session {}: {}", name_, w);
+
+  level_ = std::move(opened->level);
+  level_dir_ = std::move(opened->level_dir);
+  level_file_.reset();
+  if (!ends_with_icase(name, ".obj")) level_file_ = file;
+  ids_.observe(level_);
+  ++level_generation_;
+  ++op_seq_;
+  changes_.clear();
+  for (participant& q : participants_) {
+    q.undo.clear();
+    q.redo.clear();
+    q.selection.reset();
+    q.camera = level_.spawn;
+  }
+  tracks_.clear();
+  install_scene(std::move(built->scene), level_doc{});
+  spdlog::info("session {}: {} loaded level {} ({} models, {} sprites, {} lights)", name_, p.id, name,
+               level_.models.size(), level_.sprites.size(), level_.lights.size());
+
+  json::object out;
+  out["op"] = "load_level";
+  out["level"] = name;
+  out["scene"] = scene_to_json(level_);
+  broadcast_applied(p, std::move(out), re);
+  broadcast_presence();
+}
+
+// Writes the level file atomically, keeping the previous version as .bak
+// (write_level_file). "Save as" writes a level in the levels folder under the
+// new name, which is then where later saves go.
+void level_session::do_save_level(participant& p, const json::object& op, std::optional<std::uint32_t> re) {
+  const std::filesystem::path& root = assets_.root();
+  const json::value* field = op.if_contains("level");
+  std::filesystem::path file;
+  level_doc doc = level_;
+  if (field && !field->is_null()) {
+    if (!field->is_string())
+      return reply_error(p, error_kind::invalid_argument, "level: must be a level name", re);
+    std::string stem(field->get_string());
+    if (ends_with_icase(stem, ".json")) stem.resize(stem.size() - 5);
+    if (!valid_level_name(stem))
+      return reply_error(p, error_kind::invalid_argument,
+                         "level: \"" + std::string(field->get_string()) + "\" is not a level name (1.." +
+                             std::to_string(max_level_name_bytes) + " of A-Z a-z 0-9 . _ -)",
+                         re);
+    file = root / (stem + ".json");
+    doc.name = stem;
+  } else if (level_file_) {
+    file = *level_file_;
+  } else {
+    return reply_error(p, error_kind::invalid_argument,
+                       "level: required: this level came from an OBJ and has no level file yet", re);
+  }
+  // Asset paths are relative to the level file: rebase them when it moves.
+  const std::filesystem::path dir = file.parent_path();
+  const bool moved = dir.lexically_normal() != level_dir_.lexically_normal();
+  if (moved) {
+    for (model_doc& m : doc.models) m.asset = rebase(m.asset, level_dir_, dir);
+    for (sprite_doc& s : doc.sprites) s.texture = rebase(s.texture, level_dir_, dir);
+  }
+  auto written = write_level_file(file, doc);
+  if (!written) {
+    spdlog::error("session {}: saving {} failed: {}", name_, file.string(), written.message());
+    return reply_error(p, error_kind::internal, "save_level: " + written.message(), re);
+  }
+  level_ = std::move(doc);
+  level_file_ = file;
+  if (moved) {
+    // Undo entries hold paths relative to the old folder.
+    level_dir_ = dir;
+    for (participant& q : participants_) q.undo.clear(), q.redo.clear();
+  }
+  ++op_seq_;
+  const std::string saved = file.lexically_relative(root).generic_string();
+  spdlog::info("session {}: {} saved the level as {}", name_, p.id, saved);
+  json::object out;
+  out["op"] = "save_level";
+  out["level"] = file.stem().string();
+  out["file"] = saved;
+  broadcast_applied(p, std::move(out), re);
 }
 
 level_session::participant* level_session::find(const std::string& id) {

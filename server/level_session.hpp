@@ -2,7 +2,9 @@
 
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -12,9 +14,13 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <boost/json/array.hpp>
+#include <boost/json/object.hpp>
 
+#include "server/asset_store.hpp"
+#include "server/edit_ops.hpp"
 #include "server/level.hpp"
 #include "server/metrics.hpp"
+#include "server/protocol.hpp"
 #include "server/scene_snapshot.hpp"
 #include "server/session_client.hpp"
 #include "server/sprite_motion.hpp"
@@ -23,7 +29,8 @@
 namespace roomcast::server {
 
 // One shared session: the level, its current scene snapshot, the moving
-// sprites and the participants. Its state lives on its own strand; every
+// sprites, the participants and their edits (numbered, with an undo and a
+// redo stack per participant). Its state lives on its own strand; every
 // public function posts there and may be called from any thread. Lives as
 // long as the server; participants are held weakly.
 class level_session : public std::enable_shared_from_this<level_session> {
@@ -42,8 +49,12 @@ class level_session : public std::enable_shared_from_this<level_session> {
     camera_doc camera;  // the spawn
   };
 
+  // `assets` (which must outlive the session) loads what edits add; asset
+  // paths in `level` are relative to `level_dir`. `level_file` is where
+  // save_level writes by default (none for a bare OBJ: it needs a name).
   level_session(boost::asio::io_context& ioc, std::string name, level_doc level, render::scene scene,
-                metrics& stats);
+                metrics& stats, asset_store& assets, std::filesystem::path level_dir,
+                std::optional<std::filesystem::path> level_file = std::nullopt);
   ~level_session();
 
   const std::string& name() const { return name_; }
@@ -58,14 +69,30 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void update_camera(std::string client_id, camera_doc camera);
   // An unknown id is answered with not_found and changes nothing.
   void select(std::string client_id, std::optional<std::string> id, std::optional<std::uint32_t> re);
+  // An edit message (protocol-v1 "Editing"), undo and redo included. An
+  // accepted one is numbered and broadcast as "applied" to everyone, the
+  // sender included; a refused one is answered to the sender alone.
+  void edit(std::string client_id, boost::json::object op, std::optional<std::uint32_t> re);
 
  private:
+  // An op that undoes (or redoes) the participant's edit number op_seq.
+  struct history_entry {
+    std::uint64_t op_seq = 0;
+    boost::json::object op;
+    std::string target;
+  };
+  // The last change to an object, for refusing an undo that would overwrite it.
+  struct change {
+    std::uint64_t op_seq = 0;
+    std::string by, name, verb;
+  };
   struct participant {
     std::string id, name, color;
     participant_role role;
     camera_doc camera;
     std::optional<std::string> selection;
     std::weak_ptr<session_client> client;
+    std::vector<history_entry> undo, redo;
   };
 
   participant* find(const std::string& id);
@@ -79,6 +106,19 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void do_sprite_tick();
   void on_sprite_timer(boost::system::error_code ec);
   void publish_scene();
+  void reply_error(const participant& p, error_kind kind, const std::string& message,
+                   std::optional<std::uint32_t> re);
+  void do_edit(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  void do_undo(participant& p, bool redo, std::optional<std::uint32_t> re);
+  void do_load_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  void do_save_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  void broadcast_applied(const participant& p, boost::json::object op, std::optional<std::uint32_t> re);
+  void refresh_selections(scene_snapshot& s) const;
+  void publish_selections();
+  std::optional<std::string> conflict(const participant& p, const history_entry& e, bool redo) const;
+  std::optional<std::uint64_t> commit(participant& p, applied_edit a, std::optional<std::uint32_t> re);
+  render::result<render::scene> next_scene(const level_doc& next);
+  void install_scene(render::scene scene, const level_doc& before);
 
   boost::asio::strand<boost::asio::io_context::executor_type> strand_;
   std::string name_;
@@ -89,6 +129,16 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::vector<participant> participants_;
   std::uint64_t next_client_ = 1;
   bool stopped_ = false;
+  bool started_ = false;
+
+  asset_store& assets_;
+  std::filesystem::path level_dir_;
+  std::optional<std::filesystem::path> level_file_;
+  std::uint64_t level_generation_ = 0;
+  id_counters ids_;
+  std::uint64_t op_seq_ = 0;
+  // Each participant's last change to each object (by id, "sun" or "ambient").
+  std::map<std::string, std::vector<change>, std::less<>> changes_;
 
   boost::asio::steady_timer sprite_timer_;
   clock::time_point last_sprite_tick_;

@@ -247,6 +247,10 @@ std::string_view to_string(error_kind kind) {
       return "rate_limited";
     case error_kind::asset_error:
       return "asset_error";
+    case error_kind::conflict:
+      return "conflict";
+    case error_kind::internal:
+      return "internal";
   }
   return "bad_json";
 }

@@ -97,6 +97,8 @@ enum class error_kind {
   too_large,
   rate_limited,
   asset_error,
+  conflict,  // an undo or redo of an object someone else has changed since
+  internal,  // the server could not do it (a level file could not be written)
 };
 std::string_view to_string(error_kind kind);
 

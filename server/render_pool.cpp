@@ -71,7 +71,9 @@ void render_pool::run_worker(int threads_per_frame) {
     frame_result result;
     color.resize(job.view.width, job.view.height);
     const auto t0 = clock::now();
-    render::render_frame(*job.scene, job.camera, {&color, job.pick ? &ids : nullptr}, context);
+    const bool want_ids = job.pick || !job.outlines.empty();
+    render::render_frame(*job.scene, job.camera, {&color, want_ids ? &ids : nullptr}, context);
+    if (!job.pick) render::draw_outlines(color, ids, job.outlines);
     const auto t1 = clock::now();
     if (job.pick) {
       const auto [x, y] = *job.pick;

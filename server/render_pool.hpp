@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "renderer/outline.hpp"
 #include "renderer/scene.hpp"
 #include "server/metrics.hpp"
 #include "server/picking.hpp"
@@ -28,6 +29,8 @@ struct frame_job {
   // With a pick point, the job renders the id buffer and reports what the
   // point shows (frame_result::picked) instead of encoding a frame.
   std::optional<std::pair<int, int>> pick;
+  // Objects to outline (selections), by their id in the frame's id buffer.
+  std::vector<render::outline_mark> outlines;
 };
 
 struct frame_result {

@@ -4,7 +4,9 @@
 #include <string>
 #include <vector>
 
+#include "renderer/outline.hpp"
 #include "renderer/scene.hpp"
+#include "server/level.hpp"
 
 namespace roomcast::server {
 
@@ -16,6 +18,18 @@ struct scene_snapshot {
   // The level ids of scene.models[i] and scene.sprites[i], for picking.
   std::vector<std::string> model_ids;
   std::vector<std::string> sprite_ids;
+  // Participants' selections, to outline: the object's id in the frame's id
+  // buffer and the participant's colour. Lights are not drawn, so a selected
+  // light has no mark.
+  struct selection_mark {
+    std::string client_id;
+    render::outline_mark mark;
+  };
+  std::vector<selection_mark> selections;
+  // Counts the levels loaded into the session (load_level); when it changes,
+  // everyone's camera goes to the new level's spawn.
+  std::uint64_t level_generation = 0;
+  camera_doc spawn;
 };
 
 }  // namespace roomcast::server

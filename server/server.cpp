@@ -53,7 +53,8 @@ render::result<std::shared_ptr<level_session>> load_session(asio::io_context& io
   spdlog::info("level {}: {} models, {} sprites, {} lights", opened->level.name, opened->level.models.size(),
                opened->level.sprites.size(), opened->level.lights.size());
   return std::make_shared<level_session>(ioc, o.session, std::move(opened->level), std::move(built->scene),
-                                         stats);
+                                         stats, assets, opened->level_dir,
+                                         ext == ".obj" ? std::nullopt : std::optional<fs::path>(*file));
 }
 
 }  // namespace
@@ -84,6 +85,7 @@ render::result<bool> server::start() {
   if (!fs::is_directory(options_.levels_dir, fec))
     return render::error{"--levels: " + options_.levels_dir.string() + " is not a folder"};
   assets_ = std::make_unique<asset_store>(options_.levels_dir);
+  state_.levels_root = assets_->root();
   auto session = load_session(ioc_, options_, *assets_, state_.stats);
   if (!session) return session.err();
   state_.sessions.emplace(options_.session, *session);

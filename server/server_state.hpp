@@ -22,7 +22,8 @@ struct server_state {
 
   metrics stats;
   token_pair tokens;
-  std::filesystem::path web_root;  // canonical; empty when there is no web folder
+  std::filesystem::path web_root;     // canonical; empty when there is no web folder
+  std::filesystem::path levels_root;  // canonical: what /api lists and where uploads go
   view_settings default_view;
   std::map<std::string, std::shared_ptr<level_session>> sessions;
   std::unique_ptr<render_pool> renderer;

@@ -4,6 +4,7 @@ set(ROOMCAST_TEST_SOURCES
   renderer/image_compare_test.cpp
   renderer/image_io_test.cpp
   renderer/obj_loader_test.cpp
+  renderer/outline_test.cpp
   renderer/rasterizer_test.cpp
   renderer/transform_test.cpp
   renderer/golden_test.cpp
@@ -11,7 +12,10 @@ set(ROOMCAST_TEST_SOURCES
   server/level_test.cpp
   server/scene_builder_test.cpp
   server/camera_rig_test.cpp
+  server/edit_ops_test.cpp
+  server/edit_test.cpp
   server/frame_header_test.cpp
+  server/api_test.cpp
   server/http_test.cpp
   server/metrics_test.cpp
   server/protocol_test.cpp

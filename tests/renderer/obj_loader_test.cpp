@@ -10,6 +10,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include <sys/stat.h>
 #include <glm/geometric.hpp>
 
 #include "tests/test_support.hpp"
@@ -261,10 +263,17 @@ TEST(ObjLoader, UnknownMaterialNameIsWhiteWithAWarning) {
 }
 
 TEST(ObjLoader, MtllibNamingADeviceIsRefusedWithAWarning) {
-  // Without the check /dev/zero would be read until memory runs out.
+  // Without the checks /dev/zero would be read until memory runs out.
   loaded_file f("mtllib ../../../../../../../../dev/zero\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
   ASSERT_TRUE(f.r.ok()) << f.r.message();
-  EXPECT_TRUE(any_warning_contains(*f.r, "not a regular file"));
+  EXPECT_TRUE(any_warning_contains(*f.r, "outside the model's folder"));
+  // A special file inside the folder is refused too.
+  temp_dir dir;
+  ASSERT_EQ(::mkfifo((dir.path() / "pipe.mtl").c_str(), 0600), 0);
+  const auto obj = dir.write("m.obj", "mtllib pipe.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  auto r = load_obj(obj);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_TRUE(any_warning_contains(*r, "not a regular file"));
 }
 
 TEST(ObjLoader, OutOfRangeVertexIndexSkipsThatTriangleWithAWarning) {
@@ -309,10 +318,31 @@ TEST(ObjLoader, VerticesWithoutFacesIsAnError) {
   EXPECT_TRUE(contains(f.r.message(), "no faces found")) << f.r.message();
 }
 
+TEST(ObjLoader, MtlOutsideTheModelsFolderIsNotRead) {
+  roomcast::test::temp_dir dir;
+  dir.write("secret.mtl", "newmtl red\nKd 1 0 0\n");
+  const auto obj =
+      dir.write("models/m.obj", "mtllib ../secret.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  auto r = load_obj(obj);
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_EQ(r->mesh->materials[r->mesh->triangle_material[0]], glm::vec3(1.0f));  // red was not read
+  bool warned = false;
+  for (const auto& w : r->warnings) warned |= contains(w, "outside the model's folder");
+  EXPECT_TRUE(warned);
+  // The same library beside the model is read.
+  dir.write("models/secret.mtl", "newmtl red\nKd 1 0 0\n");
+  const auto obj2 =
+      dir.write("models/n.obj", "mtllib secret.mtl\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  auto r2 = load_obj(obj2);
+  ASSERT_TRUE(r2.ok()) << r2.message();
+  EXPECT_EQ(r2->mesh->materials[r2->mesh->triangle_material[0]], glm::vec3(1, 0, 0));
+}
+
 TEST(ObjLoader, NonFiniteVertexIsAnErrorNamingIt) {
   loaded_file f("v 0 0 0\nv 1 0 0\nv 0 1e39 0\nf 1 2 3\n");
   ASSERT_FALSE(f.r.ok());
-  EXPECT_TRUE(contains(f.r.message(), "vertex 3 has a coordinate that is not a finite number")) << f.r.message();
+  EXPECT_TRUE(contains(f.r.message(), "vertex 3 has a coordinate that is not a finite number"))
+      << f.r.message();
 }
 
 TEST(ObjLoader, AllFacesInvalidIsAnError) {

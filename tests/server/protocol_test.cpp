@@ -157,6 +157,7 @@ TEST(Protocol, MalformedMessages) {
   EXPECT_EQ(unknown.message, R"(unknown message type "dance")");
   EXPECT_EQ(to_string(error_kind::not_joined), "not_joined");
   EXPECT_EQ(to_string(error_kind::asset_error), "asset_error");
+  EXPECT_EQ(to_string(error_kind::conflict), "conflict");
 }
 
 TEST(Protocol, UnknownFieldsAndNullsAreIgnored) {

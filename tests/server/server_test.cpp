@@ -440,7 +440,7 @@ TEST(Server, MessagesRightAfterHelloWaitForWelcome) {
   FAIL() << "no frame of the size asked for";
 }
 
-TEST(Server, EditIsForbiddenForViewersAndNotYetAvailableForEditors) {
+TEST(Server, EditIsForbiddenForViewersAndAppliedForEditors) {
   tiny_site site;
   test_server srv(site);
   ws_client viewer(srv.port());
@@ -454,10 +454,10 @@ TEST(Server, EditIsForbiddenForViewersAndNotYetAvailableForEditors) {
   EXPECT_EQ(text(*e, "code"), "forbidden");
   EXPECT_EQ(e->at("re").to_number<int>(), 12);
   editor.send(edit);
-  e = editor.next_of_type("error");
-  ASSERT_TRUE(e);
-  EXPECT_EQ(text(*e, "code"), "invalid_argument");
-  EXPECT_EQ(text(*e, "message"), "editing is not available yet");
+  auto applied = editor.next_of_type("applied");
+  ASSERT_TRUE(applied);
+  EXPECT_EQ(applied->at("re").to_number<int>(), 12);
+  EXPECT_EQ(applied->at("op_seq").to_number<int>(), 1);
 }
 
 TEST(Server, PresenceOnJoinAndLeave) {

@@ -1,0 +1,56 @@
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+
+#include <boost/beast/http/message.hpp>
+#include <boost/beast/http/message_generator.hpp>
+#include <boost/beast/http/string_body.hpp>
+
+#include "server/tokens.hpp"
+
+namespace roomcast::server {
+
+// The JSON API under /api/ (protocol-v1 "HTTP API"):
+//   GET  /api/levels             200 {"levels":[{"name","file"},...]}
+//   GET  /api/assets             200 {"models":[...],"textures":[...]}
+//   POST /api/assets?name=<file> body: the file's bytes; Authorization: Bearer <editor token>
+//        201 {"asset":"assets/uploads/<file>","warnings":[...]}
+//        400 invalid_argument (name), 401 unauthorized, 403 forbidden (a viewer),
+//        409 conflict (exists), 413 too_large, 422 asset_error (does not load)
+// Errors are {"error":{"code":..,"message":..}}; other paths 404, other methods 405.
+struct api_context {
+  std::filesystem::path levels_root;  // canonical
+  const token_pair* tokens = nullptr;
+};
+
+using http_request_header = boost::beast::http::request_header<>;
+
+bool is_api_target(std::string_view target);
+
+// True for POST /api/assets, the one route whose body may be large.
+bool is_upload_request(const http_request_header& req);
+
+// The body limit for a request, decided from its header.
+std::uint64_t body_limit_for(const http_request_header& req, std::uint64_t default_limit);
+
+// An answer decided by the header alone (a missing or wrong token, a declared
+// size over the limit), so a large body is not read only to be refused; none
+// when the body should be read. Bodies of at most `small` bytes are read anyway
+// (and refused after), since closing with unread bytes resets the connection
+// and may lose the answer. An answer here closes the connection.
+std::optional<boost::beast::http::message_generator> answer_before_body(const http_request_header& req,
+                                                                        const api_context& api,
+                                                                        std::uint64_t small);
+
+// A JSON error answer, e.g. for a body that went over the limit while it was read.
+boost::beast::http::message_generator api_error(const http_request_header& req,
+                                                boost::beast::http::status status, std::string_view code,
+                                                std::string_view message);
+
+// Answers a request whose target is_api_target.
+boost::beast::http::message_generator handle_api_request(
+    boost::beast::http::request<boost::beast::http::string_body>&& req, const api_context& api);
+
+}  // namespace roomcast::server
