@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -50,6 +51,7 @@ class peer {
   }
 
   void send(const json::object& o) { ws_.send(json::serialize(o)); }
+  void send_raw(const std::string& text) { ws_.send(text); }
   void edit(std::string_view op_json, int seq) {
     json::object o = json::parse(op_json).as_object();
     o["type"] = "edit";
@@ -616,6 +618,132 @@ TEST(Edit, LoadAndSaveRefuseBadNamesAndChangeNothing) {
   peer b(srv.port());
   b.join(srv.viewer_token(), "Vi");
   EXPECT_EQ(b.welcome.at("scene").at("models").as_array().size(), 1u);
+}
+
+// How far apart two frames of one size are: the mean absolute difference of
+// their colour channels (0..255).
+double difference(const render::image& a, const render::image& b) {
+  if (a.rgba.size() != b.rgba.size()) return 255;
+  double sum = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); ++i)
+    if (i % 4 != 3) sum += std::abs(double(a.rgba[i]) - double(b.rgba[i]));
+  return sum / (3.0 * double(a.pixel_count()));
+}
+
+void write_dot_png(const tiny_site& site) {
+  render::image img(4, 4);
+  for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+    img.rgba[i] = 255;
+    img.rgba[i + 1] = 40;
+    img.rgba[i + 2] = 40;
+    img.rgba[i + 3] = 255;
+  }
+  auto png = render::encode_png(img);
+  ASSERT_TRUE(png);
+  ASSERT_TRUE(render::write_file(site.levels() / "dot.png", *png));
+}
+
+TEST(Edit, EveryOpIsBroadcastToTheOtherClientAndChangesItsNextFrame) {
+  tiny_site site;
+  write_dot_png(site);
+  test_server srv(site);
+  peer a(srv.port()), b(srv.port());
+  const std::string a_id = a.join(srv.editor_token(), "Ann");
+  b.join(srv.viewer_token(), "Vi");
+  auto frame = b.settled_frame();
+  ASSERT_TRUE(frame);
+  const char* ops[] = {
+      R"({"op":"add_model","asset":"cube.obj","position":[0.8,0,1],"scale":0.4,"color":"#30a030"})",
+      R"({"op":"update_model","id":"m2","position":[-0.8,0,1],"rotation":[0,45,0]})",
+      R"({"op":"remove_model","id":"m2"})",
+      R"({"op":"add_light","position":[0,0.6,1.8],"power":20,"color":"#ff8080"})",
+      R"({"op":"update_light","id":"l2","power":3})",
+      R"({"op":"remove_light","id":"l2"})",
+      R"({"op":"set_sun","direction":[0,-1,-1],"power":1,"color":"#8080ff"})",
+      R"({"op":"set_ambient","ambient":0.8})",
+      R"({"op":"add_sprite","texture":"dot.png","position":[0.5,0,1.5],"size":[0.4,0.4]})",
+      R"({"op":"update_sprite","id":"s1","position":[-0.5,0.2,1.5],"size":[0.6,0.3]})",
+      R"({"op":"remove_sprite","id":"s1"})",
+  };
+  int seq = 1, op_seq = 0;
+  for (const char* op : ops) {
+    a.edit(op, seq++);
+    auto mine = a.next("applied");
+    auto theirs = b.next("applied");
+    ASSERT_TRUE(mine && theirs) << op;
+    EXPECT_EQ(theirs->at("op_seq").to_number<int>(), ++op_seq) << op;
+    EXPECT_EQ(text(*theirs, "by"), a_id);
+    EXPECT_EQ(theirs->at("op"), mine->at("op")) << op;
+    auto next = b.settled_frame();
+    ASSERT_TRUE(next) << op;
+    EXPECT_GT(difference(*frame, *next), 0.2) << op;
+    frame = std::move(next);
+  }
+  // The scene a newcomer gets is the result of them all.
+  peer c(srv.port());
+  c.join(srv.viewer_token(), "Cy");
+  const json::object& scene = c.welcome.at("scene").as_object();
+  EXPECT_EQ(scene.at("models").as_array().size(), 1u);
+  EXPECT_EQ(scene.at("lights").as_array().size(), 1u);
+  EXPECT_EQ(scene.at("sprites").as_array().size(), 0u);
+  EXPECT_EQ(scene.at("ambient").to_number<double>(), 0.8);
+  EXPECT_EQ(scene.at("sun").at("color"), "#8080ff");
+}
+
+TEST(Edit, EachKindOfBadFieldIsRefusedOverTheWireAndLeavesTheSceneAlone) {
+  tiny_site site;
+  test_server srv(site);
+  peer a(srv.port()), b(srv.port());
+  a.join(srv.editor_token(), "Ann");
+  b.join(srv.viewer_token(), "Vi");
+  const json::value scene = b.welcome.at("scene");
+  struct refusal {
+    const char* op;
+    const char* code;
+    const char* message;
+  };
+  const refusal cases[] = {
+      // wrong type
+      {R"({"op":"update_model","id":"m1","position":"here"})", "invalid_argument",
+       "position: expected [x,y,z]"},
+      {R"({"op":"update_light","id":"l1","power":"lots"})", "invalid_argument", "power: expected a number"},
+      // infinite (JSON has no NaN: 1e999 is the closest a client can send)
+      {R"({"op":"update_model","id":"m1","scale":[1,1e999,1]})", "invalid_argument", "scale[1]: must be"},
+      {R"({"op":"set_sun","power":-1e999})", "invalid_argument", "power: must be a finite number"},
+      // out of range
+      {R"({"op":"set_ambient","ambient":1.5})", "invalid_argument", "ambient: must be in 0..1"},
+      {R"({"op":"add_light","position":[0,1,2e7]})", "invalid_argument", "position[2]: must be"},
+      // unknown id
+      {R"({"op":"remove_model","id":"m77"})", "not_found", "id: no model \"m77\""},
+      {R"({"op":"update_sprite","id":"s3","speed":2})", "not_found", "id: no sprite \"s3\""},
+      // missing field
+      {R"({"op":"add_model"})", "invalid_argument", "asset: required"},
+      {R"({"op":"update_light","power":2})", "invalid_argument", "id: required"},
+  };
+  int seq = 1;
+  for (const refusal& c : cases) {
+    // As written, not parsed and serialized here: 1e999 must reach the server.
+    a.send_raw(R"({"type":"edit","seq":)" + std::to_string(seq) + "," + std::string(c.op + 1));
+    auto e = a.next("error");
+    ASSERT_TRUE(e) << c.op;
+    ASSERT_TRUE(e->contains("re")) << c.op << ": " << json::serialize(*e);
+    EXPECT_EQ(e->at("re").to_number<int>(), seq) << c.op;
+    EXPECT_EQ(text(*e, "code"), c.code) << c.op;
+    EXPECT_NE(text(*e, "message").find(c.message), std::string::npos) << c.op << ": " << text(*e, "message");
+    ++seq;
+  }
+  // NaN itself is not JSON: the message is refused as a whole.
+  a.send_raw(R"({"type":"edit","seq":99,"op":"set_ambient","ambient":NaN})");
+  auto bad = a.next("error");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(text(*bad, "code"), "bad_json");
+
+  EXPECT_FALSE(a.skipped_a("applied"));
+  EXPECT_FALSE(b.skipped_a("applied"));
+  peer c(srv.port());
+  c.join(srv.viewer_token(), "Cy");
+  EXPECT_EQ(c.welcome.at("scene"), scene);
+  EXPECT_EQ(c.welcome.at("op_seq").to_number<int>(), 0);
 }
 
 TEST(Edit, ViewerEditIsForbiddenAndChangesNothing) {
