@@ -23,13 +23,30 @@ export const STARTUP_MS = 30000;
 
 export { sleep };
 
-// Starts `roomcast --port 0` on the repo's levels and page and resolves once
-// it has printed its links. stop() ends it (SIGTERM, then SIGKILL).
-export async function startServer(extraArgs = []) {
+// A copy of the repo's levels folder in a temporary folder, for tests that
+// write (uploads, saves). With `still`, the default level's sprites stand
+// still, so a frame changes only when the test changes something. remove()
+// deletes the copy.
+export function copyLevels({ still = false } = {}) {
+  const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'roomcast-levels-'));
+  fs.cpSync(path.join(repoRoot, 'levels'), dir, { recursive: true });
+  if (still) {
+    const file = path.join(dir, 'default.json');
+    const level = JSON.parse(fs.readFileSync(file, 'utf8'));
+    for (const s of level.sprites || []) s.target = null;
+    fs.writeFileSync(file, JSON.stringify(level, null, 2));
+  }
+  return { dir, remove: () => fs.rmSync(dir, { recursive: true, force: true }) };
+}
+
+// Starts `roomcast --port 0` on the repo's levels (or `levels`, a folder)
+// and page and resolves once it has printed its links. stop() ends it
+// (SIGTERM, then SIGKILL).
+export async function startServer(extraArgs = [], { levels = path.join(repoRoot, 'levels') } = {}) {
   if (!fs.existsSync(serverBin)) {
     throw new Error(`no server binary at ${serverBin}: build it, or set ROOMCAST_BIN`);
   }
-  const args = ['--port', '0', '--levels', path.join(repoRoot, 'levels'), '--level', 'default',
+  const args = ['--port', '0', '--levels', levels, '--level', 'default',
     '--web', path.join(repoRoot, 'web'), ...extraArgs];
   const child = spawn(serverBin, args, { stdio: ['ignore', 'pipe', 'pipe'] });
   const killOnExit = () => child.kill('SIGKILL');
@@ -158,4 +175,44 @@ export function recordSentMessages(page) {
     });
   });
   return sent;
+}
+
+// The mean brightness of the canvas, 0..255: (r + g + b) / 3 over every
+// other pixel of every other row.
+export const canvasBrightness = (page) => page.evaluate(() => {
+  const c = document.getElementById('view');
+  if (!c || !c.width || !c.height) return null;
+  const { data } = c.getContext('2d').getImageData(0, 0, c.width, c.height);
+  let sum = 0;
+  let n = 0;
+  for (let y = 0; y < c.height; y += 2) {
+    for (let x = 0; x < c.width; x += 2) {
+      const o = (y * c.width + x) * 4;
+      sum += data[o] + data[o + 1] + data[o + 2];
+      n += 1;
+    }
+  }
+  return sum / (3 * n);
+});
+
+// Where a world point shows in a frame of width x height seen from camera
+// ({position, yaw, pitch}, degrees) with a vertical field of view fov: pixel
+// coordinates, or null behind the camera. The protocol's conventions: yaw 0
+// looks toward -Z, positive yaw turns left, positive pitch looks up.
+export function projectPoint(camera, point, { width, height, fov = 60 }) {
+  const yaw = (camera.yaw * Math.PI) / 180;
+  const pitch = (camera.pitch * Math.PI) / 180;
+  const d = point.map((v, i) => v - camera.position[i]);
+  const forward = [-Math.sin(yaw) * Math.cos(pitch), Math.sin(pitch), -Math.cos(yaw) * Math.cos(pitch)];
+  const right = [Math.cos(yaw), 0, -Math.sin(yaw)];
+  const up = [Math.sin(yaw) * Math.sin(pitch), Math.cos(pitch), Math.cos(yaw) * Math.sin(pitch)];
+  const dot = (a, b) => a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  const depth = dot(d, forward);
+  if (depth <= 0.01) return null;
+  const t = Math.tan((fov * Math.PI) / 360);
+  const aspect = width / height;
+  return {
+    x: width / 2 + (dot(d, right) / depth / (t * aspect)) * (width / 2),
+    y: height / 2 - (dot(d, up) / depth / t) * (height / 2),
+  };
 }

@@ -1,5 +1,7 @@
 // Keyboard and mouse input for the page's lifetime: held movement keys as
-// key/keys messages, and pointer-locked mouse movement as look messages.
+// key/keys messages, and mouse movement as look messages: pointer-locked in
+// walk mode, dragging with the right button in constructor mode (where a
+// left click selects instead).
 
 export const MOVEMENT_KEYS = new Set([
   'KeyW', 'KeyA', 'KeyS', 'KeyD',
@@ -14,9 +16,12 @@ const HELD_RESEND_MS = 200;
 // Degrees of turn per pixel of mouse movement.
 const LOOK_DEG_PER_PX = 0.15;
 
-function isTextField(target) {
+// True for an element that takes keys itself: a text box, a list, a
+// switch, a button. Keys pressed there are its own, not the camera's and not
+// the page's shortcuts.
+export function isFormField(target) {
   if (!target || !(target instanceof Element)) return false;
-  return target.isContentEditable || target.matches('input, textarea, select');
+  return target.isContentEditable || target.matches('input, textarea, select, button');
 }
 
 export class Input {
@@ -29,6 +34,15 @@ export class Input {
     this.lookX_ = 0;
     this.lookY_ = 0;
     this.lookQueued_ = false;
+    this.mode_ = 'walk';
+    this.dragLook_ = false;
+  }
+
+  // 'walk': a click takes the pointer lock; 'construct': it does not (the
+  // click selects), and the lock is let go.
+  setMode(mode) {
+    this.mode_ = mode;
+    if (mode !== 'walk' && document.pointerLockElement === this.canvas_) document.exitPointerLock();
   }
 
   get held() { return [...this.held_]; }
@@ -45,7 +59,7 @@ export class Input {
     }, HELD_RESEND_MS);
 
     this.canvas_.addEventListener('click', () => {
-      if (document.pointerLockElement !== this.canvas_) {
+      if (this.mode_ === 'walk' && document.pointerLockElement !== this.canvas_) {
         // Chrome returns a promise that rejects when the lock is refused
         // (e.g. right after Esc); other browsers return nothing.
         const p = this.canvas_.requestPointerLock?.();
@@ -53,6 +67,23 @@ export class Input {
       }
     });
     document.addEventListener('mousemove', (e) => this.onMouseMove_(e));
+
+    // Constructor mode: hold the right button and drag to look around.
+    this.canvas_.addEventListener('contextmenu', (e) => {
+      if (this.mode_ !== 'walk') e.preventDefault();
+    });
+    this.canvas_.addEventListener('pointerdown', (e) => {
+      if (this.mode_ === 'walk' || e.button !== 2) return;
+      this.dragLook_ = true;
+      this.canvas_.setPointerCapture(e.pointerId);
+    });
+    const endDrag = (e) => {
+      if (!this.dragLook_) return;
+      this.dragLook_ = false;
+      if (this.canvas_.hasPointerCapture(e.pointerId)) this.canvas_.releasePointerCapture(e.pointerId);
+    };
+    this.canvas_.addEventListener('pointerup', endDrag);
+    this.canvas_.addEventListener('pointercancel', endDrag);
   }
 
   // The full held set; after a reconnect this puts the server's set in step.
@@ -68,7 +99,7 @@ export class Input {
   }
 
   onKeyDown_(e) {
-    if (!MOVEMENT_KEYS.has(e.code) || isTextField(e.target)) return;
+    if (!MOVEMENT_KEYS.has(e.code) || isFormField(e.target)) return;
     // Leave the browser's own shortcuts (Ctrl+W, Cmd+L...) alone.
     if (e.ctrlKey || e.metaKey || e.altKey) return;
     e.preventDefault();
@@ -79,13 +110,15 @@ export class Input {
 
   onKeyUp_(e) {
     if (!MOVEMENT_KEYS.has(e.code)) return;
-    e.preventDefault();
+    // A held key is let go wherever focus went, but a form field's own keys
+    // (Space on a button) keep their meaning.
+    if (!isFormField(e.target)) e.preventDefault();
     if (!this.held_.delete(e.code)) return;
     this.send_({ type: 'key', code: e.code, down: false });
   }
 
   onMouseMove_(e) {
-    if (document.pointerLockElement !== this.canvas_) return;
+    if (document.pointerLockElement !== this.canvas_ && !this.dragLook_) return;
     this.lookX_ += e.movementX;
     this.lookY_ += e.movementY;
     // One look message per animation frame at most, however fast the mouse

@@ -1,4 +1,5 @@
-// Wires the page together: the connection, the viewer, input and overlay.
+// Wires the page together: the connection, the viewer, input, overlay and
+// constructor mode (editor.js).
 //
 // window.roomcast is a small read-only view of the page's state, for tests
 // and for anyone poking at the console:
@@ -12,11 +13,29 @@
 //   latencyMs     the last input-to-frame latency measured
 //   reconnects    how many times the page joined again after a drop
 //   view          {width, height} the page asks the server to render
+//   mode          'walk' | 'construct'
+//   scene         the page's copy of the scene: welcome.scene with every
+//                 applied op since (models, sprites, lights, sun or null,
+//                 ambient, spawn, fov, background)
+//   selection     the selected id ("m3", "l2", "s1", "sun", "ambient") or null
+//   lastApplied   the last {"type":"applied"} message, anyone's, or null
+//   opSeq         the op_seq of the scene the page shows (welcome, then applied)
+//   errors        {origin: text} of the errors shown beside controls now;
+//                 origins are "<id>.<field>" ("l6.power"), "add.light",
+//                 "add.model", "add.sprite", "undo", "redo", "delete",
+//                 "level.load", "level.save", "level.save-as", "sun.add"
 
 import { Connection, socketUrl } from './connection.js';
+import { Editor } from './editor.js';
+import { Feedback } from './feedback.js';
 import { Input, MOVEMENT_KEYS } from './input.js';
+import { ModeSwitch } from './mode.js';
+import { Notices } from './notice.js';
 import { Overlay, describeError } from './overlay.js';
-import { Viewer, currentViewSize } from './viewer.js';
+import { Picker } from './picker.js';
+import { Requests } from './requests.js';
+import { SceneStore } from './scene.js';
+import { Viewer } from './viewer.js';
 
 // After a reconnect the page puts its camera back with set_camera; presence
 // sent before the server applied that still shows the spawn point, so it is
@@ -60,13 +79,17 @@ function main() {
     participants: 0,
     latencyMs: null,
     reconnects: 0,
-    view: currentViewSize(),
+    view: null,
+    mode: 'walk',
+    lastApplied: null,
+    opSeq: null,
   };
   window.roomcast = state;
 
   const canvas = document.getElementById('view');
   const hint = document.getElementById('hint');
   const overlay = new Overlay({ root: document.getElementById('overlay'), state });
+  const notices = new Notices(document.getElementById('notices'));
   const conn = new Connection({
     url: socketUrl(),
     session: params.get('session') || 'lobby',
@@ -80,14 +103,34 @@ function main() {
       if (generation === conn.generation) conn.send({ type: 'ack', frame });
     },
   });
+  state.view = viewer.viewSize;
   const input = new Input({ send: (m) => conn.send(m), canvas });
+
+  const scene = new SceneStore();
+  Object.defineProperty(state, 'scene', { enumerable: true, get: () => scene.data });
+  const requests = new Requests({ send: (m) => conn.send(m), clientId: () => state.clientId });
+  const feedback = new Feedback();
+  const picker = new Picker({ requests, canvas });
+  const mode = new ModeSwitch({
+    button: document.getElementById('mode'), panel: document.getElementById('panel'), hint, notices,
+  });
+  const editor = new Editor({
+    state, scene, requests, feedback, picker, mode, canvas, notices, token: params.get('token') || '',
+  });
+  mode.addEventListener('change', (e) => {
+    state.mode = e.detail.mode;
+    input.setMode(e.detail.mode);
+  });
 
   let restoring = null; // {position, until} while a set_camera is on its way
   let lastSeqSeen = 0;
 
   conn.addEventListener('state', (e) => {
     state.state = e.detail.state;
-    if (e.detail.state !== 'connected') viewer.reset();
+    if (e.detail.state !== 'connected') {
+      viewer.reset();
+      requests.reset();
+    }
     overlay.connectionState(e.detail);
     // A refused hello came with its own error message, already shown; a bare
     // policy close (1008) did not.
@@ -117,6 +160,7 @@ function main() {
     }
     if (input.held.length > 0) input.sendHeld();
     state.view = viewer.viewSize; // hello carried it
+    editor.welcome(message);
   });
 
   conn.addEventListener('message', (e) => {
@@ -125,6 +169,7 @@ function main() {
       case 'presence': {
         if (!Array.isArray(m.participants)) break;
         state.participants = m.participants.length;
+        editor.presence(m.participants);
         const me = m.participants.find((p) => p && p.id === state.clientId);
         const cam = me && copyCamera(me.camera);
         if (!cam) break;
@@ -135,13 +180,22 @@ function main() {
         state.camera = cam;
         break;
       }
+      case 'applied':
+        editor.applied(m);
+        break;
+      case 'picked':
+        requests.handle(m);
+        break;
       case 'error':
         state.lastError = m;
+        // A refused edit or pick is shown beside the control that sent it;
+        // anything else goes to the overlay.
+        if (requests.handle(m)) break;
         console.warn('roomcast: server error', m);
         overlay.showError(describeError(m));
         break;
       default:
-        break; // applied, picked, ...: the editor panel's business
+        break;
     }
   });
 

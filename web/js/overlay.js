@@ -18,6 +18,7 @@ const ERROR_WORDS = {
   too_large: 'A message from the page was too large.',
   rate_limited: 'Too many messages; the server is slowing the page down.',
   asset_error: 'An asset could not be loaded.',
+  conflict: 'Someone else changed that in the meantime.',
 };
 
 export function describeError(message) {

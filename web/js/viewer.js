@@ -1,6 +1,7 @@
 // The canvas that shows the server's frames, for the page's lifetime: it
 // parses RCF1 frames, decodes and draws the newest, acks every frame, and
-// keeps the server's view size in step with the window.
+// keeps the server's view size in step with the canvas's size on the page
+// (the whole window in walk mode, what the panel leaves in constructor mode).
 
 export const HEADER_BYTES = 28;
 const MAGIC = 0x31464352; // "RCF1" read as a little-endian u32
@@ -40,8 +41,12 @@ export function viewSizeFor(cssWidth, cssHeight, dpr) {
   return { width: clamp(w, PROTOCOL_MAX.width), height: clamp(h, PROTOCOL_MAX.height) };
 }
 
-export function currentViewSize() {
-  return viewSizeFor(window.innerWidth, window.innerHeight, window.devicePixelRatio);
+// The view size for the canvas as laid out now (the window's, before
+// layout gives the canvas a size).
+export function currentViewSize(canvas) {
+  const w = canvas?.clientWidth || window.innerWidth;
+  const h = canvas?.clientHeight || window.innerHeight;
+  return viewSizeFor(w, h, window.devicePixelRatio);
 }
 
 // Events: drawn [{header, receivedAt}] after a frame is on the canvas;
@@ -63,21 +68,25 @@ export class Viewer extends EventTarget {
     this.framesSkipped = 0;
     this.decodeErrors = 0;
     this.lastHeader = null;
-    this.viewSize_ = currentViewSize();
+    this.viewSize_ = currentViewSize(canvas);
     this.resizeTimer_ = null;
   }
 
   get viewSize() { return this.viewSize_; }
 
   start() {
-    window.addEventListener('resize', () => {
+    const later = () => {
       clearTimeout(this.resizeTimer_);
       this.resizeTimer_ = setTimeout(() => this.checkSize_(), RESIZE_DEBOUNCE_MS);
-    });
+    };
+    // The canvas changes size with the window and when the panel opens or
+    // closes; the window's resize also covers a change of device pixels.
+    new ResizeObserver(later).observe(this.canvas_);
+    window.addEventListener('resize', later);
   }
 
   checkSize_() {
-    const size = currentViewSize();
+    const size = currentViewSize(this.canvas_);
     if (size.width === this.viewSize_.width && size.height === this.viewSize_.height) return;
     this.viewSize_ = size;
     this.dispatchEvent(new CustomEvent('resized', { detail: size }));

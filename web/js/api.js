@@ -1,0 +1,85 @@
+// The server's HTTP API (docs/http-api.md): the level and asset lists, and
+// asset uploads with the editor token.
+
+export class ApiError extends Error {
+  constructor(status, code, message) {
+    super(message);
+    this.status = status;
+    this.code = code;
+  }
+}
+
+async function readJson(response) {
+  let body = null;
+  try {
+    body = await response.json();
+  } catch (e) {
+    // Not JSON (a proxy's error page...): the status says enough.
+  }
+  if (!response.ok) {
+    const err = body && body.error;
+    throw new ApiError(response.status, err?.code || `http_${response.status}`,
+      err?.message || `${response.status} ${response.statusText}`);
+  }
+  return body;
+}
+
+async function getJson(path) {
+  let response;
+  try {
+    response = await fetch(path, { cache: 'no-store' });
+  } catch (e) {
+    throw new ApiError(0, 'network', 'the server could not be reached');
+  }
+  return readJson(response);
+}
+
+// [{name, file}], sorted by name.
+export async function listLevels() {
+  const body = await getJson('/api/levels');
+  return Array.isArray(body?.levels) ? body.levels : [];
+}
+
+// {models: [path], textures: [path]}.
+export async function listAssets() {
+  const body = await getJson('/api/assets');
+  return {
+    models: Array.isArray(body?.models) ? body.models : [],
+    textures: Array.isArray(body?.textures) ? body.textures : [],
+  };
+}
+
+const UPLOAD_RANK = { mtl: 0, png: 1, obj: 2 };
+
+export function extensionOf(name) {
+  const dot = name.lastIndexOf('.');
+  return dot < 0 ? '' : name.slice(dot + 1).toLowerCase();
+}
+
+// Files in the order the server can check them: an OBJ's material library
+// must be there before the OBJ, and its textures before the library is used.
+// Files of other types keep their place at the end (the server refuses them
+// with a message, which is shown like any other).
+export function uploadOrder(files) {
+  const rank = (f) => UPLOAD_RANK[extensionOf(f.name)] ?? 3;
+  return [...files].map((f, i) => ({ f, i }))
+    .sort((a, b) => rank(a.f) - rank(b.f) || a.i - b.i)
+    .map(({ f }) => f);
+}
+
+// Uploads one file (a File or Blob with a name). Resolves with
+// {asset, warnings}; rejects with an ApiError carrying the server's message.
+export async function uploadAsset(file, token) {
+  let response;
+  try {
+    response = await fetch(`/api/assets?name=${encodeURIComponent(file.name)}`, {
+      method: 'POST',
+      headers: { Authorization: `Bearer ${token}`, 'Content-Type': 'application/octet-stream' },
+      body: file,
+    });
+  } catch (e) {
+    throw new ApiError(0, 'network', 'the server could not be reached');
+  }
+  const body = await readJson(response);
+  return { asset: body?.asset, warnings: Array.isArray(body?.warnings) ? body.warnings : [] };
+}

@@ -1,0 +1,348 @@
+// Constructor mode, for the page's lifetime: the selection, the panel
+// (outliner, inspector, add, level), clicks in the view, the editing
+// shortcuts and drag-and-drop uploads. It keeps the page's copy of the scene
+// in step with the server's `applied` ops, in both modes and for viewers
+// too, so switching to constructor mode shows the level as it is.
+
+import { errorText } from './feedback.js';
+import { Inspector } from './inspector.js';
+import { isFormField } from './input.js';
+import { Levels } from './levels.js';
+import { Library } from './library.js';
+import { Outliner } from './outliner.js';
+import { kindOf } from './scene.js';
+
+const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
+const DEFAULT_SUN = { direction: [-0.3, -1, -0.2], power: 0.5, color: '#ffffff' };
+// A sprite given a target while standing (speed 0) starts walking at this.
+const DEFAULT_SPEED = 1;
+
+const round3 = (v) => Math.round(v * 1000) / 1000;
+const $ = (id) => document.getElementById(id);
+
+export class Editor {
+  // state: window.roomcast; scene, requests, feedback, picker: the page's
+  // SceneStore, Requests, Feedback and Picker; mode: the ModeSwitch; canvas:
+  // the view; token: the editor token from the link.
+  constructor({ state, scene, requests, feedback, picker, mode, canvas, notices, token }) {
+    this.state_ = state;
+    this.scene_ = scene;
+    this.requests_ = requests;
+    this.feedback_ = feedback;
+    this.picker_ = picker;
+    this.mode_ = mode;
+    this.canvas_ = canvas;
+    this.notices_ = notices;
+    this.selection_ = null;
+    this.sentSelection_ = null;
+    this.armed_ = null; // id of the sprite whose target the next click sets
+    this.participants_ = [];
+
+    const edit = (op, origin) => this.edit(op, origin);
+    this.outliner_ = new Outliner({
+      root: $('outliner'), filter: $('outliner-filter'), scene, select: (id) => this.select(id),
+    });
+    this.inspector_ = new Inspector({
+      root: $('inspector'), scene, requests, feedback,
+      actions: {
+        edit,
+        remove: (id) => this.remove(id),
+        armTarget: (id) => this.arm(id),
+        cameraPosition: () => this.cameraPosition_(),
+        addSun: () => this.edit({ op: 'set_sun', ...DEFAULT_SUN }, 'sun.add'),
+      },
+    });
+    this.library_ = new Library({
+      token,
+      add: (kind, asset) => this.add(kind, asset),
+      addLight: () => this.addLight(),
+      // The OBJs are also offered as whole levels.
+      changed: () => this.levels_.refresh(),
+      elements: {
+        models: $('asset-models'), textures: $('asset-textures'), addModel: $('add-model'),
+        addSprite: $('add-sprite'), addLight: $('add-light'), fileInput: $('upload-files'),
+        uploads: $('uploads'), status: $('assets-status'),
+      },
+    });
+    this.levels_ = new Levels({
+      edit, feedback, objAssets: () => this.library_.assets.models,
+      elements: {
+        select: $('level-select'), load: $('level-load'), save: $('level-save'),
+        saveAs: $('level-save-as'), name: $('level-name'), status: $('levels-status'),
+      },
+    });
+
+    for (const line of document.querySelectorAll('[data-error-for]')) {
+      feedback.bind(line.dataset.errorFor, line);
+    }
+    $('undo').addEventListener('click', () => this.undo(false));
+    $('redo').addEventListener('click', () => this.undo(true));
+    $('delete').addEventListener('click', () => this.remove(this.selection_));
+
+    requests.addEventListener('settled', (e) => this.onSettled_(e.detail));
+    scene.addEventListener('change', (e) => {
+      if (e.detail.action === 'remove' && e.detail.id === this.selection_) this.select(null);
+    });
+    scene.addEventListener('reset', (e) => {
+      // A loaded level is a new scene: nothing in it is selected. After a
+      // reconnect the same objects are still there.
+      const keep = e.detail.reason === 'welcome' && scene.has(this.selection_) ? this.selection_ : null;
+      this.sentSelection_ = null;
+      this.select(keep, { rebuild: true });
+    });
+    mode.addEventListener('change', (e) => this.onMode_(e.detail.mode));
+
+    canvas.addEventListener('click', (e) => this.onViewClick_(e));
+    window.addEventListener('keydown', (e) => this.onKey_(e));
+    // A button clicked with the mouse gives the keyboard back to the view,
+    // so WASD, Tab and Delete keep working right after it.
+    document.addEventListener('click', (e) => {
+      if (e.detail > 0 && e.target.closest?.('button, input[type=checkbox]')) canvas.focus({ preventScroll: true });
+    });
+    this.dropTarget_();
+
+    Object.defineProperty(state, 'selection', { enumerable: true, get: () => this.selection_ });
+    Object.defineProperty(state, 'errors', { enumerable: true, get: () => feedback.toJSON() });
+  }
+
+  get editor() { return this.state_.role === 'editor'; }
+
+  // --- server messages -----------------------------------------------------
+
+  welcome(message) {
+    this.state_.opSeq = message.op_seq ?? null;
+    this.scene_.reset(message.scene, 'welcome');
+    this.mode_.setRole(message.role);
+  }
+
+  // One applied op, ours or anyone's.
+  applied(m) {
+    this.state_.lastApplied = m;
+    if (Number.isFinite(m.op_seq)) this.state_.opSeq = m.op_seq;
+    const op = m.op || {};
+    this.scene_.apply(op);
+    // After the scene, so a field waiting for this answer reads the new value.
+    this.requests_.handle(m);
+    const who = m.by && m.by !== this.state_.clientId ? ` by ${this.nameOf_(m.by)}` : '';
+    if (op.op === 'save_level') {
+      this.notices_.show(`saved as ${op.level ?? 'the level'}${who}`);
+      if (this.mode_.mode === 'construct') this.levels_.refresh();
+    } else if (op.op === 'load_level') {
+      this.notices_.show(`loaded ${op.level ?? 'a level'}${who}`);
+    }
+  }
+
+  presence(participants) {
+    this.participants_ = participants;
+    this.outliner_.setOthers(participants, this.state_.clientId);
+  }
+
+  // --- actions ----------------------------------------------------------------
+
+  // Sends one edit op; resolves with its applied message. A refusal is
+  // shown beside the control named by origin (see onSettled_).
+  edit(op, origin) {
+    return this.requests_.request({ type: 'edit', ...op }, origin);
+  }
+
+  select(id, { rebuild = false } = {}) {
+    if (id && !this.scene_.has(id)) id = null;
+    const changed = id !== this.selection_;
+    this.selection_ = id;
+    if (this.armed_ && this.armed_ !== id) this.disarm_();
+    this.outliner_.setSelection(id);
+    if (changed || rebuild) this.inspector_.show(id);
+    $('delete').disabled = !OBJECT_KINDS.has(kindOf(id));
+    // The server knows objects only; the sun and the ambient light are the
+    // page's own entries.
+    const serverId = OBJECT_KINDS.has(kindOf(id)) ? id : null;
+    if (serverId !== this.sentSelection_ && this.editor) {
+      this.sentSelection_ = serverId;
+      this.requests_.send({ type: 'select', id: serverId }, 'select');
+    }
+  }
+
+  remove(id) {
+    const kind = kindOf(id);
+    if (!OBJECT_KINDS.has(kind)) return;
+    this.edit({ op: `remove_${kind}`, id }, 'delete');
+  }
+
+  undo(redo) {
+    this.edit({ op: redo ? 'redo' : 'undo' }, redo ? 'redo' : 'undo');
+  }
+
+  // A model or sprite where the centre of the view points, then selected.
+  async add(kind, asset) {
+    const origin = `add.${kind}`;
+    if (!asset) {
+      this.feedback_.set(origin, `there is no ${kind === 'model' ? 'model' : 'texture'} to add; upload one`);
+      return;
+    }
+    const button = $(kind === 'model' ? 'add-model' : 'add-sprite');
+    button.disabled = true;
+    try {
+      const position = await this.picker_.placement(this.state_.camera, origin);
+      const op = kind === 'model'
+        ? { op: 'add_model', asset, position }
+        : { op: 'add_sprite', texture: asset, position };
+      const applied = await this.edit(op, origin);
+      this.select(applied.op.id);
+    } catch (e) {
+      // Shown beside the button by onSettled_.
+    } finally {
+      button.disabled = false;
+    }
+  }
+
+  async addLight() {
+    const position = this.cameraPosition_();
+    if (!position) {
+      this.feedback_.set('add.light', 'the camera is not known yet');
+      return;
+    }
+    try {
+      const applied = await this.edit({ op: 'add_light', position }, 'add.light');
+      this.select(applied.op.id);
+    } catch (e) {
+      // Shown beside the button.
+    }
+  }
+
+  // The next click in the view sets this sprite's target.
+  arm(id) {
+    this.armed_ = id;
+    const banner = $('armed');
+    banner.textContent = `Click where ${id} should walk to · Esc cancels`;
+    banner.hidden = false;
+    document.body.classList.add('arming');
+    this.canvas_.focus({ preventScroll: true });
+  }
+
+  disarm_() {
+    this.armed_ = null;
+    $('armed').hidden = true;
+    document.body.classList.remove('arming');
+  }
+
+  // --- events -----------------------------------------------------------------
+
+  onMode_(mode) {
+    this.canvas_.focus({ preventScroll: true });
+    if (mode !== 'construct') {
+      this.disarm_();
+      return;
+    }
+    this.library_.refresh();
+  }
+
+  onSettled_({ origin, ok, reply }) {
+    if (ok) {
+      this.feedback_.clear(origin);
+      return;
+    }
+    const text = errorText(reply);
+    // A refused select has no control of its own.
+    if (origin === 'select') this.notices_.show(text);
+    else this.feedback_.set(origin, text);
+  }
+
+  async onViewClick_(e) {
+    if (this.mode_.mode !== 'construct' || e.button !== 0) return;
+    const pixel = this.picker_.pixelAt(e);
+    if (!pixel) return;
+    const armed = this.armed_;
+    if (armed) {
+      await this.setTarget_(armed, pixel);
+      return;
+    }
+    try {
+      const picked = await this.picker_.pick(pixel, 'select');
+      this.select(picked.object?.id ?? null);
+    } catch (err) {
+      // A pick refused (e.g. the view was just resized): shown as a notice.
+    }
+  }
+
+  async setTarget_(id, pixel) {
+    const origin = `${id}.target`;
+    let picked;
+    try {
+      picked = await this.picker_.pick(pixel, origin);
+    } catch (err) {
+      return;
+    }
+    if (!Array.isArray(picked.position)) {
+      $('armed').textContent = `Nothing there: click on a floor or a wall for ${id}'s target · Esc cancels`;
+      return;
+    }
+    this.disarm_();
+    const sprite = this.scene_.find(id);
+    const op = { op: 'update_sprite', id, target: picked.position.map(round3) };
+    if (sprite && !(sprite.speed > 0)) op.speed = DEFAULT_SPEED;
+    this.edit(op, origin);
+  }
+
+  onKey_(e) {
+    if (!this.editor || isFormField(e.target)) return;
+    const mod = e.ctrlKey || e.metaKey;
+    if (mod && !e.altKey && (e.code === 'KeyZ' || e.code === 'KeyY')) {
+      e.preventDefault();
+      if (!e.repeat) this.undo(e.code === 'KeyY' || e.shiftKey);
+      return;
+    }
+    if (this.mode_.mode !== 'construct' || mod || e.altKey) return;
+    if (e.key === 'Delete') {
+      e.preventDefault();
+      this.remove(this.selection_);
+    } else if (e.key === 'Escape') {
+      if (this.armed_) this.disarm_();
+      else this.select(null);
+    }
+  }
+
+  // Files dragged over the page: a drop uploads them (editors only; for
+  // anyone else the drop is swallowed so the browser does not open the file).
+  dropTarget_() {
+    const shade = $('drop');
+    let depth = 0;
+    const hasFiles = (e) => [...(e.dataTransfer?.types || [])].includes('Files');
+    window.addEventListener('dragenter', (e) => {
+      if (!hasFiles(e)) return;
+      depth += 1;
+      shade.hidden = !this.editor;
+    });
+    window.addEventListener('dragleave', (e) => {
+      if (!hasFiles(e)) return;
+      depth = Math.max(0, depth - 1);
+      if (depth === 0) shade.hidden = true;
+    });
+    window.addEventListener('dragover', (e) => {
+      if (!hasFiles(e)) return;
+      e.preventDefault();
+      e.dataTransfer.dropEffect = this.editor ? 'copy' : 'none';
+    });
+    window.addEventListener('drop', (e) => {
+      if (!hasFiles(e)) return;
+      e.preventDefault();
+      depth = 0;
+      shade.hidden = true;
+      if (!this.editor) {
+        this.notices_.show('Only an editor link can upload files.');
+        return;
+      }
+      this.mode_.set('construct');
+      this.library_.upload([...e.dataTransfer.files]);
+    });
+  }
+
+  cameraPosition_() {
+    const c = this.state_.camera;
+    return c ? c.position.map(round3) : null;
+  }
+
+  nameOf_(clientId) {
+    const p = this.participants_.find((x) => x && x.id === clientId);
+    return p ? `${p.name} (${clientId})` : clientId;
+  }
+}

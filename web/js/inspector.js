@@ -1,0 +1,180 @@
+// The inspector, for the page's lifetime: the fields of the selected object
+// (or of the sun or the ambient light). Changes go to the server as update
+// ops while the user makes them; others' changes show as they are applied,
+// except in a field the user is working in or has an edit in flight for.
+
+import {
+  CheckField, ChoiceField, ColorField, NumberField, ReadOnlyField, VectorField, el,
+} from './fields.js';
+import { kindOf } from './scene.js';
+
+// What each kind of object shows, in order. step: change per arrow press
+// or per pixel dragged.
+const SCHEMAS = {
+  model: [
+    { key: 'asset', label: 'asset', type: ReadOnlyField },
+    { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
+    { key: 'rotation', label: 'rotation', type: VectorField, step: 1, hint: 'degrees about x, y, z' },
+    { key: 'scale', label: 'scale', type: VectorField, step: 0.02 },
+    { key: 'color', label: 'colour', type: ColorField },
+    { key: 'pivot', label: 'pivot', type: ChoiceField, choices: ['base', 'center', 'origin'],
+      hint: 'which point of the model sits at its position' },
+    { key: 'backface_cull', label: 'backface cull', type: CheckField },
+  ],
+  light: [
+    { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
+    { key: 'power', label: 'power', type: NumberField, step: 0.1, min: 0 },
+    { key: 'color', label: 'colour', type: ColorField },
+  ],
+  sprite: [
+    { key: 'texture', label: 'texture', type: ReadOnlyField },
+    { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
+    { key: 'size', label: 'size', type: VectorField, axes: ['w', 'h'], step: 0.02, hint: 'width, height in metres' },
+    { key: 'target', label: 'target', type: VectorField, step: 0.05, nullable: true,
+      hint: 'where the sprite walks to; empty: it stands still' },
+    { key: 'speed', label: 'speed', type: NumberField, step: 0.05, min: 0, hint: 'metres per second' },
+    { key: 'loop', label: 'loop', type: CheckField, hint: 'walk back and forth' },
+    { key: 'billboard', label: 'billboard', type: CheckField, hint: 'always face the camera' },
+    { key: 'yaw', label: 'yaw', type: NumberField, step: 1, hint: 'degrees, when not a billboard' },
+  ],
+  sun: [
+    { key: 'direction', label: 'direction', type: VectorField, step: 0.02, hint: 'the way the light travels' },
+    { key: 'power', label: 'power', type: NumberField, step: 0.02, min: 0 },
+    { key: 'color', label: 'colour', type: ColorField },
+  ],
+  ambient: [
+    { key: 'ambient', label: 'ambient', type: NumberField, step: 0.01, min: 0, max: 1, hint: '0..1' },
+  ],
+};
+
+const TITLES = { model: 'Model', light: 'Light', sprite: 'Sprite', sun: 'Sun', ambient: 'Ambient light' };
+
+// The edit that sets one field of an object.
+export function updateOp(id, key, value) {
+  const kind = kindOf(id);
+  if (kind === 'sun') return { op: 'set_sun', [key]: value };
+  if (kind === 'ambient') return { op: 'set_ambient', ambient: value };
+  return { op: `update_${kind}`, id, [key]: value };
+}
+
+export class Inspector {
+  // actions: {edit(op, origin), remove(id), armTarget(id), cameraPosition(),
+  // addSun()} from the constructor panel.
+  constructor({ root, scene, requests, feedback, actions }) {
+    this.root_ = root;
+    this.scene_ = scene;
+    this.requests_ = requests;
+    this.feedback_ = feedback;
+    this.actions_ = actions;
+    this.id_ = null;
+    this.fields_ = [];
+    this.built_ = null; // signal of what the shown fields listen to
+    this.hadSun_ = false;
+
+    scene.addEventListener('change', (e) => {
+      if (e.detail.id !== this.id_) return;
+      // The sun coming or going changes what there is to show.
+      if (e.detail.kind === 'sun' && Boolean(scene.data.sun) !== this.hadSun_) this.show(this.id_);
+      else this.refresh_();
+    });
+    requests.addEventListener('pending', (e) => {
+      const f = this.fields_.find((x) => this.origin_(x.key) === e.detail.origin);
+      if (f) this.refreshField_(f);
+    });
+    requests.addEventListener('settled', (e) => {
+      if (e.detail.ok) return;
+      const f = this.fields_.find((x) => this.origin_(x.key) === e.detail.origin);
+      if (f) f.rejected();
+    });
+  }
+
+  get shownId() { return this.id_; }
+
+  // Shows the object with this id (null: nothing selected).
+  show(id) {
+    if (this.id_ !== id && this.id_) this.feedback_.clearPrefix(`${this.id_}.`);
+    this.built_?.abort();
+    this.built_ = new AbortController();
+    this.id_ = id;
+    this.fields_ = [];
+    const object = id ? this.scene_.find(id) : null;
+    const kind = kindOf(id);
+    this.hadSun_ = Boolean(this.scene_.data.sun);
+    if (!id || (!object && kind !== 'sun')) {
+      this.root_.replaceChildren(el('p', { class: 'empty', textContent:
+        'Nothing selected. Click something in the view, or pick it in the outliner.' }));
+      return;
+    }
+    const title = el('h3', { class: 'inspector-title' },
+      el('span', { textContent: TITLES[kind] }),
+      kind === 'sun' || kind === 'ambient' ? '' : el('code', { textContent: id }));
+    if (kind === 'sun' && !object) {
+      const add = el('button', { type: 'button', textContent: 'Add a sun' });
+      add.addEventListener('click', () => this.actions_.addSun());
+      const error = el('div', { class: 'field-error', hidden: true });
+      this.feedback_.bind('sun.add', error, this.built_.signal);
+      this.root_.replaceChildren(title, el('p', { class: 'empty', textContent: 'This level has no sun.' }), add, error);
+      return;
+    }
+    const form = el('div', { class: 'fields' });
+    for (const spec of SCHEMAS[kind]) {
+      const origin = this.origin_(spec.key);
+      const field = new spec.type({
+        ...spec,
+        send: (value) => this.actions_.edit(updateOp(id, spec.key, value), origin),
+        report: (text) => this.feedback_.set(origin, text),
+      });
+      field.set(object[spec.key]);
+      this.feedback_.bind(origin, field.error, this.built_.signal);
+      this.fields_.push(field);
+      form.append(field.el);
+      if (kind === 'sprite' && spec.key === 'target') form.append(this.targetButtons_(id));
+    }
+    this.root_.replaceChildren(title, form, this.buttons_(id, kind));
+  }
+
+  origin_(key) { return `${this.id_}.${key}`; }
+
+  // Puts the scene's values in every field the user is not working in.
+  refresh_() {
+    for (const f of this.fields_) this.refreshField_(f);
+  }
+
+  refreshField_(f) {
+    const object = this.scene_.find(this.id_);
+    if (!object) return;
+    const origin = this.origin_(f.key);
+    // A field with an error keeps what the user typed, so they can fix it.
+    if (f.busy || this.requests_.pendingCount(origin) > 0 || this.feedback_.get(origin)) f.learn(object[f.key]);
+    else f.set(object[f.key]);
+  }
+
+  targetButtons_(id) {
+    const pick = el('button', { type: 'button', textContent: 'Pick in view',
+      title: 'Set the target: click this, then the spot in the view the sprite should walk to' });
+    pick.dataset.action = 'arm-target';
+    pick.addEventListener('click', () => this.actions_.armTarget(id));
+    const none = el('button', { type: 'button', textContent: 'None', title: 'No target: the sprite stands still' });
+    none.addEventListener('click', () => this.actions_.edit(updateOp(id, 'target', null), this.origin_('target')));
+    return el('div', { class: 'field-actions' }, pick, none);
+  }
+
+  buttons_(id, kind) {
+    const row = el('div', { class: 'field-actions inspector-actions' });
+    if (kind === 'light') {
+      const here = el('button', { type: 'button', textContent: 'Move to camera' });
+      here.addEventListener('click', () => {
+        const p = this.actions_.cameraPosition();
+        if (p) this.actions_.edit(updateOp(id, 'position', p), this.origin_('position'));
+      });
+      row.append(here);
+    }
+    if (kind === 'model' || kind === 'light' || kind === 'sprite') {
+      const del = el('button', { type: 'button', class: 'danger', textContent: 'Delete',
+        title: 'Delete key' });
+      del.addEventListener('click', () => this.actions_.remove(id));
+      row.append(del);
+    }
+    return row;
+  }
+}

@@ -1,0 +1,55 @@
+// The panel's "Level" section, for the page's lifetime: load a level (or
+// an OBJ as a whole level) and save the scene, under its name or a new one.
+
+import { listLevels } from './api.js';
+import { el } from './fields.js';
+
+// What save_level's `level` takes (protocol: save as).
+export const LEVEL_NAME = /^[A-Za-z0-9_-]{1,64}$/;
+
+export class Levels {
+  // elements: {select, load, save, saveAs, name, status}; edit(op, origin)
+  // sends an edit; feedback: the page's Feedback; objAssets(): OBJ paths
+  // that can be loaded as a level.
+  constructor({ elements, edit, feedback, objAssets }) {
+    this.e_ = elements;
+    this.objAssets_ = objAssets;
+    const { select, load, save, saveAs, name } = elements;
+    load.addEventListener('click', () => {
+      if (select.value) edit({ op: 'load_level', level: select.value }, 'level.load');
+    });
+    save.addEventListener('click', () => edit({ op: 'save_level' }, 'level.save'));
+    const saveAsNamed = () => {
+      const level = name.value.trim();
+      if (!LEVEL_NAME.test(level)) {
+        feedback.set('level.save-as', 'a name is 1 to 64 of A-Z, a-z, 0-9, _ and -');
+        return;
+      }
+      feedback.clear('level.save-as');
+      edit({ op: 'save_level', level }, 'level.save-as');
+    };
+    saveAs.addEventListener('click', saveAsNamed);
+    name.addEventListener('keydown', (e) => { if (e.key === 'Enter') saveAsNamed(); });
+  }
+
+  async refresh() {
+    const { select, status } = this.e_;
+    let levels;
+    try {
+      levels = await listLevels();
+    } catch (e) {
+      status.textContent = `Could not read the level list: ${e.message}`;
+      return;
+    }
+    status.textContent = '';
+    const keep = select.value;
+    const named = el('optgroup', { label: 'Levels' },
+      ...levels.map((l) => el('option', { value: l.name, textContent: l.name })));
+    const objs = this.objAssets_();
+    const whole = el('optgroup', { label: 'An OBJ as the whole level' },
+      ...objs.map((p) => el('option', { value: p, textContent: p })));
+    select.replaceChildren(named, ...(objs.length ? [whole] : []));
+    if ([...select.options].some((o) => o.value === keep)) select.value = keep;
+    this.e_.load.disabled = select.options.length === 0;
+  }
+}

@@ -1,0 +1,128 @@
+// The outliner, for the page's lifetime: every object of the scene in
+// groups (environment, lights, models, sprites), the selection highlighted,
+// others' selections marked with their colour. A click selects.
+
+import { el } from './fields.js';
+
+const basename = (path) => String(path || '').split('/').pop().replace(/\.[^.]+$/, '');
+
+function describe(kind, o) {
+  switch (kind) {
+    case 'model': return basename(o.asset);
+    case 'sprite': return basename(o.texture) + (o.target ? ' (walks)' : '');
+    case 'light': return `power ${o.power}`;
+    default: return '';
+  }
+}
+
+const GROUPS = [
+  { kind: 'light', list: 'lights', title: 'Lights' },
+  { kind: 'model', list: 'models', title: 'Models' },
+  { kind: 'sprite', list: 'sprites', title: 'Sprites' },
+];
+
+export class Outliner {
+  // root: the outliner's element; filter: a text input narrowing the list;
+  // select(id): called when a row is clicked.
+  constructor({ root, filter, scene, select }) {
+    this.root_ = root;
+    this.filter_ = filter;
+    this.scene_ = scene;
+    this.select_ = select;
+    this.selection_ = null;
+    this.rows_ = new Map(); // id -> row element
+    this.others_ = new Map(); // id -> [{name, color}]
+
+    scene.addEventListener('reset', () => this.render());
+    scene.addEventListener('change', (e) => {
+      const { kind, id, action } = e.detail;
+      if (action === 'update' && this.rows_.has(id) && kind !== 'sun') this.updateRow_(kind, id);
+      else this.render();
+    });
+    filter.addEventListener('input', () => this.render());
+    root.addEventListener('click', (e) => {
+      const row = e.target.closest('[data-id]');
+      if (row) this.select_(row.dataset.id);
+    });
+  }
+
+  // Highlights the row of id, scrolled into view when the selection moved
+  // (not when the list was only drawn again).
+  setSelection(id, { scroll = true } = {}) {
+    this.rows_.get(this.selection_)?.classList.remove('selected');
+    this.rows_.get(this.selection_)?.setAttribute('aria-selected', 'false');
+    this.selection_ = id;
+    const row = this.rows_.get(id);
+    if (row) {
+      row.classList.add('selected');
+      row.setAttribute('aria-selected', 'true');
+      if (scroll) row.scrollIntoView({ block: 'nearest' });
+    }
+  }
+
+  // participants: presence entries; marks what others have selected.
+  setOthers(participants, selfId) {
+    this.others_.clear();
+    for (const p of participants) {
+      if (!p || p.id === selfId || !p.selection) continue;
+      if (!this.others_.has(p.selection)) this.others_.set(p.selection, []);
+      this.others_.get(p.selection).push({ name: p.name, color: p.color });
+    }
+    for (const [id, row] of this.rows_) this.markOthers_(row, id);
+  }
+
+  render() {
+    const data = this.scene_.data;
+    const words = this.filter_.value.trim().toLowerCase();
+    const matches = (id, text) => !words || `${id} ${text}`.toLowerCase().includes(words);
+    this.rows_.clear();
+    const frag = document.createDocumentFragment();
+
+    const env = [];
+    if (matches('sun', 'sun')) env.push(this.row_('sun', 'Sun', data.sun ? `power ${data.sun.power}` : 'none'));
+    if (matches('ambient', 'ambient')) env.push(this.row_('ambient', 'Ambient', String(data.ambient)));
+    frag.append(this.group_('Environment', env, 2));
+    for (const g of GROUPS) {
+      const all = data[g.list];
+      const rows = all.filter((o) => matches(o.id, describe(g.kind, o)))
+        .map((o) => this.row_(o.id, o.id, describe(g.kind, o)));
+      frag.append(this.group_(g.title, rows, all.length));
+    }
+    const scrollTop = this.root_.scrollTop;
+    this.root_.replaceChildren(frag);
+    this.root_.scrollTop = scrollTop;
+    this.setSelection(this.selection_, { scroll: false });
+  }
+
+  group_(title, rows, total) {
+    const head = el('li', { class: 'group', textContent: `${title} (${total})` });
+    return el('ul', { class: 'outliner-group', role: 'group' }, head, ...rows);
+  }
+
+  row_(id, name, detail) {
+    const row = el('li', { class: 'row', role: 'option', dataset: { id } },
+      el('span', { class: 'row-name', textContent: name }),
+      el('span', { class: 'row-detail', textContent: detail }),
+      el('span', { class: 'row-others' }));
+    row.setAttribute('aria-selected', 'false');
+    this.rows_.set(id, row);
+    this.markOthers_(row, id);
+    return row;
+  }
+
+  updateRow_(kind, id) {
+    const row = this.rows_.get(id);
+    const data = this.scene_.data;
+    const text = kind === 'ambient' ? String(data.ambient) : describe(kind, this.scene_.find(id));
+    row.querySelector('.row-detail').textContent = text;
+  }
+
+  markOthers_(row, id) {
+    const dots = (this.others_.get(id) || []).map((o) => {
+      const dot = el('span', { class: 'dot', title: `selected by ${o.name}` });
+      dot.style.background = o.color;
+      return dot;
+    });
+    row.querySelector('.row-others').replaceChildren(...dots);
+  }
+}

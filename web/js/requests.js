@@ -1,0 +1,129 @@
+// Which part of the page sent which message, for the connection's lifetime:
+// each request carries an `origin` (a name such as "add.light" or
+// "m3.position"), so the server's answer, a success or an error, can be
+// shown beside the control that caused it.
+
+// Requests that never get a reply (a select that succeeds) are forgotten
+// oldest first beyond this many.
+const MAX_TRACKED = 512;
+// A reply this late is not coming: the promise gives up.
+const REPLY_TIMEOUT_MS = 20000;
+
+export class RequestError extends Error {
+  constructor(reply) {
+    super(reply.message || reply.code);
+    this.code = reply.code;
+    this.reply = reply;
+  }
+}
+
+// Events (CustomEvent):
+//   settled [{origin, ok, reply}] a tracked request was answered: ok is true
+//                                 for applied/picked, false for error
+//   pending [{origin}]            the number of requests in flight for origin changed
+export class Requests extends EventTarget {
+  // send(message) → seq, or -1 when nothing could be sent; clientId() → this
+  // connection's id, to tell our own applied ops from others'.
+  constructor({ send, clientId }) {
+    super();
+    this.send_ = send;
+    this.clientId_ = clientId;
+    this.entries_ = new Map(); // seq -> {origin, expectsReply, resolve, reject, timer}
+  }
+
+  // Sends a message and tracks its seq under origin, for errors only (the
+  // server answers a successful select or view with nothing). Returns the seq.
+  send(message, origin) {
+    const seq = this.send_(message);
+    if (seq > 0) this.track_(seq, { origin, expectsReply: false });
+    return seq;
+  }
+
+  // Sends a message that the server answers (edit → applied, pick → picked)
+  // and resolves with the answer, or rejects with a RequestError. The
+  // outcome is also a `settled` event, so a caller that only wants the
+  // error shown beside its control may ignore the promise.
+  request(message, origin) {
+    const p = new Promise((resolve, reject) => {
+      const seq = this.send_(message);
+      if (seq <= 0) {
+        const reply = { code: 'disconnected', message: 'not connected to the server' };
+        this.dispatchEvent(new CustomEvent('settled', { detail: { origin, ok: false, reply } }));
+        reject(new RequestError(reply));
+        return;
+      }
+      const timer = setTimeout(() => {
+        this.finish_(seq, false, { code: 'timeout', message: 'the server did not answer' });
+      }, REPLY_TIMEOUT_MS);
+      this.track_(seq, { origin, expectsReply: true, resolve, reject, timer });
+    });
+    p.catch(() => {}); // not an unhandled rejection when ignored
+    return p;
+  }
+
+  // How many answered-type requests from origin are still in flight.
+  pendingCount(origin) {
+    let n = 0;
+    for (const e of this.entries_.values()) if (e.expectsReply && e.origin === origin) n += 1;
+    return n;
+  }
+
+  // Takes one server message. Returns true when it answered a tracked
+  // request (the caller then need not show an error itself).
+  handle(message) {
+    const re = message.re;
+    if (!Number.isInteger(re) || !this.entries_.has(re)) return false;
+    switch (message.type) {
+      case 'error':
+        this.finish_(re, false, message);
+        return true;
+      case 'picked':
+        this.finish_(re, true, message);
+        return true;
+      case 'applied':
+        // Everyone sees an applied with the sender's re: only ours is ours.
+        if (message.by !== this.clientId_()) return false;
+        this.finish_(re, true, message);
+        return true;
+      default:
+        return false;
+    }
+  }
+
+  // The socket closed: nothing in flight will be answered.
+  reset() {
+    for (const seq of [...this.entries_.keys()]) {
+      this.finish_(seq, false, { code: 'disconnected', message: 'the connection dropped' }, { quiet: true });
+    }
+  }
+
+  track_(seq, entry) {
+    this.entries_.set(seq, entry);
+    if (entry.expectsReply) this.dispatchEvent(new CustomEvent('pending', { detail: { origin: entry.origin } }));
+    if (this.entries_.size > MAX_TRACKED) {
+      // Oldest first: Map keeps insertion order. Replied-to requests never
+      // get here, they time out first.
+      for (const [s, e] of this.entries_) {
+        if (!e.expectsReply) {
+          this.entries_.delete(s);
+          break;
+        }
+      }
+    }
+  }
+
+  finish_(seq, ok, reply, { quiet = false } = {}) {
+    const entry = this.entries_.get(seq);
+    if (!entry) return;
+    this.entries_.delete(seq);
+    clearTimeout(entry.timer);
+    if (entry.expectsReply) {
+      this.dispatchEvent(new CustomEvent('pending', { detail: { origin: entry.origin } }));
+    }
+    if (!quiet) {
+      this.dispatchEvent(new CustomEvent('settled', { detail: { origin: entry.origin, ok, reply } }));
+    }
+    if (ok) entry.resolve?.(reply);
+    else entry.reject?.(new RequestError(reply));
+  }
+}
