@@ -14,6 +14,7 @@ add_library(roomcast_server STATIC
   api_handler.cpp
   asset_listing.cpp
   asset_upload.cpp
+  avatar.cpp
   camera_rig.cpp
   client_session.cpp
   frame_header.cpp

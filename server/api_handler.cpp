@@ -6,10 +6,12 @@
 #include <boost/beast/version.hpp>
 #include <boost/json/array.hpp>
 #include <boost/json/object.hpp>
+#include <boost/json/parse.hpp>
 #include <boost/json/serialize.hpp>
 
 #include "server/asset_listing.hpp"
 #include "server/asset_upload.hpp"
+#include "server/server_state.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -83,19 +85,25 @@ http::message_generator error_response(const http_request_header& req, http::sta
   return json_response(req, status, body, keep_alive);
 }
 
-// Who may upload: only a client showing the editor token. Compared in
-// constant time (token_pair::role_for), as the WebSocket hello is.
-std::optional<http::message_generator> check_editor(const http_request_header& req, const api_context& api,
-                                                    bool keep_alive) {
+std::string bearer_token(const http_request_header& req) {
   std::string_view auth = req[http::field::authorization];
   constexpr std::string_view scheme = "bearer ";
-  std::string token;
-  if (auth.size() > scheme.size()) {
-    std::string head(auth.substr(0, scheme.size()));
-    for (char& c : head) c = char(std::tolower(static_cast<unsigned char>(c)));
-    if (head == scheme) token = std::string(auth.substr(scheme.size()));
+  if (auth.size() <= scheme.size()) return {};
+  std::string head(auth.substr(0, scheme.size()));
+  for (char& c : head) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return head == scheme ? std::string(auth.substr(scheme.size())) : std::string();
+}
+
+// Who may upload: a client showing the editor token of any session, or the
+// admin token. Compared in constant time, as the WebSocket hello is.
+std::optional<http::message_generator> check_editor(const http_request_header& req, const api_context& api,
+                                                    bool keep_alive) {
+  const std::string token = bearer_token(req);
+  std::optional<participant_role> role;
+  if (!token.empty() && api.state) {
+    role = api.state->role_in_any_session(token);
+    if (tokens_equal(token, api.state->admin_token)) role = participant_role::editor;
   }
-  const auto role = token.empty() || !api.tokens ? std::nullopt : api.tokens->role_for(token);
   if (!role)
     return error_response(req, http::status::unauthorized, "unauthorized",
                           "send the editor token as 'Authorization: Bearer <token>'", keep_alive);
@@ -109,6 +117,64 @@ std::optional<http::message_generator> check_size(const http_request_header& req
   if (size <= max_upload_bytes) return std::nullopt;
   return error_response(req, http::status::payload_too_large, "too_large",
                         "an upload is at most " + std::to_string(max_upload_bytes) + " bytes", keep_alive);
+}
+
+// Sessions are the admin's: a session's own tokens are refused with 403.
+std::optional<http::message_generator> check_admin(const http_request_header& req, const api_context& api,
+                                                   bool keep_alive) {
+  const std::string token = bearer_token(req);
+  if (!token.empty() && api.state && tokens_equal(token, api.state->admin_token)) return std::nullopt;
+  if (!token.empty() && api.state && api.state->role_in_any_session(token))
+    return error_response(req, http::status::forbidden, "forbidden", "only the admin token manages sessions",
+                          keep_alive);
+  return error_response(req, http::status::unauthorized, "unauthorized",
+                        "send the admin token as 'Authorization: Bearer <token>'", keep_alive);
+}
+
+json::object session_json(const level_session& s) {
+  const auto info = s.info();
+  const auto& tokens = s.tokens();
+  return json::object{{"session", s.name()},
+                      {"level", info.level},
+                      {"participants", info.participants},
+                      {"editor_link", session_link(s.name(), tokens.editor())},
+                      {"viewer_link", session_link(s.name(), tokens.viewer())}};
+}
+
+http::message_generator sessions_response(const request& req, const api_context& api) {
+  const bool keep_alive = req.keep_alive();
+  if (auto refused = check_admin(req, api, keep_alive)) return std::move(*refused);
+  json::array list;
+  for (const auto& s : api.state->sessions()) list.push_back(session_json(*s));
+  return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
+}
+
+http::message_generator create_session_response(const request& req, const api_context& api) {
+  const bool keep_alive = req.keep_alive();
+  if (auto refused = check_admin(req, api, keep_alive)) return std::move(*refused);
+  const auto bad = [&](const std::string& message) {
+    return error_response(req, http::status::bad_request, "invalid_argument", message, keep_alive);
+  };
+  json::error_code ec;
+  const json::value body = json::parse(req.body(), ec);
+  if (ec || !body.is_object()) return bad("the body must be a JSON object: {\"level\":\"<name>\"}");
+  const json::value* level = body.as_object().if_contains("level");
+  if (!level || !level->is_string()) return bad("level: required: a level name or an OBJ asset");
+  std::optional<std::string> name;
+  if (const json::value* n = body.as_object().if_contains("session"); n && !n->is_null()) {
+    if (!n->is_string()) return bad("session: must be a string");
+    name = std::string(n->as_string());
+  }
+  if (!api.state->create_session)
+    return error_response(req, http::status::service_unavailable, "internal", "sessions cannot be made here",
+                          keep_alive);
+  auto made = api.state->create_session(std::string(level->as_string()), name);
+  if (auto* refusal = std::get_if<session_refusal>(&made))
+    return error_response(req, http::status(refusal->status), to_string(refusal->code), refusal->message,
+                          keep_alive);
+  json::object out = session_json(*std::get<std::shared_ptr<level_session>>(made));
+  out.erase("participants");
+  return json_response(req, http::status::created, out, keep_alive);
 }
 
 http::message_generator levels_response(const request& req, const api_context& api) {
@@ -195,10 +261,12 @@ http::message_generator handle_api_request(request&& req, const api_context& api
   if (path == "/api/levels" && read) return levels_response(req, api);
   if (path == "/api/assets" && read) return assets_response(req, api);
   if (path == "/api/assets" && req.method() == http::verb::post) return upload_response(req, api);
-  if (path == "/api/levels" || path == "/api/assets") {
+  if (path == "/api/sessions" && read) return sessions_response(req, api);
+  if (path == "/api/sessions" && req.method() == http::verb::post) return create_session_response(req, api);
+  if (path == "/api/levels" || path == "/api/assets" || path == "/api/sessions") {
     http::response<http::string_body> res{http::status::method_not_allowed, req.version()};
     res.set(http::field::server, "roomcast");
-    res.set(http::field::allow, path == "/api/assets" ? "GET, HEAD, POST" : "GET, HEAD");
+    res.set(http::field::allow, path != "/api/levels" ? "GET, HEAD, POST" : "GET, HEAD");
     res.set(http::field::content_type, "application/json");
     res.body() = R"({"error":{"code":"invalid_argument","message":"method not allowed"}})";
     res.keep_alive(req.keep_alive());

@@ -19,10 +19,16 @@ namespace roomcast::server {
 //        201 {"asset":"assets/uploads/<file>","warnings":[...]}
 //        400 invalid_argument (name), 401 unauthorized, 403 forbidden (a viewer),
 //        409 conflict (exists), 413 too_large, 422 asset_error (does not load)
+//   GET  /api/sessions           Authorization: Bearer <admin token>
+//        200 {"sessions":[{"session","level","participants","editor_link","viewer_link"},...]}
+//   POST /api/sessions           body {"level":..., "session": optional}; the admin token
+//        201 {"session","level","editor_link","viewer_link"}
+//        400 invalid_argument, 401, 403 (a session's token), 404 not_found (level), 409 conflict (name)
 // Errors are {"error":{"code":..,"message":..}}; other paths 404, other methods 405.
+struct server_state;
 struct api_context {
   std::filesystem::path levels_root;  // canonical
-  const token_pair* tokens = nullptr;
+  server_state* state = nullptr;      // tokens and sessions
 };
 
 using http_request_header = boost::beast::http::request_header<>;

@@ -24,13 +24,13 @@ render::result<std::shared_ptr<const render::mesh>> asset_store::mesh(const std:
   }
   // Loading happens outside the lock: a big OBJ must not stall other users.
   auto loaded = render::load_obj(key, obj_limits_);
-  if (!loaded) return loaded.err();
+  if (!loaded) return render::error{relative(loaded.message())};
   std::lock_guard lock(mutex_);
   auto [it, inserted] = meshes_.emplace(key, loaded->mesh);
   // Threads that loaded the same file at once keep the first mesh stored, and
   // only its load's warnings: the user hears of each file's problems once.
   if (inserted)
-    for (auto& w : loaded->warnings) warnings_.push_back(std::move(w));
+    for (auto& w : loaded->warnings) warnings_.push_back(relative(std::move(w)));
   return it->second;
 }
 
@@ -41,11 +41,20 @@ render::result<std::shared_ptr<const render::image>> asset_store::texture(const 
     if (auto it = textures_.find(key); it != textures_.end()) return it->second;
   }
   auto loaded = render::read_png(key, image_limits_);
-  if (!loaded) return loaded.err();
+  if (!loaded) return render::error{relative(loaded.message())};
   auto shared = std::make_shared<const render::image>(std::move(loaded).value());
   std::lock_guard lock(mutex_);
   auto [it, inserted] = textures_.emplace(key, std::move(shared));
   return it->second;
+}
+
+// The loaders name files by the paths they were given, which are absolute:
+// messages go to clients, who know files by their place under the root.
+std::string asset_store::relative(std::string message) const {
+  const std::string prefix = root_.string() + "/";
+  for (std::size_t at = message.find(prefix); at != std::string::npos; at = message.find(prefix, at))
+    message.erase(at, prefix.size());
+  return message;
 }
 
 std::vector<std::string> asset_store::take_warnings() {

@@ -27,11 +27,15 @@ class asset_store {
   const std::filesystem::path& root() const { return root_; }
 
   // `file` must already be resolved under the root (see resolve_under_root).
+  // Errors and warnings name files relative to the root.
   render::result<std::shared_ptr<const render::mesh>> mesh(const std::filesystem::path& file);
   render::result<std::shared_ptr<const render::image>> texture(const std::filesystem::path& file);
 
   // The loaders' warnings since the last call, each naming its file.
   std::vector<std::string> take_warnings();
+
+  // `message` with every "<root>/" taken out, so it names files as clients know them.
+  std::string relative(std::string message) const;
 
  private:
   std::filesystem::path root_;

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 #include <boost/json/serialize.hpp>
+#include <glm/geometric.hpp>
 
 #include "server/frame_header.hpp"
 #include "server/messages.hpp"
@@ -21,6 +22,9 @@ constexpr std::size_t max_early_messages = 64;
 std::shared_ptr<const std::string> shared_text(std::string s) {
   return std::make_shared<const std::string>(std::move(s));
 }
+
+// Metres; see start_render.
+constexpr float min_avatar_distance = 0.6f;
 
 std::shared_ptr<const render::scene> scene_of(const std::shared_ptr<const scene_snapshot>& snap) {
   return {snap, &snap->scene};  // shares the snapshot's ownership
@@ -78,6 +82,10 @@ void client_session::handle(client_message&& m) {
     return session_->select(client_id_, std::move(s->id), m.seq);
   } else if (auto* p = std::get_if<pick_cmd>(&c)) {
     return do_pick(*p, m.seq);
+  } else if (auto* g = std::get_if<regenerate_link_cmd>(&c)) {
+    if (role_ == participant_role::viewer)
+      return reply_error(error_kind::forbidden, "regenerate_link: viewers cannot change links", m.seq);
+    return session_->regenerate_link(client_id_, g->role, m.seq);
   } else if (auto* e = std::get_if<edit_cmd>(&c)) {
     if (role_ == participant_role::viewer)
       return reply_error(error_kind::forbidden, "edit: viewers cannot edit", m.seq);
@@ -90,22 +98,22 @@ void client_session::handle(client_message&& m) {
 
 void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
   if (joining_ || joined_) return reply_error(error_kind::invalid_argument, "hello: already joined", seq);
-  const auto role = state_.tokens.role_for(h.token);
+  auto session = state_.find_session(h.session);
+  if (!session)
+    return reply_error(error_kind::not_found, "hello.session: no session \"" + h.session + "\"", seq);
+  const auto role = session->tokens().role_for(h.token);
   if (!role) {
     spdlog::info("ws: refused a hello with a wrong token");
     reply_error(error_kind::unauthorized, "hello.token: not a valid token", seq);
     closed_ = true;
     return link_.close(boost::beast::websocket::close_code::policy_error);
   }
-  auto session = state_.find_session(h.session);
-  if (!session)
-    return reply_error(error_kind::not_found, "hello.session: no session \"" + h.session + "\"", seq);
   if (h.width) view_.width = *h.width;
   if (h.height) view_.height = *h.height;
   role_ = *role;
   joining_ = true;
   session_ = std::move(session);
-  session_->join({std::move(h.name), role_, link_.self()}, seq,
+  session_->join({std::move(h.name), role_, link_.self(), std::move(h.resume)}, seq,
                  [self = link_.self(), this, strand = strand_](level_session::joined j) mutable {
                    asio::post(strand, [self = std::move(self), this, j = std::move(j)]() mutable {
                      on_joined(std::move(j));
@@ -189,9 +197,17 @@ void client_session::start_render(clock::time_point now) {
   rendering_ = true;
   last_render_ = now;
   const frame_view v{to_render_camera(rig_.camera()), view_};
-  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}};
-  for (const auto& s : scene_->selections)
-    if (s.client_id == client_id_) job.outlines.push_back(s.mark);
+  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {}};
+  // Everyone's selection, in their colour, and everyone else's avatar.
+  for (const auto& s : scene_->selections) job.outlines.push_back(s.mark);
+  // One standing where this camera is (everyone starts at the spawn) would
+  // fill the view from inside: avatars that close are left out.
+  for (const auto& a : scene_->avatars) {
+    const render::camera cam = to_render_camera(a.camera);
+    if (a.client_id == client_id_ || glm::distance(cam.position, v.camera.position) < min_avatar_distance)
+      continue;
+    job.avatars.push_back({cam, a.color.r, a.color.g, a.color.b});
+  }
   state_.renderer->submit(std::move(job),
                           [self = link_.self(), this, strand = strand_, v](frame_result r) mutable {
                             asio::post(strand, [self = std::move(self), this, r = std::move(r), v]() mutable {
@@ -271,7 +287,7 @@ void client_session::do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq
                        seq);
   if (picking_) return reply_error(error_kind::rate_limited, "pick: one pick at a time", seq);
   picking_ = true;
-  frame_job job{scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}};
+  frame_job job{scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}, {}};
   state_.renderer->submit(std::move(job), [self = link_.self(), this, strand = strand_, snap = scene_,
                                            seq](frame_result r) mutable {
     asio::post(strand, [self = std::move(self), this, snap = std::move(snap), r = std::move(r), seq] {

@@ -175,6 +175,8 @@ edit_result add_op(const level_doc& level, const json::object& op, id_counters& 
   auto& list = Kind::list(out.level);
   list.insert(list.begin() + std::ptrdiff_t(index), *d);
   out.op = with_op(json::string_view(op.at("op").as_string()), element_json(*d));
+  // Clients keep the lists in the server's order: say where it went.
+  if (index != docs.size()) out.op["index"] = std::uint64_t(index);
   out.inverse = with_op(std::string("remove_") + Kind::noun, json::object{{"id", d->id}});
   out.target = d->id;
   out.verb = "added";

@@ -1039,4 +1039,14 @@ level_doc bare_obj_level(std::string asset, const std::array<double, 3>& bbox_mi
   return level;
 }
 
+void rebase_asset_paths(level_doc& level, const fs::path& from_dir, const fs::path& to_dir) {
+  const fs::path from = from_dir.lexically_normal(), to = to_dir.lexically_normal();
+  if (from == to) return;
+  const auto rebase = [&](std::string& path) {
+    path = (from / path).lexically_normal().lexically_relative(to).generic_string();
+  };
+  for (model_doc& m : level.models) rebase(m.asset);
+  for (sprite_doc& s : level.sprites) rebase(s.texture);
+}
+
 }  // namespace roomcast::server

@@ -146,6 +146,12 @@ render::result<std::filesystem::path> resolve_under_root(const std::filesystem::
                                                          const std::filesystem::path& base_dir,
                                                          std::string_view relative);
 
+// Rewrites every model asset and sprite texture of `level`, written relative
+// to from_dir, as the same file relative to to_dir. Lexical: both folders lie
+// under one root and the paths were checked with resolve_under_root.
+void rebase_asset_paths(level_doc& level, const std::filesystem::path& from_dir,
+                        const std::filesystem::path& to_dir);
+
 // Reads and parses a level file that must be under root (a relative `file` is
 // taken relative to root) and at most max_bytes long, then checks every model
 // asset and sprite texture with resolve_under_root against the file's folder.

@@ -22,6 +22,13 @@ constexpr auto presence_period = std::chrono::milliseconds(100);
 // Undo history kept per participant; older edits can no longer be undone.
 constexpr std::size_t max_history = 1000;
 constexpr std::size_t max_level_name_bytes = 64;
+// How long a participant whose connection dropped may resume, and how many
+// such are kept at most.
+constexpr auto resume_window = std::chrono::seconds(60);
+constexpr std::size_t max_away = 256;
+constexpr auto avatar_period = std::chrono::microseconds(1000000 / 30);
+// Updates of one object by one editor less than this apart undo as one step.
+constexpr auto merge_window = std::chrono::milliseconds(1000);
 
 error_kind to_kind(edit_error e) {
   switch (e) {
@@ -50,15 +57,17 @@ constexpr std::array<const char*, 12> palette{"#e6194b", "#3cb44b", "#4363d8", "
 
 level_session::level_session(asio::io_context& ioc, std::string name, level_doc level, render::scene scene,
                              metrics& stats, asset_store& assets, std::filesystem::path level_dir,
-                             std::optional<std::filesystem::path> level_file)
+                             std::optional<std::filesystem::path> level_file, std::string editor_token)
     : strand_(asio::make_strand(ioc)),
       name_(std::move(name)),
       level_(std::move(level)),
       stats_(stats),
+      tokens_(std::move(editor_token)),
       assets_(assets),
       level_dir_(std::move(level_dir)),
       level_file_(std::move(level_file)),
       sprite_timer_(strand_),
+      avatar_timer_(strand_),
       presence_timer_(strand_) {
   ids_.observe(level_);
   auto snap = std::make_shared<scene_snapshot>();
@@ -71,7 +80,19 @@ level_session::level_session(asio::io_context& ioc, std::string name, level_doc 
     tracks_.push_back(make_track(s));
   }
   snapshot_ = std::move(snap);
+  summary_.level = level_.name;
   stats_.sessions.fetch_add(1);
+}
+
+level_session::summary level_session::info() const {
+  std::lock_guard lock(summary_mutex_);
+  return summary_;
+}
+
+void level_session::update_summary() {
+  std::lock_guard lock(summary_mutex_);
+  summary_.level = level_.name;
+  summary_.participants = participants_.size();
 }
 
 level_session::~level_session() {
@@ -91,6 +112,7 @@ void level_session::stop() {
     self->stopped_ = true;
     self->sprite_timer_.cancel();
     self->presence_timer_.cancel();
+    self->avatar_timer_.cancel();
     for (const participant& p : self->participants_)
       if (auto c = p.client.lock()) c->disconnect(boost::beast::websocket::close_code::going_away);
   });
@@ -101,14 +123,36 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
   asio::post(strand_, [self = shared_from_this(), who = std::move(who), re,
                        done = std::move(done)]() mutable {
     if (self->stopped_) return;
+    const auto now = clock::now();
+    auto& gone = self->away_;
+    gone.erase(std::remove_if(gone.begin(), gone.end(), [&](const away& a) { return a.until <= now; }),
+               gone.end());
     participant p;
-    p.id = "c" + std::to_string(self->next_client_++);
-    p.name = who.name.empty() ? "Guest " + p.id.substr(1) : std::move(who.name);
-    p.color = self->pick_color();
+    bool resumed = false;
+    if (!who.resume.empty())
+      for (auto it = gone.begin(); it != gone.end(); ++it)
+        if (tokens_equal(it->who.resume_token, who.resume)) {
+          p = std::move(it->who);
+          gone.erase(it);
+          resumed = true;
+          break;
+        }
+    if (!resumed) {
+      p.id = "c" + std::to_string(self->next_client_++);
+      p.color = self->pick_color();
+      p.camera = self->level_.spawn;
+      p.resume_token = random_token();
+    }
+    if (!who.name.empty() || !resumed)
+      p.name = who.name.empty() ? "Guest " + p.id.substr(1) : std::move(who.name);
+    // The token shown now decides the role: a resumed editor who comes back
+    // with the viewer link is a viewer, with nothing to undo.
     p.role = who.role;
-    p.camera = self->level_.spawn;
+    if (p.role == participant_role::viewer) p.undo.clear(), p.redo.clear();
+    if (p.selection && !self->has_object(*p.selection)) p.selection.reset();
     p.client = std::move(who.client);
     self->participants_.push_back(p);
+    self->update_summary();
 
     json::object w;
     w["type"] = "welcome";
@@ -121,8 +165,13 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
     w["op_seq"] = self->op_seq_;
     w["participants"] = self->participants_json();
     w["camera"] = camera_to_json(p.camera);
-    spdlog::info("session {}: {} joined as {} ({} participants)", self->name_, p.id, to_string(p.role),
-                 self->participants_.size());
+    w["resume"] = p.resume_token;
+    w["resumed"] = resumed;
+    w["changes"] = self->changes_json();
+    if (p.role == participant_role::editor) w["links"] = self->links_json();
+    spdlog::info("session {}: {} {} as {} ({} participants)", self->name_, p.id,
+                 resumed ? "resumed" : "joined", to_string(p.role), self->participants_.size());
+    self->publish_selections();  // its avatar, and its selection if it resumed one
     done(joined{p.id, std::make_shared<const std::string>(json::serialize(w)), self->snapshot_, p.camera});
     self->broadcast_presence();
   });
@@ -134,9 +183,12 @@ void level_session::leave(std::string client_id) {
     const auto it =
         std::find_if(ps.begin(), ps.end(), [&](const participant& p) { return p.id == client_id; });
     if (it == ps.end()) return;
-    const bool selected = it->selection.has_value();
+    // Kept a while, so that a client whose connection dropped can resume.
+    self->away_.push_back({std::move(*it), clock::now() + resume_window});
+    if (self->away_.size() > max_away) self->away_.erase(self->away_.begin());
     ps.erase(it);
-    if (selected && !self->stopped_) self->publish_selections();
+    self->update_summary();
+    if (!self->stopped_) self->publish_selections();
     spdlog::info("session {}: {} left ({} participants)", self->name_, client_id, ps.size());
     if (!self->stopped_) self->broadcast_presence();
   });
@@ -148,6 +200,7 @@ void level_session::update_camera(std::string client_id, camera_doc camera) {
     if (!p || p->camera == camera) return;
     p->camera = camera;
     self->schedule_presence();
+    self->schedule_avatars();
   });
 }
 
@@ -176,6 +229,13 @@ void level_session::edit(std::string client_id, json::object op, std::optional<s
     if (!p || self->stopped_) return;
     if (p->role != participant_role::editor)
       return self->reply_error(*p, error_kind::forbidden, "edit: viewers cannot edit", re);
+    // A retry of an edit sent before a reconnect is not applied twice.
+    if (re) {
+      if (p->last_edit_seq && *re <= *p->last_edit_seq)
+        return self->reply_error(*p, error_kind::duplicate,
+                                 "edit seq " + std::to_string(*re) + " was already handled", re);
+      p->last_edit_seq = *re;
+    }
     const json::value* name = op.if_contains("op");
     if (name && (*name == "undo" || *name == "redo")) return self->do_undo(*p, *name == "redo", re);
     if (name && *name == "load_level") return self->do_load_level(*p, op, re);
@@ -194,7 +254,24 @@ void level_session::do_edit(participant& p, const json::object& op, std::optiona
   edit_result r = apply_edit(level_, op, ids_, {assets_, level_dir_});
   if (auto* f = std::get_if<edit_failure>(&r)) return reply_error(p, to_kind(f->code), f->message, re);
   auto& a = std::get<applied_edit>(r);
-  history_entry undo{0, a.inverse, a.target};
+  const auto now = clock::now();
+  const json::value* name = a.op.if_contains("op");
+  const bool update = name && name->is_string() && name->as_string().starts_with("update_");
+  // A run of updates of one object by one editor (a field being dragged, a
+  // value typed digit by digit) is one step to undo: the entry keeps the
+  // state before the first of them, unless someone else changed it between.
+  if (update && !p.undo.empty()) {
+    history_entry& top = p.undo.back();
+    if (top.update && top.target == a.target && now - top.at < merge_window && !conflict(p, top, false)) {
+      const auto seq = commit(p, std::move(a), re);
+      if (!seq) return;
+      top.op_seq = *seq;
+      top.at = now;
+      p.redo.clear();
+      return;
+    }
+  }
+  history_entry undo{0, a.inverse, a.target, update, now};
   const auto seq = commit(p, std::move(a), re);
   if (!seq) return;
   undo.op_seq = *seq;
@@ -215,6 +292,7 @@ void level_session::do_undo(participant& p, bool redo, std::optional<std::uint32
     return reply_error(p, error_kind::invalid_argument, std::string(what) + ": nothing to " + what, re);
   history_entry entry = std::move(from.back());
   from.pop_back();
+  if (!p.undo.empty()) p.undo.back().at = {};  // an edit after an undo starts a new step
   if (auto message = conflict(p, entry, redo)) return reply_error(p, error_kind::conflict, *message, re);
   edit_result r = apply_edit(level_, entry.op, ids_, {assets_, level_dir_}, true);
   if (auto* f = std::get_if<edit_failure>(&r))
@@ -258,7 +336,7 @@ std::optional<std::uint64_t> level_session::commit(participant& p, applied_edit 
   const auto mine =
       std::find_if(changes.begin(), changes.end(), [&](const change& c) { return c.by == p.id; });
   if (mine != changes.end()) changes.erase(mine);
-  changes.push_back(change{op_seq_, p.id, p.name, a.verb});
+  changes.push_back(change{op_seq_, p.id, p.name, a.verb, clock::now()});
   if (a.verb == "removed") {
     bool changed = false;
     for (participant& q : participants_)
@@ -363,6 +441,7 @@ void level_session::install_scene(render::scene scene, const level_doc& before) 
   for (const model_doc& m : level_.models) next->model_ids.push_back(m.id);
   for (const sprite_doc& s : level_.sprites) next->sprite_ids.push_back(s.id);
   refresh_selections(*next);
+  refresh_avatars(*next);
   for (std::size_t i = 0; i < tracks_.size() && i < next->scene.sprites.size(); ++i) {
     const vec3& pos = tracks_[i].position;
     next->scene.sprites[i].position = {float(pos[0]), float(pos[1]), float(pos[2])};
@@ -396,10 +475,94 @@ void level_session::refresh_selections(scene_snapshot& s) const {
   }
 }
 
+void level_session::refresh_avatars(scene_snapshot& s) const {
+  s.avatars.clear();
+  for (const participant& p : participants_)
+    s.avatars.push_back({p.id, p.camera, parse_hex_color(p.color).value_or(rgb{255, 160, 0})});
+}
+
+// Cameras move often: the avatars follow at most avatar_period apart.
+void level_session::schedule_avatars() {
+  if (avatars_pending_ || stopped_) return;
+  avatars_pending_ = true;
+  avatar_timer_.expires_at(std::max(clock::now(), last_avatars_ + avatar_period));
+  avatar_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
+    if (ec || self->stopped_) return;
+    self->avatars_pending_ = false;
+    self->last_avatars_ = clock::now();
+    self->publish_selections();
+  });
+}
+
+json::object level_session::links_json() const {
+  return json::object{{"editor", session_link(name_, tokens_.editor())},
+                      {"viewer", session_link(name_, tokens_.viewer())}};
+}
+
+// Who last changed each object (and the sun and the ambient light), for a
+// newcomer's inspector.
+json::object level_session::changes_json() const {
+  json::object out;
+  const auto now = clock::now();
+  for (const auto& [target, list] : changes_) {
+    const change* last = nullptr;
+    for (const change& c : list)
+      if (!last || c.op_seq > last->op_seq) last = &c;
+    if (!last) continue;
+    const auto ago = std::chrono::duration_cast<std::chrono::milliseconds>(now - last->at).count();
+    out[target] = json::object{{"by", last->by}, {"name", last->name}, {"verb", last->verb}, {"ago_ms", ago}};
+  }
+  return out;
+}
+
+void level_session::regenerate_link(std::string client_id, participant_role role,
+                                    std::optional<std::uint32_t> re) {
+  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), role, re] {
+    participant* p = self->find(client_id);
+    if (!p || self->stopped_) return;
+    if (p->role != participant_role::editor)
+      return self->reply_error(*p, error_kind::forbidden, "regenerate_link: viewers cannot change links", re);
+    self->tokens_.regenerate(role);
+    spdlog::info("session {}: {} regenerated the {} link", self->name_, client_id, to_string(role));
+    const auto told = std::make_shared<const std::string>(
+        error_message(error_kind::unauthorized,
+                      "the " + std::string(to_string(role)) +
+                          " link of this session was regenerated; ask an editor for the new one",
+                      std::nullopt));
+    auto& ps = self->participants_;
+    for (auto it = ps.begin(); it != ps.end();) {
+      if (it->role == role && it->id != client_id) {
+        if (auto c = it->client.lock()) {
+          c->deliver_text(told, false);
+          c->disconnect(boost::beast::websocket::close_code::policy_error);
+        }
+        it = ps.erase(it);  // not kept to resume: the old link is dead
+      } else {
+        ++it;
+      }
+    }
+    auto& gone = self->away_;
+    gone.erase(std::remove_if(gone.begin(), gone.end(), [&](const away& a) { return a.who.role == role; }),
+               gone.end());
+    self->update_summary();
+    json::object links = self->links_json();
+    links["type"] = "links";
+    const auto text = std::make_shared<const std::string>(json::serialize(links));
+    set_re(links, re);
+    const auto reply = std::make_shared<const std::string>(json::serialize(links));
+    for (const participant& q : ps)
+      if (q.role == participant_role::editor)
+        if (auto c = q.client.lock()) c->deliver_text(q.id == client_id ? reply : text, false);
+    self->publish_selections();
+    self->broadcast_presence();
+  });
+}
+
 void level_session::publish_selections() {
   auto next = std::make_shared<scene_snapshot>(*snapshot_);
   next->version = snapshot_->version + 1;
   refresh_selections(*next);
+  refresh_avatars(*next);
   snapshot_ = std::move(next);
   for (const participant& q : participants_)
     if (auto c = q.client.lock()) c->deliver_scene(snapshot_);
@@ -422,12 +585,6 @@ bool ends_with_icase(std::string_view s, std::string_view suffix) {
   return std::equal(
       suffix.begin(), suffix.end(), s.end() - std::ptrdiff_t(suffix.size()),
       [](char a, char b) { return std::tolower((unsigned char)a) == std::tolower((unsigned char)b); });
-}
-
-// `path` (relative to from_dir) made relative to to_dir; both under one root.
-std::string rebase(const std::string& path, const std::filesystem::path& from_dir,
-                   const std::filesystem::path& to_dir) {
-  return (from_dir / path).lexically_normal().lexically_relative(to_dir).generic_string();
 }
 
 }  // namespace
@@ -463,6 +620,8 @@ void level_session::do_load_level(participant& p, const json::object& op, std::o
     return reply_error(p, error_kind::not_found, "level: no level \"" + name + "\"", re);
   auto opened = open_level(file, assets_);
   if (!opened) return reply_error(p, error_kind::invalid_argument, "level: " + opened.message(), re);
+  rebase_asset_paths(opened->level, opened->level_dir, root);
+  opened->level_dir = root;
   auto built = build_scene(opened->level, opened->level_dir, assets_);
   if (!built) return reply_error(p, error_kind::asset_error, "level: " + built.message(), re);
   for (const std::string& w : opened->warnings) spdlog::warn("session {}: {}", name_, w);
@@ -484,6 +643,7 @@ void level_session::do_load_level(participant& p, const json::object& op, std::o
   }
   tracks_.clear();
   install_scene(std::move(built->scene), level_doc{});
+  update_summary();
   spdlog::info("session {}: {} loaded level {} ({} models, {} sprites, {} lights)", name_, p.id, name,
                level_.models.size(), level_.sprites.size(), level_.lights.size());
 
@@ -521,25 +681,17 @@ void level_session::do_save_level(participant& p, const json::object& op, std::o
     return reply_error(p, error_kind::invalid_argument,
                        "level: required: this level came from an OBJ and has no level file yet", re);
   }
-  // Asset paths are relative to the level file: rebase them when it moves.
-  const std::filesystem::path dir = file.parent_path();
-  const bool moved = dir.lexically_normal() != level_dir_.lexically_normal();
-  if (moved) {
-    for (model_doc& m : doc.models) m.asset = rebase(m.asset, level_dir_, dir);
-    for (sprite_doc& s : doc.sprites) s.texture = rebase(s.texture, level_dir_, dir);
-  }
-  auto written = write_level_file(file, doc);
+  // The session's paths are relative to the levels folder; the file's are
+  // relative to the file (the same unless it lies in a subfolder).
+  level_doc on_disk = doc;
+  rebase_asset_paths(on_disk, level_dir_, file.parent_path());
+  auto written = write_level_file(file, on_disk);
   if (!written) {
     spdlog::error("session {}: saving {} failed: {}", name_, file.string(), written.message());
     return reply_error(p, error_kind::internal, "save_level: " + written.message(), re);
   }
   level_ = std::move(doc);
   level_file_ = file;
-  if (moved) {
-    // Undo entries hold paths relative to the old folder.
-    level_dir_ = dir;
-    for (participant& q : participants_) q.undo.clear(), q.redo.clear();
-  }
   ++op_seq_;
   const std::string saved = file.lexically_relative(root).generic_string();
   spdlog::info("session {}: {} saved the level as {}", name_, p.id, saved);
@@ -645,6 +797,7 @@ void level_session::on_sprite_timer(boost::system::error_code ec) {
 void level_session::publish_scene() {
   auto next = std::make_shared<scene_snapshot>(*snapshot_);
   next->version = snapshot_->version + 1;
+  refresh_avatars(*next);
   for (std::size_t i = 0; i < tracks_.size() && i < next->scene.sprites.size(); ++i) {
     const vec3& p = tracks_[i].position;
     next->scene.sprites[i].position = {float(p[0]), float(p[1]), float(p[2])};

@@ -6,6 +6,7 @@
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,12 +42,18 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::string name;
     participant_role role = participant_role::viewer;
     std::weak_ptr<session_client> client;
+    std::string resume;  // a resume token from an earlier welcome, or empty
   };
   struct joined {
     std::string client_id;
     std::shared_ptr<const std::string> welcome;  // the whole welcome message
     std::shared_ptr<const scene_snapshot> scene;
-    camera_doc camera;  // the spawn
+    camera_doc camera;  // the spawn, or where a resumed participant was
+  };
+  // What GET /api/sessions shows; safe to read from any thread.
+  struct summary {
+    std::string level;
+    std::size_t participants = 0;
   };
 
   // `assets` (which must outlive the session) loads what edits add; asset
@@ -54,10 +61,14 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // save_level writes by default (none for a bare OBJ: it needs a name).
   level_session(boost::asio::io_context& ioc, std::string name, level_doc level, render::scene scene,
                 metrics& stats, asset_store& assets, std::filesystem::path level_dir,
-                std::optional<std::filesystem::path> level_file = std::nullopt);
+                std::optional<std::filesystem::path> level_file = std::nullopt,
+                std::string editor_token = {});
   ~level_session();
 
   const std::string& name() const { return name_; }
+  // The session's editor and viewer tokens; thread-safe.
+  const session_tokens& tokens() const { return tokens_; }
+  summary info() const;
 
   void start();  // sets the sprites walking
   void stop();   // stops the timers and disconnects everyone ("going away")
@@ -73,6 +84,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // accepted one is numbered and broadcast as "applied" to everyone, the
   // sender included; a refused one is answered to the sender alone.
   void edit(std::string client_id, boost::json::object op, std::optional<std::uint32_t> re);
+  // An editor replaces the token of `role`: everyone else who joined with the
+  // old one is told and disconnected; every editor gets the new links.
+  void regenerate_link(std::string client_id, participant_role role, std::optional<std::uint32_t> re);
 
  private:
   // An op that undoes (or redoes) the participant's edit number op_seq.
@@ -80,11 +94,14 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::uint64_t op_seq = 0;
     boost::json::object op;
     std::string target;
+    bool update = false;  // made by an update_* op: a run of them may merge
+    clock::time_point at{};
   };
   // The last change to an object, for refusing an undo that would overwrite it.
   struct change {
     std::uint64_t op_seq = 0;
     std::string by, name, verb;
+    clock::time_point at{};
   };
   struct participant {
     std::string id, name, color;
@@ -93,6 +110,13 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::optional<std::string> selection;
     std::weak_ptr<session_client> client;
     std::vector<history_entry> undo, redo;
+    std::string resume_token;
+    std::optional<std::uint32_t> last_edit_seq;  // the highest edit seq handled
+  };
+  // A participant whose connection dropped, kept for a while to resume.
+  struct away {
+    participant who;
+    clock::time_point until;
   };
 
   participant* find(const std::string& id);
@@ -114,7 +138,12 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void do_save_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void broadcast_applied(const participant& p, boost::json::object op, std::optional<std::uint32_t> re);
   void refresh_selections(scene_snapshot& s) const;
+  void refresh_avatars(scene_snapshot& s) const;
   void publish_selections();
+  void schedule_avatars();
+  boost::json::object changes_json() const;
+  boost::json::object links_json() const;
+  void update_summary();
   std::optional<std::string> conflict(const participant& p, const history_entry& e, bool redo) const;
   std::optional<std::uint64_t> commit(participant& p, applied_edit a, std::optional<std::uint32_t> re);
   render::result<render::scene> next_scene(const level_doc& next);
@@ -127,6 +156,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::shared_ptr<const scene_snapshot> snapshot_;
   std::vector<sprite_track> tracks_;
   std::vector<participant> participants_;
+  std::vector<away> away_;
+  session_tokens tokens_;
+  mutable std::mutex summary_mutex_;
+  summary summary_;
   std::uint64_t next_client_ = 1;
   bool stopped_ = false;
   bool started_ = false;
@@ -143,6 +176,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
   boost::asio::steady_timer sprite_timer_;
   clock::time_point last_sprite_tick_;
   bool sprites_running_ = false;
+
+  boost::asio::steady_timer avatar_timer_;
+  clock::time_point last_avatars_{};
+  bool avatars_pending_ = false;
 
   boost::asio::steady_timer presence_timer_;
   clock::time_point last_presence_{};

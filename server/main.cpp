@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
   app.add_option("--level", o.level, "The level to open: <levels>/NAME.json")->capture_default_str();
   app.add_option("--web", o.web_dir, "The folder of the browser page")->capture_default_str();
   app.add_option("--threads", o.render_threads, "Render threads (0: every core)")->check(CLI::Range(0, 1024));
-  app.add_option("--token", o.editor_token, "The editor token (default: random)");
+  app.add_option("--token", o.editor_token, "The first session's editor token (default: random)");
+  app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
   try {
@@ -47,7 +48,9 @@ int main(int argc, char** argv) {
   }
   std::cout << "roomcast listening on " << srv.base_url() << "\n"
             << "editor link: " << srv.link(srv.editor_token()) << "\n"
-            << "viewer link: " << srv.link(srv.viewer_token()) << std::endl;
+            << "viewer link: " << srv.link(srv.viewer_token()) << "\n"
+            << "admin token: " << srv.admin_token() << " (POST /api/sessions makes more sessions)"
+            << std::endl;
   srv.wait();
   spdlog::info("stopped");
   return 0;

@@ -139,6 +139,7 @@ parsed parse_hello(field_reader& r) {
   h.name = r.string("name", max_name_bytes, false, true).value_or("");
   h.width = to_int(r.integer("width", min_view_width, max_view_width, false));
   h.height = to_int(r.integer("height", min_view_height, max_view_height, false));
+  h.resume = r.string("resume", max_token_bytes, false, true).value_or("");
   if (r.failed()) return r.error();
   return h;
 }
@@ -215,6 +216,13 @@ parsed parse_select(field_reader& r) {
   return s;
 }
 
+parsed parse_regenerate_link(field_reader& r) {
+  const auto role = r.string("role", 16, true, false);
+  if (r.failed() || (role != "editor" && role != "viewer"))
+    return std::string("regenerate_link.role: must be \"editor\" or \"viewer\"");
+  return regenerate_link_cmd{*role == "editor" ? participant_role::editor : participant_role::viewer};
+}
+
 parsed parse_pick(field_reader& r) {
   pick_cmd p;
   p.x = to_int(r.integer("x", 0, max_view_width - 1, true)).value_or(0);
@@ -251,6 +259,8 @@ std::string_view to_string(error_kind kind) {
       return "conflict";
     case error_kind::internal:
       return "internal";
+    case error_kind::duplicate:
+      return "duplicate";
   }
   return "bad_json";
 }
@@ -298,6 +308,8 @@ parse_result parse_client_message(std::string_view text) {
     result = parse_pick(r);
   else if (type == "edit")
     result = command(edit_cmd{obj});
+  else if (type == "regenerate_link")
+    result = parse_regenerate_link(r);
   else {
     // Cut at a character boundary: the reply must stay valid UTF-8.
     std::size_t cut = std::min<std::size_t>(type.size(), 64);

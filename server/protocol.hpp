@@ -10,6 +10,7 @@
 #include <boost/json/object.hpp>
 
 #include "server/level.hpp"
+#include "server/tokens.hpp"
 
 namespace roomcast::server {
 
@@ -46,6 +47,7 @@ struct hello_cmd {
   std::string token;
   std::string name;
   std::optional<int> width, height;
+  std::string resume;  // from an earlier welcome: come back as that participant
 };
 struct key_cmd {
   std::string code;
@@ -74,12 +76,16 @@ struct select_cmd {
 struct pick_cmd {
   int x = 0, y = 0;
 };
+// An editor asks for a new token of `role` (docs/sessions.md).
+struct regenerate_link_cmd {
+  participant_role role = participant_role::viewer;
+};
 struct edit_cmd {
   boost::json::object op;  // the whole message, checked by the level model
 };
 
 using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
-                             select_cmd, pick_cmd, edit_cmd>;
+                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;
@@ -97,8 +103,9 @@ enum class error_kind {
   too_large,
   rate_limited,
   asset_error,
-  conflict,  // an undo or redo of an object someone else has changed since
-  internal,  // the server could not do it (a level file could not be written)
+  conflict,   // an undo or redo of an object someone else has changed since
+  internal,   // the server could not do it (a level file could not be written)
+  duplicate,  // an edit whose seq was already handled (a retry after a reconnect)
 };
 std::string_view to_string(error_kind kind);
 

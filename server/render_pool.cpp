@@ -71,9 +71,18 @@ void render_pool::run_worker(int threads_per_frame) {
     frame_result result;
     color.resize(job.view.width, job.view.height);
     const auto t0 = clock::now();
-    const bool want_ids = job.pick || !job.outlines.empty();
-    render::render_frame(*job.scene, job.camera, {&color, want_ids ? &ids : nullptr}, context);
-    if (!job.pick) render::draw_outlines(color, ids, job.outlines);
+    const bool marked = !job.pick && (!job.outlines.empty() || !job.avatars.empty());
+    const render::scene* scene = job.scene.get();
+    render::scene with_avatars;
+    std::vector<render::outline_mark> outlines = job.outlines;
+    if (!job.pick && !job.avatars.empty()) {
+      // A copy of the instance lists (meshes are shared): a few microseconds.
+      with_avatars = *job.scene;
+      add_avatars(with_avatars, job.avatars, outlines);
+      scene = &with_avatars;
+    }
+    render::render_frame(*scene, job.camera, {&color, job.pick || marked ? &ids : nullptr}, context);
+    if (marked) render::draw_outlines(color, ids, outlines);
     const auto t1 = clock::now();
     if (job.pick) {
       const auto [x, y] = *job.pick;

@@ -13,6 +13,7 @@
 
 #include "renderer/outline.hpp"
 #include "renderer/scene.hpp"
+#include "server/avatar.hpp"
 #include "server/metrics.hpp"
 #include "server/picking.hpp"
 #include "server/protocol.hpp"
@@ -31,6 +32,8 @@ struct frame_job {
   std::optional<std::pair<int, int>> pick;
   // Objects to outline (selections), by their id in the frame's id buffer.
   std::vector<render::outline_mark> outlines;
+  // Other participants, drawn as avatars at their cameras (not in pick jobs).
+  std::vector<avatar_mark> avatars;
 };
 
 struct frame_result {

@@ -26,6 +26,13 @@ struct scene_snapshot {
     render::outline_mark mark;
   };
   std::vector<selection_mark> selections;
+  // Every participant's camera, to draw as an avatar in the others' frames.
+  struct avatar {
+    std::string client_id;
+    camera_doc camera;
+    rgb color;
+  };
+  std::vector<avatar> avatars;
   // Counts the levels loaded into the session (load_level); when it changes,
   // everyone's camera goes to the new level's spawn.
   std::uint64_t level_generation = 0;

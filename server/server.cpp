@@ -22,46 +22,43 @@ int cores() {
   return std::max(1, int(std::thread::hardware_concurrency()));
 }
 
-std::string url_encode(std::string_view s) {
-  static constexpr char hex[] = "0123456789ABCDEF";
-  std::string out;
-  for (unsigned char c : s) {
-    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
-      out.push_back(char(c));
-    } else {
-      out.push_back('%');
-      out.push_back(hex[c >> 4]);
-      out.push_back(hex[c & 15]);
-    }
-  }
-  return out;
-}
-
-render::result<std::shared_ptr<level_session>> load_session(asio::io_context& ioc, const server_options& o,
-                                                            asset_store& assets, metrics& stats) {
-  std::string name = o.level;
+render::result<std::shared_ptr<level_session>> load_session(asio::io_context& ioc, const std::string& session,
+                                                            const std::string& level, asset_store& assets,
+                                                            metrics& stats, std::string editor_token) {
+  std::string name = level;
   const std::string ext = fs::path(name).extension().string();
   if (ext != ".json" && ext != ".obj") name += ".json";
   auto file = resolve_under_root(assets.root(), assets.root(), name);
   if (!file) return render::error{"--level: " + file.message()};
   auto opened = open_level(*file, assets);
   if (!opened) return opened.err();
+  // A session keeps asset paths relative to the levels folder, as GET
+  // /api/assets lists them and edits name them.
+  rebase_asset_paths(opened->level, opened->level_dir, assets.root());
+  opened->level_dir = assets.root();
   auto built = build_scene(opened->level, opened->level_dir, assets);
   if (!built) return render::error{file->filename().string() + ": " + built.message()};
   for (const std::string& w : opened->warnings) spdlog::warn("{}", w);
   for (const std::string& w : built->warnings) spdlog::warn("{}", w);
   spdlog::info("level {}: {} models, {} sprites, {} lights", opened->level.name, opened->level.models.size(),
                opened->level.sprites.size(), opened->level.lights.size());
-  return std::make_shared<level_session>(ioc, o.session, std::move(opened->level), std::move(built->scene),
-                                         stats, assets, opened->level_dir,
-                                         ext == ".obj" ? std::nullopt : std::optional<fs::path>(*file));
+  return std::make_shared<level_session>(
+      ioc, session, std::move(opened->level), std::move(built->scene), stats, assets, opened->level_dir,
+      ext == ".obj" ? std::nullopt : std::optional<fs::path>(*file), std::move(editor_token));
+}
+
+bool valid_session_name(std::string_view name) {
+  if (name.empty() || name.size() > max_id_bytes) return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
 }
 
 }  // namespace
 
 server::server(server_options options)
     : options_(std::move(options)),
-      state_(options_.editor_token),
+      state_(options_.admin_token),
       work_(ioc_.get_executor()),
       signals_(ioc_),
       stop_timer_(ioc_) {}
@@ -73,7 +70,7 @@ server::~server() {
   // later): drop them now. Connections still in ioc_'s queues release their
   // own references when it is destroyed, while state_ is still alive.
   listener_.reset();
-  state_.sessions.clear();
+  state_.clear_sessions();
 }
 
 render::result<bool> server::start() {
@@ -81,14 +78,21 @@ render::result<bool> server::start() {
     return render::error{"--session: must be 1.." + std::to_string(max_id_bytes) + " bytes"};
   if (options_.editor_token.size() > max_token_bytes)
     return render::error{"--token: at most " + std::to_string(max_token_bytes) + " bytes"};
+  if (options_.admin_token.size() > max_token_bytes)
+    return render::error{"--admin-token: at most " + std::to_string(max_token_bytes) + " bytes"};
   std::error_code fec;
   if (!fs::is_directory(options_.levels_dir, fec))
     return render::error{"--levels: " + options_.levels_dir.string() + " is not a folder"};
   assets_ = std::make_unique<asset_store>(options_.levels_dir);
   state_.levels_root = assets_->root();
-  auto session = load_session(ioc_, options_, *assets_, state_.stats);
+  auto session =
+      load_session(ioc_, options_.session, options_.level, *assets_, state_.stats, options_.editor_token);
   if (!session) return session.err();
-  state_.sessions.emplace(options_.session, *session);
+  first_session_ = *session;
+  state_.add_session(*session);
+  state_.create_session = [this](std::string level, std::optional<std::string> name) {
+    return create_session(std::move(level), std::move(name));
+  };
 
   if (fs::is_directory(options_.web_dir, fec))
     state_.web_root = fs::canonical(options_.web_dir, fec);
@@ -136,7 +140,7 @@ void server::stop() {
     boost::system::error_code ec;
     signals_.cancel(ec);
     if (listener_) listener_->stop();
-    for (auto& [name, session] : state_.sessions) session->stop();
+    for (const auto& session : state_.sessions()) session->stop();
     work_.reset();
     stop_deadline_ = std::chrono::steady_clock::now() + stop_grace;
     poll_stopped();
@@ -166,7 +170,50 @@ std::string server::base_url() const {
 }
 
 std::string server::link(const std::string& token) const {
-  return base_url() + "/?session=" + url_encode(options_.session) + "&token=" + url_encode(token);
+  return base_url() + session_link(options_.session, token);
+}
+
+std::string server::editor_token() const {
+  return first_session_ ? first_session_->tokens().editor() : std::string();
+}
+
+std::string server::viewer_token() const {
+  return first_session_ ? first_session_->tokens().viewer() : std::string();
+}
+
+// POST /api/sessions: a new session on a level, started at once.
+std::variant<std::shared_ptr<level_session>, session_refusal> server::create_session(
+    std::string level, std::optional<std::string> name) {
+  if (level.empty() || level.size() > 4096)
+    return session_refusal{400, error_kind::invalid_argument,
+                           "level: required: a level name or an OBJ asset"};
+  if (name && !valid_session_name(*name))
+    return session_refusal{400, error_kind::invalid_argument,
+                           "session: 1.." + std::to_string(max_id_bytes) + " of A-Z a-z 0-9 _ -"};
+  std::string file = level;
+  const std::string ext = fs::path(file).extension().string();
+  if (ext != ".json" && ext != ".obj") file += ".json";
+  auto path = resolve_under_root(assets_->root(), assets_->root(), file);
+  if (!path) return session_refusal{400, error_kind::invalid_argument, "level: " + path.message()};
+  std::error_code ec;
+  if (!fs::is_regular_file(*path, ec))
+    return session_refusal{404, error_kind::not_found, "level: no level \"" + level + "\""};
+  std::string base = name ? *name : fs::path(file).stem().string();
+  if (!valid_session_name(base)) base = "session";
+  // One at a time, so that two requests cannot both take a free name.
+  std::lock_guard lock(create_mutex_);
+  std::string chosen = base;
+  for (int n = 2; state_.find_session(chosen); ++n) {
+    if (name) return session_refusal{409, error_kind::conflict, "session: \"" + *name + "\" exists"};
+    chosen = base.substr(0, max_id_bytes - 1 - std::to_string(n).size()) + "-" + std::to_string(n);
+  }
+  auto session = load_session(ioc_, chosen, file, *assets_, state_.stats, {});
+  if (!session) return session_refusal{400, error_kind::invalid_argument, "level: " + session.message()};
+  if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};
+  state_.add_session(*session);
+  (*session)->start();
+  spdlog::info("session {} opened on level {}", chosen, level);
+  return *session;
 }
 
 }  // namespace roomcast::server

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <thread>
@@ -31,7 +32,8 @@ struct server_options {
   std::filesystem::path web_dir;
   int render_threads = 0;    // 0: every core
   int io_threads = 0;        // 0: a few, by the core count
-  std::string editor_token;  // empty: random
+  std::string editor_token;  // of the first session; empty: random
+  std::string admin_token;   // creates and lists sessions; empty: random
   std::string session = "lobby";
   view_settings default_view;
   bool handle_signals = false;  // stop on SIGINT and SIGTERM
@@ -56,13 +58,17 @@ class server {
   std::string base_url() const;  // http://host:port
   // The link a user shares: base_url()/?session=...&token=...
   std::string link(const std::string& token) const;
-  const std::string& editor_token() const { return state_.tokens.editor(); }
-  const std::string& viewer_token() const { return state_.tokens.viewer(); }
+  // The first session's tokens (they change when an editor regenerates them).
+  std::string editor_token() const;
+  std::string viewer_token() const;
+  const std::string& admin_token() const { return state_.admin_token; }
   const std::string& session_name() const { return options_.session; }
   const metrics& stats() const { return state_.stats; }
 
  private:
   void poll_stopped();
+  std::variant<std::shared_ptr<level_session>, session_refusal> create_session(
+      std::string level, std::optional<std::string> name);
 
   server_options options_;
   server_state state_;
@@ -76,6 +82,8 @@ class server {
   std::atomic<bool> stopping_{false};
   std::chrono::steady_clock::time_point stop_deadline_{};
   std::uint16_t port_ = 0;
+  std::shared_ptr<level_session> first_session_;
+  std::mutex create_mutex_;
 };
 
 }  // namespace roomcast::server

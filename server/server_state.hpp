@@ -1,9 +1,14 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <variant>
+#include <vector>
 
 #include "server/level_session.hpp"
 #include "server/metrics.hpp"
@@ -13,25 +18,68 @@
 
 namespace roomcast::server {
 
-// What every connection shares: the tokens, the sessions by name, the render
-// pool, the metrics and the web folder. Built before the first connection is
-// accepted and read-only after (the parts it points to are thread-safe), so
-// it needs no lock. Lives as long as the server.
+// Why a session could not be made: an HTTP status and a protocol error code.
+struct session_refusal {
+  int status = 400;
+  error_kind code = error_kind::invalid_argument;
+  std::string message;
+};
+
+// What every connection shares: the admin token, the sessions by name, the
+// render pool, the metrics and the web folder. The sessions change while the
+// server runs (POST /api/sessions) and are guarded by a lock; the rest is
+// set before the first connection is accepted and read-only after. Lives as
+// long as the server.
 struct server_state {
-  explicit server_state(std::string editor_token) : tokens(std::move(editor_token)) {}
+  explicit server_state(std::string admin) : admin_token(admin.empty() ? random_token() : std::move(admin)) {}
 
   metrics stats;
-  token_pair tokens;
+  const std::string admin_token;
   std::filesystem::path web_root;     // canonical; empty when there is no web folder
   std::filesystem::path levels_root;  // canonical: what /api lists and where uploads go
   view_settings default_view;
-  std::map<std::string, std::shared_ptr<level_session>> sessions;
   std::unique_ptr<render_pool> renderer;
+  // Makes and starts a session on a level (a name from GET /api/levels or an
+  // OBJ asset); the name is the level's unless given. Set by the server.
+  std::function<std::variant<std::shared_ptr<level_session>, session_refusal>(
+      std::string level, std::optional<std::string> name)>
+      create_session;
 
   std::shared_ptr<level_session> find_session(const std::string& name) const {
-    const auto it = sessions.find(name);
-    return it == sessions.end() ? nullptr : it->second;
+    std::lock_guard lock(mutex_);
+    const auto it = sessions_.find(name);
+    return it == sessions_.end() ? nullptr : it->second;
   }
+  // False when the name is taken.
+  bool add_session(std::shared_ptr<level_session> s) {
+    std::lock_guard lock(mutex_);
+    return sessions_.emplace(s->name(), s).second;
+  }
+  std::vector<std::shared_ptr<level_session>> sessions() const {
+    std::lock_guard lock(mutex_);
+    std::vector<std::shared_ptr<level_session>> out;
+    for (const auto& [name, s] : sessions_) out.push_back(s);
+    return out;
+  }
+  void clear_sessions() {
+    std::lock_guard lock(mutex_);
+    sessions_.clear();
+  }
+  // The role a token gives in any session (uploads are open to every
+  // session's editors); editor wins when several match.
+  std::optional<participant_role> role_in_any_session(std::string_view token) const {
+    std::optional<participant_role> role;
+    for (const auto& s : sessions()) {
+      const auto r = s->tokens().role_for(token);
+      if (r == participant_role::editor) return r;
+      if (r) role = r;
+    }
+    return role;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::string, std::shared_ptr<level_session>> sessions_;
 };
 
 }  // namespace roomcast::server

@@ -3,6 +3,7 @@
 #include <sys/random.h>
 
 #include <array>
+#include <cctype>
 #include <cstdint>
 #include <random>
 
@@ -34,6 +35,27 @@ std::string random_token() {
   return out;
 }
 
+namespace {
+std::string url_encode(std::string_view s) {
+  static constexpr char hex[] = "0123456789ABCDEF";
+  std::string out;
+  for (unsigned char c : s) {
+    if (std::isalnum(c) || c == '-' || c == '_' || c == '.' || c == '~') {
+      out.push_back(char(c));
+    } else {
+      out.push_back('%');
+      out.push_back(hex[c >> 4]);
+      out.push_back(hex[c & 15]);
+    }
+  }
+  return out;
+}
+}  // namespace
+
+std::string session_link(std::string_view session, std::string_view token) {
+  return "/?session=" + url_encode(session) + "&token=" + url_encode(token);
+}
+
 bool tokens_equal(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
   volatile unsigned char diff = 0;
@@ -48,6 +70,13 @@ token_pair::token_pair(std::string editor) : editor_(std::move(editor)) {
   while (viewer_ == editor_);
 }
 
+void token_pair::regenerate(participant_role role) {
+  std::string& t = role == participant_role::editor ? editor_ : viewer_;
+  const std::string old = t;
+  do t = random_token();
+  while (t == old || editor_ == viewer_);
+}
+
 std::optional<participant_role> token_pair::role_for(std::string_view token) const {
   // Both comparisons always run, so the time does not tell which role matched.
   const bool editor = tokens_equal(token, editor_);
@@ -55,6 +84,26 @@ std::optional<participant_role> token_pair::role_for(std::string_view token) con
   if (editor) return participant_role::editor;
   if (viewer) return participant_role::viewer;
   return std::nullopt;
+}
+
+std::optional<participant_role> session_tokens::role_for(std::string_view token) const {
+  std::lock_guard lock(mutex_);
+  return pair_.role_for(token);
+}
+
+std::string session_tokens::editor() const {
+  std::lock_guard lock(mutex_);
+  return pair_.editor();
+}
+
+std::string session_tokens::viewer() const {
+  std::lock_guard lock(mutex_);
+  return pair_.viewer();
+}
+
+void session_tokens::regenerate(participant_role role) {
+  std::lock_guard lock(mutex_);
+  pair_.regenerate(role);
 }
 
 }  // namespace roomcast::server

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -11,6 +12,10 @@ std::string_view to_string(participant_role role);
 
 // 128 random bits from the kernel (getrandom), as 32 lowercase hex digits.
 std::string random_token();
+
+// The link a user shares, relative to the server: "/?session=<s>&token=<t>",
+// both percent-encoded.
+std::string session_link(std::string_view session, std::string_view token);
 
 // Compares in time that depends only on the length, never on where they differ.
 bool tokens_equal(std::string_view a, std::string_view b);
@@ -25,10 +30,28 @@ class token_pair {
   const std::string& editor() const { return editor_; }
   const std::string& viewer() const { return viewer_; }
   std::optional<participant_role> role_for(std::string_view token) const;
+  void regenerate(participant_role role);
 
  private:
   std::string editor_;
   std::string viewer_;
+};
+
+// A session's two tokens, which an editor may regenerate while clients read
+// them: safe to use from any thread. Lives as long as its session.
+class session_tokens {
+ public:
+  explicit session_tokens(std::string editor = {}) : pair_(std::move(editor)) {}
+
+  std::optional<participant_role> role_for(std::string_view token) const;
+  std::string editor() const;
+  std::string viewer() const;
+  // Replaces the token of `role` with a fresh random one.
+  void regenerate(participant_role role);
+
+ private:
+  mutable std::mutex mutex_;
+  token_pair pair_;
 };
 
 }  // namespace roomcast::server

@@ -1,6 +1,7 @@
 // The page's connection through the real server: a refused link or an
-// unknown session is shown in words, and a dropped socket is rejoined at the
-// same place.
+// unknown session is shown in words; a dropped socket is rejoined as the
+// same participant at the same place, and edits that were in flight are
+// applied exactly once.
 
 import assert from 'node:assert/strict';
 import path from 'node:path';
@@ -115,15 +116,18 @@ test('after a dropped socket the page rejoins at its place', { timeout: 120000 }
   clearInterval(watch);
   assert.ok(seen.has('reconnecting'), `went through reconnecting (saw ${[...seen]})`);
   assert.equal(routes.length, 2, 'one new socket');
-  assert.notEqual(rejoined.clientId, before.clientId, 'a new connection gets a new id');
 
+  // The hello asks to come back as the participant we were, and the server
+  // agrees: the same id, and the camera where it was.
   const second = routes[1].sent;
   assert.equal(second[0].type, 'hello');
-  const restore = second.find((m) => m.type === 'set_camera');
-  assert.ok(restore, 'set_camera sent after rejoining');
-  assert.ok(distance(restore.position, before.camera.position) < 1e-6, 'with the last known camera');
-  assert.equal(restore.yaw, before.camera.yaw);
-  assert.equal(restore.pitch, before.camera.pitch);
+  const firstWelcome = routes[0].received.find((m) => m.type === 'welcome');
+  assert.equal(second[0].resume, firstWelcome.resume, 'hello carries the resume token');
+  const welcome = routes[1].received.find((m) => m.type === 'welcome');
+  assert.equal(welcome.resumed, true);
+  assert.equal(rejoined.resumed, true);
+  assert.equal(rejoined.clientId, before.clientId, 'the same participant');
+  assert.ok(distance(welcome.camera.position, before.camera.position) < 0.01, 'the server kept the camera');
 
   // The server's own account of our camera (presence) agrees.
   const mine = (m) => m.type === 'presence' &&
@@ -137,5 +141,94 @@ test('after a dropped socket the page rejoins at its place', { timeout: 120000 }
   assert.ok(distance(settled.camera.position, before.camera.position) < 0.01,
     `back at ${before.camera.position}, not ${settled.camera.position}`);
   await page.screenshot({ path: path.join(artifactDir, 'roomcast-rejoined.png') });
+  await context.close();
+});
+
+// A page on the editor link whose sockets pass through the test, which can
+// swallow the page's edits (hold) or the server's answers (deaf), and drop
+// the socket.
+async function routedPage(viewport = { width: 640, height: 360 }) {
+  const context = await browser.newContext({ viewport });
+  const routes = [];
+  await context.routeWebSocket(/\/ws$/, (ws) => {
+    const upstream = ws.connectToServer();
+    const route = { ws, upstream, sent: [], received: [], mode: 'pass' };
+    ws.onMessage((m) => {
+      const message = typeof m === 'string' ? JSON.parse(m) : null;
+      if (message) route.sent.push(message);
+      if (route.mode === 'hold' && message?.type === 'edit') return;
+      upstream.send(m);
+    });
+    upstream.onMessage((m) => {
+      if (typeof m === 'string') route.received.push(JSON.parse(m));
+      if (route.mode !== 'deaf') ws.send(m);
+    });
+    routes.push(route);
+  });
+  const page = await context.newPage();
+  const consoleErrors = [];
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  await page.goto(`${server.editor}&name=Resumer`);
+  await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
+  const drop = async (route) => {
+    await route.ws.close({ code: 1001, reason: 'test drops the socket' });
+    await route.upstream.close();
+  };
+  return { context, page, routes, consoleErrors, drop };
+}
+
+test('edits in flight at a drop are sent again and applied exactly once', { timeout: 150000 }, async () => {
+  const { context, page, routes, consoleErrors, drop } = await routedPage();
+  await page.locator('#view').focus();
+  await page.keyboard.press('Tab');
+  await waitFor(async () => (await pageState(page)).mode === 'construct', { what: 'constructor mode' });
+  await page.locator('#outliner [data-id="l1"]').click();
+  const power = page.locator('#inspector [data-field="power"] input[type=text]');
+  await waitFor(() => power.isVisible(), { what: 'the power field of l1' });
+  const editsOn = (route) => route.sent.filter((m) => m.type === 'edit' && m.op === 'update_light');
+
+  // 1. The server applies the edit, but its answer is lost with the socket.
+  routes[0].mode = 'deaf';
+  await power.fill('7');
+  await power.press('Enter');
+  const [lost] = await waitFor(() => editsOn(routes[0]).length > 0 && editsOn(routes[0]),
+    { what: 'the edit to go out' });
+  await waitFor(() => routes[0].received.some((m) => m.type === 'applied' && m.re === lost.seq),
+    { what: 'the server to apply it' });
+  await drop(routes[0]);
+  await waitFor(() => routes.length === 2 && routes[1].received.some((m) => m.type === 'error' && m.re === lost.seq),
+    { timeoutMs: 30000, what: 'the resent edit to be answered' });
+  const again = editsOn(routes[1]).find((m) => m.seq === lost.seq);
+  assert.deepEqual(again, lost, 'the same edit under the same seq');
+  assert.equal(routes[1].sent[0].resume, routes[0].received.find((m) => m.type === 'welcome').resume);
+  assert.equal(routes[1].received.find((m) => m.type === 'welcome').resumed, true);
+  const duplicate = routes[1].received.find((m) => m.type === 'error' && m.re === lost.seq);
+  assert.equal(duplicate.code, 'duplicate');
+  await waitFor(async () => (await power.inputValue()) === '7', { what: 'the field to show 7' });
+  let s = await pageState(page);
+  assert.equal(s.scene.lights.find((l) => l.id === 'l1').power, 7);
+  assert.equal(s.errors['l1.power'], undefined, 'a duplicate is not an error beside the field');
+  assert.equal(await page.locator('#error').isVisible(), false, 'nor in the overlay');
+
+  // 2. The edit itself is lost: the resend is what applies it, once.
+  routes[1].mode = 'hold';
+  await power.fill('8');
+  await power.press('Enter');
+  const [held] = await waitFor(() => editsOn(routes[1]).filter((m) => m.seq > lost.seq).length > 0 &&
+    editsOn(routes[1]).filter((m) => m.seq > lost.seq), { what: 'the second edit to go out' });
+  await drop(routes[1]);
+  await waitFor(async () => (await pageState(page)).scene.lights.find((l) => l.id === 'l1').power === 8,
+    { timeoutMs: 30000, what: 'the resent edit to be applied' });
+  assert.equal(routes.length, 3);
+  const applied = routes[2].received.filter((m) => m.type === 'applied' && m.op?.op === 'update_light');
+  assert.equal(applied.length, 1, 'applied once');
+  assert.equal(applied[0].re, held.seq);
+  assert.ok(routes[2].sent.filter((m) => Number.isInteger(m.seq)).every((m) => m.seq >= held.seq),
+    'the seq counter goes on across reconnects');
+  s = await pageState(page);
+  assert.equal(s.errors['l1.power'], undefined);
+  assert.equal(s.reconnects, 2);
+  assert.deepEqual(consoleErrors, []);
   await context.close();
 });

@@ -252,6 +252,13 @@ test('a model moved in one browser moves in the other\'s inspector and picture',
   const b = await openPage(server.editor);
   await enterConstructor(a.page);
   await enterConstructor(b.page);
+  // Both joined at the spawn point, each inside the other's avatar: A steps
+  // back, behind B's view, so B sees the hall.
+  await a.page.locator('#view').focus();
+  await a.page.keyboard.down('KeyS');
+  await waitFor(async () => distance((await pageState(a.page)).camera.position, (await pageState(b.page)).camera.position) > 1,
+    { timeoutMs: 10000, what: 'A to step back' });
+  await a.page.keyboard.up('KeyS');
   await selectInOutliner(a.page, 'm3');
   await selectInOutliner(b.page, 'm3');
   const start = (await pageState(a.page)).scene.models.find((m) => m.id === 'm3').position;

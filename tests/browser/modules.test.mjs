@@ -1,11 +1,17 @@
 // The page's modules that need no browser, run in Node: the scene copy
 // following applied ops, the upload order, placement ahead of the camera,
-// the seq-to-control bookkeeping and the throttle.
+// the seq-to-control bookkeeping (resends after a resume included), the
+// throttle, names, who changed what, labels' projection, following, links.
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { setTimeout as sleep } from 'node:timers/promises';
 import { uploadOrder } from '../../web/js/api.js';
+import { ChangeLog, agoText, verbOf } from '../../web/js/changes.js';
+import { labelPlacement, projectToView } from '../../web/js/labels.js';
+import { cleanName, readName } from '../../web/js/name.js';
+import { Follower } from '../../web/js/people.js';
+import { absoluteLink, tokenOf } from '../../web/js/share.js';
 import { Throttle, formatNumber } from '../../web/js/fields.js';
 import { pointAhead } from '../../web/js/picker.js';
 import { Requests } from '../../web/js/requests.js';
@@ -156,4 +162,153 @@ test('numbers are shown as a person would type them', () => {
   assert.equal(formatNumber(-0.00001), '0');
   assert.equal(formatNumber(-3.1), '-3.1');
   assert.equal(formatNumber(NaN), '');
+});
+
+// A localStorage stand-in.
+function memoryStorage(items = {}) {
+  const m = new Map(Object.entries(items));
+  return { getItem: (k) => (m.has(k) ? m.get(k) : null), setItem: (k, v) => m.set(k, String(v)), map: m };
+}
+
+test('the name comes from the link, else the browser remembers it, else the page asks', () => {
+  const storage = memoryStorage();
+  assert.deepEqual(readName(new URLSearchParams(''), storage), { name: '', known: false });
+  assert.deepEqual(readName(new URLSearchParams('name=%20Ann%20%20Lee%20'), storage), { name: 'Ann Lee', known: true });
+  assert.equal(storage.map.get('roomcast.name'), 'Ann Lee', 'a link\'s name is remembered');
+  assert.deepEqual(readName(new URLSearchParams(''), storage), { name: 'Ann Lee', known: true });
+  const refusing = { getItem() { throw new Error('denied'); }, setItem() { throw new Error('denied'); } };
+  assert.deepEqual(readName(new URLSearchParams('name=Bo'), refusing), { name: 'Bo', known: true });
+  assert.deepEqual(readName(new URLSearchParams(''), null), { name: '', known: false });
+  assert.equal(cleanName('x'.repeat(40)).length, 32);
+  assert.equal(cleanName('   '), '');
+});
+
+test('what an op did is read against the object before it', () => {
+  const before = { id: 'm3', position: [0, 0, 0], rotation: [0, 0, 0], scale: [1, 1, 1], color: '#c8c8c8' };
+  const update = (changes) => ({ op: 'update_model', ...before, ...changes });
+  assert.equal(verbOf(update({ position: [1, 0, 0] }), before), 'moved');
+  assert.equal(verbOf(update({ rotation: [0, 90, 0] }), before), 'rotated');
+  assert.equal(verbOf(update({ scale: [2, 2, 2] }), before), 'scaled');
+  assert.equal(verbOf(update({ color: '#ff0000' }), before), 'changed');
+  assert.equal(verbOf({ op: 'update_sprite', id: 's1', target: [1, 0, 1] }, { id: 's1', target: null }), 'moved');
+  assert.equal(verbOf({ op: 'add_light', id: 'l2', position: [0, 0, 0] }, null), 'added');
+  assert.equal(verbOf({ op: 'remove_model', id: 'm3' }, before), 'removed');
+  assert.equal(verbOf({ op: 'set_sun', power: 1 }, null), 'added');
+  assert.equal(verbOf({ op: 'set_sun', power: 1 }, { power: 0.5 }), 'changed');
+  assert.equal(verbOf({ op: 'set_ambient', ambient: 0.2 }, null), 'changed');
+  // Without the object, the fields the op carries say it.
+  assert.equal(verbOf({ op: 'update_light', id: 'l9', position: [1, 1, 1] }, null), 'moved');
+});
+
+test('the change log starts from welcome.changes and follows applied ops', () => {
+  let now = 100000;
+  const names = { c2: 'Ann', c7: 'Me' };
+  const log = new ChangeLog({ nameOf: (id) => names[id] ?? null, selfId: () => 'c7', now: () => now });
+  log.reset({ m3: { by: 'c2', name: 'Ann', verb: 'moved', ago_ms: 5230 }, sun: { by: 'c9', name: 'Gone', verb: 'changed', ago_ms: 0 } });
+  assert.equal(log.describe('m3'), 'moved by Ann, 5 s ago');
+  assert.equal(log.describe('sun'), 'changed by Gone, just now', 'someone who left keeps the name of the welcome');
+  assert.equal(log.describe('m1'), '');
+  now += 60000;
+  assert.equal(log.describe('m3'), 'moved by Ann, 1 min ago');
+  const changed = [];
+  log.addEventListener('change', (e) => changed.push(e.detail.id));
+  log.applied({ by: 'c7', op: { op: 'update_model', id: 'm3', position: [0, 0, 0], rotation: [0, 45, 0] } },
+    { id: 'm3', position: [0, 0, 0], rotation: [0, 0, 0] });
+  assert.equal(log.describe('m3'), 'rotated by you, just now');
+  log.applied({ by: 'c2', op: { op: 'set_ambient', ambient: 0.3 } }, null);
+  assert.equal(log.describe('ambient'), 'changed by Ann, just now');
+  assert.deepEqual(changed, ['m3', 'ambient']);
+  log.applied({ by: 'c2', op: { op: 'load_level', level: 'lab', scene: {} } }, null);
+  assert.equal(log.describe('m3'), '', 'a loaded level starts with no changes');
+  assert.equal(agoText(3 * 3600 * 1000 + 5), '3 h ago');
+});
+
+test('labels go where the protocol\'s camera puts a point, and not behind or off screen', () => {
+  const size = { width: 800, height: 400, fov: 60 };
+  const camera = { position: [0, 1.7, 4], yaw: 0, pitch: 0 };
+  const ahead = projectToView(camera, [0, 1.7, 0], size);
+  assert.ok(Math.abs(ahead.x - 400) < 1e-9 && Math.abs(ahead.y - 200) < 1e-9 && Math.abs(ahead.depth - 4) < 1e-9);
+  // At the top edge of a 60° view: tan(30°) * depth above the eye.
+  const top = projectToView(camera, [0, 1.7 + Math.tan(Math.PI / 6) * 4, 0], size);
+  assert.ok(Math.abs(top.y) < 1e-9);
+  // Positive yaw turns left: a point to the left (-X) is then straight ahead.
+  const left = projectToView({ ...camera, yaw: 90 }, [-4, 1.7, 4], size);
+  assert.ok(Math.abs(left.x - 400) < 1e-9, JSON.stringify(left));
+  // Looking up, a point level with the eye shows below the centre.
+  assert.ok(projectToView({ ...camera, pitch: 20 }, [0, 1.7, 0], size).y > 200);
+  assert.equal(projectToView(camera, [0, 1.7, 8], size), null, 'behind');
+
+  const label = labelPlacement(camera, { position: [0, 1.7, 0], yaw: 180, pitch: 0 }, size);
+  assert.ok(label.y < 200, 'the label is above the eye');
+  assert.equal(labelPlacement(camera, { position: [0, 1.7, 8] }, size), null, 'behind us: hidden');
+  assert.equal(labelPlacement(camera, { position: [50, 1.7, 3] }, size), null, 'far off to the side: hidden');
+  assert.equal(labelPlacement(camera, { position: [0, 1.7, 4] }, size), null, 'where we stand: hidden');
+  assert.equal(labelPlacement(camera, { position: [0, 1.7, 0] }, { width: 0, height: 0, fov: 60 }), null);
+});
+
+test('following sends their camera when it changes, and notices they left', () => {
+  const f = new Follower();
+  const them = (x) => [{ id: 'c1' }, { id: 'c2', camera: { position: [x, 1.7, 0], yaw: 10, pitch: -5 } }];
+  assert.equal(f.next(them(0)), null, 'following no one');
+  f.start('c2');
+  assert.deepEqual(f.next(them(0)), { camera: { position: [0, 1.7, 0], yaw: 10, pitch: -5 } });
+  assert.equal(f.next(them(0)), null, 'they did not move: nothing to send');
+  assert.deepEqual(f.next(them(1)).camera.position, [1, 1.7, 0]);
+  assert.deepEqual(f.next([{ id: 'c1' }]), { gone: true });
+  f.stop();
+  assert.equal(f.next(them(2)), null);
+});
+
+test('links are made absolute, and their token read', () => {
+  assert.equal(absoluteLink('/?session=lobby&token=abc', 'http://host:8080'), 'http://host:8080/?session=lobby&token=abc');
+  assert.equal(absoluteLink(undefined, 'http://host:8080'), '');
+  assert.equal(tokenOf('/?session=lobby&token=abc'), 'abc');
+  assert.equal(tokenOf(null), '');
+});
+
+test('edits in flight at a drop are sent again under their seq after a resume', async () => {
+  let seq = 40;
+  const sent = [];
+  const resent = [];
+  let joined = true;
+  const requests = new Requests({
+    send: (m) => { if (!joined) return -1; sent.push(m); return ++seq; },
+    resend: (m) => { resent.push(m); return true; },
+    clientId: () => 'c1',
+  });
+  const settled = [];
+  requests.addEventListener('settled', (e) => settled.push(e.detail));
+  const a = requests.request({ type: 'edit', op: 'update_light', id: 'l1', power: 2 }, 'l1.power');
+  const b = requests.request({ type: 'edit', op: 'add_light', position: [0, 0, 0] }, 'add.light');
+  const pick = requests.request({ type: 'pick', x: 1, y: 1 }, 'select');
+  joined = false;
+  requests.suspend();
+  await assert.rejects(pick, (e) => e.code === 'disconnected', 'a pick is not sent again');
+  assert.equal(requests.pendingCount('l1.power'), 1, 'the edit is still in flight');
+  joined = true;
+  requests.rejoined(true);
+  assert.deepEqual(resent.map((m) => [m.seq, m.op]), [[41, 'update_light'], [42, 'add_light']]);
+  assert.deepEqual(resent[0], { type: 'edit', op: 'update_light', id: 'l1', power: 2, seq: 41 });
+  // The server had handled the first before the drop; the second it applies now.
+  assert.equal(requests.handle({ type: 'error', re: 41, code: 'duplicate', message: 'edit seq 41 was already handled' }), true);
+  await assert.rejects(a, (e) => e.code === 'duplicate');
+  assert.equal(requests.handle({ type: 'applied', by: 'c1', re: 42, op: { op: 'add_light', id: 'l5' } }), true);
+  assert.equal((await b).op.id, 'l5');
+  assert.deepEqual(settled.map((s) => [s.origin, s.ok]), [['add.light', true]], 'a duplicate is not an error to show');
+
+  // Back as someone new, a resend would be a new edit: they are given up.
+  const c = requests.request({ type: 'edit', op: 'remove_light', id: 'l5' }, 'delete');
+  requests.suspend();
+  requests.rejoined(false);
+  await assert.rejects(c, (e) => e.code === 'disconnected');
+  assert.equal(resent.length, 2);
+  assert.equal(requests.pendingCount('delete'), 0);
+});
+
+test('a regenerate_link is answered by the links message that carries its re', async () => {
+  const requests = new Requests({ send: () => 7, clientId: () => 'c1' });
+  const p = requests.request({ type: 'regenerate_link', role: 'viewer' }, 'share.viewer');
+  assert.equal(requests.handle({ type: 'links', editor: '/?a', viewer: '/?b' }), false, 'a broadcast copy has no re');
+  assert.equal(requests.handle({ type: 'links', re: 7, editor: '/?a', viewer: '/?c' }), true);
+  assert.equal((await p).viewer, '/?c');
 });

@@ -29,11 +29,18 @@ void write_png(const fs::path& p, int w, int h) {
 }
 
 // What loading `obj` once warns about (a missing MTL library gives more than one line).
+// The loader's own warnings for `obj`, with its folder taken out of the
+// paths: a store whose root is that folder names files relative to it.
 std::vector<std::string> warnings_of_one_load(const fs::path& obj) {
-  auto r = render::load_obj(fs::canonical(obj));
+  const fs::path file = fs::canonical(obj);
+  auto r = render::load_obj(file);
   EXPECT_TRUE(r.ok()) << r.message();
   EXPECT_FALSE(r ? r->warnings.empty() : true);
-  return r ? r->warnings : std::vector<std::string>{};
+  std::vector<std::string> out = r ? r->warnings : std::vector<std::string>{};
+  const std::string folder = file.parent_path().string() + "/";
+  for (std::string& w : out)
+    for (auto at = w.find(folder); at != std::string::npos; at = w.find(folder)) w.erase(at, folder.size());
+  return out;
 }
 
 TEST(AssetStore, RootIsCanonical) {
@@ -162,7 +169,10 @@ TEST(AssetStore, WarningsAreCollectedOnceAndTakeWarningsEmptiesThem) {
   const auto warnings = assets.take_warnings();
   EXPECT_EQ(warnings, warnings_of_one_load(obj));
   ASSERT_FALSE(warnings.empty());
-  for (const auto& w : warnings) EXPECT_TRUE(contains(w, obj.string())) << w;
+  for (const auto& w : warnings) {
+    EXPECT_TRUE(w.starts_with("m.obj: ")) << w;
+    EXPECT_FALSE(contains(w, dir.path().string())) << w;
+  }
   EXPECT_TRUE(contains(warnings[0], "not-there.mtl")) << warnings[0];
   EXPECT_TRUE(assets.take_warnings().empty());
   // A cached mesh brings no warnings back.
@@ -190,7 +200,8 @@ TEST(AssetStore, FailedMeshLoadIsNotCached) {
   asset_store assets(dir.path());
   auto broken = assets.mesh(obj);
   ASSERT_FALSE(broken.ok());
-  EXPECT_TRUE(contains(broken.message(), obj.string())) << broken.message();
+  EXPECT_TRUE(broken.message().starts_with("m.obj: ")) << broken.message();
+  EXPECT_FALSE(contains(broken.message(), dir.path().string())) << broken.message();
   EXPECT_TRUE(contains(broken.message(), "line 3")) << broken.message();
   // Still failing when asked again: the error is reported, not a stale success.
   EXPECT_FALSE(assets.mesh(obj).ok());
@@ -206,7 +217,8 @@ TEST(AssetStore, MissingMeshThenWrittenLoads) {
   const fs::path obj = dir.path() / "later.obj";
   auto missing = assets.mesh(obj);
   ASSERT_FALSE(missing.ok());
-  EXPECT_TRUE(contains(missing.message(), obj.string())) << missing.message();
+  EXPECT_TRUE(contains(missing.message(), "later.obj")) << missing.message();
+  EXPECT_FALSE(contains(missing.message(), dir.path().string())) << missing.message();
   dir.write("later.obj", triangle_obj);
   EXPECT_TRUE(assets.mesh(obj).ok());
 }

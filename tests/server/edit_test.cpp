@@ -393,7 +393,7 @@ std::string read_text(const std::filesystem::path& file) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-TEST(Edit, TheSelectionIsOutlinedInTheSelectorsFramesOnly) {
+TEST(Edit, TheSelectionIsOutlinedInEveryonesFramesInTheSelectorsColour) {
   tiny_site site;
   test_server srv(site);
   peer a(srv.port()), b(srv.port());
@@ -407,7 +407,7 @@ TEST(Edit, TheSelectionIsOutlinedInTheSelectorsFramesOnly) {
   auto b_after = b.settled_frame();
   ASSERT_TRUE(a_after && b_after);
   EXPECT_GT(redness(*a_after), redness(*a_before) + 3) << redness(*a_before) << " -> " << redness(*a_after);
-  EXPECT_NEAR(redness(*b_after), redness(*b_before), 0.5);
+  EXPECT_GT(redness(*b_after), redness(*b_before) + 3) << redness(*b_before) << " -> " << redness(*b_after);
 
   // Deselecting takes the outline away.
   a.send(json::object{{"type", "select"}, {"seq", 2}, {"id", nullptr}});
@@ -549,7 +549,7 @@ TEST(Edit, AnObjLoadsAsAWholeLevelAndSavesUnderANewName) {
   ASSERT_TRUE(loaded);
   const json::object& scene = loaded->at("op").at("scene").as_object();
   ASSERT_EQ(scene.at("models").as_array().size(), 1u);
-  EXPECT_EQ(scene.at("models").at(0).at("asset"), "box.obj");  // relative to its own folder
+  EXPECT_EQ(scene.at("models").at(0).at("asset"), "assets/box.obj");  // as GET /api/assets names it
   EXPECT_GE(scene.at("lights").as_array().size(), 1u);
 
   // It has no level file yet: saving needs a name.
@@ -744,6 +744,66 @@ TEST(Edit, EachKindOfBadFieldIsRefusedOverTheWireAndLeavesTheSceneAlone) {
   c.join(srv.viewer_token(), "Cy");
   EXPECT_EQ(c.welcome.at("scene"), scene);
   EXPECT_EQ(c.welcome.at("op_seq").to_number<int>(), 0);
+}
+
+TEST(Edit, ARunOfUpdatesOfOneObjectUndoesAsOneStep) {
+  tiny_site site;
+  test_server srv(site);
+  peer a(srv.port()), b(srv.port());
+  a.join(srv.editor_token(), "Ann");
+  b.join(srv.editor_token(), "Bob");
+  int seq = 1;
+  for (double x : {0.1, 0.2, 0.3, 0.4}) {  // a field dragged
+    a.send(json::object{{"type", "edit"},
+                        {"seq", seq++},
+                        {"op", "update_model"},
+                        {"id", "m1"},
+                        {"position", json::array{x, 0, 0}}});
+    ASSERT_TRUE(a.next("applied"));
+  }
+  a.edit(R"({"op":"update_light","id":"l1","power":9})", seq++);  // another object: a step of its own
+  ASSERT_TRUE(a.next("applied"));
+  a.edit(R"({"op":"undo"})", seq++);
+  auto undo = a.next("applied");
+  ASSERT_TRUE(undo);
+  EXPECT_EQ(text(undo->at("op").as_object(), "op"), "update_light");
+  a.edit(R"({"op":"undo"})", seq++);
+  undo = a.next("applied");
+  ASSERT_TRUE(undo);
+  EXPECT_EQ(undo->at("op").at("position"), (json::array{0, 0, 0}));  // before the whole drag
+  a.edit(R"({"op":"undo"})", seq++);
+  auto e = a.next("error");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(text(*e, "message"), "undo: nothing to undo");
+
+  // Someone else's change in between splits the run.
+  a.edit(R"({"op":"update_model","id":"m1","position":[1,0,0]})", seq++);
+  ASSERT_TRUE(a.next("applied"));
+  b.edit(R"({"op":"update_model","id":"m1","color":"#00ff00"})", 1);
+  ASSERT_TRUE(a.next("applied"));
+  a.edit(R"({"op":"update_model","id":"m1","position":[2,0,0]})", seq++);
+  ASSERT_TRUE(a.next("applied"));
+  a.edit(R"({"op":"undo"})", seq++);
+  undo = a.next("applied");
+  ASSERT_TRUE(undo);
+  EXPECT_EQ(undo->at("op").at("position"), (json::array{1, 0, 0}));
+  EXPECT_EQ(undo->at("op").at("color"), "#00ff00");
+}
+
+TEST(Edit, UndoOfARemovePutsTheObjectBackAtItsPlaceInTheList) {
+  tiny_site site;
+  test_server srv(site);
+  peer a(srv.port());
+  a.join(srv.editor_token(), "Ann");
+  a.edit(R"({"op":"add_light","position":[0,2,0]})", 1);
+  ASSERT_TRUE(a.next("applied"));
+  a.edit(R"({"op":"remove_light","id":"l1"})", 2);
+  ASSERT_TRUE(a.next("applied"));
+  a.edit(R"({"op":"undo"})", 3);
+  auto back = a.next("applied");
+  ASSERT_TRUE(back);
+  EXPECT_EQ(text(back->at("op").as_object(), "id"), "l1");
+  EXPECT_EQ(back->at("op").at("index").to_number<int>(), 0);  // before l2, where it was
 }
 
 TEST(Edit, ViewerEditIsForbiddenAndChangesNothing) {

@@ -315,7 +315,14 @@ TEST(SceneBuilder, LoaderWarningsAreReturnedOnce) {
   auto once = render::load_obj(fs::canonical(dir.path() / "quad.obj"));
   ASSERT_TRUE(once.ok());
   ASSERT_FALSE(once->warnings.empty());
-  EXPECT_EQ(b.built->warnings, once->warnings);
+  ASSERT_EQ(b.built->warnings.size(), once->warnings.size());
+  const std::string folder = fs::canonical(dir.path()).string() + "/";
+  for (std::size_t i = 0; i < once->warnings.size(); ++i) {
+    std::string want = once->warnings[i];  // named relative to the levels folder
+    for (auto at = want.find(folder); at != std::string::npos; at = want.find(folder))
+      want.erase(at, folder.size());
+    EXPECT_EQ(b.built->warnings[i], want);
+  }
   EXPECT_TRUE(contains(b.built->warnings[0], "not-there.mtl")) << b.built->warnings[0];
   // Building again reuses the loaded mesh, and its warnings were already given.
   auto rebuilt = build_scene(b.opened->level, b.opened->level_dir, b.assets);

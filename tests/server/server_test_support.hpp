@@ -112,8 +112,9 @@ class test_server {
   explicit test_server(const tiny_site& site) : test_server(site.levels(), site.web()) {}
 
   std::uint16_t port() const { return server_->port(); }
-  const std::string& editor_token() const { return server_->editor_token(); }
-  const std::string& viewer_token() const { return server_->viewer_token(); }
+  std::string editor_token() const { return server_->editor_token(); }
+  std::string viewer_token() const { return server_->viewer_token(); }
+  const std::string& admin_token() const { return server_->admin_token(); }
   server::server& get() { return *server_; }
 
  private:
