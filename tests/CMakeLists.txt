@@ -21,6 +21,7 @@ set(ROOMCAST_TEST_SOURCES
   server/protocol_test.cpp
   server/render_pool_test.cpp
   server/server_test.cpp
+  server/session_test.cpp
   server/server_test_support.cpp
   server/sprite_motion_test.cpp
   server/tokens_test.cpp

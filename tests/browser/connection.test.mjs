@@ -190,10 +190,12 @@ test('edits in flight at a drop are sent again and applied exactly once', { time
 
   // 1. The server applies the edit, but its answer is lost with the socket.
   routes[0].mode = 'deaf';
-  await power.fill('7');
+  await power.fill('4');
   await power.press('Enter');
   const [lost] = await waitFor(() => editsOn(routes[0]).length > 0 && editsOn(routes[0]),
-    { what: 'the edit to go out' });
+    { what: 'the edit to go out' }).catch((e) => {
+    throw new Error(`${e.message}; sent: ${JSON.stringify(routes.map((r) => r.sent.map((m) => m.type + (m.op ? `:${m.op}` : ''))))}`);
+  });
   await waitFor(() => routes[0].received.some((m) => m.type === 'applied' && m.re === lost.seq),
     { what: 'the server to apply it' });
   await drop(routes[0]);
@@ -205,20 +207,20 @@ test('edits in flight at a drop are sent again and applied exactly once', { time
   assert.equal(routes[1].received.find((m) => m.type === 'welcome').resumed, true);
   const duplicate = routes[1].received.find((m) => m.type === 'error' && m.re === lost.seq);
   assert.equal(duplicate.code, 'duplicate');
-  await waitFor(async () => (await power.inputValue()) === '7', { what: 'the field to show 7' });
+  await waitFor(async () => (await power.inputValue()) === '4', { what: 'the field to show 4' });
   let s = await pageState(page);
-  assert.equal(s.scene.lights.find((l) => l.id === 'l1').power, 7);
+  assert.equal(s.scene.lights.find((l) => l.id === 'l1').power, 4);
   assert.equal(s.errors['l1.power'], undefined, 'a duplicate is not an error beside the field');
   assert.equal(await page.locator('#error').isVisible(), false, 'nor in the overlay');
 
   // 2. The edit itself is lost: the resend is what applies it, once.
   routes[1].mode = 'hold';
-  await power.fill('8');
+  await power.fill('5');
   await power.press('Enter');
   const [held] = await waitFor(() => editsOn(routes[1]).filter((m) => m.seq > lost.seq).length > 0 &&
     editsOn(routes[1]).filter((m) => m.seq > lost.seq), { what: 'the second edit to go out' });
   await drop(routes[1]);
-  await waitFor(async () => (await pageState(page)).scene.lights.find((l) => l.id === 'l1').power === 8,
+  await waitFor(async () => (await pageState(page)).scene.lights.find((l) => l.id === 'l1').power === 5,
     { timeoutMs: 30000, what: 'the resent edit to be applied' });
   assert.equal(routes.length, 3);
   const applied = routes[2].received.filter((m) => m.type === 'applied' && m.op?.op === 'update_light');

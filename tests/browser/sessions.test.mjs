@@ -125,26 +125,33 @@ test('two people on one link see each other, go to and follow each other, and wh
   const bColor = (await pageState(a.page)).people.find((p) => p.id === idB).color;
   assert.match(await person(a.page, idB).locator('.swatch').getAttribute('style'), /background/);
 
-  // B steps in front of A, facing her. A's picture shows B's avatar there, in
-  // B's colour, and her name over it.
+  // Both joined at the spawn point, inside each other's avatar. B steps
+  // behind A, then in front of her, facing her: A's picture shows B's avatar
+  // there, in B's colour, and her name over it.
   await a.page.locator('#people [data-action="close"]').click();
-  await stillCanvas(a.page);
   const sa = await pageState(a.page);
   const cam = sa.camera;
   const f = forwardOf(cam.yaw);
-  const spot = [cam.position[0] + 3 * f[0], cam.position[1], cam.position[2] + 3 * f[2]];
+  const behind = [cam.position[0] - 2 * f[0], cam.position[1], cam.position[2] - 2 * f[2]];
+  const presenceOfB = (at) => waitFor(async () => {
+    const p = (await pageState(a.page)).people.find((x) => x.id === idB);
+    return p && distance(p.camera.position, at) < 0.01;
+  }, { timeoutMs: 15000, what: `presence to put Bea at ${at}` });
+  b.sendAs({ type: 'set_camera', position: behind, yaw: cam.yaw, pitch: 0 });
+  await presenceOfB(behind);
+  await stillCanvas(a.page);
+  // Near: the default level's ghost stands a few metres ahead.
+  const spot = [cam.position[0] + 1.5 * f[0], cam.position[1], cam.position[2] + 1.5 * f[2]];
   const size = await a.page.evaluate(() => ({ width: document.getElementById('view').width, height: document.getElementById('view').height }));
   const proj = (p) => projectPoint(cam, p, { ...size, fov: sa.scene.fov });
   const right = [Math.cos((cam.yaw * Math.PI) / 180), 0, -Math.sin((cam.yaw * Math.PI) / 180)];
   const corner = (side, drop) => proj([spot[0] + side * 0.15 * right[0], spot[1] - drop, spot[2] + side * 0.15 * right[2]]);
-  const box = { x0: corner(-1, 0.2).x, y0: corner(-1, 0.2).y, x1: corner(1, 0.6).x, y1: corner(1, 0.6).y };
+  // The middle of the body, well below the eye.
+  const box = { x0: corner(-1, 0.4).x, y0: corner(-1, 0.4).y, x1: corner(1, 0.8).x, y1: corner(1, 0.8).y };
   const colorBefore = await boxColor(a.page, box);
 
   b.sendAs({ type: 'set_camera', position: spot, yaw: cam.yaw + 180, pitch: 0 });
-  await waitFor(async () => {
-    const p = (await pageState(a.page)).people.find((x) => x.id === idB);
-    return p && distance(p.camera.position, spot) < 0.01;
-  }, { timeoutMs: 15000, what: 'presence to put Bea in front of Ann' });
+  await presenceOfB(spot);
   let seen = null;
   const colorAfter = await waitFor(async () => {
     seen = await boxColor(a.page, box);

@@ -14,6 +14,7 @@
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
 #include "server/level.hpp"
+#include "tests/server/peer.hpp"
 #include "tests/server/server_test_support.hpp"
 
 namespace roomcast::server {
@@ -26,122 +27,8 @@ using test::test_server;
 using test::tiny_site;
 using test::ws_client;
 
-std::string text(const json::object& o, std::string_view key) {
-  const json::value* v = o.if_contains(key);
-  return v && v->is_string() ? std::string(v->as_string()) : std::string();
-}
-
-// One participant: reads what the server sends, acking every frame so that
-// more come, keeps the newest frame and the text messages it skipped.
-class peer {
- public:
-  explicit peer(std::uint16_t port) : ws_(port) {}
-
-  std::string join(const std::string& token, const std::string& name) {
-    ws_.send(json::serialize(json::object{{"type", "hello"},
-                                          {"protocol", 1},
-                                          {"session", "lobby"},
-                                          {"token", token},
-                                          {"name", name},
-                                          {"width", 64},
-                                          {"height", 48}}));
-    auto w = next("welcome");
-    welcome = w ? *w : json::object{};
-    return text(welcome, "client_id");
-  }
-
-  void send(const json::object& o) { ws_.send(json::serialize(o)); }
-  void send_raw(const std::string& text) { ws_.send(text); }
-  void edit(std::string_view op_json, int seq) {
-    json::object o = json::parse(op_json).as_object();
-    o["type"] = "edit";
-    o["seq"] = seq;
-    send(o);
-  }
-
-  // The next text message of `type`; other texts on the way land in `skipped`.
-  std::optional<json::object> next(std::string_view type, std::chrono::milliseconds timeout = long_wait) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return std::nullopt;
-      auto o = take(left);
-      if (!o) return std::nullopt;
-      if (o->empty()) continue;  // a frame
-      if (text(*o, "type") == type) return o;
-      skipped.push_back(std::move(*o));
-    }
-  }
-
-  // Reads until nothing has come for `quiet`; the mean brightness (0..255)
-  // of the newest frame then, or a negative value without any frame.
-  double settled_brightness(std::chrono::milliseconds quiet = 600ms) {
-    auto img = settled_frame(quiet);
-    if (!img) return -1;
-    double sum = 0;
-    for (std::size_t i = 0; i < img->rgba.size(); i += 4)
-      sum += img->rgba[i] + img->rgba[i + 1] + img->rgba[i + 2];
-    return sum / (3.0 * double(img->pixel_count()));
-  }
-
-  // Reads until nothing has come for `quiet`; the newest frame then.
-  std::optional<render::image> settled_frame(std::chrono::milliseconds quiet = 600ms) {
-    while (auto o = take(quiet))
-      if (!o->empty()) skipped.push_back(std::move(*o));
-    const auto* bytes = reinterpret_cast<const std::uint8_t*>(last_frame_.data());
-    auto img = render::decode_jpeg({bytes, last_frame_.size()});
-    if (!img) return std::nullopt;
-    return std::move(*img);
-  }
-
-  // How many frames arrive in `period`.
-  int frames_within(std::chrono::milliseconds period) {
-    const auto end = std::chrono::steady_clock::now() + period;
-    int n = 0;
-    for (;;) {
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(end - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return n;
-      auto o = take(left);
-      if (!o) return n;
-      if (o->empty())
-        ++n;
-      else
-        skipped.push_back(std::move(*o));
-    }
-  }
-
-  bool skipped_a(std::string_view type) const {
-    return std::any_of(skipped.begin(), skipped.end(),
-                       [&](const json::object& o) { return text(o, "type") == type; });
-  }
-
-  json::object welcome;
-  std::vector<json::object> skipped;
-
- private:
-  // One message: a text as an object, a frame (acked) as an empty object.
-  std::optional<json::object> take(std::chrono::milliseconds timeout) {
-    auto m = ws_.next(timeout);
-    if (!m) return std::nullopt;
-    if (m->binary) {
-      const auto* bytes = reinterpret_cast<const std::uint8_t*>(m->data.data());
-      auto h = read_frame_header({bytes, m->data.size()});
-      if (h) {
-        ws_.ack(h->frame);
-        last_frame_ = m->data.substr(frame_header_size);
-      }
-      return json::object{};
-    }
-    boost::system::error_code ec;
-    json::value v = json::parse(m->data, ec);
-    return !ec && v.is_object() ? v.as_object() : json::object{{"type", "unparsable"}};
-  }
-
-  ws_client ws_;
-  std::string last_frame_;
-};
+using test::peer;
+using test::text;
 
 TEST(Edit, AddLightIsAppliedBroadcastAndBrightensTheOtherClientsFrame) {
   tiny_site site;

@@ -171,6 +171,25 @@ http_reply http_request(std::uint16_t port, const std::string& target, const std
   return out;
 }
 
+http_reply http_call(std::uint16_t port, const std::string& method, const std::string& target,
+                     const std::string& body, const std::string& bearer) {
+  asio::io_context ioc;
+  tcp::socket socket(ioc);
+  socket.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+  http::request<http::string_body> req{http::string_to_verb(method), target, 11};
+  req.set(http::field::host, "127.0.0.1");
+  if (!bearer.empty()) req.set(http::field::authorization, "Bearer " + bearer);
+  req.keep_alive(false);
+  req.body() = body;
+  req.prepare_payload();
+  http::write(socket, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(socket, buffer, res);
+  return {int(res.result_int()), std::string(res[http::field::content_type]),
+          std::string(res[http::field::content_length]), res.body()};
+}
+
 namespace {
 
 constexpr const char* cube_obj =

@@ -95,6 +95,10 @@ struct http_reply {
 http_reply http_request(std::uint16_t port, const std::string& target, const std::string& method = "GET",
                         const std::string& extra_header = {});
 
+// A request with a body and, unless empty, "Authorization: Bearer <token>".
+http_reply http_call(std::uint16_t port, const std::string& method, const std::string& target,
+                     const std::string& body, const std::string& bearer);
+
 // A small level in a temporary folder: a 1 m cube at the origin seen from
 // (0, 0.5, 3), optionally a sprite walking to and fro, and a web folder.
 struct tiny_site {

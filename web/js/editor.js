@@ -4,6 +4,7 @@
 // in step with the server's `applied` ops, in both modes and for viewers
 // too, so switching to constructor mode shows the level as it is.
 
+import { ChangeLog } from './changes.js';
 import { errorText } from './feedback.js';
 import { Inspector } from './inspector.js';
 import { isFormField } from './input.js';
@@ -23,8 +24,9 @@ const $ = (id) => document.getElementById(id);
 export class Editor {
   // state: window.roomcast; scene, requests, feedback, picker: the page's
   // SceneStore, Requests, Feedback and Picker; mode: the ModeSwitch; canvas:
-  // the view; token: the editor token from the link.
-  constructor({ state, scene, requests, feedback, picker, mode, canvas, notices, token }) {
+  // the view; token(): the editor token of the link, as it is now;
+  // nameOf(clientId): a participant's name from presence, or null.
+  constructor({ state, scene, requests, feedback, picker, mode, canvas, notices, token, nameOf }) {
     this.state_ = state;
     this.scene_ = scene;
     this.requests_ = requests;
@@ -37,13 +39,15 @@ export class Editor {
     this.sentSelection_ = null;
     this.armed_ = null; // id of the sprite whose target the next click sets
     this.participants_ = [];
+    this.nameOfParticipant_ = nameOf;
+    this.changes_ = new ChangeLog({ nameOf, selfId: () => state.clientId });
 
     const edit = (op, origin) => this.edit(op, origin);
     this.outliner_ = new Outliner({
       root: $('outliner'), filter: $('outliner-filter'), scene, select: (id) => this.select(id),
     });
     this.inspector_ = new Inspector({
-      root: $('inspector'), scene, requests, feedback,
+      root: $('inspector'), scene, requests, feedback, changes: this.changes_,
       actions: {
         edit,
         remove: (id) => this.remove(id),
@@ -96,8 +100,13 @@ export class Editor {
     window.addEventListener('keydown', (e) => this.onKey_(e));
     // A button clicked with the mouse gives the keyboard back to the view,
     // so WASD, Tab and Delete keep working right after it.
+    // (Unless the click put the keyboard somewhere on purpose: Rename
+    // focuses the name box.)
     document.addEventListener('click', (e) => {
-      if (e.detail > 0 && e.target.closest?.('button, input[type=checkbox]')) canvas.focus({ preventScroll: true });
+      const control = e.detail > 0 && e.target.closest?.('button, input[type=checkbox]');
+      if (!control) return;
+      const moved = document.activeElement !== control && isFormField(document.activeElement);
+      if (!moved) canvas.focus({ preventScroll: true });
     });
     this.dropTarget_();
 
@@ -111,6 +120,7 @@ export class Editor {
 
   welcome(message) {
     this.state_.opSeq = message.op_seq ?? null;
+    this.changes_.reset(message.changes);
     this.scene_.reset(message.scene, 'welcome');
     this.mode_.setRole(message.role);
   }
@@ -120,7 +130,10 @@ export class Editor {
     this.state_.lastApplied = m;
     if (Number.isFinite(m.op_seq)) this.state_.opSeq = m.op_seq;
     const op = m.op || {};
+    // Who changed what is read against the object as it was.
+    const before = typeof op.id === 'string' || op.op === 'set_sun' ? structuredClone(this.scene_.find(op.id ?? 'sun')) : null;
     this.scene_.apply(op);
+    this.changes_.applied(m, before);
     // After the scene, so a field waiting for this answer reads the new value.
     this.requests_.handle(m);
     const who = m.by && m.by !== this.state_.clientId ? ` by ${this.nameOf_(m.by)}` : '';
@@ -342,7 +355,7 @@ export class Editor {
   }
 
   nameOf_(clientId) {
-    const p = this.participants_.find((x) => x && x.id === clientId);
-    return p ? `${p.name} (${clientId})` : clientId;
+    const name = this.nameOfParticipant_(clientId);
+    return name ? `${name} (${clientId})` : clientId;
   }
 }

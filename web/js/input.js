@@ -24,10 +24,13 @@ export function isFormField(target) {
   return target.isContentEditable || target.matches('input, textarea, select, button');
 }
 
-export class Input {
+// Events: steer [] the user moved or looked (a movement key went down, the
+// mouse turned the view): they are driving their camera themselves.
+export class Input extends EventTarget {
   // send(message) sends one message; canvas is the element that takes the
   // pointer lock.
   constructor({ send, canvas }) {
+    super();
     this.send_ = send;
     this.canvas_ = canvas;
     this.held_ = new Set();
@@ -105,6 +108,7 @@ export class Input {
     e.preventDefault();
     if (e.repeat || this.held_.has(e.code)) return;
     this.held_.add(e.code);
+    this.dispatchEvent(new CustomEvent('steer'));
     this.send_({ type: 'key', code: e.code, down: true });
   }
 
@@ -136,6 +140,7 @@ export class Input {
     this.lookX_ = 0;
     this.lookY_ = 0;
     if (dx === 0 && dy === 0) return;
+    this.dispatchEvent(new CustomEvent('steer'));
     // Positive yaw turns left and positive pitch looks up, so a mouse moving
     // right (dx > 0) or down (dy > 0) gives negative angles.
     const round = (v) => Math.round(v * 1000) / 1000;

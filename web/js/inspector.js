@@ -2,11 +2,15 @@
 // (or of the sun or the ambient light). Changes go to the server as update
 // ops while the user makes them; others' changes show as they are applied,
 // except in a field the user is working in or has an edit in flight for.
+// Under the title it says who changed the object last, and how long ago.
 
 import {
   CheckField, ChoiceField, ColorField, NumberField, ReadOnlyField, VectorField, el,
 } from './fields.js';
 import { kindOf } from './scene.js';
+
+// How often "5 s ago" is brought up to date.
+const AGO_REFRESH_MS = 1000;
 
 // What each kind of object shows, in order. step: change per arrow press
 // or per pixel dragged.
@@ -59,9 +63,11 @@ export function updateOp(id, key, value) {
 
 export class Inspector {
   // actions: {edit(op, origin), remove(id), armTarget(id), cameraPosition(),
-  // addSun()} from the constructor panel.
-  constructor({ root, scene, requests, feedback, actions }) {
+  // addSun()} from the constructor panel; changes: the page's ChangeLog.
+  constructor({ root, scene, requests, feedback, changes, actions }) {
     this.root_ = root;
+    this.changes_ = changes;
+    this.changed_ = null; // the "moved by Ann, 5 s ago" line of the shown object
     this.scene_ = scene;
     this.requests_ = requests;
     this.feedback_ = feedback;
@@ -86,6 +92,9 @@ export class Inspector {
       const f = this.fields_.find((x) => this.origin_(x.key) === e.detail.origin);
       if (f) f.rejected();
     });
+    changes.addEventListener('change', (e) => { if (e.detail.id === this.id_) this.showChanged_(); });
+    changes.addEventListener('reset', () => this.showChanged_());
+    setInterval(() => this.showChanged_(), AGO_REFRESH_MS);
   }
 
   get shownId() { return this.id_; }
@@ -97,6 +106,7 @@ export class Inspector {
     this.built_ = new AbortController();
     this.id_ = id;
     this.fields_ = [];
+    this.changed_ = null;
     const object = id ? this.scene_.find(id) : null;
     const kind = kindOf(id);
     this.hadSun_ = Boolean(this.scene_.data.sun);
@@ -108,12 +118,15 @@ export class Inspector {
     const title = el('h3', { class: 'inspector-title' },
       el('span', { textContent: TITLES[kind] }),
       kind === 'sun' || kind === 'ambient' ? '' : el('code', { textContent: id }));
+    this.changed_ = el('p', { class: 'inspector-changed' });
+    this.showChanged_();
     if (kind === 'sun' && !object) {
       const add = el('button', { type: 'button', textContent: 'Add a sun' });
       add.addEventListener('click', () => this.actions_.addSun());
       const error = el('div', { class: 'field-error', hidden: true });
       this.feedback_.bind('sun.add', error, this.built_.signal);
-      this.root_.replaceChildren(title, el('p', { class: 'empty', textContent: 'This level has no sun.' }), add, error);
+      this.root_.replaceChildren(title, this.changed_,
+        el('p', { class: 'empty', textContent: 'This level has no sun.' }), add, error);
       return;
     }
     const form = el('div', { class: 'fields' });
@@ -130,7 +143,15 @@ export class Inspector {
       form.append(field.el);
       if (kind === 'sprite' && spec.key === 'target') form.append(this.targetButtons_(id));
     }
-    this.root_.replaceChildren(title, form, this.buttons_(id, kind));
+    this.root_.replaceChildren(title, this.changed_, form, this.buttons_(id, kind));
+  }
+
+  showChanged_() {
+    const line = this.changed_;
+    if (!line) return;
+    const text = this.changes_.describe(this.id_);
+    if (line.textContent !== text) line.textContent = text;
+    line.hidden = !text;
   }
 
   origin_(key) { return `${this.id_}.${key}`; }

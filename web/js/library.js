@@ -8,7 +8,7 @@ import { el } from './fields.js';
 
 export class Library {
   // elements: {models, textures (selects), addModel, addSprite, addLight,
-  // fileInput, uploads (the result list), status}; token: the editor token;
+  // fileInput, uploads (the result list), status}; token(): the editor token;
   // add(kind, asset): places a model or sprite; addLight(); changed():
   // called after the lists were read again.
   constructor({ elements, token, add, addLight, changed }) {
@@ -63,7 +63,7 @@ export class Library {
         const line = el('li', { class: 'upload pending', textContent: `${file.name}: uploading…` });
         list.append(line);
         try {
-          const { asset, warnings } = await uploadAsset(file, this.token_);
+          const { asset, warnings } = await uploadAsset(file, this.token_());
           line.className = 'upload ok';
           line.textContent = `${file.name}: stored as ${asset}`;
           for (const w of warnings) line.append(el('div', { class: 'upload-warning', textContent: `warning: ${w}` }));

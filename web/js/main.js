@@ -1,5 +1,6 @@
-// Wires the page together: the connection, the viewer, input, overlay and
-// constructor mode (editor.js).
+// Wires the page together: the connection, the viewer, input, overlay,
+// constructor mode (editor.js) and the shared session around them: the
+// name, the People and Share panels, names over avatars, following.
 //
 // window.roomcast is a small read-only view of the page's state, for tests
 // and for anyone poking at the console:
@@ -10,6 +11,17 @@
 //   lastError     the last {"type":"error"} message from the server, or null
 //   clientId      this connection's id ("c7"), role ("editor" | "viewer"),
 //   role, session session name, participants (how many are in it)
+//   people        the last presence entries ({id, name, role, color,
+//                 camera, selection}), this page's included
+//   name          the name this page joins with ('' until the user gives
+//                 one: the server then names it "Guest 3")
+//   resumed       whether the last welcome took the page back as the
+//                 participant it was (after a drop or a rename)
+//   following     the id of the participant whose camera ours follows, or null
+//   links         {editor, viewer}: the session's links, absolute (editors
+//                 only), or null
+//   ended         {title, text} of the message shown when the server ended
+//                 the connection for good (a refused or regenerated link), or null
 //   latencyMs     the last input-to-frame latency measured
 //   reconnects    how many times the page joined again after a drop
 //   view          {width, height} the page asks the server to render
@@ -23,46 +35,68 @@
 //   errors        {origin: text} of the errors shown beside controls now;
 //                 origins are "<id>.<field>" ("l6.power"), "add.light",
 //                 "add.model", "add.sprite", "undo", "redo", "delete",
-//                 "level.load", "level.save", "level.save-as", "sun.add"
+//                 "level.load", "level.save", "level.save-as", "sun.add",
+//                 "share.editor", "share.viewer"
 
 import { Connection, socketUrl } from './connection.js';
 import { Editor } from './editor.js';
 import { Feedback } from './feedback.js';
 import { Input, MOVEMENT_KEYS } from './input.js';
+import { NameLabels } from './labels.js';
 import { ModeSwitch } from './mode.js';
+import { NamePrompt, readName, rememberName } from './name.js';
 import { Notices } from './notice.js';
 import { Overlay, describeError } from './overlay.js';
+import { Follower, PeoplePanel, copyCamera } from './people.js';
 import { Picker } from './picker.js';
 import { Requests } from './requests.js';
 import { SceneStore } from './scene.js';
+import { SharePanel, tokenOf } from './share.js';
 import { Viewer } from './viewer.js';
 
-// After a reconnect the page puts its camera back with set_camera; presence
-// sent before the server applied that still shows the spawn point, so it is
-// not taken as the camera for this long unless it matches.
+// After a reconnect as a new participant the page puts its camera back with
+// set_camera; presence sent before the server applied that still shows the
+// spawn point, so it is not taken as the camera for this long unless it
+// matches.
 const RESTORE_GRACE_MS = 2000;
 
-// The name others see: from the link (?name=, then remembered), else the
-// remembered one, else "guest". Short, as the server limits it to 64 bytes.
-function readName(params) {
-  const fromLink = (params.get('name') || '').trim().slice(0, 32);
-  let name = fromLink;
-  try {
-    if (fromLink) localStorage.setItem('roomcast.name', fromLink);
-    else name = (localStorage.getItem('roomcast.name') || '').slice(0, 32);
-  } catch (e) {
-    // Storage can be disabled; the link's name or "guest" will do.
-  }
-  return name || 'guest';
-}
-
-function copyCamera(c) {
-  if (!c || !Array.isArray(c.position) || c.position.length !== 3) return null;
-  return { position: c.position.map(Number), yaw: Number(c.yaw) || 0, pitch: Number(c.pitch) || 0 };
-}
+const $ = (id) => document.getElementById(id);
 
 function near(a, b) {
   return Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]) < 0.01;
+}
+
+function browserStorage() {
+  try {
+    return window.localStorage;
+  } catch (e) {
+    return null; // storage is disabled: the name is not remembered
+  }
+}
+
+// What the page says when the server ended the connection for good.
+function endedMessage(error) {
+  const message = error?.message || '';
+  if (error?.code === 'unauthorized' && /regenerat/i.test(message)) {
+    const role = /viewer/i.test(message) ? 'viewer ' : /editor/i.test(message) ? 'editor ' : '';
+    return {
+      title: 'This link no longer works',
+      text: `An editor made a new ${role}link for this session, so the one you joined with stopped ` +
+        'working. Ask an editor for the new link.',
+    };
+  }
+  if (error?.code === 'not_found') {
+    return { title: 'No such session', text: 'This server has no session of that name. Check the link.' };
+  }
+  return { title: 'This link was not accepted', text: 'The server refused the link. Ask for a fresh one.' };
+}
+
+// Changes the page's address in place (no reload), so a reload joins the
+// same way.
+function replaceLink(changes) {
+  const url = new URL(window.location.href);
+  for (const [k, v] of Object.entries(changes)) url.searchParams.set(k, v);
+  window.history.replaceState(null, '', url.href);
 }
 
 function main() {
@@ -77,6 +111,12 @@ function main() {
     role: null,
     session: null,
     participants: 0,
+    people: [],
+    name: null,
+    resumed: false,
+    following: null,
+    links: null,
+    ended: null,
     latencyMs: null,
     reconnects: 0,
     view: null,
@@ -86,15 +126,19 @@ function main() {
   };
   window.roomcast = state;
 
-  const canvas = document.getElementById('view');
-  const hint = document.getElementById('hint');
-  const overlay = new Overlay({ root: document.getElementById('overlay'), state });
-  const notices = new Notices(document.getElementById('notices'));
+  const canvas = $('view');
+  const hint = $('hint');
+  const overlay = new Overlay({ root: $('overlay'), state });
+  const notices = new Notices($('notices'));
+  const storage = browserStorage();
+  const who = readName(params, storage);
+  state.name = who.name;
+  let token = params.get('token') || '';
   const conn = new Connection({
     url: socketUrl(),
     session: params.get('session') || 'lobby',
-    token: params.get('token') || '',
-    name: readName(params),
+    token,
+    name: who.name,
     viewSize: () => viewer.viewSize,
   });
   const viewer = new Viewer({
@@ -108,14 +152,23 @@ function main() {
 
   const scene = new SceneStore();
   Object.defineProperty(state, 'scene', { enumerable: true, get: () => scene.data });
-  const requests = new Requests({ send: (m) => conn.send(m), clientId: () => state.clientId });
+  const requests = new Requests({
+    send: (m) => conn.send(m), resend: (m) => conn.resend(m), clientId: () => state.clientId,
+  });
   const feedback = new Feedback();
   const picker = new Picker({ requests, canvas });
-  const mode = new ModeSwitch({
-    button: document.getElementById('mode'), panel: document.getElementById('panel'), hint, notices,
+  const mode = new ModeSwitch({ button: $('mode'), panel: $('panel'), hint, notices });
+  const people = new PeoplePanel({ toggle: $('people-toggle'), card: $('people'), list: $('people-list') });
+  const labels = new NameLabels({ root: $('labels'), canvas });
+  const share = new SharePanel({
+    toggle: $('share-toggle'), card: $('share'),
+    regenerate: (role) => requests.request({ type: 'regenerate_link', role }, `share.${role}`),
   });
+  const namePrompt = new NamePrompt($('name-prompt'));
+  if (!who.known) namePrompt.show(who.name);
   const editor = new Editor({
-    state, scene, requests, feedback, picker, mode, canvas, notices, token: params.get('token') || '',
+    state, scene, requests, feedback, picker, mode, canvas, notices, token: () => token,
+    nameOf: (id) => people.nameOf(id),
   });
   mode.addEventListener('change', (e) => {
     state.mode = e.detail.mode;
@@ -124,18 +177,105 @@ function main() {
 
   let restoring = null; // {position, until} while a set_camera is on its way
   let lastSeqSeen = 0;
+  let drawnSize = { width: 0, height: 0 };
+
+  // --- names over avatars, going to and following others -------------------
+
+  const drawLabels = () => labels.update({
+    camera: state.camera, participants: state.people, selfId: state.clientId, fov: scene.data.fov,
+  });
+  new ResizeObserver(drawLabels).observe(canvas);
+
+  const follower = new Follower();
+  const banner = $('following');
+  let followingName = '';
+  const follow = (participants) => {
+    const step = follower.next(participants);
+    if (step?.gone) {
+      notices.show(`${followingName} left: no longer following`);
+      setFollowing(null);
+    } else if (step?.camera) {
+      conn.send({ type: 'set_camera', ...step.camera });
+    }
+  };
+  function setFollowing(id) {
+    const p = id ? people.find(id) : null;
+    if (p) follower.start(id);
+    else follower.stop();
+    state.following = p ? id : null;
+    followingName = p ? p.name || id : '';
+    people.setFollowing(state.following);
+    banner.hidden = !p;
+    if (!p) return;
+    banner.querySelector('.swatch').style.background = p.color || 'transparent';
+    banner.querySelector('.following-text').textContent = `Following ${followingName} · move or look to stop`;
+    follow(state.people);
+  }
+  people.addEventListener('follow', (e) => setFollowing(e.detail.id));
+  people.addEventListener('goto', (e) => {
+    const camera = copyCamera(people.find(e.detail.id)?.camera);
+    if (!camera) return;
+    if (state.following !== e.detail.id) setFollowing(null);
+    conn.send({ type: 'set_camera', ...camera });
+  });
+  banner.querySelector('[data-action="stop"]').addEventListener('click', () => setFollowing(null));
+  // Moving or looking means the user drives again.
+  input.addEventListener('steer', () => { if (state.following) setFollowing(null); });
+
+  // --- the name --------------------------------------------------------------
+
+  people.addEventListener('rename', () => namePrompt.show(state.name, {
+    focus: true, placeholder: people.nameOf(state.clientId) || 'your name',
+  }));
+  namePrompt.addEventListener('submit', (e) => {
+    const { name } = e.detail;
+    rememberName(name, storage);
+    if (name === state.name) return;
+    state.name = name;
+    // A link's ?name= wins over the remembered name: make it say the new one.
+    if (params.has('name')) replaceLink({ name });
+    conn.setName(name);
+  });
+
+  // --- links -------------------------------------------------------------------
+
+  // links: a welcome's or a links message. When our own link is the one
+  // made new (we asked for it), later hellos and uploads use the new token.
+  function takeLinks(links) {
+    share.setLinks(links);
+    state.links = share.links;
+    const own = state.role === 'editor' ? tokenOf(links?.editor) : '';
+    if (own && own !== token) {
+      token = own;
+      conn.setToken(own);
+      replaceLink({ token: own });
+    }
+  }
+
+  const ended = $('ended');
+  function showEnded(error) {
+    state.ended = endedMessage(error);
+    ended.querySelector('h2').textContent = state.ended.title;
+    ended.querySelector('p').textContent = state.ended.text;
+    ended.hidden = false;
+    setFollowing(null);
+  }
+
+  // --- the connection ------------------------------------------------------------
 
   conn.addEventListener('state', (e) => {
     state.state = e.detail.state;
     if (e.detail.state !== 'connected') {
       viewer.reset();
-      requests.reset();
+      requests.suspend();
     }
     overlay.connectionState(e.detail);
-    // A refused hello came with its own error message, already shown; a bare
-    // policy close (1008) did not.
-    if (e.detail.state === 'error' && !state.lastError) {
-      overlay.showError(describeError({ code: 'unauthorized', message: e.detail.error }));
+    if (e.detail.state === 'error') {
+      requests.reset();
+      // A refused hello came with its own error message, already shown; a
+      // bare policy close (1008) did not.
+      if (!state.lastError) overlay.showError(describeError({ code: 'unauthorized', message: e.detail.error }));
+      showEnded(conn.fatal || { code: 'unauthorized', message: e.detail.error });
     }
   });
 
@@ -143,24 +283,35 @@ function main() {
   conn.addEventListener('frame', (e) => viewer.receive(e.detail.buffer, e.detail.generation));
 
   conn.addEventListener('welcome', (e) => {
-    const { message, reconnected } = e.detail;
+    const { message, reconnected, resumed } = e.detail;
     state.clientId = message.client_id;
     state.role = message.role;
     state.session = message.session;
-    state.participants = Array.isArray(message.participants) ? message.participants.length : 0;
+    state.resumed = resumed;
+    state.people = Array.isArray(message.participants) ? message.participants : [];
+    state.participants = state.people.length;
     lastSeqSeen = 0;
-    if (reconnected && state.camera) {
-      // Keep our place: the server put this new connection at the spawn point.
-      state.reconnects += 1;
+    if (reconnected) state.reconnects += 1;
+    if (reconnected && state.camera && !resumed) {
+      // Keep our place: the server put this new participant at the spawn
+      // point. (A resumed one kept its camera on the server.)
       const c = state.camera;
       conn.send({ type: 'set_camera', position: c.position, yaw: c.yaw, pitch: c.pitch });
       restoring = { position: c.position, until: performance.now() + RESTORE_GRACE_MS };
     } else {
-      state.camera = copyCamera(message.camera);
+      state.camera = copyCamera(message.camera) || state.camera;
+      restoring = null;
     }
     if (input.held.length > 0) input.sendHeld();
     state.view = viewer.viewSize; // hello carried it
     editor.welcome(message);
+    // Edits in flight at the drop go again, onto the welcome's scene.
+    requests.rejoined(resumed);
+    share.setRole(message.role);
+    if (message.role === 'editor') takeLinks(message.links || null);
+    editor.presence(state.people);
+    people.update(state.people, state.clientId);
+    drawLabels();
   });
 
   conn.addEventListener('message', (e) => {
@@ -169,15 +320,19 @@ function main() {
       case 'presence': {
         if (!Array.isArray(m.participants)) break;
         state.participants = m.participants.length;
+        state.people = m.participants;
         editor.presence(m.participants);
+        people.update(m.participants, state.clientId);
+        follow(m.participants);
         const me = m.participants.find((p) => p && p.id === state.clientId);
         const cam = me && copyCamera(me.camera);
-        if (!cam) break;
-        if (restoring) {
-          if (!near(cam.position, restoring.position) && performance.now() < restoring.until) break;
+        const stale = cam && restoring && !near(cam.position, restoring.position) &&
+          performance.now() < restoring.until;
+        if (cam && !stale) {
           restoring = null;
+          state.camera = cam;
         }
-        state.camera = cam;
+        drawLabels();
         break;
       }
       case 'applied':
@@ -186,11 +341,18 @@ function main() {
       case 'picked':
         requests.handle(m);
         break;
+      case 'links':
+        requests.handle(m);
+        if (state.role === 'editor') takeLinks(m);
+        break;
       case 'error':
         state.lastError = m;
         // A refused edit or pick is shown beside the control that sent it;
         // anything else goes to the overlay.
         if (requests.handle(m)) break;
+        // A retry of an edit the server had handled before a drop: it is in
+        // the scene, nothing went wrong.
+        if (m.code === 'duplicate') break;
         console.warn('roomcast: server error', m);
         overlay.showError(describeError(m));
         break;
@@ -213,6 +375,11 @@ function main() {
     state.framesDrawn = viewer.framesDrawn;
     state.framesSkipped = viewer.framesSkipped;
     overlay.frameDrawn(header, latency);
+    // A frame of another size moves every label.
+    if (header.width !== drawnSize.width || header.height !== drawnSize.height) {
+      drawnSize = { width: header.width, height: header.height };
+      drawLabels();
+    }
   });
 
   viewer.addEventListener('resized', (e) => {

@@ -1,13 +1,17 @@
-// Which part of the page sent which message, for the connection's lifetime:
-// each request carries an `origin` (a name such as "add.light" or
+// Which part of the page sent which message, for the page's lifetime: each
+// request carries an `origin` (a name such as "add.light" or
 // "m3.position"), so the server's answer, a success or an error, can be
-// shown beside the control that caused it.
+// shown beside the control that caused it. Edits in flight when the socket
+// drops are kept and sent again, under the same seq, if the page comes back
+// as the same participant; the server applies each seq once.
 
 // Requests that never get a reply (a select that succeeds) are forgotten
 // oldest first beyond this many.
 const MAX_TRACKED = 512;
 // A reply this late is not coming: the promise gives up.
 const REPLY_TIMEOUT_MS = 20000;
+
+const DROPPED = { code: 'disconnected', message: 'the connection dropped' };
 
 export class RequestError extends Error {
   constructor(reply) {
@@ -19,16 +23,21 @@ export class RequestError extends Error {
 
 // Events (CustomEvent):
 //   settled [{origin, ok, reply}] a tracked request was answered: ok is true
-//                                 for applied/picked, false for error
+//                                 for applied/picked/links, false for error
 //   pending [{origin}]            the number of requests in flight for origin changed
 export class Requests extends EventTarget {
-  // send(message) → seq, or -1 when nothing could be sent; clientId() → this
-  // connection's id, to tell our own applied ops from others'.
-  constructor({ send, clientId }) {
+  // send(message) → seq, or -1 when nothing could be sent; resend(message)
+  // sends a message again with the seq it has (→ false when it could not);
+  // clientId() → this connection's id, to tell our own applied ops from
+  // others'.
+  constructor({ send, resend = () => false, clientId }) {
     super();
     this.send_ = send;
+    this.resend_ = resend;
     this.clientId_ = clientId;
-    this.entries_ = new Map(); // seq -> {origin, expectsReply, resolve, reject, timer}
+    // seq -> {origin, expectsReply, resolve, reject, timer, message, held}:
+    // message is kept for edits, which may be sent again.
+    this.entries_ = new Map();
   }
 
   // Sends a message and tracks its seq under origin, for errors only (the
@@ -52,10 +61,10 @@ export class Requests extends EventTarget {
         reject(new RequestError(reply));
         return;
       }
-      const timer = setTimeout(() => {
-        this.finish_(seq, false, { code: 'timeout', message: 'the server did not answer' });
-      }, REPLY_TIMEOUT_MS);
-      this.track_(seq, { origin, expectsReply: true, resolve, reject, timer });
+      const entry = { origin, expectsReply: true, resolve, reject, timer: null };
+      if (message.type === 'edit') entry.message = { ...message, seq };
+      this.track_(seq, entry);
+      this.startTimer_(seq, entry);
     });
     p.catch(() => {}); // not an unhandled rejection when ignored
     return p;
@@ -75,9 +84,12 @@ export class Requests extends EventTarget {
     if (!Number.isInteger(re) || !this.entries_.has(re)) return false;
     switch (message.type) {
       case 'error':
-        this.finish_(re, false, message);
+        // A resent edit the server had handled before the drop: it is in
+        // the scene of the welcome already. Not an error to show.
+        this.finish_(re, false, message, { quiet: message.code === 'duplicate' });
         return true;
       case 'picked':
+      case 'links':
         this.finish_(re, true, message);
         return true;
       case 'applied':
@@ -90,11 +102,45 @@ export class Requests extends EventTarget {
     }
   }
 
-  // The socket closed: nothing in flight will be answered.
-  reset() {
-    for (const seq of [...this.entries_.keys()]) {
-      this.finish_(seq, false, { code: 'disconnected', message: 'the connection dropped' }, { quiet: true });
+  // The socket closed: nothing in flight will be answered on it. Edits wait
+  // for rejoined(); everything else is given up.
+  suspend() {
+    for (const [seq, e] of [...this.entries_]) {
+      if (e.message) {
+        clearTimeout(e.timer);
+        e.timer = null;
+        e.held = true;
+      } else {
+        this.finish_(seq, false, DROPPED, { quiet: true });
+      }
     }
+  }
+
+  // Joined again. resumed: as the same participant, so the waiting edits
+  // are sent again under their seq (each is applied once, or answered
+  // `duplicate`); otherwise the server would take them for new ones, and
+  // they are given up.
+  rejoined(resumed) {
+    for (const [seq, e] of [...this.entries_]) {
+      if (!e.held) continue;
+      if (resumed && this.resend_(e.message)) {
+        e.held = false;
+        this.startTimer_(seq, e);
+      } else {
+        this.finish_(seq, false, DROPPED, { quiet: true });
+      }
+    }
+  }
+
+  // The socket is gone for good: nothing in flight will be answered.
+  reset() {
+    for (const seq of [...this.entries_.keys()]) this.finish_(seq, false, DROPPED, { quiet: true });
+  }
+
+  startTimer_(seq, entry) {
+    entry.timer = setTimeout(() => {
+      this.finish_(seq, false, { code: 'timeout', message: 'the server did not answer' });
+    }, REPLY_TIMEOUT_MS);
   }
 
   track_(seq, entry) {
