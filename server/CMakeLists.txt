@@ -24,6 +24,7 @@ add_library(roomcast_server STATIC
   listener.cpp
   messages.cpp
   metrics.cpp
+  origin.cpp
   picking.cpp
   protocol.cpp
   render_pool.cpp

@@ -11,6 +11,7 @@
 #include <boost/beast/websocket/rfc6455.hpp>
 
 #include "server/http_handler.hpp"
+#include "server/origin.hpp"
 #include "server/websocket_session.hpp"
 
 namespace roomcast::server {
@@ -94,6 +95,11 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
   if (websocket::is_upgrade(req)) {
     const std::string_view target = req.target();
     if (target.substr(0, target.find('?')) == "/ws") {
+      if (!origin_allowed(req[http::field::origin], req[http::field::host], state_.allowed_origins)) {
+        spdlog::info("ws: refused an upgrade from origin {}", std::string(req[http::field::origin]));
+        return refuse(http::status::forbidden,
+                      "this origin may not open a session here; the server's --allow-origin adds one");
+      }
       std::make_shared<websocket_session>(stream_.release_socket(), state_)->run(parser_->release());
       return;
     }
@@ -114,7 +120,7 @@ void http_session::on_write(bool keep_alive, beast::error_code ec, std::size_t) 
 
 // Answers a request that could not be read, then closes: the rest of the
 // stream cannot be trusted to start a new request.
-void http_session::refuse(http::status status) {
+void http_session::refuse(http::status status, std::string_view why) {
   if (api_request_ && status == http::status::payload_too_large) {
     return beast::async_write(
         stream_,
@@ -126,7 +132,8 @@ void http_session::refuse(http::status status) {
   auto res = std::make_shared<http::response<http::string_body>>(status, 11);
   res->set(http::field::server, "roomcast");
   res->set(http::field::content_type, "text/plain; charset=utf-8");
-  res->body() = std::string(http::obsolete_reason(status)) + "\n";
+  res->body() =
+      std::string(http::obsolete_reason(status)) + (why.empty() ? "" : ": " + std::string(why)) + "\n";
   res->keep_alive(false);
   res->prepare_payload();
   http::async_write(stream_, *res, [self = shared_from_this(), res](beast::error_code ec, std::size_t) {

@@ -34,7 +34,7 @@ class http_session : public std::enable_shared_from_this<http_session> {
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void on_write(bool keep_alive, boost::beast::error_code ec, std::size_t bytes);
   api_context api() const { return {state_.levels_root, &state_}; }
-  void refuse(boost::beast::http::status status);
+  void refuse(boost::beast::http::status status, std::string_view why = {});
   void do_close();
 
   boost::beast::tcp_stream stream_;

@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   app.add_option("--web", o.web_dir, "The folder of the browser page")->capture_default_str();
   app.add_option("--threads", o.render_threads, "Render threads (0: every core)")->check(CLI::Range(0, 1024));
   app.add_option("--token", o.editor_token, "The first session's editor token (default: random)");
+  app.add_option("--allow-origin", o.allowed_origins,
+                 "A page origin, besides this server's own, that may open WebSocket sessions "
+                 "(e.g. https://tools.example:8443); repeatable");
   app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();

@@ -36,6 +36,7 @@ struct server_options {
   std::string admin_token;   // creates and lists sessions; empty: random
   std::string session = "lobby";
   view_settings default_view;
+  std::vector<std::string> allowed_origins;  // pages elsewhere that may open sessions
   bool handle_signals = false;  // stop on SIGINT and SIGTERM
 };
 

@@ -38,6 +38,7 @@ struct server_state {
   std::filesystem::path web_root;     // canonical; empty when there is no web folder
   std::filesystem::path levels_root;  // canonical: what /api lists and where uploads go
   view_settings default_view;
+  std::vector<std::string> allowed_origins;  // besides the server's own (see origin_allowed)
   std::unique_ptr<render_pool> renderer;
   // Makes and starts a session on a level (a name from GET /api/levels or an
   // OBJ asset); the name is the level's unless given. Set by the server.

@@ -18,6 +18,7 @@ set(ROOMCAST_TEST_SOURCES
   server/api_test.cpp
   server/http_test.cpp
   server/metrics_test.cpp
+  server/origin_test.cpp
   server/protocol_test.cpp
   server/render_pool_test.cpp
   server/server_test.cpp
