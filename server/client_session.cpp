@@ -43,6 +43,8 @@ void client_session::on_text(std::string_view text) {
     return;
   }
   client_message& m = std::get<client_message>(parsed);
+  // Acks are exempt: dropping one would stop the client's frames for good.
+  if (!std::holds_alternative<ack_cmd>(m.cmd) && !take_rate_token(m.seq)) return;
   if (!joined_ && !std::holds_alternative<hello_cmd>(m.cmd)) {
     if (!joining_) return reply_error(error_kind::not_joined, "the first message must be hello", m.seq);
     if (early_.size() >= max_early_messages)
@@ -51,6 +53,32 @@ void client_session::on_text(std::string_view text) {
     return;
   }
   handle(std::move(m));
+}
+
+// A client may send messages_per_second on average and twice that in a
+// burst; beyond, messages are dropped. One with a seq (an edit, a pick) is
+// answered with rate_limited, so its sender knows it was not done; the rest
+// (keys, look) are told of at most once a second.
+bool client_session::take_rate_token(std::optional<std::uint32_t> seq) {
+  const double rate = state_.messages_per_second, burst = 2 * rate;
+  const auto now = clock::now();
+  if (rate_tokens_ < 0) rate_tokens_ = burst;
+  rate_tokens_ = std::min(burst, rate_tokens_ + rate * std::chrono::duration<double>(now - rate_at_).count());
+  rate_at_ = now;
+  if (rate_tokens_ >= 1) {
+    rate_tokens_ -= 1;
+    return true;
+  }
+  ++rate_dropped_;
+  state_.stats.messages_rate_limited.fetch_add(1);
+  if (seq || now - last_rate_reply_ >= std::chrono::seconds(1)) {
+    last_rate_reply_ = now;
+    reply_error(error_kind::rate_limited,
+                "more than " + std::to_string(int(rate)) +
+                    " messages a second: " + std::to_string(rate_dropped_) + " dropped so far",
+                seq);
+  }
+  return false;
 }
 
 void client_session::handle(client_message&& m) {

@@ -67,6 +67,7 @@ class client_session {
   void reply_error(error_kind kind, std::string message, std::optional<std::uint32_t> seq);
 
   void camera_changed();
+  bool take_rate_token(std::optional<std::uint32_t> seq);
   void maybe_render();
   void start_render(clock::time_point now);
   void on_rendered(frame_result r, frame_view v);
@@ -97,6 +98,11 @@ class client_session {
   bool rendering_ = false;
   bool picking_ = false;
   clock::time_point last_render_{};
+  // The message rate limit: a token bucket refilled at messages_per_second.
+  double rate_tokens_ = -1;  // negative: full, not yet used
+  clock::time_point rate_at_{};
+  clock::time_point last_rate_reply_{};
+  std::uint64_t rate_dropped_ = 0;
   std::shared_ptr<std::vector<std::uint8_t>> pending_;
   frame_view pending_view_{};
   std::optional<frame_view> sent_view_;  // of the last frame sent, for picking

@@ -28,6 +28,10 @@ int main(int argc, char** argv) {
   app.add_option("--allow-origin", o.allowed_origins,
                  "A page origin, besides this server's own, that may open WebSocket sessions "
                  "(e.g. https://tools.example:8443); repeatable");
+  app.add_option("--max-messages-per-second", o.messages_per_second,
+                 "Messages a client may send a second on average (twice that in a burst; acks are free)")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1e6));
   app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();

@@ -27,8 +27,9 @@ struct metrics {
   std::atomic<std::int64_t> sessions{0};
   std::atomic<std::int64_t> clients{0};  // open WebSocket connections
   std::atomic<std::uint64_t> frames_sent{0};
-  std::atomic<std::uint64_t> frames_replaced{0};  // rendered, then replaced by a newer one unsent
-  std::atomic<std::uint64_t> bytes_sent{0};       // WebSocket payload bytes, text and binary
+  std::atomic<std::uint64_t> frames_replaced{0};        // rendered, then replaced by a newer one unsent
+  std::atomic<std::uint64_t> messages_rate_limited{0};  // dropped: over a client's message rate
+  std::atomic<std::uint64_t> bytes_sent{0};             // WebSocket payload bytes, text and binary
   std::atomic<std::uint64_t> ws_messages_received{0};
   std::atomic<std::uint64_t> http_requests{0};
   histogram render_seconds;

@@ -100,6 +100,7 @@ render::result<bool> server::start() {
     spdlog::warn("--web: {} is not a folder; no page is served", options_.web_dir.string());
   state_.default_view = options_.default_view;
   state_.allowed_origins = options_.allowed_origins;
+  state_.messages_per_second = options_.messages_per_second;
 
   const int render_threads = options_.render_threads > 0 ? options_.render_threads : cores();
   // Two frames at once keep the cores busy while one is being encoded; each

@@ -37,6 +37,9 @@ struct server_options {
   std::string session = "lobby";
   view_settings default_view;
   std::vector<std::string> allowed_origins;  // pages elsewhere that may open sessions
+  // Per client, on average; twice as many in a burst. A page walking with
+  // mouse look and acking 60 frames a second sends about 200.
+  double messages_per_second = 300;
   bool handle_signals = false;  // stop on SIGINT and SIGTERM
 };
 

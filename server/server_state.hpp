@@ -39,6 +39,7 @@ struct server_state {
   std::filesystem::path levels_root;  // canonical: what /api lists and where uploads go
   view_settings default_view;
   std::vector<std::string> allowed_origins;  // besides the server's own (see origin_allowed)
+  double messages_per_second = 300;          // per client, on average (see client_session)
   std::unique_ptr<render_pool> renderer;
   // Makes and starts a session on a level (a name from GET /api/levels or an
   // OBJ asset); the name is the level's unless given. Set by the server.

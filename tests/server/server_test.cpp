@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -566,6 +568,36 @@ TEST(Server, PickReportsTheModelUnderThePixel) {
   ASSERT_TRUE(p);
   EXPECT_TRUE(p->at("object").is_null());
   EXPECT_TRUE(p->at("position").is_null());
+}
+
+TEST(Server, AFloodOfMessagesIsRateLimitedAndSlowsNobodyElse) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client flood(srv.port()), other(srv.port());
+  ASSERT_TRUE(flood.join(srv.editor_token()));
+  ASSERT_TRUE(other.join(srv.viewer_token()));
+  // Well over 2 x 300 at once: the burst runs out.
+  for (int i = 0; i < 3000; ++i) flood.send(R"({"type":"look","dyaw":0.001,"dpitch":0})");
+  auto e = flood.next_of_type("error");
+  ASSERT_TRUE(e);
+  EXPECT_EQ(text(*e, "code"), "rate_limited");
+  EXPECT_NE(text(*e, "message").find("messages a second"), std::string::npos) << text(*e, "message");
+  // The other client is served as before: a new camera gets a new frame.
+  other.send(R"({"type":"set_camera","seq":9,"position":[0.2,0.5,3]})");
+  bool fresh = false;
+  for (int i = 0; i < 20 && !fresh; ++i) {
+    auto f = other.next_frame();
+    ASSERT_TRUE(f);
+    other.ack(f->header.frame);
+    fresh = f->header.seq == 9;
+  }
+  EXPECT_TRUE(fresh);
+  // Once the bucket has refilled, the flooding client is heard again.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+  flood.send(R"({"type":"pick","seq":77,"x":32,"y":30})");
+  auto picked = flood.next_of_type("picked");
+  ASSERT_TRUE(picked);
+  EXPECT_EQ(picked->at("re").to_number<int>(), 77);
 }
 
 TEST(Server, MovingSpritesKeepFramesComing) {

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <thread>
 
 #include <boost/json.hpp>
 
@@ -376,8 +377,12 @@ TEST(Sessions, FiveEditorsEditingAtRandomEndWithTheSavedLevel) {
       }
     }
   };
+  // 200 edits a second per client at most: within the message rate limit.
   const auto end = std::chrono::steady_clock::now() + 10s;
+  auto next_round = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() < end) {
+    std::this_thread::sleep_until(next_round);
+    next_round += 5ms;
     for (std::size_t i = 0; i < n; ++i) {
       json::object op = random_edit(rng, scenes[i]);
       op["type"] = "edit";
