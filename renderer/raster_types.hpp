@@ -47,6 +47,13 @@ struct frame_buffers {
   std::uint32_t* color = nullptr;  // packed RGBA, R in the low byte
   float* depth = nullptr;          // 1/w; larger is nearer
   std::uint32_t* ids = nullptr;    // optional
+  // Optional coarse depth: per 8x8 block, a value no larger than the depth of
+  // any of its pixels (the farthest 1/w drawn there, or less). A triangle no
+  // nearer than that anywhere cannot pass the depth test in the block, which
+  // is then skipped whole. Depth only ever grows, so a stale value stays a
+  // valid bound.
+  float* block_depth = nullptr;
+  int block_stride = 0;  // blocks per row: stride / block_size
 };
 
 // A rectangle of pixels, [x0, x1) x [y0, y1).

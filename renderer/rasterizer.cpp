@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <utility>
 
@@ -95,6 +96,7 @@ struct render_context::impl {
   tbb::task_arena arena;
   std::vector<std::uint32_t> color, ids;
   std::vector<float> depth;
+  std::vector<float> block_depth;
   std::vector<detail::vertex_hot> hot;
   std::vector<detail::vertex_cold> cold;
   std::vector<model_work> models;
@@ -351,6 +353,15 @@ void setup_sprites(const scene& s, const camera& cam, const glm::mat4& view_proj
   ctx.sprite_bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
 }
 
+// ROOMCAST_COARSE_DEPTH=0 turns the coarse depth test off (for comparisons).
+bool coarse_depth_enabled() {
+  static const bool enabled = [] {
+    const char* v = std::getenv("ROOMCAST_COARSE_DEPTH");
+    return !(v && std::strcmp(v, "0") == 0);
+  }();
+  return enabled;
+}
+
 std::uint32_t pack_color(const glm::vec3& c) {
   auto ch = [](float v) { return std::uint32_t(std::clamp(v * 255.0f + 0.5f, 0.0f, 255.0f)); };
   return ch(c.r) | ch(c.g) << 8 | ch(c.b) << 16 | 0xff000000u;
@@ -389,6 +400,11 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   ctx.depth.resize(padded);
   fb.color = ctx.color.data();
   fb.depth = ctx.depth.data();
+  if (coarse_depth_enabled()) {
+    fb.block_stride = fb.stride / detail::block_size;
+    ctx.block_depth.resize(std::size_t(fb.block_stride) * std::size_t(fb.padded_height / detail::block_size));
+    fb.block_depth = ctx.block_depth.data();
+  }
   if (target.ids) {
     ctx.ids.resize(padded);
     fb.ids = ctx.ids.data();

@@ -63,6 +63,13 @@ void clear_tile(const frame_buffers& fb, pixel_rect tile, std::uint32_t backgrou
       std::fill(i + tile.x0, i + tile.x1, 0u);
     }
   }
+  if (fb.block_depth) {
+    const int bx0 = tile.x0 / block_size, bx1 = (tile.x1 + block_size - 1) / block_size;
+    for (int by = tile.y0 / block_size; by < (tile.y1 + block_size - 1) / block_size; ++by) {
+      float* b = fb.block_depth + std::size_t(by) * fb.block_stride;
+      std::fill(b + bx0, b + bx1, far_inv_w);
+    }
+  }
 }
 
 void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triangle& t) {

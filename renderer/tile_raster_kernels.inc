@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "renderer/tile_raster.hpp"
 
@@ -57,6 +58,13 @@ inline v8i pack_rgb(v8f r, v8f g, v8f b) {
     return __builtin_convertvector(s, v8i);
   };
   return channel(r) | (channel(g) << 8) | (channel(b) << 16) | splat(std::int32_t(0xff000000u));
+}
+
+// The smallest of the eight lanes.
+inline float hmin(v8f v) {
+  float m = v[0];
+  for (int i = 1; i < 8; ++i) m = std::min(m, v[i]);
+  return m;
 }
 
 // The three edge functions of a triangle, E(P) = A Px + B Py + C over
@@ -196,14 +204,25 @@ struct plane_builder {
   }
 };
 
+// A bound on the 1/w any pixel of the triangle can get: its vertices' largest,
+// plus a margin for the rounding of the plane evaluation (a few units in the
+// last place of values of that size; 2^-16 relative is far more).
+inline float nearest_inv_w(const float* inv_w) {
+  return std::max({inv_w[0], inv_w[1], inv_w[2]}) * (1.0f + 1.0f / 65536.0f);
+}
+
 // Walks the blocks of a triangle's bounds in a tile, handing each covered
-// block and its coverage to `shade`.
+// block and its coverage to `shade`. Blocks whose coarse depth is already as
+// near as `nearest` (see frame_buffers::block_depth) are hidden and skipped.
 template <class Shade>
-void walk_blocks(const edge_setup& e, Shade&& shade) {
+void walk_blocks(const frame_buffers& fb, const edge_setup& e, float nearest, Shade&& shade) {
   const int bx0 = e.x0 & ~(block_size - 1), by0 = e.y0 & ~(block_size - 1);
   block_coverage cov;
   for (int by = by0; by < e.y1; by += block_size) {
+    const float* coarse =
+        fb.block_depth ? fb.block_depth + std::size_t(by / block_size) * fb.block_stride : nullptr;
     for (int bx = bx0; bx < e.x1; bx += block_size) {
+      if (coarse && !(nearest > coarse[bx / block_size])) continue;
       const block_class c = cover_block(e, bx, by, cov);
       if (c == block_class::outside) continue;
       shade(bx, by, c == block_class::full, cov);
@@ -239,7 +258,7 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
     have_planes = true;
   };
 
-  walk_blocks(e, [&](int bx, int by, bool full, const block_coverage& cov) {
+  walk_blocks(fb, e, nearest_inv_w(t.inv_w), [&](int bx, int by, bool full, const block_coverage& cov) {
     if (!have_planes) build_planes();
     const v8f fx = lane_offset + float(bx - ox);
     const float fy = float(by - oy);
@@ -247,6 +266,8 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
     v8f r_row = splat(p_r.at + p_r.dy * fy) + fx * p_r.dx;
     v8f g_row = splat(p_g.at + p_g.dy * fy) + fx * p_g.dx;
     v8f b_row = splat(p_b.at + p_b.dy * fy) + fx * p_b.dx;
+    // The farthest depth in the block once it is drawn: its new coarse depth.
+    v8f farthest = splat(std::numeric_limits<float>::infinity());
     for (int j = 0; j < block_size; ++j) {
       const std::size_t offset = std::size_t(by + j) * fb.stride + bx;
       float* depth = fb.depth + offset;
@@ -255,6 +276,7 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
       v8i pass = iw_row > old_depth;
       if (!full) pass &= cov.rows[j];
       if (!(pass[0] | pass[1] | pass[2] | pass[3] | pass[4] | pass[5] | pass[6] | pass[7])) {
+        farthest = farthest < old_depth ? farthest : old_depth;
         iw_row += p_iw.dy;
         r_row += p_r.dy;
         g_row += p_g.dy;
@@ -263,7 +285,9 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
       }
       const v8f w = ones / iw_row;
       const v8i rgb = pack_rgb(r_row * w, g_row * w, b_row * w);
-      store(depth, pass ? iw_row : old_depth);
+      const v8f new_depth = pass ? iw_row : old_depth;
+      farthest = farthest < new_depth ? farthest : new_depth;
+      store(depth, new_depth);
       store(color, pass ? rgb : load(color));
       if (fb.ids) {
         std::uint32_t* ids = fb.ids + offset;
@@ -274,6 +298,8 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
       g_row += p_g.dy;
       b_row += p_b.dy;
     }
+    if (fb.block_depth)
+      fb.block_depth[std::size_t(by / block_size) * fb.block_stride + bx / block_size] = hmin(farthest);
   });
 }
 
@@ -291,7 +317,7 @@ void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_tr
   const image& tex = *t.texture;
   const int tw = tex.width, th = tex.height;
   // Sprites are few and small on the screen: a plain per-pixel loop.
-  walk_blocks(e, [&](int bx, int by, bool full, const block_coverage& cov) {
+  walk_blocks(fb, e, nearest_inv_w(t.inv_w), [&](int bx, int by, bool full, const block_coverage& cov) {
     for (int j = 0; j < block_size; ++j) {
       const int py = by + j;
       for (int i = 0; i < block_size; ++i) {
