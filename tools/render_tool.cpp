@@ -28,7 +28,8 @@ struct options {
   std::string root;
   bool no_sprites = false;
   bool stages = false;
-  int quality = 90;
+  bool encode = false;
+  std::optional<int> quality;
 };
 
 struct failure {
@@ -134,40 +135,66 @@ int render(const options& opt, std::ostream& out, std::ostream& err) {
   render::render_context ctx(threads);
   render::image frame(width, height);
   render::frame_stats stats;
-  for (int i = 0; i < 3; ++i) render::render_frame(built->scene, cam, {&frame, nullptr}, ctx);
-  std::vector<double> times;
+  // With --encode a frame is what the server does per frame: render, then
+  // JPEG-encode on the same thread with the same encoder.
+  const int quality = opt.quality.value_or(opt.encode ? 75 : 90);
+  render::jpeg_encoder jpeg;
+  std::vector<std::uint8_t> encoded;
+  auto encode = [&] {
+    auto r = jpeg.encode(frame, quality, encoded);
+    if (!r) throw failure{r.message()};
+  };
+  for (int i = 0; i < 3; ++i) {
+    render::render_frame(built->scene, cam, {&frame, nullptr}, ctx);
+    if (opt.encode) encode();
+  }
+  std::vector<double> times, render_times, encode_times;
   std::vector<double> stage_ms[3];
   times.reserve(std::size_t(opt.frames));
   for (int i = 0; i < opt.frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     stats = render::render_frame(built->scene, cam, {&frame, nullptr}, ctx);
+    if (opt.encode) {
+      const auto t1 = std::chrono::steady_clock::now();
+      encode();
+      encode_times.push_back(ms_since(t1));
+      render_times.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    }
     times.push_back(ms_since(t0));
     stage_ms[0].push_back(stats.vertex_ms);
     stage_ms[1].push_back(stats.setup_ms);
     stage_ms[2].push_back(stats.raster_ms);
   }
   if (!opt.out.empty()) {
-    auto written = render::write_image(opt.out, frame, opt.quality);
+    auto written = render::write_image(opt.out, frame, quality);
     if (!written) throw failure{written.message()};
   }
-  std::sort(times.begin(), times.end());
+  auto median_of = [](std::vector<double>& v) {
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+  };
+  const double median = median_of(times);
   const std::size_t n = times.size();
-  const double median = (n % 2) ? times[n / 2] : 0.5 * (times[n / 2 - 1] + times[n / 2]);
   const std::size_t p90_rank = std::max<std::size_t>(1, std::size_t(std::ceil(0.9 * double(n))));
   const std::string name = "roomcast (" + std::to_string(threads) + (threads == 1 ? " thread)" : " threads)");
-  char line[512];
+  std::string extra;
+  if (opt.encode) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  ",\"jpeg_quality\":%d,\"render_ms_median\":%.3f,\"encode_ms_median\":%.3f,"
+                  "\"jpeg_bytes\":%zu",
+                  quality, median_of(render_times), median_of(encode_times), encoded.size());
+    extra = buf;
+  }
+  char line[768];
   std::snprintf(line, sizeof line,
                 "{\"renderer\":\"%s\",\"width\":%d,\"height\":%d,\"frames\":%d,\"triangles\":%llu,"
-                "\"ms_median\":%.3f,\"ms_min\":%.3f,\"ms_p90\":%.3f,\"load_ms\":%.3f}",
+                "\"ms_median\":%.3f,\"ms_min\":%.3f,\"ms_p90\":%.3f,\"load_ms\":%.3f%s}",
                 json_escape(name).c_str(), width, height, opt.frames,
                 static_cast<unsigned long long>(stats.triangles_submitted), median, times.front(),
-                times[p90_rank - 1], load_ms);
+                times[p90_rank - 1], load_ms, extra.c_str());
   out << line << std::endl;
   if (opt.stages) {
-    auto median_of = [](std::vector<double>& v) {
-      std::sort(v.begin(), v.end());
-      return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-    };
     char stage_line[256];
     std::snprintf(stage_line, sizeof stage_line,
                   "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"triangles_drawn\":%llu,"
@@ -193,11 +220,16 @@ int run_render_tool(const std::vector<std::string>& args, std::ostream& out, std
   app.add_option("--threads", opt.threads, "render threads (0 or 1: the calling thread only)")
       ->check(CLI::Range(0, 1024));
   app.add_option("--out", opt.out, "write the last frame as .png or .jpg");
-  app.add_option("--quality", opt.quality, "JPEG quality for --out FILE.jpg")->check(CLI::Range(1, 100));
+  app.add_option("--quality", opt.quality,
+                 "JPEG quality for --out FILE.jpg and --encode (default 90; 75 with --encode)")
+      ->check(CLI::Range(1, 100));
   app.add_option("--root", opt.root,
                  "levels root that asset paths may not leave (default: the level's folder)");
   app.add_flag("--no-sprites", opt.no_sprites, "leave sprites out (glref does not draw them)");
   app.add_flag("--stages", opt.stages, "also print the median time of each stage, as JSON on stderr");
+  app.add_flag(
+      "--encode", opt.encode,
+      "time each frame with its JPEG encoding, as the server sends it (quality: --quality, default 75)");
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
