@@ -1,20 +1,77 @@
 // Micro-benchmarks of the renderer's hot stages (Google Benchmark):
 // whole frames of the shared bunny and the default level, with the time of
-// each stage as counters, one tile's rasterization, and frame encoding.
+// each stage (vertex, setup and binning, tiles) and the heap allocations per
+// frame as counters; the vertex stage alone; one tile's rasterization; frame
+// encoding; and render + JPEG encode as the server does it.
 //
 //   build/release/bench/roomcast-bench-stages [--benchmark_filter=Frame]
 
 #include <benchmark/benchmark.h>
 
+#include <atomic>
+#include <cerrno>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <random>
 #include <stdexcept>
 
+#include <turbojpeg.h>
+#include <glm/gtc/type_ptr.hpp>
+
 #include "renderer/image_io.hpp"
+#include "renderer/lighting.hpp"
 #include "renderer/rasterizer.hpp"
 #include "renderer/tile_raster.hpp"
+#include "renderer/transform.hpp"
+#include "renderer/vertex_stage.hpp"
 #include "server/scene_builder.hpp"
+
+// Every heap allocation of the process (the renderer, oneTBB, TurboJPEG...)
+// is counted, so a benchmark can report allocations per frame: glibc's
+// allocator functions are wrapped by definitions in the executable.
+namespace {
+std::atomic<std::uint64_t> allocations{0};
+inline void count_allocation() {
+  allocations.fetch_add(1, std::memory_order_relaxed);
+}
+}  // namespace
+
+#if defined(__GLIBC__)
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+
+void* malloc(std::size_t n) noexcept {
+  count_allocation();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t n, std::size_t size) noexcept {
+  count_allocation();
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  count_allocation();
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) noexcept {
+  count_allocation();
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) noexcept {
+  count_allocation();
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** p, std::size_t alignment, std::size_t n) noexcept {
+  count_allocation();
+  *p = __libc_memalign(alignment, n);
+  return *p ? 0 : ENOMEM;
+}
+}
+#endif
 
 namespace {
 
@@ -44,6 +101,9 @@ void frame(benchmark::State& state, const fs::path& file) {
   render::render_context ctx(int(state.range(0)));
   render::image img(1280, 720);
   double vertex = 0, setup = 0, raster = 0;
+  // Warm up: the context's buffers grow to the frame's size once.
+  render::render_frame(l.scene, l.camera, {&img, nullptr}, ctx);
+  const std::uint64_t allocations_before = allocations.load();
   for (auto _ : state) {
     const render::frame_stats st = render::render_frame(l.scene, l.camera, {&img, nullptr}, ctx);
     vertex += st.vertex_ms;
@@ -54,6 +114,7 @@ void frame(benchmark::State& state, const fs::path& file) {
   state.counters["vertex_ms"] = vertex / n;
   state.counters["setup_ms"] = setup / n;
   state.counters["raster_ms"] = raster / n;
+  state.counters["allocs/frame"] = double(allocations.load() - allocations_before) / n;
 }
 
 const fs::path source = ROOMCAST_SOURCE_DIR;
@@ -67,6 +128,64 @@ void BM_FrameDefaultLevel(benchmark::State& s) {
 }
 BENCHMARK(BM_FrameBunny)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_FrameDefaultLevel)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The vertex stage alone, on one thread: the bunny's 34,834 vertices
+// transformed, lit by the bare-OBJ level's sun and one point light, snapped.
+void BM_VertexStage(benchmark::State& state) {
+  const loaded& l = level(shared / "models/stanford-bunny.obj");
+  const render::model_instance& m = l.scene.models.front();
+  const render::mesh& mesh = *m.mesh;
+  std::vector<float> soa;
+  render::light_rig rig;
+  rig.ambient = glm::vec3(l.scene.ambient);
+  if (l.scene.sun) {
+    rig.has_sun = true;
+    rig.sun_toward = -glm::normalize(l.scene.sun->direction);
+    rig.sun_radiance = l.scene.sun->color * l.scene.sun->power;
+  }
+  const std::size_t lights = l.scene.lights.size();
+  soa.resize(lights * 6);
+  for (std::size_t i = 0; i < lights; ++i) {
+    const auto& p = l.scene.lights[i];
+    const float v[6] = {p.position.x,        p.position.y,        p.position.z,
+                        p.color.r * p.power, p.color.g * p.power, p.color.b * p.power};
+    for (int k = 0; k < 6; ++k) soa[std::size_t(k) * lights + i] = v[k];
+  }
+  rig.point_count = int(lights);
+  rig.px = soa.data();
+  rig.py = rig.px + lights;
+  rig.pz = rig.py + lights;
+  rig.pr = rig.pz + lights;
+  rig.pg = rig.pr + lights;
+  rig.pb = rig.pg + lights;
+
+  const glm::dmat4 world = render::model_matrix(m);
+  const glm::dmat4 vp =
+      render::projection_matrix(l.scene.fov, 1280.0 / 720.0) * render::view_matrix(l.camera);
+  const glm::mat4 mvp(vp * world), world_f(world);
+  const glm::mat3 normal(render::normal_matrix(world));
+  std::vector<render::detail::vertex_hot> hot(mesh.vertex_count());
+  std::vector<render::detail::vertex_cold> cold(mesh.vertex_count());
+  render::detail::vertex_job job;
+  job.positions = mesh.positions.data();
+  job.normals = mesh.normals.data();
+  std::memcpy(job.mvp, glm::value_ptr(mvp), sizeof job.mvp);
+  std::memcpy(job.world, glm::value_ptr(world_f), sizeof job.world);
+  std::memcpy(job.normal, glm::value_ptr(normal), sizeof job.normal);
+  job.rig = &rig;
+  job.bounds = {float(render::near_plane), float(render::far_plane), 8192.0f / 640.0f, 8192.0f / 360.0f};
+  job.snap_x = 640.0f * render::detail::subpixel_one;
+  job.snap_y = 360.0f * render::detail::subpixel_one;
+  job.hot = hot.data();
+  job.cold = cold.data();
+  for (auto _ : state) {
+    render::detail::transform_vertices(job, 0, mesh.vertex_count());
+    benchmark::DoNotOptimize(hot.data());
+  }
+  state.counters["vertices/s"] = benchmark::Counter(double(mesh.vertex_count()) * double(state.iterations()),
+                                                    benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_VertexStage)->Unit(benchmark::kMicrosecond);
 
 // One 64x64 tile, many small triangles (the bunny's kind: a few pixels each)
 // or a few large ones that cover it.
@@ -121,17 +240,66 @@ render::image test_frame() {
   return img;
 }
 
+// The server's encoder on a 1280x720 frame of the default level.
 void BM_EncodeJpeg(benchmark::State& state) {
   const render::image img = test_frame();
   render::jpeg_encoder enc;
   std::vector<std::uint8_t> out;
+  auto r = enc.encode(img, int(state.range(0)), out);
+  const std::uint64_t allocations_before = allocations.load();
   for (auto _ : state) {
-    auto r = enc.encode(img, int(state.range(0)), out);
+    r = enc.encode(img, int(state.range(0)), out);
     benchmark::DoNotOptimize(out.data());
   }
   state.counters["bytes"] = double(out.size());
+  state.counters["allocs/frame"] =
+      double(allocations.load() - allocations_before) / double(state.iterations());
 }
 BENCHMARK(BM_EncodeJpeg)->Arg(75)->Unit(benchmark::kMillisecond);
+
+// TurboJPEG's options on the same frame, for the choice the encoder makes
+// (fast DCT, 4:2:0, straight from RGBA): range(0) is TJFLAG_FASTDCT or 0,
+// range(1) the subsampling (TJSAMP_420, TJSAMP_422, TJSAMP_444).
+void BM_EncodeJpegOptions(benchmark::State& state) {
+  const render::image img = test_frame();
+  tjhandle h = tjInitCompress();
+  const int subsamp = int(state.range(1));
+  std::vector<unsigned char> buffer(tjBufSize(img.width, img.height, subsamp));
+  unsigned long size = 0;
+  for (auto _ : state) {
+    unsigned char* out = buffer.data();
+    size = static_cast<unsigned long>(buffer.size());
+    if (tjCompress2(h, img.rgba.data(), img.width, img.width * 4, img.height, TJPF_RGBA, &out, &size, subsamp,
+                    75, int(state.range(0)) | TJFLAG_NOREALLOC) != 0)
+      state.SkipWithError(tjGetErrorStr2(h));
+    benchmark::DoNotOptimize(out);
+  }
+  tjDestroy(h);
+  state.counters["bytes"] = double(size);
+}
+BENCHMARK(BM_EncodeJpegOptions)
+    ->ArgNames({"fastdct", "subsamp"})
+    ->Args({TJFLAG_FASTDCT, TJSAMP_420})
+    ->Args({0, TJSAMP_420})
+    ->Args({TJFLAG_FASTDCT, TJSAMP_422})
+    ->Args({TJFLAG_FASTDCT, TJSAMP_444})
+    ->Unit(benchmark::kMillisecond);
+
+// What the server does per frame: render the default level at 1280x720, then
+// encode it (JPEG q75) on the same thread.
+void BM_RenderAndEncodeDefaultLevel(benchmark::State& state) {
+  const loaded& l = level(source / "levels/default.json");
+  render::render_context ctx(int(state.range(0)));
+  render::image img(1280, 720);
+  render::jpeg_encoder enc;
+  std::vector<std::uint8_t> out;
+  for (auto _ : state) {
+    render::render_frame(l.scene, l.camera, {&img, nullptr}, ctx);
+    auto r = enc.encode(img, 75, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_RenderAndEncodeDefaultLevel)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_EncodePng(benchmark::State& state) {
   const render::image img = test_frame();
