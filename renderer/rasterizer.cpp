@@ -172,9 +172,13 @@ inline bool tile_range(const std::int32_t* x, const std::int32_t* y, const viewp
 
 // Sets up one triangle from snapped vertices and bins it. `light[k]` points
 // at vertex k's front (0..2) and back (3..5) light.
-inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[3],
-                          const std::int32_t (&y)[3], const float (&inv_w)[3], const float* const (&light)[3],
-                          const glm::vec3& base, bool cull, std::uint32_t id) {
+// Inlined into both callers: most triangles of a dense mesh are rejected
+// within a few instructions, and a call would put the coordinates through memory.
+// The base colour is only looked up for triangles that are kept.
+[[gnu::always_inline]] inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[3],
+                                                 const std::int32_t (&y)[3], const float (&inv_w)[3],
+                                                 const float* const (&light)[3], const model_work& w,
+                                                 std::uint32_t triangle, bool cull, std::uint32_t id) {
   // Most triangles of a dense mesh far away cover no pixel centre: that test first.
   int tx0, ty0, tx1, ty1;
   if (!tile_range(x, y, vp, tx0, ty0, tx1, ty1)) return;
@@ -185,6 +189,8 @@ inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[
   // coordinates, where the area above is then negative: that is the front.
   const bool front = area < 0;
   if (cull && !front) return;
+  const mesh& m = *w.model->mesh;
+  const glm::vec3 base = w.model->color * m.materials[m.triangle_material[triangle]];
   shaded_triangle t;
   // Wind every triangle the same way (positive area) for the edge functions.
   static constexpr int order_front[3] = {0, 2, 1};
@@ -219,7 +225,6 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
     const std::uint32_t* idx = &m.indices[std::size_t(t) * 3];
     const detail::vertex_hot* v[3] = {&hot[idx[0]], &hot[idx[1]], &hot[idx[2]]};
     if (v[0]->outcode & v[1]->outcode & v[2]->outcode & detail::frustum_planes) continue;
-    const glm::vec3 base = w.model->color * m.materials[m.triangle_material[t]];
     const std::uint32_t crossing = (v[0]->outcode | v[1]->outcode | v[2]->outcode) & detail::clipping_planes;
     if (!crossing) {
       const std::int32_t x[3] = {v[0]->sx, v[1]->sx, v[2]->sx};
@@ -227,7 +232,7 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
       const float iw[3] = {v[0]->inv_w, v[1]->inv_w, v[2]->inv_w};
       // Addresses only: the light is read once the triangle proves visible.
       const float* const light[3] = {cold[idx[0]].light, cold[idx[1]].light, cold[idx[2]].light};
-      emit_triangle(c, vp, x, y, iw, light, base, cull, id);
+      emit_triangle(c, vp, x, y, iw, light, w, t, cull, id);
       continue;
     }
     clip_vertex in[3];
@@ -248,7 +253,7 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
       const std::int32_t y[3] = {py[0], py[k], py[k + 1]};
       const float iw[3] = {piw[0], piw[k], piw[k + 1]};
       const float* const light[3] = {poly[0].attr.data(), poly[k].attr.data(), poly[k + 1].attr.data()};
-      emit_triangle(c, vp, x, y, iw, light, base, cull, id);
+      emit_triangle(c, vp, x, y, iw, light, w, t, cull, id);
     }
   }
   c.bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
