@@ -268,7 +268,24 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
     v8f b_row = splat(p_b.at + p_b.dy * fy) + fx * p_b.dx;
     // The farthest depth in the block once it is drawn: its new coarse depth.
     v8f farthest = splat(std::numeric_limits<float>::infinity());
-    for (int j = 0; j < block_size; ++j) {
+    auto fold_row = [&](int j) {
+      const v8f d = load(fb.depth + std::size_t(by + j) * fb.stride + bx);
+      farthest = farthest < d ? farthest : d;
+    };
+    // Rows outside the triangle's bounds hold no covered pixel (a small
+    // triangle has one or two of eight): only their depth is read, and the
+    // rows above are stepped over by the same additions, so the planes'
+    // values, and the pixels, do not change.
+    const int j0 = std::max(0, e.y0 - by), j1 = std::min(block_size, e.y1 - by);
+    for (int j = 0; j < j0; ++j) {
+      fold_row(j);
+      iw_row += p_iw.dy;
+      r_row += p_r.dy;
+      g_row += p_g.dy;
+      b_row += p_b.dy;
+    }
+    for (int j = j1; j < block_size; ++j) fold_row(j);
+    for (int j = j0; j < j1; ++j) {
       const std::size_t offset = std::size_t(by + j) * fb.stride + bx;
       float* depth = fb.depth + offset;
       std::uint32_t* color = fb.color + offset;
