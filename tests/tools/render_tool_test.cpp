@@ -107,6 +107,26 @@ TEST_F(RenderTool, PrintsOneJsonLineWithExactlyTheGlrefFields) {
   EXPECT_LE(o.at("ms_median").to_number<double>(), o.at("ms_p90").to_number<double>());
 }
 
+TEST_F(RenderTool, EncodeAddsTheRenderAndEncodeMediansAndTheJpegSize) {
+  const auto r = run({level_, "--size", "64x48", "--frames", "3", "--threads", "1", "--encode"});
+  ASSERT_EQ(r.status, 0) << r.err;
+  const boost::json::object o = parse_line(r.out);
+  EXPECT_EQ(o.size(), 13u);
+  ASSERT_TRUE(o.contains("jpeg_quality") && o.contains("jpeg_bytes"));
+  EXPECT_EQ(o.at("jpeg_quality").as_int64(), 75);
+  EXPECT_GT(o.at("jpeg_bytes").as_int64(), 0);
+  for (const char* key : {"render_ms_median", "encode_ms_median"}) {
+    ASSERT_TRUE(o.contains(key) && o.at(key).is_number()) << key;
+    const double v = o.at(key).to_number<double>();
+    EXPECT_TRUE(std::isfinite(v) && v >= 0) << key << " = " << v;
+    // A frame's time holds both parts.
+    EXPECT_LE(v, o.at("ms_median").to_number<double>() + 1e-3) << key;
+  }
+  const auto q = run({level_, "--size", "16x16", "--encode", "--quality", "40"});
+  ASSERT_EQ(q.status, 0) << q.err;
+  EXPECT_EQ(parse_line(q.out).at("jpeg_quality").as_int64(), 40);
+}
+
 TEST_F(RenderTool, OneThreadIsNamedInTheSingular) {
   const auto r = run({level_, "--size", "16x16", "--threads", "1"});
   ASSERT_EQ(r.status, 0) << r.err;
