@@ -13,8 +13,7 @@ HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 REPO=$(dirname "$HERE")
 SHARED="$REPO/../shared"
 OUT="$REPO/build/bench"
-LOGS="$OUT/logs"
-CSV="$OUT/render.csv"
+BUILD_DIR="$REPO/build/release"
 SIZE=1280x720
 
 FRAMES=200
@@ -25,13 +24,17 @@ BUILD=1
 usage() {
   cat <<EOF
 Usage: bench/render.sh [--frames N] [--scenes a,b] [--threads t1,t2] [--no-build]
+                       [--build-dir DIR] [--out DIR]
 
   --frames N       timed frames per run (default 200; each tool adds 3 warm-up frames)
   --scenes a,b     scenes to run, from: bunny, gallery, default (default: all three)
   --threads t1,t2  thread counts (default 1,2)
-  --no-build       use the existing build/release and glref binaries as they are
+  --no-build       use the existing roomcast build and glref binaries as they are
+                   (glref: \$GLREF_BUILD/glref, default /tmp/glref-build/glref)
+  --build-dir DIR  roomcast's CMake build folder (default build/release)
+  --out DIR        where the CSV, logs, binaries and the gallery go (default build/bench)
 
-Writes $CSV (relative: build/bench/render.csv); logs in build/bench/logs/.
+Writes OUT/render.csv; logs in OUT/logs/.
 EOF
 }
 
@@ -44,6 +47,10 @@ while [ $# -gt 0 ]; do
     --threads) THREADS=${2:?--threads needs a value}; shift 2 ;;
     --threads=*) THREADS=${1#*=}; shift ;;
     --no-build) BUILD=0; shift ;;
+    --build-dir) BUILD_DIR=$(realpath -m "${2:?--build-dir needs a value}"); shift 2 ;;
+    --build-dir=*) BUILD_DIR=$(realpath -m "${1#*=}"); shift ;;
+    --out) OUT=$(realpath -m "${2:?--out needs a value}"); shift 2 ;;
+    --out=*) OUT=$(realpath -m "${1#*=}"); shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "render.sh: unknown option $1" >&2; usage >&2; exit 2 ;;
   esac
@@ -59,6 +66,8 @@ for t in "${THREAD_LIST[@]}"; do
   case "$t" in ''|*[!0-9]*) echo "render.sh: bad thread count '$t'" >&2; exit 2 ;; esac
 done
 
+LOGS="$OUT/logs"
+CSV="$OUT/render.csv"
 mkdir -p "$LOGS"
 
 # step NAME LOG CMD...: runs CMD with its output in LOG; on failure shows the tail.
@@ -78,9 +87,9 @@ step() {
 cd "$REPO"
 if [ "$BUILD" = 1 ]; then
   step "configure roomcast (Release)" "$LOGS/cmake-configure.log" \
-    cmake -S . -B build/release -DCMAKE_BUILD_TYPE=Release
+    cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release
   step "build roomcast" "$LOGS/cmake-build.log" \
-    cmake --build build/release --target roomcast-render --parallel "$(nproc)"
+    cmake --build "$BUILD_DIR" --target roomcast-render --parallel "$(nproc)"
   printf 'build glref ... ' >&2
   # build.sh prints the binary's path on stdout.
   if GLREF=$("$SHARED/tools/glref/build.sh" 2>"$LOGS/glref-build.log"); then
@@ -91,7 +100,7 @@ if [ "$BUILD" = 1 ]; then
 else
   GLREF="${GLREF_BUILD:-/tmp/glref-build}/glref"
 fi
-ROOMCAST="$REPO/build/release/tools/roomcast-render"
+ROOMCAST="$BUILD_DIR/tools/roomcast-render"
 [ -x "$ROOMCAST" ] || { echo "render.sh: $ROOMCAST not built" >&2; exit 1; }
 [ -x "$GLREF" ] || { echo "render.sh: glref not built (run without --no-build)" >&2; exit 1; }
 # Run copies, so that a rebuild in build/release during the benchmark cannot
