@@ -57,7 +57,7 @@ def write_instanced_level(folder, n):
         "background": "#202428", "ambient": 0.15,
         "spawn": {"position": [0, 0, dist], "yaw": 0, "pitch": 0},
         "sun": {"direction": [-0.4, -1, -0.6], "power": 0.5, "color": "#ffffff"},
-        "lights": [{"id": "l1", "position": [3, 4, 6], "power": 40, "color": "#ffffff"}],
+        "lights": [{"id": "l1", "position": [3, 4, 6], "power": 15, "color": "#ffffff"}],
         "models": models,
     }
     path = os.path.join(folder, "triangles_%d.json" % n)
