@@ -60,6 +60,22 @@ inline v8i pack_rgb(v8f r, v8f g, v8f b) {
   return channel(r) | (channel(g) << 8) | (channel(b) << 16) | splat(std::int32_t(0xff000000u));
 }
 
+// Whether any lane of a mask is set.
+inline bool any_lane(v8i m) {
+  return (m[0] | m[1] | m[2] | m[3] | m[4] | m[5] | m[6] | m[7]) != 0;
+}
+
+// floor(x) clamped to [0, n - 1], per lane: a texel index. x is first
+// clamped to [-1, n], which changes no result and keeps the conversion in range.
+inline v8i texel_index(v8f x, int n) {
+  x = x < -1.0f ? splat(-1.0f) : x;
+  x = x > float(n) ? splat(float(n)) : x;
+  v8i i = __builtin_convertvector(x, v8i);   // toward zero
+  i += __builtin_convertvector(i, v8f) > x;  // -1 where that rounded up
+  i = i < 0 ? splat(0) : i;
+  return i > n - 1 ? splat(n - 1) : i;
+}
+
 // The smallest of the eight lanes.
 inline float hmin(v8f v) {
   float m = v[0];
@@ -333,31 +349,50 @@ void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_tr
   const plane p_iw = pb.make(t.inv_w, ox, oy), p_u = pb.make(uw, ox, oy), p_v = pb.make(vw, ox, oy);
   const image& tex = *t.texture;
   const int tw = tex.width, th = tex.height;
-  // Sprites are few and small on the screen: a plain per-pixel loop.
+  // A row of eight pixels at a time, with the scalar rules' exact operations
+  // per lane (the same order, no contraction), so the pixels are those of a
+  // per-pixel loop.
+  const v8f fx0 = lane_offset;
+  const float light[3] = {t.light[0], t.light[1], t.light[2]};
   walk_blocks(fb, e, nearest_inv_w(t.inv_w), [&](int bx, int by, bool full, const block_coverage& cov) {
+    const v8f fx = fx0 + float(bx - ox);
     for (int j = 0; j < block_size; ++j) {
-      const int py = by + j;
-      for (int i = 0; i < block_size; ++i) {
-        if (!full && !cov.rows[j][i]) continue;
-        const int px = bx + i;
-        const std::size_t offset = std::size_t(py) * fb.stride + px;
-        const float fx = float(px - ox), fy = float(py - oy);
-        const float iw = p_iw.at + p_iw.dx * fx + p_iw.dy * fy;
-        if (!(iw > fb.depth[offset])) continue;
-        const float w = 1.0f / iw;
-        const float u = (p_u.at + p_u.dx * fx + p_u.dy * fy) * w;
-        const float v = (p_v.at + p_v.dx * fx + p_v.dy * fy) * w;
-        const int tx = std::clamp(int(std::floor(u * float(tw))), 0, tw - 1);
-        const int ty = std::clamp(int(std::floor(v * float(th))), 0, th - 1);
-        const std::uint8_t* texel = tex.pixel(tx, ty);
-        if (texel[3] < 128) continue;  // alpha < 0.5 is cut out
-        auto channel = [](std::uint8_t c, float l) {
-          return std::uint32_t(std::clamp(float(c) * l + 0.5f, 0.0f, 255.0f));
-        };
-        fb.color[offset] = channel(texel[0], t.light[0]) | channel(texel[1], t.light[1]) << 8 |
-                           channel(texel[2], t.light[2]) << 16 | 0xff000000u;
-        fb.depth[offset] = iw;
-        if (fb.ids) fb.ids[offset] = t.id;
+      v8i pass = full ? splat(-1) : cov.rows[j];
+      if (!any_lane(pass)) continue;
+      const std::size_t offset = std::size_t(by + j) * fb.stride + bx;
+      float* depth = fb.depth + offset;
+      std::uint32_t* color = fb.color + offset;
+      const float fy = float(by + j - oy);
+      const v8f iw = p_iw.at + p_iw.dx * fx + p_iw.dy * fy;
+      const v8f old_depth = load(depth);
+      pass &= iw > old_depth;
+      if (!any_lane(pass)) continue;
+      // Lanes that fail keep w = 1, so nothing below overflows there.
+      const v8f w = splat(1.0f) / (pass ? iw : splat(1.0f));
+      const v8f u = (p_u.at + p_u.dx * fx + p_u.dy * fy) * w;
+      const v8f v = (p_v.at + p_v.dx * fx + p_v.dy * fy) * w;
+      const v8i tx = texel_index(u * float(tw), tw), ty = texel_index(v * float(th), th);
+      v8i texel;
+      for (int i = 0; i < 8; ++i) {
+        std::uint32_t value;
+        std::memcpy(&value, tex.rgba.data() + (std::size_t(ty[i]) * std::size_t(tw) + std::size_t(tx[i])) * 4,
+                    sizeof value);
+        texel[i] = std::int32_t(value);
+      }
+      pass &= ((texel >> 24) & 0xff) >= 128;  // alpha < 0.5 is cut out
+      if (!any_lane(pass)) continue;
+      auto channel = [&](int k) {
+        v8f c = __builtin_convertvector((texel >> (8 * k)) & 0xff, v8f) * light[k] + 0.5f;
+        c = c < 0.0f ? splat(0.0f) : c;
+        c = c > 255.0f ? splat(255.0f) : c;
+        return __builtin_convertvector(c, v8i);
+      };
+      const v8i rgb = channel(0) | (channel(1) << 8) | (channel(2) << 16) | splat(std::int32_t(0xff000000u));
+      store(depth, pass ? iw : old_depth);
+      store(color, pass ? rgb : load(color));
+      if (fb.ids) {
+        std::uint32_t* ids = fb.ids + offset;
+        store(ids, pass ? splat(std::int32_t(t.id)) : load(ids));
       }
     }
   });

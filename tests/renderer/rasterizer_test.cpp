@@ -355,6 +355,25 @@ TEST(Depth, DistantSurfacesCloseTogetherStaySeparate) {
   }
 }
 
+// The coarse depth test skips whole blocks that a triangle cannot reach:
+// one a hair in front of a surface that fills every block must still draw
+// everywhere, and one a hair behind nowhere.
+TEST(Depth, CoarseDepthSkipsOnlyWhatIsReallyHidden) {
+  scene s = lit_scene(1.0f);
+  model_instance wall = place(square(10, -3.0f), {0, 0, 1});
+  model_instance front = place(square(10, -2.9995f), {1, 0, 0});
+  model_instance behind = place(square(10, -3.0005f), {0, 1, 0});
+  wall.id = 1;
+  front.id = 2;
+  behind.id = 3;
+  s.models = {wall, behind};
+  frame f = draw(s, origin_camera, 72, 40);
+  EXPECT_EQ(std::count(f.ids.begin(), f.ids.end(), 1u), 72 * 40);
+  s.models = {wall, behind, front, behind};
+  f = draw(s, origin_camera, 72, 40, 2);
+  EXPECT_EQ(std::count(f.ids.begin(), f.ids.end(), 2u), 72 * 40);
+}
+
 TEST(Interpolation, ColoursArePerspectiveCorrect) {
   // A floor strip receding from z = -1 to z = -9; the sun lights the near
   // vertices fully (normal toward the light) and the far ones not at all.
