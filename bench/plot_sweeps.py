@@ -7,7 +7,8 @@ Needs matplotlib (Debian: python3-matplotlib).  Reads sweep_triangles.csv and
 sweep_resolution.csv, writes triangles.png and resolution.png into --out, and
 prints per series the least-squares line ms = a + b x (x: millions of
 triangles, or megapixels), its R^2 and the largest relative residual, as a
-Markdown table (also written to --out/fits.md).
+Markdown table (also written to --out/fits.md).  A point is the best (lowest)
+of its runs' medians when the CSV holds several runs of it.
 """
 
 import argparse
@@ -56,9 +57,15 @@ def main():
             continue
         with open(path, newline="") as f:
             rows = list(csv.DictReader(f))
-        series = {}
+        # A point's time is the best of its runs' medians: other work on the
+        # machine only ever adds time.
+        best = {}
         for r in rows:
-            series.setdefault((r["renderer"], int(r["threads"])), []).append((xof(r), float(r["ms_median"])))
+            key = (r["renderer"], int(r["threads"]), xof(r))
+            best[key] = min(best.get(key, float("inf")), float(r["ms_median"]))
+        series = {}
+        for (name, threads, x), ms in best.items():
+            series.setdefault((name, threads), []).append((x, ms))
         fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
         for key in sorted(series):
             pts = sorted(series[key])

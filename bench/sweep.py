@@ -3,7 +3,7 @@
 roomcast-render and glref side by side at each thread count.  See README.md.
 
     python3 bench/sweep.py [--sweeps triangles,resolution] [--threads 1,2]
-                           [--frames 50] [--glref-frames 20] [--no-glref]
+                           [--frames 50] [--glref-frames 20] [--repeat 3] [--no-glref]
                            [--roomcast PATH] [--glref PATH] [--out DIR]
 
 Triangles: a level of N copies of one 10,000-triangle UV sphere (5,002
@@ -13,8 +13,10 @@ the screen: the fill stays roughly constant and the triangles get smaller.
 Resolution: the default level (no sprites: glref draws none) from its spawn at
 640x360 .. 3840x2160.
 
-Writes OUT/sweep_triangles.csv and OUT/sweep_resolution.csv (OUT default:
-build/bench); bench/plot_sweeps.py draws them.  The levels go to OUT/sweep/.
+Every point runs --repeat times (default 3), the repeats going round the
+whole sweep.  Writes OUT/sweep_triangles.csv and OUT/sweep_resolution.csv
+(OUT default: build/bench), one line per run; bench/plot_sweeps.py draws
+them.  The levels go to OUT/sweep/.
 """
 
 import argparse
@@ -33,7 +35,7 @@ import meshgen  # noqa: E402
 INSTANCES = [1, 4, 10, 25, 50, 100, 200, 400]
 SIZES = ["640x360", "960x540", "1280x720", "1920x1080", "2560x1440", "3840x2160"]
 COLUMNS = ["sweep", "renderer", "threads", "width", "height", "triangles", "frames",
-           "ms_median", "ms_p90", "ms_min", "load1"]
+           "ms_median", "ms_p90", "ms_min", "load1", "repeat"]
 
 
 def write_instanced_level(folder, n):
@@ -86,6 +88,7 @@ def main():
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--frames", type=int, default=50, help="roomcast timed frames per point")
     ap.add_argument("--glref-frames", type=int, default=20, help="glref timed frames per point")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of every point (default 3)")
     ap.add_argument("--no-glref", action="store_true")
     ap.add_argument("--roomcast", default=os.path.join(REPO, "build", "release", "tools", "roomcast-render"))
     ap.add_argument("--glref", default=os.path.join(os.environ.get("GLREF_BUILD", "/tmp/glref-build"), "glref"))
@@ -119,23 +122,26 @@ def main():
         w.writerow(COLUMNS)
         files[sweep] = (f, w, path)
 
-    for sweep, level, size, extra in points:
-        for t in threads:
-            runs = [("roomcast", [args.roomcast, level, "--size", size, "--frames", str(args.frames),
-                                  "--threads", str(t)] + extra)]
-            if not args.no_glref:
-                runs.append(("glref", [args.glref, "render", level, "--size", size,
-                                       "--frames", str(args.glref_frames), "--threads", str(t)]))
-            for name, cmd in runs:
-                la = load1()
-                r = run_json(cmd)
-                row = [sweep, name, t, r["width"], r["height"], r["triangles"], r["frames"],
-                       r["ms_median"], r["ms_p90"], r["ms_min"], la]
-                f, w, _ = files[sweep]
-                w.writerow(row)
-                f.flush()
-                print("%-10s %-8s %dt %9s %8d tris  %8.2f ms (p90 %.2f) load %s" % (
-                    sweep, name, t, size, r["triangles"], r["ms_median"], r["ms_p90"], la), flush=True)
+    # Repeats go round the whole sweep, so a busy spell of the machine
+    # spoils one run of several points rather than every run of one.
+    for rep in range(args.repeat):
+        for sweep, level, size, extra in points:
+            for t in threads:
+                runs = [("roomcast", [args.roomcast, level, "--size", size, "--frames", str(args.frames),
+                                      "--threads", str(t)] + extra)]
+                if not args.no_glref:
+                    runs.append(("glref", [args.glref, "render", level, "--size", size,
+                                           "--frames", str(args.glref_frames), "--threads", str(t)]))
+                for name, cmd in runs:
+                    la = load1()
+                    r = run_json(cmd)
+                    row = [sweep, name, t, r["width"], r["height"], r["triangles"], r["frames"],
+                           r["ms_median"], r["ms_p90"], r["ms_min"], la, rep]
+                    f, w, _ = files[sweep]
+                    w.writerow(row)
+                    f.flush()
+                    print("%-10s %-8s %dt %9s %8d tris  %8.2f ms (p90 %.2f) load %s run %d" % (
+                        sweep, name, t, size, r["triangles"], r["ms_median"], r["ms_p90"], la, rep), flush=True)
     for f, _, path in files.values():
         f.close()
         print("CSV:", path)
