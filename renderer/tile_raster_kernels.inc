@@ -7,6 +7,10 @@
 #include <cstring>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 #include "renderer/tile_raster.hpp"
 
 // The eight-lane helpers below pass vectors by value between functions that
@@ -60,9 +64,22 @@ inline v8i pack_rgb(v8f r, v8f g, v8f b) {
   return channel(r) | (channel(g) << 8) | (channel(b) << 16) | splat(std::int32_t(0xff000000u));
 }
 
-// Whether any lane of a mask is set.
+// Whether any lane of a mask is set: one test instruction (two with SSE2)
+// rather than eight lane extractions, which is what GCC makes of OR-ing the
+// lanes. Only a branch depends on it, never a pixel.
 inline bool any_lane(v8i m) {
+#if defined(__AVX__)
+  const __m256i v = __builtin_bit_cast(__m256i, m);
+  return !_mm256_testz_si256(v, v);
+#elif defined(__SSE2__)
+  using v4i = std::int32_t __attribute__((vector_size(16)));
+  v4i lo, hi;
+  std::memcpy(&lo, &m, sizeof lo);
+  std::memcpy(&hi, reinterpret_cast<const char*>(&m) + sizeof lo, sizeof hi);
+  return _mm_movemask_epi8(__builtin_bit_cast(__m128i, lo | hi)) != 0;
+#else
   return (m[0] | m[1] | m[2] | m[3] | m[4] | m[5] | m[6] | m[7]) != 0;
+#endif
 }
 
 // floor(x) clamped to [0, n - 1], per lane: a texel index. x is first
@@ -78,9 +95,17 @@ inline v8i texel_index(v8f x, int n) {
 
 // The smallest of the eight lanes.
 inline float hmin(v8f v) {
-  float m = v[0];
-  for (int i = 1; i < 8; ++i) m = std::min(m, v[i]);
-  return m;
+  using v8u = std::int32_t __attribute__((vector_size(32)));
+  v = v < __builtin_shuffle(v, v8u{4, 5, 6, 7, 0, 1, 2, 3})
+          ? v
+          : __builtin_shuffle(v, v8u{4, 5, 6, 7, 0, 1, 2, 3});
+  v = v < __builtin_shuffle(v, v8u{2, 3, 0, 1, 6, 7, 4, 5})
+          ? v
+          : __builtin_shuffle(v, v8u{2, 3, 0, 1, 6, 7, 4, 5});
+  v = v < __builtin_shuffle(v, v8u{1, 0, 3, 2, 5, 4, 7, 6})
+          ? v
+          : __builtin_shuffle(v, v8u{1, 0, 3, 2, 5, 4, 7, 6});
+  return v[0];
 }
 
 // The three edge functions of a triangle, E(P) = A Px + B Py + C over
@@ -308,7 +333,7 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
       const v8f old_depth = load(depth);
       v8i pass = iw_row > old_depth;
       if (!full) pass &= cov.rows[j];
-      if (!(pass[0] | pass[1] | pass[2] | pass[3] | pass[4] | pass[5] | pass[6] | pass[7])) {
+      if (!any_lane(pass)) {
         farthest = farthest < old_depth ? farthest : old_depth;
         iw_row += p_iw.dy;
         r_row += p_r.dy;
