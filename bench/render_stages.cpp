@@ -38,7 +38,8 @@ inline void count_allocation() {
 }
 }  // namespace
 
-#if defined(__GLIBC__)
+// Not under AddressSanitizer, whose allocator must see every allocation.
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
 extern "C" {
 void* __libc_malloc(std::size_t);
 void* __libc_calloc(std::size_t, std::size_t);
