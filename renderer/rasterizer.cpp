@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <utility>
 
@@ -95,6 +96,7 @@ struct render_context::impl {
   tbb::task_arena arena;
   std::vector<std::uint32_t> color, ids;
   std::vector<float> depth;
+  std::vector<float> block_depth;
   std::vector<detail::vertex_hot> hot;
   std::vector<detail::vertex_cold> cold;
   std::vector<model_work> models;
@@ -170,9 +172,13 @@ inline bool tile_range(const std::int32_t* x, const std::int32_t* y, const viewp
 
 // Sets up one triangle from snapped vertices and bins it. `light[k]` points
 // at vertex k's front (0..2) and back (3..5) light.
-inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[3],
-                          const std::int32_t (&y)[3], const float (&inv_w)[3], const float* const (&light)[3],
-                          const glm::vec3& base, bool cull, std::uint32_t id) {
+// Inlined into both callers: most triangles of a dense mesh are rejected
+// within a few instructions, and a call would put the coordinates through memory.
+// The base colour is only looked up for triangles that are kept.
+[[gnu::always_inline]] inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[3],
+                                                 const std::int32_t (&y)[3], const float (&inv_w)[3],
+                                                 const float* const (&light)[3], const model_work& w,
+                                                 std::uint32_t triangle, bool cull, std::uint32_t id) {
   // Most triangles of a dense mesh far away cover no pixel centre: that test first.
   int tx0, ty0, tx1, ty1;
   if (!tile_range(x, y, vp, tx0, ty0, tx1, ty1)) return;
@@ -183,6 +189,8 @@ inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[
   // coordinates, where the area above is then negative: that is the front.
   const bool front = area < 0;
   if (cull && !front) return;
+  const mesh& m = *w.model->mesh;
+  const glm::vec3 base = w.model->color * m.materials[m.triangle_material[triangle]];
   shaded_triangle t;
   // Wind every triangle the same way (positive area) for the edge functions.
   static constexpr int order_front[3] = {0, 2, 1};
@@ -217,7 +225,6 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
     const std::uint32_t* idx = &m.indices[std::size_t(t) * 3];
     const detail::vertex_hot* v[3] = {&hot[idx[0]], &hot[idx[1]], &hot[idx[2]]};
     if (v[0]->outcode & v[1]->outcode & v[2]->outcode & detail::frustum_planes) continue;
-    const glm::vec3 base = w.model->color * m.materials[m.triangle_material[t]];
     const std::uint32_t crossing = (v[0]->outcode | v[1]->outcode | v[2]->outcode) & detail::clipping_planes;
     if (!crossing) {
       const std::int32_t x[3] = {v[0]->sx, v[1]->sx, v[2]->sx};
@@ -225,7 +232,7 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
       const float iw[3] = {v[0]->inv_w, v[1]->inv_w, v[2]->inv_w};
       // Addresses only: the light is read once the triangle proves visible.
       const float* const light[3] = {cold[idx[0]].light, cold[idx[1]].light, cold[idx[2]].light};
-      emit_triangle(c, vp, x, y, iw, light, base, cull, id);
+      emit_triangle(c, vp, x, y, iw, light, w, t, cull, id);
       continue;
     }
     clip_vertex in[3];
@@ -246,7 +253,7 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
       const std::int32_t y[3] = {py[0], py[k], py[k + 1]};
       const float iw[3] = {piw[0], piw[k], piw[k + 1]};
       const float* const light[3] = {poly[0].attr.data(), poly[k].attr.data(), poly[k + 1].attr.data()};
-      emit_triangle(c, vp, x, y, iw, light, base, cull, id);
+      emit_triangle(c, vp, x, y, iw, light, w, t, cull, id);
     }
   }
   c.bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
@@ -351,6 +358,15 @@ void setup_sprites(const scene& s, const camera& cam, const glm::mat4& view_proj
   ctx.sprite_bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
 }
 
+// ROOMCAST_COARSE_DEPTH=0 turns the coarse depth test off (for comparisons).
+bool coarse_depth_enabled() {
+  static const bool enabled = [] {
+    const char* v = std::getenv("ROOMCAST_COARSE_DEPTH");
+    return !(v && std::strcmp(v, "0") == 0);
+  }();
+  return enabled;
+}
+
 std::uint32_t pack_color(const glm::vec3& c) {
   auto ch = [](float v) { return std::uint32_t(std::clamp(v * 255.0f + 0.5f, 0.0f, 255.0f)); };
   return ch(c.r) | ch(c.g) << 8 | ch(c.b) << 16 | 0xff000000u;
@@ -389,6 +405,11 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   ctx.depth.resize(padded);
   fb.color = ctx.color.data();
   fb.depth = ctx.depth.data();
+  if (coarse_depth_enabled()) {
+    fb.block_stride = fb.stride / detail::block_size;
+    ctx.block_depth.resize(std::size_t(fb.block_stride) * std::size_t(fb.padded_height / detail::block_size));
+    fb.block_depth = ctx.block_depth.data();
+  }
   if (target.ids) {
     ctx.ids.resize(padded);
     fb.ids = ctx.ids.data();

@@ -5,6 +5,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
+
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
 
 #include "renderer/tile_raster.hpp"
 
@@ -57,6 +62,50 @@ inline v8i pack_rgb(v8f r, v8f g, v8f b) {
     return __builtin_convertvector(s, v8i);
   };
   return channel(r) | (channel(g) << 8) | (channel(b) << 16) | splat(std::int32_t(0xff000000u));
+}
+
+// Whether any lane of a mask is set: one test instruction (two with SSE2)
+// rather than eight lane extractions, which is what GCC makes of OR-ing the
+// lanes. Only a branch depends on it, never a pixel.
+inline bool any_lane(v8i m) {
+#if defined(__AVX__)
+  const __m256i v = __builtin_bit_cast(__m256i, m);
+  return !_mm256_testz_si256(v, v);
+#elif defined(__SSE2__)
+  using v4i = std::int32_t __attribute__((vector_size(16)));
+  v4i lo, hi;
+  std::memcpy(&lo, &m, sizeof lo);
+  std::memcpy(&hi, reinterpret_cast<const char*>(&m) + sizeof lo, sizeof hi);
+  return _mm_movemask_epi8(__builtin_bit_cast(__m128i, lo | hi)) != 0;
+#else
+  return (m[0] | m[1] | m[2] | m[3] | m[4] | m[5] | m[6] | m[7]) != 0;
+#endif
+}
+
+// floor(x) clamped to [0, n - 1], per lane: a texel index. x is first
+// clamped to [-1, n], which changes no result and keeps the conversion in range.
+inline v8i texel_index(v8f x, int n) {
+  x = x < -1.0f ? splat(-1.0f) : x;
+  x = x > float(n) ? splat(float(n)) : x;
+  v8i i = __builtin_convertvector(x, v8i);   // toward zero
+  i += __builtin_convertvector(i, v8f) > x;  // -1 where that rounded up
+  i = i < 0 ? splat(0) : i;
+  return i > n - 1 ? splat(n - 1) : i;
+}
+
+// The smallest of the eight lanes.
+inline float hmin(v8f v) {
+  using v8u = std::int32_t __attribute__((vector_size(32)));
+  v = v < __builtin_shuffle(v, v8u{4, 5, 6, 7, 0, 1, 2, 3})
+          ? v
+          : __builtin_shuffle(v, v8u{4, 5, 6, 7, 0, 1, 2, 3});
+  v = v < __builtin_shuffle(v, v8u{2, 3, 0, 1, 6, 7, 4, 5})
+          ? v
+          : __builtin_shuffle(v, v8u{2, 3, 0, 1, 6, 7, 4, 5});
+  v = v < __builtin_shuffle(v, v8u{1, 0, 3, 2, 5, 4, 7, 6})
+          ? v
+          : __builtin_shuffle(v, v8u{1, 0, 3, 2, 5, 4, 7, 6});
+  return v[0];
 }
 
 // The three edge functions of a triangle, E(P) = A Px + B Py + C over
@@ -196,14 +245,25 @@ struct plane_builder {
   }
 };
 
+// A bound on the 1/w any pixel of the triangle can get: its vertices' largest,
+// plus a margin for the rounding of the plane evaluation (a few units in the
+// last place of values of that size; 2^-16 relative is far more).
+inline float nearest_inv_w(const float* inv_w) {
+  return std::max({inv_w[0], inv_w[1], inv_w[2]}) * (1.0f + 1.0f / 65536.0f);
+}
+
 // Walks the blocks of a triangle's bounds in a tile, handing each covered
-// block and its coverage to `shade`.
+// block and its coverage to `shade`. Blocks whose coarse depth is already as
+// near as `nearest` (see frame_buffers::block_depth) are hidden and skipped.
 template <class Shade>
-void walk_blocks(const edge_setup& e, Shade&& shade) {
+void walk_blocks(const frame_buffers& fb, const edge_setup& e, float nearest, Shade&& shade) {
   const int bx0 = e.x0 & ~(block_size - 1), by0 = e.y0 & ~(block_size - 1);
   block_coverage cov;
   for (int by = by0; by < e.y1; by += block_size) {
+    const float* coarse =
+        fb.block_depth ? fb.block_depth + std::size_t(by / block_size) * fb.block_stride : nullptr;
     for (int bx = bx0; bx < e.x1; bx += block_size) {
+      if (coarse && !(nearest > coarse[bx / block_size])) continue;
       const block_class c = cover_block(e, bx, by, cov);
       if (c == block_class::outside) continue;
       shade(bx, by, c == block_class::full, cov);
@@ -239,7 +299,7 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
     have_planes = true;
   };
 
-  walk_blocks(e, [&](int bx, int by, bool full, const block_coverage& cov) {
+  walk_blocks(fb, e, nearest_inv_w(t.inv_w), [&](int bx, int by, bool full, const block_coverage& cov) {
     if (!have_planes) build_planes();
     const v8f fx = lane_offset + float(bx - ox);
     const float fy = float(by - oy);
@@ -247,14 +307,34 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
     v8f r_row = splat(p_r.at + p_r.dy * fy) + fx * p_r.dx;
     v8f g_row = splat(p_g.at + p_g.dy * fy) + fx * p_g.dx;
     v8f b_row = splat(p_b.at + p_b.dy * fy) + fx * p_b.dx;
-    for (int j = 0; j < block_size; ++j) {
+    // The farthest depth in the block once it is drawn: its new coarse depth.
+    v8f farthest = splat(std::numeric_limits<float>::infinity());
+    auto fold_row = [&](int j) {
+      const v8f d = load(fb.depth + std::size_t(by + j) * fb.stride + bx);
+      farthest = farthest < d ? farthest : d;
+    };
+    // Rows outside the triangle's bounds hold no covered pixel (a small
+    // triangle has one or two of eight): only their depth is read, and the
+    // rows above are stepped over by the same additions, so the planes'
+    // values, and the pixels, do not change.
+    const int j0 = std::max(0, e.y0 - by), j1 = std::min(block_size, e.y1 - by);
+    for (int j = 0; j < j0; ++j) {
+      fold_row(j);
+      iw_row += p_iw.dy;
+      r_row += p_r.dy;
+      g_row += p_g.dy;
+      b_row += p_b.dy;
+    }
+    for (int j = j1; j < block_size; ++j) fold_row(j);
+    for (int j = j0; j < j1; ++j) {
       const std::size_t offset = std::size_t(by + j) * fb.stride + bx;
       float* depth = fb.depth + offset;
       std::uint32_t* color = fb.color + offset;
       const v8f old_depth = load(depth);
       v8i pass = iw_row > old_depth;
       if (!full) pass &= cov.rows[j];
-      if (!(pass[0] | pass[1] | pass[2] | pass[3] | pass[4] | pass[5] | pass[6] | pass[7])) {
+      if (!any_lane(pass)) {
+        farthest = farthest < old_depth ? farthest : old_depth;
         iw_row += p_iw.dy;
         r_row += p_r.dy;
         g_row += p_g.dy;
@@ -263,7 +343,9 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
       }
       const v8f w = ones / iw_row;
       const v8i rgb = pack_rgb(r_row * w, g_row * w, b_row * w);
-      store(depth, pass ? iw_row : old_depth);
+      const v8f new_depth = pass ? iw_row : old_depth;
+      farthest = farthest < new_depth ? farthest : new_depth;
+      store(depth, new_depth);
       store(color, pass ? rgb : load(color));
       if (fb.ids) {
         std::uint32_t* ids = fb.ids + offset;
@@ -274,6 +356,8 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
       g_row += p_g.dy;
       b_row += p_b.dy;
     }
+    if (fb.block_depth)
+      fb.block_depth[std::size_t(by / block_size) * fb.block_stride + bx / block_size] = hmin(farthest);
   });
 }
 
@@ -290,31 +374,50 @@ void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_tr
   const plane p_iw = pb.make(t.inv_w, ox, oy), p_u = pb.make(uw, ox, oy), p_v = pb.make(vw, ox, oy);
   const image& tex = *t.texture;
   const int tw = tex.width, th = tex.height;
-  // Sprites are few and small on the screen: a plain per-pixel loop.
-  walk_blocks(e, [&](int bx, int by, bool full, const block_coverage& cov) {
+  // A row of eight pixels at a time, with the scalar rules' exact operations
+  // per lane (the same order, no contraction), so the pixels are those of a
+  // per-pixel loop.
+  const v8f fx0 = lane_offset;
+  const float light[3] = {t.light[0], t.light[1], t.light[2]};
+  walk_blocks(fb, e, nearest_inv_w(t.inv_w), [&](int bx, int by, bool full, const block_coverage& cov) {
+    const v8f fx = fx0 + float(bx - ox);
     for (int j = 0; j < block_size; ++j) {
-      const int py = by + j;
-      for (int i = 0; i < block_size; ++i) {
-        if (!full && !cov.rows[j][i]) continue;
-        const int px = bx + i;
-        const std::size_t offset = std::size_t(py) * fb.stride + px;
-        const float fx = float(px - ox), fy = float(py - oy);
-        const float iw = p_iw.at + p_iw.dx * fx + p_iw.dy * fy;
-        if (!(iw > fb.depth[offset])) continue;
-        const float w = 1.0f / iw;
-        const float u = (p_u.at + p_u.dx * fx + p_u.dy * fy) * w;
-        const float v = (p_v.at + p_v.dx * fx + p_v.dy * fy) * w;
-        const int tx = std::clamp(int(std::floor(u * float(tw))), 0, tw - 1);
-        const int ty = std::clamp(int(std::floor(v * float(th))), 0, th - 1);
-        const std::uint8_t* texel = tex.pixel(tx, ty);
-        if (texel[3] < 128) continue;  // alpha < 0.5 is cut out
-        auto channel = [](std::uint8_t c, float l) {
-          return std::uint32_t(std::clamp(float(c) * l + 0.5f, 0.0f, 255.0f));
-        };
-        fb.color[offset] = channel(texel[0], t.light[0]) | channel(texel[1], t.light[1]) << 8 |
-                           channel(texel[2], t.light[2]) << 16 | 0xff000000u;
-        fb.depth[offset] = iw;
-        if (fb.ids) fb.ids[offset] = t.id;
+      v8i pass = full ? splat(-1) : cov.rows[j];
+      if (!any_lane(pass)) continue;
+      const std::size_t offset = std::size_t(by + j) * fb.stride + bx;
+      float* depth = fb.depth + offset;
+      std::uint32_t* color = fb.color + offset;
+      const float fy = float(by + j - oy);
+      const v8f iw = p_iw.at + p_iw.dx * fx + p_iw.dy * fy;
+      const v8f old_depth = load(depth);
+      pass &= iw > old_depth;
+      if (!any_lane(pass)) continue;
+      // Lanes that fail keep w = 1, so nothing below overflows there.
+      const v8f w = splat(1.0f) / (pass ? iw : splat(1.0f));
+      const v8f u = (p_u.at + p_u.dx * fx + p_u.dy * fy) * w;
+      const v8f v = (p_v.at + p_v.dx * fx + p_v.dy * fy) * w;
+      const v8i tx = texel_index(u * float(tw), tw), ty = texel_index(v * float(th), th);
+      v8i texel;
+      for (int i = 0; i < 8; ++i) {
+        std::uint32_t value;
+        std::memcpy(&value, tex.rgba.data() + (std::size_t(ty[i]) * std::size_t(tw) + std::size_t(tx[i])) * 4,
+                    sizeof value);
+        texel[i] = std::int32_t(value);
+      }
+      pass &= ((texel >> 24) & 0xff) >= 128;  // alpha < 0.5 is cut out
+      if (!any_lane(pass)) continue;
+      auto channel = [&](int k) {
+        v8f c = __builtin_convertvector((texel >> (8 * k)) & 0xff, v8f) * light[k] + 0.5f;
+        c = c < 0.0f ? splat(0.0f) : c;
+        c = c > 255.0f ? splat(255.0f) : c;
+        return __builtin_convertvector(c, v8i);
+      };
+      const v8i rgb = channel(0) | (channel(1) << 8) | (channel(2) << 16) | splat(std::int32_t(0xff000000u));
+      store(depth, pass ? iw : old_depth);
+      store(color, pass ? rgb : load(color));
+      if (fb.ids) {
+        std::uint32_t* ids = fb.ids + offset;
+        store(ids, pass ? splat(std::int32_t(t.id)) : load(ids));
       }
     }
   });
