@@ -150,6 +150,12 @@ void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
 }
 
 void client_session::on_joined(level_session::joined j) {
+  if (!j.refused.empty()) {
+    joining_ = false;
+    reply_error(error_kind::full, j.refused, std::nullopt);
+    closed_ = true;
+    return link_.close(boost::beast::websocket::close_code::try_again_later);
+  }
   if (closed_) return session_->leave(j.client_id);
   joining_ = false;
   joined_ = true;

@@ -123,6 +123,12 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
   asio::post(strand_, [self = shared_from_this(), who = std::move(who), re,
                        done = std::move(done)]() mutable {
     if (self->stopped_) return;
+    if (self->participants_.size() >= self->max_participants_) {
+      joined refused;
+      refused.refused = "session " + self->name_ + " is full: " + std::to_string(self->max_participants_) +
+                        " participants (the server's --max-clients-per-session)";
+      return done(std::move(refused));
+    }
     const auto now = clock::now();
     auto& gone = self->away_;
     gone.erase(std::remove_if(gone.begin(), gone.end(), [&](const away& a) { return a.until <= now; }),
@@ -172,7 +178,7 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
     spdlog::info("session {}: {} {} as {} ({} participants)", self->name_, p.id,
                  resumed ? "resumed" : "joined", to_string(p.role), self->participants_.size());
     self->publish_selections();  // its avatar, and its selection if it resumed one
-    done(joined{p.id, std::make_shared<const std::string>(json::serialize(w)), self->snapshot_, p.camera});
+    done(joined{p.id, std::make_shared<const std::string>(json::serialize(w)), self->snapshot_, p.camera, {}});
     self->broadcast_presence();
   });
 }

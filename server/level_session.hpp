@@ -48,7 +48,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::string client_id;
     std::shared_ptr<const std::string> welcome;  // the whole welcome message
     std::shared_ptr<const scene_snapshot> scene;
-    camera_doc camera;  // the spawn, or where a resumed participant was
+    camera_doc camera;    // the spawn, or where a resumed participant was
+    std::string refused;  // set instead of the rest when the session is full
   };
   // What GET /api/sessions shows; safe to read from any thread.
   struct summary {
@@ -66,6 +67,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
   ~level_session();
 
   const std::string& name() const { return name_; }
+  // Joins beyond this many participants are refused; set before start().
+  void set_max_participants(std::size_t n) { max_participants_ = n; }
   // The session's editor and viewer tokens; thread-safe.
   const session_tokens& tokens() const { return tokens_; }
   summary info() const;
@@ -161,6 +164,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   mutable std::mutex summary_mutex_;
   summary summary_;
   std::uint64_t next_client_ = 1;
+  std::size_t max_participants_ = 64;
   bool stopped_ = false;
   bool started_ = false;
 

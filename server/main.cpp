@@ -32,6 +32,13 @@ int main(int argc, char** argv) {
                  "Messages a client may send a second on average (twice that in a burst; acks are free)")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 1e6));
+  app.add_option("--max-clients-per-session", o.max_clients_per_session,
+                 "Participants one session takes at most; more are refused (code full)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--max-sessions", o.max_sessions, "Sessions the server holds at most")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000));
   app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();

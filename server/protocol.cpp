@@ -261,6 +261,8 @@ std::string_view to_string(error_kind kind) {
       return "internal";
     case error_kind::duplicate:
       return "duplicate";
+    case error_kind::full:
+      return "full";
   }
   return "bad_json";
 }

@@ -106,6 +106,7 @@ enum class error_kind {
   conflict,   // an undo or redo of an object someone else has changed since
   internal,   // the server could not do it (a level file could not be written)
   duplicate,  // an edit whose seq was already handled (a retry after a reconnect)
+  full,       // a session or the server holds as many as its limit allows
 };
 std::string_view to_string(error_kind kind);
 

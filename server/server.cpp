@@ -88,6 +88,7 @@ render::result<bool> server::start() {
   auto session =
       load_session(ioc_, options_.session, options_.level, *assets_, state_.stats, options_.editor_token);
   if (!session) return session.err();
+  (*session)->set_max_participants(options_.max_clients_per_session);
   first_session_ = *session;
   state_.add_session(*session);
   state_.create_session = [this](std::string level, std::optional<std::string> name) {
@@ -204,6 +205,10 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
   if (!valid_session_name(base)) base = "session";
   // One at a time, so that two requests cannot both take a free name.
   std::lock_guard lock(create_mutex_);
+  if (state_.sessions().size() >= options_.max_sessions)
+    return session_refusal{409, error_kind::full,
+                           "the server holds " + std::to_string(options_.max_sessions) +
+                               " sessions, its limit (--max-sessions)"};
   std::string chosen = base;
   for (int n = 2; state_.find_session(chosen); ++n) {
     if (name) return session_refusal{409, error_kind::conflict, "session: \"" + *name + "\" exists"};
@@ -212,6 +217,7 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
   auto session = load_session(ioc_, chosen, file, *assets_, state_.stats, {});
   if (!session) return session_refusal{400, error_kind::invalid_argument, "level: " + session.message()};
   if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};
+  (*session)->set_max_participants(options_.max_clients_per_session);
   state_.add_session(*session);
   (*session)->start();
   spdlog::info("session {} opened on level {}", chosen, level);

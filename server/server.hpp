@@ -40,6 +40,8 @@ struct server_options {
   // Per client, on average; twice as many in a burst. A page walking with
   // mouse look and acking 60 frames a second sends about 200.
   double messages_per_second = 300;
+  std::size_t max_clients_per_session = 64;
+  std::size_t max_sessions = 32;
   bool handle_signals = false;  // stop on SIGINT and SIGTERM
 };
 

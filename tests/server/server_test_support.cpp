@@ -221,7 +221,8 @@ tiny_site::tiny_site(bool moving_sprite) {
   dir.write("web/app.js", "export {};\n");
 }
 
-test_server::test_server(const std::filesystem::path& levels, const std::filesystem::path& web) {
+test_server::test_server(const std::filesystem::path& levels, const std::filesystem::path& web,
+                         const std::function<void(server::server_options&)>& adjust) {
   spdlog::set_level(spdlog::level::warn);
   server::server_options o;
   o.port = 0;
@@ -231,6 +232,7 @@ test_server::test_server(const std::filesystem::path& levels, const std::filesys
   o.io_threads = 2;
   o.default_view.width = 64;
   o.default_view.height = 48;
+  if (adjust) adjust(o);
   server_ = std::make_unique<server::server>(o);
   auto started = server_->start();
   if (!started) throw std::runtime_error("server did not start: " + started.message());

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <deque>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -112,8 +113,11 @@ struct tiny_site {
 class test_server {
  public:
   // `levels` holds default.json; `web` is served.
-  test_server(const std::filesystem::path& levels, const std::filesystem::path& web);
-  explicit test_server(const tiny_site& site) : test_server(site.levels(), site.web()) {}
+  // `adjust` may change the options (limits) before the server starts.
+  test_server(const std::filesystem::path& levels, const std::filesystem::path& web,
+              const std::function<void(server::server_options&)>& adjust = {});
+  explicit test_server(const tiny_site& site, const std::function<void(server::server_options&)>& adjust = {})
+      : test_server(site.levels(), site.web(), adjust) {}
 
   std::uint16_t port() const { return server_->port(); }
   std::string editor_token() const { return server_->editor_token(); }

@@ -85,6 +85,49 @@ TEST(Sessions, TheAdminMakesAndListsSessionsAndNobodyElseMay) {
       400);
 }
 
+TEST(Sessions, AFullSessionRefusesTheNextJoinerAndServesTheOthers) {
+  tiny_site site;
+  test_server srv(site, [](server_options& o) { o.max_clients_per_session = 2; });
+  peer a(srv.port()), b(srv.port()), c(srv.port());
+  ASSERT_FALSE(a.join(srv.editor_token(), "Ann").empty());
+  ASSERT_FALSE(b.join(srv.viewer_token(), "Bob").empty());
+  EXPECT_TRUE(c.join(srv.viewer_token(), "Cy").empty());
+  bool told = false;
+  for (const json::object& o : c.skipped)
+    if (text(o, "type") == "error") {
+      told = true;
+      EXPECT_EQ(text(o, "code"), "full");
+      EXPECT_NE(text(o, "message").find("is full: 2 participants"), std::string::npos) << text(o, "message");
+    }
+  EXPECT_TRUE(told);
+  EXPECT_EQ(c.wait_closed(), 1013);  // try again later
+  // The two inside go on as before.
+  a.edit(R"({"op":"set_ambient","ambient":0.7})", 1);
+  EXPECT_TRUE(b.next("applied"));
+  // A place that frees up can be taken.
+  b.close();
+  bool joined = false;
+  for (int i = 0; i < 50 && !joined; ++i) {  // Bob's leave reaches the session soon after his close
+    peer e(srv.port());
+    joined = !e.join(srv.viewer_token(), "Di").empty();
+    if (!joined) std::this_thread::sleep_for(20ms);
+  }
+  EXPECT_TRUE(joined);
+}
+
+TEST(Sessions, TheServerHoldsAtMostMaxSessions) {
+  tiny_site site;
+  test_server srv(site, [](server_options& o) { o.max_sessions = 2; });
+  EXPECT_EQ(
+      http_call(srv.port(), "POST", "/api/sessions", R"({"level":"default"})", srv.admin_token()).status,
+      201);
+  const auto over =
+      http_call(srv.port(), "POST", "/api/sessions", R"({"level":"default"})", srv.admin_token());
+  EXPECT_EQ(over.status, 409);
+  EXPECT_EQ(text(parse_object(over.body).at("error").as_object(), "code"), "full");
+  EXPECT_NE(over.body.find("--max-sessions"), std::string::npos) << over.body;
+}
+
 TEST(Sessions, TwoSessionsOnOneServerNeverCross) {
   tiny_site site;
   test_server srv(site);
