@@ -1,6 +1,7 @@
 # The level model: the level document, its JSON form, validation, assets.
 add_library(roomcast_level STATIC
   asset_store.cpp
+  durable_file.cpp
   edit_ops.cpp
   level.cpp
   scene_builder.cpp

@@ -1,17 +1,16 @@
 #include "server/asset_upload.hpp"
 
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <array>
 #include <cerrno>
 #include <cstring>
-#include <random>
 #include <span>
 #include <system_error>
 
 #include "renderer/image_io.hpp"
 #include "renderer/obj_loader.hpp"
+#include "server/durable_file.hpp"
 #include "server/level.hpp"
 
 namespace roomcast::server {
@@ -26,26 +25,6 @@ bool ends_with(std::string_view s, std::string_view tail) {
 std::string errno_text(int e) {
   return std::error_code(e, std::generic_category()).message();
 }
-
-// Closes on every path out.
-class fd_guard {
- public:
-  explicit fd_guard(int fd) : fd_(fd) {}
-  ~fd_guard() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  fd_guard(const fd_guard&) = delete;
-  fd_guard& operator=(const fd_guard&) = delete;
-  int get() const { return fd_; }
-  bool close() {
-    const int fd = fd_;
-    fd_ = -1;
-    return ::close(fd) == 0;
-  }
-
- private:
-  int fd_;
-};
 
 // The statements of an MTL file that tinyobjloader reads (or knowingly skips).
 bool is_mtl_statement(std::string_view word) {
@@ -86,37 +65,6 @@ upload_outcome validate(std::string_view name, const std::string& bytes, const f
   }
   out.result = upload_outcome::status::stored;
   return out;
-}
-
-// Writes bytes to a new hidden file in dir, flushed to disk; its path.
-std::optional<std::string> write_temporary(const fs::path& dir, std::string_view name,
-                                           const std::string& bytes, fs::path& tmp) {
-  static thread_local std::mt19937_64 rng{std::random_device{}()};
-  int fd = -1;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp = dir / ("." + std::string(name) + ".tmp-" + std::to_string(rng() % 1000000000));
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0 && errno != EEXIST) return "cannot create a temporary file: " + errno_text(errno);
-  }
-  if (fd < 0) return std::string("cannot create a temporary file");
-  fd_guard file(fd);
-  auto fail = [&](std::string_view what, int e) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    return std::string(what) + ": " + errno_text(e);
-  };
-  const char* p = bytes.data();
-  std::size_t left = bytes.size();
-  while (left > 0) {
-    const ssize_t n = ::write(file.get(), p, left);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return fail("cannot write", n < 0 ? errno : EIO);
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  if (::fsync(file.get()) != 0) return fail("cannot flush", errno);
-  if (!file.close()) return fail("cannot close", errno);
-  return std::nullopt;
 }
 
 }  // namespace
@@ -198,11 +146,12 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
     out.message = asset + " exists already; upload under another name";
     return out;
   }
-  fs::path tmp;
-  if (auto e = write_temporary(*dir, name, bytes, tmp)) {
-    out.message = asset + ": " + *e;
+  auto written = write_temporary(*dir, std::string(name), bytes);
+  if (!written) {
+    out.message = asset + ": " + written.message();
     return out;
   }
+  const fs::path tmp = *written;
   // link() fails when the name exists, so two uploads of one name cannot
   // overwrite each other (rename would).
   const int linked = ::link(tmp.c_str(), real->c_str());
@@ -215,11 +164,7 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
     return out;
   }
   // The new name must survive a crash as well as the bytes.
-  const int dfd = ::open(dir->c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dfd >= 0) {
-    ::fsync(dfd);
-    ::close(dfd);
-  }
+  sync_folder(*dir);
   out.result = upload_outcome::status::stored;
   out.asset = asset;
   return out;

@@ -1,9 +1,5 @@
 #include "server/level.hpp"
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -13,13 +9,14 @@
 #include <exception>
 #include <fstream>
 #include <initializer_list>
-#include <random>
 #include <set>
 #include <system_error>
 #include <utility>
 
 #include <boost/json.hpp>
 #include <boost/json/basic_parser_impl.hpp>
+
+#include "server/durable_file.hpp"
 
 namespace roomcast::server {
 
@@ -624,59 +621,6 @@ std::string errno_text(int e) {
   return std::error_code(e, std::generic_category()).message();
 }
 
-class file_descriptor {
- public:
-  explicit file_descriptor(int fd) : fd_(fd) {}
-  ~file_descriptor() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  file_descriptor(const file_descriptor&) = delete;
-  file_descriptor& operator=(const file_descriptor&) = delete;
-  int get() const { return fd_; }
-  // Closes now, so a failed close (lost data on some file systems) is seen.
-  bool close() {
-    const int fd = std::exchange(fd_, -1);
-    return ::close(fd) == 0;
-  }
-
- private:
-  int fd_;
-};
-
-// Writes `bytes` to a new file in `dir` and flushes it to disk; returns its path.
-render::result<fs::path> write_temporary(const fs::path& dir, const std::string& stem,
-                                         const std::string& bytes) {
-  static thread_local std::mt19937_64 rng{std::random_device{}()};
-  fs::path tmp;
-  int fd = -1;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    tmp =
-        dir / ("." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000000));
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0 && errno != EEXIST)
-      return render::error{tmp.string() + ": cannot create: " + errno_text(errno)};
-  }
-  if (fd < 0) return render::error{dir.string() + ": cannot create a temporary file"};
-  file_descriptor file(fd);
-  auto fail = [&](std::string_view what, int e) {
-    std::error_code ignored;
-    fs::remove(tmp, ignored);
-    return render::error{tmp.string() + ": " + std::string(what) + ": " + errno_text(e)};
-  };
-  const char* p = bytes.data();
-  std::size_t left = bytes.size();
-  while (left > 0) {
-    const ssize_t n = ::write(file.get(), p, left);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) return fail("cannot write", n < 0 ? errno : EIO);
-    p += n;
-    left -= static_cast<std::size_t>(n);
-  }
-  if (::fsync(file.get()) != 0) return fail("cannot flush", errno);
-  if (!file.close()) return fail("cannot close", errno);
-  return tmp;
-}
-
 }  // namespace
 
 // ---------------------------------------------------------------------------
@@ -954,7 +898,7 @@ render::result<bool> write_level_file(const fs::path& file, const level_doc& lev
   const fs::path dir = file.has_parent_path() ? file.parent_path() : fs::path(".");
 
   auto written = write_temporary(dir, file_name, serialize_level(level));
-  if (!written) return written.err();
+  if (!written) return render::error{file.string() + ": " + written.message()};
   const fs::path tmp = *written;
   auto fail = [&](std::string message) {
     std::error_code ignored;
@@ -970,7 +914,7 @@ render::result<bool> write_level_file(const fs::path& file, const level_doc& lev
     std::string previous((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     if (!in.good() && !in.eof()) return fail(file.string() + ": cannot read the previous version");
     auto bak_tmp = write_temporary(dir, file_name + ".bak", previous);
-    if (!bak_tmp) return fail(bak_tmp.message());
+    if (!bak_tmp) return fail(file.string() + ".bak: " + bak_tmp.message());
     fs::rename(*bak_tmp, dir / (file_name + ".bak"), ec);
     if (ec) {
       std::error_code ignored;
@@ -981,8 +925,7 @@ render::result<bool> write_level_file(const fs::path& file, const level_doc& lev
   fs::rename(tmp, file, ec);
   if (ec) return fail(file.string() + ": cannot replace: " + ec.message());
   // The renames live in the folder: flush it too.
-  file_descriptor folder(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  if (folder.get() < 0 || ::fsync(folder.get()) != 0)
+  if (!sync_folder(dir))
     return render::error{dir.string() + ": cannot flush the folder: " + errno_text(errno)};
   return true;
 }

@@ -1,0 +1,80 @@
+#include "server/durable_file.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <random>
+#include <string_view>
+#include <system_error>
+#include <utility>
+
+namespace roomcast::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string errno_text(int e) {
+  return std::error_code(e, std::generic_category()).message();
+}
+
+class file_descriptor {
+ public:
+  explicit file_descriptor(int fd) : fd_(fd) {}
+  ~file_descriptor() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  file_descriptor(const file_descriptor&) = delete;
+  file_descriptor& operator=(const file_descriptor&) = delete;
+  int get() const { return fd_; }
+  // Closes now, so a failed close (lost data on some file systems) is seen.
+  bool close() {
+    const int fd = std::exchange(fd_, -1);
+    return ::close(fd) == 0;
+  }
+
+ private:
+  int fd_;
+};
+
+}  // namespace
+
+render::result<fs::path> write_temporary(const fs::path& dir, const std::string& stem,
+                                         const std::string& bytes) {
+  static thread_local std::mt19937_64 rng{std::random_device{}()};
+  fs::path tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    tmp =
+        dir / ("." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000000));
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0 && errno != EEXIST)
+      return render::error{"cannot create a temporary file: " + errno_text(errno)};
+  }
+  if (fd < 0) return render::error{"cannot create a temporary file"};
+  file_descriptor file(fd);
+  auto fail = [&](std::string_view what, int e) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    return render::error{std::string(what) + ": " + errno_text(e)};
+  };
+  const char* p = bytes.data();
+  std::size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(file.get(), p, left);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return fail("cannot write", n < 0 ? errno : EIO);
+    p += n;
+    left -= static_cast<std::size_t>(n);
+  }
+  if (::fsync(file.get()) != 0) return fail("cannot flush", errno);
+  if (!file.close()) return fail("cannot close", errno);
+  return tmp;
+}
+
+bool sync_folder(const fs::path& dir) {
+  file_descriptor folder(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  return folder.get() >= 0 && ::fsync(folder.get()) == 0;
+}
+
+}  // namespace roomcast::server
