@@ -5,6 +5,7 @@ add_library(roomcast_level STATIC
   edit_ops.cpp
   level.cpp
   scene_builder.cpp
+  session_store.cpp
 )
 target_include_directories(roomcast_level PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(roomcast_level PUBLIC roomcast_renderer Boost::json)

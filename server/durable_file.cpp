@@ -40,14 +40,14 @@ class file_descriptor {
 }  // namespace
 
 render::result<fs::path> write_temporary(const fs::path& dir, const std::string& stem,
-                                         const std::string& bytes) {
+                                         const std::string& bytes, unsigned mode) {
   static thread_local std::mt19937_64 rng{std::random_device{}()};
   fs::path tmp;
   int fd = -1;
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
     tmp =
         dir / ("." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000000));
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
     if (fd < 0 && errno != EEXIST)
       return render::error{"cannot create a temporary file: " + errno_text(errno)};
   }
@@ -70,6 +70,21 @@ render::result<fs::path> write_temporary(const fs::path& dir, const std::string&
   if (::fsync(file.get()) != 0) return fail("cannot flush", errno);
   if (!file.close()) return fail("cannot close", errno);
   return tmp;
+}
+
+render::result<bool> replace_file(const fs::path& dir, const std::string& name, const std::string& bytes,
+                                  unsigned mode) {
+  auto tmp = write_temporary(dir, name, bytes, mode);
+  if (!tmp) return render::error{name + ": " + tmp.message()};
+  std::error_code ec;
+  fs::rename(*tmp, dir / name, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(*tmp, ignored);
+    return render::error{name + ": cannot replace: " + ec.message()};
+  }
+  if (!sync_folder(dir)) return render::error{name + ": cannot flush its folder: " + errno_text(errno)};
+  return true;
 }
 
 bool sync_folder(const fs::path& dir) {

@@ -121,6 +121,16 @@ std::optional<json::value> parse_json(std::string_view text, json::error_code& e
   return p.handler().st.release();
 }
 
+}  // namespace
+
+std::optional<json::value> parse_json_exact(std::string_view text) {
+  json::error_code ec;
+  std::size_t offset = 0;
+  return parse_json(text, ec, offset);
+}
+
+namespace {
+
 // ---------------------------------------------------------------------------
 // Validation
 // ---------------------------------------------------------------------------

@@ -122,6 +122,12 @@ render::result<light_doc> read_light_object(const boost::json::object& o);
 render::result<sun_doc> read_sun_object(const boost::json::object& o);
 render::result<double> read_ambient_value(const boost::json::value& v);
 
+// Parses standard JSON as parse_level does, every double correctly rounded
+// from its text (Boost.JSON 1.81 alone is sometimes one ulp off): text that
+// boost::json::serialize wrote reads back as the same value. None on any
+// error.
+std::optional<boost::json::value> parse_json_exact(std::string_view text);
+
 // The protocol's scene object: models, sprites, lights, sun (only when there is
 // one), ambient, spawn, fov, background, every field written. Integral numbers
 // are stored as integers.

@@ -57,17 +57,18 @@ constexpr std::array<const char*, 12> palette{"#e6194b", "#3cb44b", "#4363d8", "
 
 level_session::level_session(asio::io_context& ioc, std::string name, level_doc level, render::scene scene,
                              metrics& stats, asset_store& assets, std::filesystem::path level_dir,
-                             std::optional<std::filesystem::path> level_file, std::string editor_token)
+                             std::optional<std::filesystem::path> level_file, token_pair tokens)
     : strand_(asio::make_strand(ioc)),
       name_(std::move(name)),
       level_(std::move(level)),
       stats_(stats),
-      tokens_(std::move(editor_token)),
+      tokens_(std::move(tokens)),
       assets_(assets),
       level_dir_(std::move(level_dir)),
       level_file_(std::move(level_file)),
       sprite_timer_(strand_),
       avatar_timer_(strand_),
+      sync_timer_(strand_),
       presence_timer_(strand_) {
   ids_.observe(level_);
   auto snap = std::make_shared<scene_snapshot>();
@@ -107,12 +108,27 @@ void level_session::start() {
   });
 }
 
+void level_session::persist_to(persistence p) {
+  asio::post(strand_, [self = shared_from_this(), p = std::move(p)]() mutable {
+    self->op_seq_ = p.op_seq;
+    if (p.ids) self->ids_ = *p.ids;
+    self->snapshot_every_ = std::max<std::size_t>(1, p.snapshot_every);
+    self->sync_every_ = p.sync_every;
+    self->store_ = std::move(p.store);
+    if (!self->store_) self->turn_editing_off(p.failure);
+  });
+}
+
 void level_session::stop() {
   asio::post(strand_, [self = shared_from_this()] {
     self->stopped_ = true;
     self->sprite_timer_.cancel();
     self->presence_timer_.cancel();
     self->avatar_timer_.cancel();
+    self->sync_timer_.cancel();
+    // A clean stop leaves an empty journal: the next start reads one file.
+    if (self->store_ && self->read_only_.empty() && self->store_->records_since_snapshot() > 0)
+      self->snapshot(self->op_seq_, self->level_, self->level_file_);
     for (const participant& p : self->participants_)
       if (auto c = p.client.lock()) c->disconnect(boost::beast::websocket::close_code::going_away);
   });
@@ -174,6 +190,7 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
     w["resume"] = p.resume_token;
     w["resumed"] = resumed;
     w["changes"] = self->changes_json();
+    if (!self->read_only_.empty()) w["read_only"] = self->read_only_;
     if (p.role == participant_role::editor) w["links"] = self->links_json();
     spdlog::info("session {}: {} {} as {} ({} participants)", self->name_, p.id,
                  resumed ? "resumed" : "joined", to_string(p.role), self->participants_.size());
@@ -235,6 +252,7 @@ void level_session::edit(std::string client_id, json::object op, std::optional<s
     if (!p || self->stopped_) return;
     if (p->role != participant_role::editor)
       return self->reply_error(*p, error_kind::forbidden, "edit: viewers cannot edit", re);
+    if (!self->read_only_.empty()) return self->reply_error(*p, error_kind::read_only, self->read_only_, re);
     // A retry of an edit sent before a reconnect is not applied twice.
     if (re) {
       if (p->last_edit_seq && *re <= *p->last_edit_seq)
@@ -335,6 +353,7 @@ std::optional<std::uint64_t> level_session::commit(participant& p, applied_edit 
     reply_error(p, error_kind::asset_error, built.message(), re);
     return std::nullopt;
   }
+  if (!journal(p, a.op, re)) return std::nullopt;
   level_doc before = std::move(level_);
   level_ = std::move(a.level);
   ++op_seq_;
@@ -354,7 +373,64 @@ std::optional<std::uint64_t> level_session::commit(participant& p, applied_edit 
   }
   install_scene(std::move(*built), before);
   broadcast_applied(p, std::move(a.op), re);
+  if (store_ && store_->records_since_snapshot() >= snapshot_every_) snapshot(op_seq_, level_, level_file_);
   return op_seq_;
+}
+
+// Writes op number op_seq_ + 1 to the journal; false (editing is then off,
+// and the sender told) when it cannot be written.
+bool level_session::journal(const participant& p, const json::object& op, std::optional<std::uint32_t> re) {
+  if (!store_) return true;
+  auto written = store_->append({op_seq_ + 1, p.id, op});
+  if (!written) {
+    turn_editing_off(written.message());
+    reply_error(p, error_kind::read_only, read_only_, re);
+    return false;
+  }
+  schedule_sync();
+  return true;
+}
+
+// The session's state on disk as of op_seq; false (editing is then off)
+// when it cannot be written. The previous snapshot stays until the new one
+// is whole.
+bool level_session::snapshot(std::uint64_t op_seq, const level_doc& level,
+                             const std::optional<std::filesystem::path>& level_file) {
+  std::optional<std::string> file;
+  if (level_file) file = level_file->lexically_relative(assets_.root()).generic_string();
+  auto written = store_->write_snapshot(op_seq, file, level);
+  if (!written) {
+    turn_editing_off("the snapshot cannot be written: " + written.message());
+    return false;
+  }
+  return true;
+}
+
+// Records already written stay; what cannot be written is refused, so that
+// nobody sees an edit the disk does not hold. Every editor is told.
+void level_session::turn_editing_off(const std::string& why) {
+  if (!read_only_.empty()) return;
+  read_only_ = "editing is off in session " + name_ + ": its state cannot be saved (" + why +
+               "); every edit already applied is kept; a viewer's tour goes on";
+  spdlog::error("session {}: {}", name_, read_only_);
+  stats_.sessions_read_only.fetch_add(1);
+  const auto text = std::make_shared<const std::string>(error_message(error_kind::read_only, read_only_, std::nullopt));
+  for (const participant& q : participants_)
+    if (q.role == participant_role::editor)
+      if (auto c = q.client.lock()) c->deliver_text(text, false);
+}
+
+// Journal records reach the disk within sync_every_ of being written (a
+// killed server loses none of them in any case: they are in the kernel).
+void level_session::schedule_sync() {
+  if (sync_pending_) return;
+  sync_pending_ = true;
+  sync_timer_.expires_after(sync_every_);
+  sync_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
+    self->sync_pending_ = false;
+    if (ec || !self->store_ || !self->read_only_.empty()) return;
+    if (auto done = self->store_->sync(); !done) self->turn_editing_off(done.message());
+  });
 }
 
 void level_session::broadcast_applied(const participant& p, json::object op,
@@ -529,6 +605,10 @@ void level_session::regenerate_link(std::string client_id, participant_role role
     if (p->role != participant_role::editor)
       return self->reply_error(*p, error_kind::forbidden, "regenerate_link: viewers cannot change links", re);
     self->tokens_.regenerate(role);
+    if (self->store_)
+      if (auto w = self->store_->write_meta(self->name_, self->tokens_.editor(), self->tokens_.viewer()); !w)
+        spdlog::error("session {}: the new link is not saved, a restart brings the old one back: {}",
+                      self->name_, w.message());
     spdlog::info("session {}: {} regenerated the {} link", self->name_, client_id, to_string(role));
     const auto told = std::make_shared<const std::string>(
         error_message(error_kind::unauthorized,
@@ -632,11 +712,15 @@ void level_session::do_load_level(participant& p, const json::object& op, std::o
   if (!built) return reply_error(p, error_kind::asset_error, "level: " + built.message(), re);
   for (const std::string& w : opened->warnings) spdlog::warn("session {}: {}", name_, w);
   for (const std::string& w : built->warnings) spdlog::warn("session {}: {}", name_, w);
+  std::optional<std::filesystem::path> level_file;
+  if (!ends_with_icase(name, ".obj")) level_file = file;
+  // The journal holds ops, not whole levels: a load starts a new snapshot.
+  if (store_ && !snapshot(op_seq_ + 1, opened->level, level_file))
+    return reply_error(p, error_kind::read_only, read_only_, re);
 
   level_ = std::move(opened->level);
   level_dir_ = std::move(opened->level_dir);
-  level_file_.reset();
-  if (!ends_with_icase(name, ".obj")) level_file_ = file;
+  level_file_ = std::move(level_file);
   ids_.observe(level_);
   ++level_generation_;
   ++op_seq_;
@@ -696,15 +780,18 @@ void level_session::do_save_level(participant& p, const json::object& op, std::o
     spdlog::error("session {}: saving {} failed: {}", name_, file.string(), written.message());
     return reply_error(p, error_kind::internal, "save_level: " + written.message(), re);
   }
-  level_ = std::move(doc);
-  level_file_ = file;
-  ++op_seq_;
   const std::string saved = file.lexically_relative(root).generic_string();
-  spdlog::info("session {}: {} saved the level as {}", name_, p.id, saved);
   json::object out;
   out["op"] = "save_level";
   out["level"] = file.stem().string();
   out["file"] = saved;
+  // The file is written either way; only what the session calls its level
+  // and where it saves next wait for the journal.
+  if (!journal(p, out, re)) return;
+  level_ = std::move(doc);
+  level_file_ = file;
+  ++op_seq_;
+  spdlog::info("session {}: {} saved the level as {}", name_, p.id, saved);
   broadcast_applied(p, std::move(out), re);
 }
 

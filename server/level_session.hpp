@@ -24,6 +24,7 @@
 #include "server/protocol.hpp"
 #include "server/scene_snapshot.hpp"
 #include "server/session_client.hpp"
+#include "server/session_store.hpp"
 #include "server/sprite_motion.hpp"
 #include "server/tokens.hpp"
 
@@ -63,12 +64,25 @@ class level_session : public std::enable_shared_from_this<level_session> {
   level_session(boost::asio::io_context& ioc, std::string name, level_doc level, render::scene scene,
                 metrics& stats, asset_store& assets, std::filesystem::path level_dir,
                 std::optional<std::filesystem::path> level_file = std::nullopt,
-                std::string editor_token = {});
+                token_pair tokens = token_pair{});
   ~level_session();
 
   const std::string& name() const { return name_; }
   // Joins beyond this many participants are refused; set before start().
   void set_max_participants(std::size_t n) { max_participants_ = n; }
+  // How the session keeps its state on disk; set before start().
+  struct persistence {
+    std::unique_ptr<session_store> store;  // none: editing is off, for `failure`
+    std::string failure;                   // why there is no store
+    std::uint64_t op_seq = 0;              // the op number the store's snapshot is at
+    std::optional<id_counters> ids;        // a recovered session's (ids are never reused)
+    std::size_t snapshot_every = 1000;     // ops between snapshots
+    std::chrono::milliseconds sync_every{200};
+  };
+  // Every op is then written to the store's journal before it is announced,
+  // and a snapshot replaces the journal now and then and at stop(). Without
+  // this, edits live in memory only.
+  void persist_to(persistence p);
   // The session's editor and viewer tokens; thread-safe.
   const session_tokens& tokens() const { return tokens_; }
   summary info() const;
@@ -140,6 +154,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void do_load_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void do_save_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void broadcast_applied(const participant& p, boost::json::object op, std::optional<std::uint32_t> re);
+  bool journal(const participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  bool snapshot(std::uint64_t op_seq, const level_doc& level,
+                const std::optional<std::filesystem::path>& level_file);
+  void turn_editing_off(const std::string& why);
+  void schedule_sync();
   void refresh_selections(scene_snapshot& s) const;
   void refresh_avatars(scene_snapshot& s) const;
   void publish_selections();
@@ -184,6 +203,13 @@ class level_session : public std::enable_shared_from_this<level_session> {
   boost::asio::steady_timer avatar_timer_;
   clock::time_point last_avatars_{};
   bool avatars_pending_ = false;
+
+  std::unique_ptr<session_store> store_;
+  std::size_t snapshot_every_ = 1000;
+  std::chrono::milliseconds sync_every_{200};
+  boost::asio::steady_timer sync_timer_;
+  bool sync_pending_ = false;
+  std::string read_only_;  // why editing is off; empty while it is on
 
   boost::asio::steady_timer presence_timer_;
   clock::time_point last_presence_{};

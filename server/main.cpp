@@ -1,5 +1,7 @@
 // roomcast: serves the level editor page and streams rendered frames over WebSocket.
+#include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -16,6 +18,9 @@ int main(int argc, char** argv) {
   o.levels_dir = ROOMCAST_DEFAULT_LEVELS;
   o.web_dir = ROOMCAST_DEFAULT_WEB;
   std::string log_level = "info";
+  bool no_state = false;
+  int snapshot_every = int(o.snapshot_every);
+  int journal_sync_ms = int(o.journal_sync.count());
 
   CLI::App app{"roomcast: a level editor server that renders and streams frames to a browser"};
   app.add_option("--host", o.host, "Address to listen on")->capture_default_str();
@@ -39,6 +44,18 @@ int main(int argc, char** argv) {
   app.add_option("--max-sessions", o.max_sessions, "Sessions the server holds at most")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
+  app.add_option("--state-dir", o.state_dir,
+                 "Where sessions keep their journals and snapshots, and are recovered from at start "
+                 "(default: a folder \"state\" beside the levels folder)");
+  app.add_flag("--no-state", no_state, "Keep edits in memory only: nothing is recovered after a restart");
+  app.add_option("--snapshot-every", snapshot_every, "Journal records between snapshots of a session")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000000));
+  app.add_option("--journal-sync-ms", journal_sync_ms,
+                 "Longest a journal record waits to be flushed to the disk (a killed server loses none; "
+                 "this bounds what a power cut can)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 60000));
   app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
@@ -53,6 +70,18 @@ int main(int argc, char** argv) {
   spdlog::set_default_logger(spdlog::stderr_color_mt("roomcast"));
   spdlog::set_level(spdlog::level::from_str(log_level));
 
+  if (no_state)
+    o.state_dir.clear();
+  else if (o.state_dir.empty()) {
+    std::filesystem::path levels = std::filesystem::absolute(o.levels_dir).lexically_normal();
+    if (!levels.has_filename()) levels = levels.parent_path();  // "levels/"
+    o.state_dir = levels.parent_path() / "state";
+  }
+  o.snapshot_every = std::size_t(snapshot_every);
+  o.journal_sync = std::chrono::milliseconds(journal_sync_ms);
+  // A write over the file size limit fails with EFBIG instead of ending the
+  // process; the session that wrote turns its editing off.
+  std::signal(SIGXFSZ, SIG_IGN);
   o.handle_signals = true;
   roomcast::server::server srv(o);
   auto started = srv.start();

@@ -57,6 +57,9 @@ std::string metrics::exposition() const {
   write_metric(out, "roomcast_messages_rate_limited_total", "counter",
                "Client messages dropped for going over the message rate.",
                std::to_string(messages_rate_limited.load()));
+  write_metric(out, "roomcast_sessions_read_only_total", "counter",
+               "Sessions whose editing was turned off because their state could not be written.",
+               std::to_string(sessions_read_only.load()));
   write_metric(out, "roomcast_bytes_sent_total", "counter", "WebSocket payload bytes sent.",
                std::to_string(bytes_sent.load()));
   write_metric(out, "roomcast_ws_messages_received_total", "counter", "WebSocket messages received.",

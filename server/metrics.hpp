@@ -29,6 +29,7 @@ struct metrics {
   std::atomic<std::uint64_t> frames_sent{0};
   std::atomic<std::uint64_t> frames_replaced{0};        // rendered, then replaced by a newer one unsent
   std::atomic<std::uint64_t> messages_rate_limited{0};  // dropped: over a client's message rate
+  std::atomic<std::uint64_t> sessions_read_only{0};     // editing turned off: state could not be written
   std::atomic<std::uint64_t> bytes_sent{0};             // WebSocket payload bytes, text and binary
   std::atomic<std::uint64_t> ws_messages_received{0};
   std::atomic<std::uint64_t> http_requests{0};

@@ -263,6 +263,8 @@ std::string_view to_string(error_kind kind) {
       return "duplicate";
     case error_kind::full:
       return "full";
+    case error_kind::read_only:
+      return "read_only";
   }
   return "bad_json";
 }

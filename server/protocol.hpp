@@ -107,6 +107,7 @@ enum class error_kind {
   internal,   // the server could not do it (a level file could not be written)
   duplicate,  // an edit whose seq was already handled (a retry after a reconnect)
   full,       // a session or the server holds as many as its limit allows
+  read_only,  // editing is off: the session's state could not be written to disk
 };
 std::string_view to_string(error_kind kind);
 

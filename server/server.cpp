@@ -8,6 +8,7 @@
 
 #include "server/listener.hpp"
 #include "server/scene_builder.hpp"
+#include "server/session_store.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -22,9 +23,40 @@ int cores() {
   return std::max(1, int(std::thread::hardware_concurrency()));
 }
 
-render::result<std::shared_ptr<level_session>> load_session(asio::io_context& ioc, const std::string& session,
-                                                            const std::string& level, asset_store& assets,
-                                                            metrics& stats, std::string editor_token) {
+bool valid_session_name(std::string_view name) {
+  if (name.empty() || name.size() > max_id_bytes) return false;
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  });
+}
+
+// A new session's folder: its tokens and a first snapshot.
+level_session::persistence new_store(const server_options& o, const level_session& session,
+                                     const level_doc& level, const std::optional<std::string>& level_file) {
+  level_session::persistence p;
+  p.snapshot_every = o.snapshot_every;
+  p.sync_every = o.journal_sync;
+  auto store = session_store::open(o.state_dir / session.name());
+  if (!store) {
+    p.failure = store.message();
+    return p;
+  }
+  if (auto w = (*store)->write_meta(session.name(), session.tokens().editor(), session.tokens().viewer()); !w)
+    p.failure = w.message();
+  else if (auto s = (*store)->write_snapshot(0, level_file, level); !s)
+    p.failure = s.message();
+  else
+    p.store = std::move(*store);
+  return p;
+}
+
+}  // namespace
+
+// A session on a level file (or a bare OBJ) under the levels folder, with a
+// new folder in the state folder when there is one.
+render::result<std::shared_ptr<level_session>> server::load_session(const std::string& session,
+                                                                    const std::string& level, token_pair tokens) {
+  asset_store& assets = *assets_;
   std::string name = level;
   const std::string ext = fs::path(name).extension().string();
   if (ext != ".json" && ext != ".obj") name += ".json";
@@ -42,19 +74,99 @@ render::result<std::shared_ptr<level_session>> load_session(asio::io_context& io
   for (const std::string& w : built->warnings) spdlog::warn("{}", w);
   spdlog::info("level {}: {} models, {} sprites, {} lights", opened->level.name, opened->level.models.size(),
                opened->level.sprites.size(), opened->level.lights.size());
-  return std::make_shared<level_session>(
-      ioc, session, std::move(opened->level), std::move(built->scene), stats, assets, opened->level_dir,
-      ext == ".obj" ? std::nullopt : std::optional<fs::path>(*file), std::move(editor_token));
+  std::optional<fs::path> level_file;
+  std::optional<std::string> relative;
+  if (ext != ".obj") {
+    level_file = *file;
+    relative = file->lexically_relative(assets.root()).generic_string();
+  }
+  auto s = std::make_shared<level_session>(ioc_, session, opened->level, std::move(built->scene), state_.stats,
+                                           assets, opened->level_dir, level_file, std::move(tokens));
+  if (!options_.state_dir.empty()) s->persist_to(new_store(options_, *s, opened->level, relative));
+  return s;
 }
 
-bool valid_session_name(std::string_view name) {
-  if (name.empty() || name.size() > max_id_bytes) return false;
-  return std::all_of(name.begin(), name.end(), [](char c) {
-    return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
-  });
+// A session from its folder in the state folder: the snapshot, the journal
+// replayed onto it, then a new snapshot of the result (an empty journal).
+render::result<std::shared_ptr<level_session>> server::recover_session(const fs::path& dir) {
+  auto stored = read_session_folder(dir);
+  if (!stored) return stored.err();
+  if (stored->name != dir.filename().string())
+    return render::error{"session.json names session \"" + stored->name + "\""};
+  const std::string name = stored->name;
+  const std::uint64_t snapshot_seq = stored->op_seq;
+  const fs::path& root = assets_->root();
+  token_pair tokens(stored->editor_token, stored->viewer_token);
+  if (name == options_.session && !options_.editor_token.empty())
+    tokens = token_pair(options_.editor_token, stored->viewer_token);
+  id_counters ids;
+  replayed_session r = replay(std::move(*stored), ids, {*assets_, root});
+  for (const std::string& w : r.warnings) spdlog::warn("session {}: {}", name, w);
+  std::optional<fs::path> level_file;
+  if (r.level_file) {
+    auto f = resolve_under_root(root, root, *r.level_file);
+    if (f) level_file = *f;
+    else spdlog::warn("session {}: level file {}", name, f.message());
+  }
+  auto built = build_scene(r.level, root, *assets_);
+  if (!built) return render::error{"the level: " + built.message()};
+  for (const std::string& w : built->warnings) spdlog::warn("session {}: {}", name, w);
+  auto s = std::make_shared<level_session>(ioc_, name, r.level, std::move(built->scene), state_.stats, *assets_,
+                                           root, level_file, std::move(tokens));
+  level_session::persistence p;
+  p.snapshot_every = options_.snapshot_every;
+  p.sync_every = options_.journal_sync;
+  p.op_seq = r.op_seq;
+  p.ids = ids;
+  auto store = session_store::open(dir);
+  if (!store) {
+    p.failure = store.message();
+  } else if (auto m = (*store)->write_meta(name, s->tokens().editor(), s->tokens().viewer()); !m) {
+    p.failure = m.message();
+  } else if (auto w = (*store)->write_snapshot(r.op_seq, r.level_file, r.level); !w) {
+    p.failure = w.message();
+  } else {
+    p.store = std::move(*store);
+  }
+  s->persist_to(std::move(p));
+  spdlog::info("session {} recovered: level {} at op {} ({} ops from the journal onto the snapshot at op {})",
+               name, r.level.name, r.op_seq, r.replayed, snapshot_seq);
+  return s;
 }
 
-}  // namespace
+// Every session the state folder holds. One that cannot be read is moved
+// aside (kept for a person to look at) and the server goes on without it.
+void server::recover_sessions() {
+  std::error_code ec;
+  fs::create_directories(options_.state_dir, ec);
+  if (ec) {
+    spdlog::error("--state-dir {}: {}; sessions cannot be kept", options_.state_dir.string(), ec.message());
+    return;
+  }
+  std::vector<fs::path> dirs;
+  for (const auto& entry : fs::directory_iterator(options_.state_dir, ec))
+    if (entry.is_directory(ec) && valid_session_name(entry.path().filename().string()) &&
+        fs::exists(entry.path() / "session.json", ec))
+      dirs.push_back(entry.path());
+  std::sort(dirs.begin(), dirs.end());
+  for (const fs::path& dir : dirs) {
+    auto s = recover_session(dir);
+    if (s) {
+      (*s)->set_max_participants(options_.max_clients_per_session);
+      state_.add_session(*s);
+      continue;
+    }
+    fs::path aside = dir;
+    aside += ".unrecovered";
+    for (int n = 2; fs::exists(aside, ec); ++n) {
+      aside = dir;
+      aside += ".unrecovered-" + std::to_string(n);
+    }
+    fs::rename(dir, aside, ec);
+    spdlog::error("session {} cannot be recovered: {}; its folder is kept as {}", dir.filename().string(),
+                  s.message(), aside.filename().string());
+  }
+}
 
 server::server(server_options options)
     : options_(std::move(options)),
@@ -85,12 +197,16 @@ render::result<bool> server::start() {
     return render::error{"--levels: " + options_.levels_dir.string() + " is not a folder"};
   assets_ = std::make_unique<asset_store>(options_.levels_dir);
   state_.levels_root = assets_->root();
-  auto session =
-      load_session(ioc_, options_.session, options_.level, *assets_, state_.stats, options_.editor_token);
-  if (!session) return session.err();
-  (*session)->set_max_participants(options_.max_clients_per_session);
-  first_session_ = *session;
-  state_.add_session(*session);
+  if (!options_.state_dir.empty()) recover_sessions();
+  if (auto recovered = state_.find_session(options_.session)) {
+    first_session_ = recovered;
+  } else {
+    auto session = load_session(options_.session, options_.level, token_pair(options_.editor_token));
+    if (!session) return session.err();
+    (*session)->set_max_participants(options_.max_clients_per_session);
+    first_session_ = *session;
+    state_.add_session(*session);
+  }
   state_.create_session = [this](std::string level, std::optional<std::string> name) {
     return create_session(std::move(level), std::move(name));
   };
@@ -119,7 +235,7 @@ render::result<bool> server::start() {
                          ec.message()};
   port_ = listener_->local_endpoint().port();
   listener_->run();
-  (*session)->start();
+  for (const auto& session : state_.sessions()) session->start();
 
   if (options_.handle_signals) {
     signals_.add(SIGINT);
@@ -214,7 +330,7 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
     if (name) return session_refusal{409, error_kind::conflict, "session: \"" + *name + "\" exists"};
     chosen = base.substr(0, max_id_bytes - 1 - std::to_string(n).size()) + "-" + std::to_string(n);
   }
-  auto session = load_session(ioc_, chosen, file, *assets_, state_.stats, {});
+  auto session = load_session(chosen, file, token_pair{});
   if (!session) return session_refusal{400, error_kind::invalid_argument, "level: " + session.message()};
   if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};
   (*session)->set_max_participants(options_.max_clients_per_session);

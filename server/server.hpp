@@ -1,6 +1,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -42,7 +43,12 @@ struct server_options {
   double messages_per_second = 300;
   std::size_t max_clients_per_session = 64;
   std::size_t max_sessions = 32;
-  bool handle_signals = false;  // stop on SIGINT and SIGTERM
+  // Where sessions keep their state (session_store) and are recovered from
+  // at start; empty: edits live in memory only.
+  std::filesystem::path state_dir;
+  std::size_t snapshot_every = 1000;            // journal records between snapshots
+  std::chrono::milliseconds journal_sync{200};  // most time a record waits to be flushed
+  bool handle_signals = false;                  // stop on SIGINT and SIGTERM
 };
 
 // The whole server: the level session, the render pool, the listener and the
@@ -75,6 +81,10 @@ class server {
   void poll_stopped();
   std::variant<std::shared_ptr<level_session>, session_refusal> create_session(
       std::string level, std::optional<std::string> name);
+  render::result<std::shared_ptr<level_session>> load_session(const std::string& session, const std::string& level,
+                                                              token_pair tokens);
+  render::result<std::shared_ptr<level_session>> recover_session(const std::filesystem::path& dir);
+  void recover_sessions();
 
   server_options options_;
   server_state state_;

@@ -70,6 +70,12 @@ token_pair::token_pair(std::string editor) : editor_(std::move(editor)) {
   while (viewer_ == editor_);
 }
 
+token_pair::token_pair(std::string editor, std::string viewer)
+    : editor_(std::move(editor)), viewer_(std::move(viewer)) {
+  if (editor_.empty()) editor_ = random_token();
+  while (viewer_.empty() || viewer_ == editor_) viewer_ = random_token();
+}
+
 void token_pair::regenerate(participant_role role) {
   std::string& t = role == participant_role::editor ? editor_ : viewer_;
   const std::string old = t;

@@ -26,6 +26,8 @@ class token_pair {
  public:
   // An empty editor token is replaced with a random one; the viewer's is always random.
   explicit token_pair(std::string editor = {});
+  // Both given (a session recovered from disk); an empty one is made random.
+  token_pair(std::string editor, std::string viewer);
 
   const std::string& editor() const { return editor_; }
   const std::string& viewer() const { return viewer_; }
@@ -42,6 +44,7 @@ class token_pair {
 class session_tokens {
  public:
   explicit session_tokens(std::string editor = {}) : pair_(std::move(editor)) {}
+  explicit session_tokens(token_pair pair) : pair_(std::move(pair)) {}
 
   std::optional<participant_role> role_for(std::string_view token) const;
   std::string editor() const;

@@ -12,11 +12,13 @@ set(ROOMCAST_TEST_SOURCES
   server/level_test.cpp
   server/scene_builder_test.cpp
   server/camera_rig_test.cpp
+  server/child_server.cpp
   server/edit_ops_test.cpp
   server/edit_test.cpp
   server/frame_header_test.cpp
   server/api_test.cpp
   server/http_test.cpp
+  server/journal_test.cpp
   server/metrics_test.cpp
   server/origin_test.cpp
   server/protocol_test.cpp
@@ -35,11 +37,12 @@ target_link_libraries(roomcast_tests PRIVATE roomcast_server roomcast_render_too
 target_compile_definitions(roomcast_tests PRIVATE
   ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ROOMCAST_SHARED_DIR="${ROOMCAST_SHARED_DIR}"
-  ROOMCAST_RENDER_TOOL="$<TARGET_FILE:roomcast-render>")
+  ROOMCAST_RENDER_TOOL="$<TARGET_FILE:roomcast-render>"
+  ROOMCAST_SERVER_BIN="$<TARGET_FILE:roomcast>")
 # Beast's HTTP parser trips a g++ 12 maybe-uninitialized false positive under -fsanitize -O2.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   set_source_files_properties(server/server_test_support.cpp PROPERTIES COMPILE_OPTIONS "-Wno-maybe-uninitialized")
 endif()
 # The subprocess test runs the built tool.
-add_dependencies(roomcast_tests roomcast-render)
+add_dependencies(roomcast_tests roomcast-render roomcast)
 gtest_discover_tests(roomcast_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

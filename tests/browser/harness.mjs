@@ -46,8 +46,10 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
   if (!fs.existsSync(serverBin)) {
     throw new Error(`no server binary at ${serverBin}: build it, or set ROOMCAST_BIN`);
   }
+  // Each server keeps its sessions' journals in a folder of its own.
+  const stateDir = fs.mkdtempSync(path.join(os.tmpdir(), 'roomcast-state-'));
   const args = ['--port', '0', '--levels', levels, '--level', 'default',
-    '--web', path.join(repoRoot, 'web'), ...extraArgs];
+    '--web', path.join(repoRoot, 'web'), '--state-dir', stateDir, ...extraArgs];
   const child = spawn(serverBin, args, { stdio: ['ignore', 'pipe', 'pipe'] });
   const killOnExit = () => child.kill('SIGKILL');
   process.on('exit', killOnExit);
@@ -85,12 +87,14 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
     stderr: () => stderr,
     async stop() {
       process.off('exit', killOnExit);
-      if (exited) return;
-      const gone = new Promise((r) => child.once('exit', r));
-      child.kill('SIGTERM');
-      const t = setTimeout(() => child.kill('SIGKILL'), 5000);
-      await gone;
-      clearTimeout(t);
+      if (!exited) {
+        const gone = new Promise((r) => child.once('exit', r));
+        child.kill('SIGTERM');
+        const t = setTimeout(() => child.kill('SIGKILL'), 5000);
+        await gone;
+        clearTimeout(t);
+      }
+      fs.rmSync(stateDir, { recursive: true, force: true });
     },
   };
 }

@@ -232,7 +232,9 @@ test_server::test_server(const std::filesystem::path& levels, const std::filesys
   o.io_threads = 2;
   o.default_view.width = 64;
   o.default_view.height = 48;
+  o.state_dir = state_.path() / "state";
   if (adjust) adjust(o);
+  state_path_ = o.state_dir;
   server_ = std::make_unique<server::server>(o);
   auto started = server_->start();
   if (!started) throw std::runtime_error("server did not start: " + started.message());

@@ -124,8 +124,13 @@ class test_server {
   std::string viewer_token() const { return server_->viewer_token(); }
   const std::string& admin_token() const { return server_->admin_token(); }
   server::server& get() { return *server_; }
+  // Where sessions keep their state: a fresh folder of the test's own unless
+  // `adjust` set one.
+  const std::filesystem::path& state_dir() const { return state_path_; }
 
  private:
+  temp_dir state_;
+  std::filesystem::path state_path_;
   std::unique_ptr<server::server> server_;
 };
 
