@@ -5,8 +5,19 @@ target_compile_definitions(roomcast-bench-stages PRIVATE
   ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   ROOMCAST_SHARED_DIR="${ROOMCAST_SHARED_DIR}")
 
+# What the WebSocket load tools share: the started server, frame checks, /proc.
+add_library(roomcast_bench_support STATIC bench_support.cpp)
+target_link_libraries(roomcast_bench_support PUBLIC Boost::headers Boost::json Threads::Threads)
+target_compile_definitions(roomcast_bench_support PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 # roomcast-latency: input-to-frame latency and frames per second of a running server,
 # from N WebSocket clients on this machine (Boost.Beast). See latency.md.
 add_executable(roomcast-latency latency.cpp)
-target_link_libraries(roomcast-latency PRIVATE Boost::headers Boost::json CLI11::CLI11 Threads::Threads)
+target_link_libraries(roomcast-latency PRIVATE roomcast_bench_support CLI11::CLI11)
 target_compile_definitions(roomcast-latency PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# roomcast-soak: walkers and editors in one session for a minute, with the server's
+# memory, errors, the op stream every client saw, and frames per second. See soak.md.
+add_executable(roomcast-soak soak.cpp)
+target_link_libraries(roomcast-soak PRIVATE roomcast_bench_support CLI11::CLI11)
+target_compile_definitions(roomcast-soak PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
