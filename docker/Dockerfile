@@ -40,6 +40,10 @@ COPY --from=build /opt/roomcast/bin /opt/roomcast/bin
 COPY --from=build /opt/roomcast/web /opt/roomcast/web
 # The server saves levels into its levels folder, so that one belongs to its user.
 COPY --from=build --chown=roomcast:roomcast /opt/roomcast/levels /opt/roomcast/levels
+# Sessions' journals and snapshots (docs/durability.md): a volume, so that
+# edits outlive the container as they outlive the server.
+RUN mkdir -p /var/lib/roomcast && chown roomcast:roomcast /var/lib/roomcast
+VOLUME /var/lib/roomcast
 
 USER roomcast
 WORKDIR /opt/roomcast
@@ -55,4 +59,4 @@ HEALTHCHECK --interval=30s --timeout=5s --start-period=15s \
 # Listens on every interface of the container. ROOMCAST_TOKEN fixes the editor
 # token (empty: the server makes one and prints the links); ROOMCAST_LEVEL picks
 # the level loaded first. exec makes the server PID 1, so `docker stop` reaches it.
-CMD ["/bin/sh", "-c", "exec roomcast --host 0.0.0.0 --port 8080 --levels /opt/roomcast/levels --level \"$ROOMCAST_LEVEL\" --web /opt/roomcast/web ${ROOMCAST_TOKEN:+--token \"$ROOMCAST_TOKEN\"}"]
+CMD ["/bin/sh", "-c", "exec roomcast --host 0.0.0.0 --port 8080 --levels /opt/roomcast/levels --level \"$ROOMCAST_LEVEL\" --web /opt/roomcast/web --state-dir /var/lib/roomcast/state ${ROOMCAST_TOKEN:+--token \"$ROOMCAST_TOKEN\"}"]

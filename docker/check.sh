@@ -111,14 +111,16 @@ mapfile -d '' -t health < <(json_form HEALTHCHECK)
 # (this machine is not a container: nothing here listens beyond it); nothing else changes.
 for i in "${!cmd[@]}"; do
   cmd[i]="${cmd[i]//\/opt\/roomcast/$work/opt/roomcast}"
+  cmd[i]="${cmd[i]//\/var\/lib\/roomcast/$work/var/lib/roomcast}"
   cmd[i]="${cmd[i]//8080/$port}"
   cmd[i]="${cmd[i]//0.0.0.0/127.0.0.1}"
 done
 for i in "${!health[@]}"; do health[i]="${health[i]//8080/$port}"; done
 as_user=()
+mkdir -p "$work/var/lib/roomcast"
 if [ "$(id -u)" -eq 0 ]; then
   # Like the image: everything root's and read-only to the server but its levels.
-  chown -R nobody:nogroup "$work/opt/roomcast/levels"
+  chown -R nobody:nogroup "$work/opt/roomcast/levels" "$work/var/lib/roomcast"
   as_user=(setpriv --reuid=nobody --regid=nogroup --clear-groups)
 fi
 echo "  CMD: ${cmd[*]}"
