@@ -226,9 +226,10 @@ result<std::uint64_t> count_triangles(const char* data, std::size_t size, const 
   return triangles;
 }
 
-std::string over_triangle_limit(const std::string& prefix, std::uint64_t count, std::uint64_t limit) {
+std::string over_triangle_limit(const std::string& prefix, std::uint64_t count, std::uint64_t limit,
+                                const std::string& limit_name) {
   return prefix + std::to_string(count) + " triangles, over the limit of " + std::to_string(limit) +
-         " triangles";
+         " triangles" + (limit_name.empty() ? "" : " (" + limit_name + ")");
 }
 
 // One kept triangle, as tinyobjloader's indices.
@@ -266,7 +267,8 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   const std::uint64_t triangle_limit = std::min<std::uint64_t>(limits.max_triangles, index_cap);
   auto predicted = count_triangles(data, size, prefix, limits);
   if (!predicted) return predicted.err();
-  if (*predicted > triangle_limit) return error{over_triangle_limit(prefix, *predicted, triangle_limit)};
+  if (*predicted > triangle_limit)
+    return error{over_triangle_limit(prefix, *predicted, triangle_limit, limits.max_triangles_name)};
 
   tinyobj::attrib_t at;
   std::vector<tinyobj::shape_t> shapes;
@@ -319,7 +321,7 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   // The count above is an upper bound; this guards the indexing below should
   // tinyobjloader ever make more triangles than it.
   if (tiny_triangles > triangle_limit)
-    return error{over_triangle_limit(prefix, tiny_triangles, triangle_limit)};
+    return error{over_triangle_limit(prefix, tiny_triangles, triangle_limit, limits.max_triangles_name)};
 
   // A position beyond float's range (1e39, say) would poison the pivot and
   // every transform of the model: refuse it, naming the vertex.

@@ -15,6 +15,8 @@ namespace roomcast::render {
 struct obj_limits {
   std::uint64_t max_bytes = 256ull << 20;
   std::uint64_t max_triangles = 8'000'000;
+  // Where max_triangles comes from, added to its message ("the server's --max-asset-triangles").
+  std::string max_triangles_name;
   // tinyobjloader ear-clips a polygon in time quadratic in its vertex count,
   // so one long `f` line could stall the loader for minutes; with this cap a
   // file's ear clipping costs at most ~2 ns x max_triangles x this (~4 s).

@@ -112,11 +112,13 @@ std::optional<http::message_generator> check_editor(const http_request_header& r
   return std::nullopt;
 }
 
-std::optional<http::message_generator> check_size(const http_request_header& req, std::uint64_t size,
-                                                  bool keep_alive) {
-  if (size <= max_upload_bytes) return std::nullopt;
+std::optional<http::message_generator> check_size(const http_request_header& req, const api_context& api,
+                                                  std::uint64_t size, bool keep_alive) {
+  if (size <= api.max_upload_bytes) return std::nullopt;
   return error_response(req, http::status::payload_too_large, "too_large",
-                        "an upload is at most " + std::to_string(max_upload_bytes) + " bytes", keep_alive);
+                        "an upload is at most " + std::to_string(api.max_upload_bytes) +
+                            " bytes (the server's --max-upload-bytes)",
+                        keep_alive);
 }
 
 // Sessions are the admin's: a session's own tokens are refused with 403.
@@ -196,13 +198,13 @@ http::message_generator assets_response(const request& req, const api_context& a
 http::message_generator upload_response(const request& req, const api_context& api) {
   const bool keep_alive = req.keep_alive();
   if (auto refused = check_editor(req, api, keep_alive)) return std::move(*refused);
-  if (auto refused = check_size(req, req.body().size(), keep_alive)) return std::move(*refused);
+  if (auto refused = check_size(req, api, req.body().size(), keep_alive)) return std::move(*refused);
   const auto name = query_param(req.target(), "name");
   if (!name)
     return error_response(req, http::status::bad_request, "invalid_argument",
                           "name the file in the query: /api/assets?name=<file name>", keep_alive);
   using status = upload_outcome::status;
-  const upload_outcome out = store_upload(api.levels_root, *name, req.body());
+  const upload_outcome out = store_upload(api.levels_root, *name, req.body(), api.obj_limits);
   switch (out.result) {
     case status::stored: {
       json::array warnings(out.warnings.begin(), out.warnings.end());
@@ -215,6 +217,8 @@ http::message_generator upload_response(const request& req, const api_context& a
       return error_response(req, http::status::unprocessable_entity, "asset_error", out.message, keep_alive);
     case status::exists:
       return error_response(req, http::status::conflict, "conflict", out.message, keep_alive);
+    case status::outside:
+      return error_response(req, http::status::forbidden, "forbidden", out.message, keep_alive);
     case status::failed:
       break;
   }
@@ -231,8 +235,9 @@ bool is_upload_request(const http_request_header& req) {
   return req.method() == http::verb::post && path_of(req.target()) == "/api/assets";
 }
 
-std::uint64_t body_limit_for(const http_request_header& req, std::uint64_t default_limit) {
-  return is_upload_request(req) ? max_upload_bytes : default_limit;
+std::uint64_t body_limit_for(const http_request_header& req, const api_context& api,
+                             std::uint64_t default_limit) {
+  return is_upload_request(req) ? api.max_upload_bytes : default_limit;
 }
 
 std::optional<http::message_generator> answer_before_body(const http_request_header& req,
@@ -242,12 +247,12 @@ std::optional<http::message_generator> answer_before_body(const http_request_hea
   const bool chunked = !req[http::field::transfer_encoding].empty();  // length unknown
   std::uint64_t declared = 0;
   for (char c : length) {
-    if (c < '0' || c > '9' || declared > max_upload_bytes) break;
+    if (c < '0' || c > '9' || declared > api.max_upload_bytes) break;
     declared = declared * 10 + std::uint64_t(c - '0');
   }
   if (!chunked && declared <= small) return std::nullopt;
   if (auto refused = check_editor(req, api, false)) return refused;
-  return check_size(req, declared, false);
+  return check_size(req, api, declared, false);
 }
 
 http::message_generator api_error(const http_request_header& req, http::status status, std::string_view code,

@@ -8,6 +8,8 @@
 #include <boost/beast/http/message_generator.hpp>
 #include <boost/beast/http/string_body.hpp>
 
+#include "renderer/obj_loader.hpp"
+#include "server/asset_upload.hpp"
 #include "server/tokens.hpp"
 
 namespace roomcast::server {
@@ -17,18 +19,22 @@ namespace roomcast::server {
 //   GET  /api/assets             200 {"models":[...],"textures":[...]}
 //   POST /api/assets?name=<file> body: the file's bytes; Authorization: Bearer <editor token>
 //        201 {"asset":"assets/uploads/<file>","warnings":[...]}
-//        400 invalid_argument (name), 401 unauthorized, 403 forbidden (a viewer),
-//        409 conflict (exists), 413 too_large, 422 asset_error (does not load)
+//        400 invalid_argument (name), 401 unauthorized, 403 forbidden (a viewer, or the
+//        uploads folder leads out of the levels folder), 409 conflict (exists),
+//        413 too_large (over max_upload_bytes), 422 asset_error (does not load)
 //   GET  /api/sessions           Authorization: Bearer <admin token>
 //        200 {"sessions":[{"session","level","participants","editor_link","viewer_link"},...]}
 //   POST /api/sessions           body {"level":..., "session": optional}; the admin token
 //        201 {"session","level","editor_link","viewer_link"}
-//        400 invalid_argument, 401, 403 (a session's token), 404 not_found (level), 409 conflict (name)
+//        400 invalid_argument, 401, 403 (a session's token), 404 not_found (level), 409 conflict
+//        (name) or full (--max-sessions), 422 too_large (over --max-level-triangles) or asset_error
 // Errors are {"error":{"code":..,"message":..}}; other paths 404, other methods 405.
 struct server_state;
 struct api_context {
   std::filesystem::path levels_root;  // canonical
   server_state* state = nullptr;      // tokens and sessions
+  std::uint64_t max_upload_bytes = default_max_upload_bytes;
+  render::obj_limits obj_limits;  // what an uploaded OBJ may hold
 };
 
 using http_request_header = boost::beast::http::request_header<>;
@@ -38,8 +44,10 @@ bool is_api_target(std::string_view target);
 // True for POST /api/assets, the one route whose body may be large.
 bool is_upload_request(const http_request_header& req);
 
-// The body limit for a request, decided from its header.
-std::uint64_t body_limit_for(const http_request_header& req, std::uint64_t default_limit);
+// The body limit for a request, decided from its header: api.max_upload_bytes
+// for an upload, else default_limit.
+std::uint64_t body_limit_for(const http_request_header& req, const api_context& api,
+                             std::uint64_t default_limit);
 
 // An answer decided by the header alone (a missing or wrong token, a declared
 // size over the limit), so a large body is not read only to be refused; none

@@ -39,13 +39,14 @@ bool is_mtl_statement(std::string_view word) {
 }
 
 // What the renderer would say about the file, before anything is written.
-upload_outcome validate(std::string_view name, const std::string& bytes, const fs::path& uploads_dir) {
+upload_outcome validate(std::string_view name, const std::string& bytes, const fs::path& uploads_dir,
+                        const render::obj_limits& obj_limits) {
   upload_outcome out;
   out.result = upload_outcome::status::invalid_file;
   const std::string shown(name);
   if (ends_with(name, ".obj")) {
     // The uploads folder is where a previously uploaded MTL would be.
-    auto loaded = render::load_obj_from_string(bytes, shown, uploads_dir);
+    auto loaded = render::load_obj_from_string(bytes, shown, uploads_dir, obj_limits);
     if (!loaded) {
       out.message = loaded.message();
       return out;
@@ -109,7 +110,8 @@ std::optional<std::string> check_mtl_text(const std::string& text, const std::st
   return std::nullopt;
 }
 
-upload_outcome store_upload(const fs::path& root, std::string_view name, const std::string& bytes) {
+upload_outcome store_upload(const fs::path& root, std::string_view name, const std::string& bytes,
+                            const render::obj_limits& obj_limits) {
   upload_outcome out;
   if (auto e = check_upload_name(name)) {
     out.result = upload_outcome::status::invalid_name;
@@ -122,10 +124,11 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
   auto dir = resolve_under_root(root, root, uploads_folder);
   auto file = resolve_under_root(root, root, asset);
   if (!dir || !file) {
+    out.result = upload_outcome::status::outside;
     out.message = !dir ? dir.message() : file.message();
     return out;
   }
-  out = validate(name, bytes, *dir);
+  out = validate(name, bytes, *dir, obj_limits);
   if (out.result != upload_outcome::status::stored) return out;
 
   out.result = upload_outcome::status::failed;
@@ -138,7 +141,8 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
   // Again now that the folders exist: one created meanwhile could be a symlink.
   auto real = resolve_under_root(root, root, asset);
   if (!real || real->parent_path() != *dir) {
-    out.message = real ? asset + " leaves the levels folder" : real.message();
+    out.result = upload_outcome::status::outside;
+    out.message = real ? "\"" + asset + "\" leaves the levels folder" : real.message();
     return out;
   }
   if (fs::symlink_status(*real, ec).type() != fs::file_type::not_found) {

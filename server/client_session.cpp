@@ -101,6 +101,8 @@ void client_session::handle(client_message&& m) {
     rig_.advance(now);
     rig_.teleport(sc->position, sc->yaw, sc->pitch);
   } else if (auto* v = std::get_if<view_cmd>(&c)) {
+    if (auto over = over_view_limit("view", v->width, v->height))
+      return reply_error(error_kind::invalid_argument, *over, m.seq);
     const view_settings next = apply(view_, *v);
     if (next != view_) dirty_ = true;
     view_ = next;
@@ -136,6 +138,8 @@ void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
     closed_ = true;
     return link_.close(boost::beast::websocket::close_code::policy_error);
   }
+  if (auto over = over_view_limit("hello", h.width, h.height))
+    return reply_error(error_kind::invalid_argument, *over, seq);
   if (h.width) view_.width = *h.width;
   if (h.height) view_.height = *h.height;
   role_ = *role;
@@ -198,6 +202,19 @@ void client_session::reply_error(error_kind kind, std::string message, std::opti
   link_.send_text(shared_text(error_message(kind, message, seq)));
 }
 
+std::optional<std::string> client_session::over_view_limit(std::string_view type, std::optional<int> width,
+                                                           std::optional<int> height) const {
+  const auto over = [&](const char* field, int value, int limit, const char* option) {
+    return std::string(type) + "." + field + ": " + std::to_string(value) + " is over the limit of " +
+           std::to_string(limit) + " (the server's " + option + ")";
+  };
+  if (width && *width > state_.max_view_width)
+    return over("width", *width, state_.max_view_width, "--max-view-width");
+  if (height && *height > state_.max_view_height)
+    return over("height", *height, state_.max_view_height, "--max-view-height");
+  return std::nullopt;
+}
+
 void client_session::camera_changed() {
   dirty_ = true;
   session_->update_camera(client_id_, rig_.camera());
@@ -216,11 +233,11 @@ void client_session::maybe_render() {
   // While keys are held the camera keeps moving: come back every frame period.
   if (rig_.moving()) schedule_wake(now + frame_period());
   if (!dirty_ || rendering_) return;
-  // A frame already waits and cannot go yet: the client is max_unacked behind
+  // A frame already waits and cannot go yet: the client is max_unacked_frames behind
   // (an ack calls again), or its socket is still taking the previous frame
   // (frame_written calls again). Rendering more would only replace it, so a
   // client that stops reading costs no render time.
-  if (pending_ && (frames_sent_ - frames_acked_ >= max_unacked || frame_in_write_)) return;
+  if (pending_ && (behind() || frame_in_write_)) return;
   const auto earliest = last_render_ + frame_period();
   if (now < earliest) return schedule_wake(earliest);
   start_render(now);
@@ -265,7 +282,7 @@ void client_session::on_rendered(frame_result r, frame_view v) {
 }
 
 std::shared_ptr<std::vector<std::uint8_t>> client_session::take_frame() {
-  if (!pending_ || frames_sent_ - frames_acked_ >= max_unacked) return nullptr;
+  if (!pending_ || behind()) return nullptr;
   ++frames_sent_;
   set_frame_number(std::span<std::uint8_t, frame_header_size>(pending_->data(), frame_header_size),
                    frames_sent_);

@@ -39,14 +39,13 @@ class client_link {
 class client_session {
  public:
   using clock = std::chrono::steady_clock;
-  static constexpr std::uint32_t max_unacked = 2;
 
   client_session(boost::asio::any_io_executor strand, client_link& link, server_state& state);
 
   void on_text(std::string_view text);
   void on_scene(std::shared_ptr<const scene_snapshot> scene);
   // The next frame to send, numbered, when one waits and the client is not
-  // max_unacked frames behind; else null.
+  // the server's max_unacked_frames behind; else null.
   std::shared_ptr<std::vector<std::uint8_t>> take_frame();
   // The frame take_frame gave is written (or the write failed).
   void frame_written();
@@ -65,6 +64,10 @@ class client_session {
   void do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq);
   void on_picked(const frame_result& r, const scene_snapshot& scene, std::optional<std::uint32_t> seq);
   void reply_error(error_kind kind, std::string message, std::optional<std::uint32_t> seq);
+  // Why a width or height asked for is over the server's limit, or none.
+  std::optional<std::string> over_view_limit(std::string_view type, std::optional<int> width,
+                                             std::optional<int> height) const;
+  bool behind() const { return frames_sent_ - frames_acked_ >= state_.max_unacked_frames; }
 
   void camera_changed();
   bool take_rate_token(std::optional<std::uint32_t> seq);

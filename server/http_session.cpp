@@ -56,7 +56,7 @@ void http_session::on_read_header(beast::error_code ec, std::size_t bytes) {
   if (ec) return on_read(ec, bytes);
   const auto& req = parser_->get();
   api_request_ = is_api_target(req.target());
-  const std::uint64_t limit = body_limit_for(req, body_limit);
+  const std::uint64_t limit = body_limit_for(req, api(), body_limit);
   if (auto early = answer_before_body(req, api(), body_limit)) {
     // The body stays unread, so the connection cannot carry another request.
     return beast::async_write(stream_, std::move(*early),
@@ -122,12 +122,12 @@ void http_session::on_write(bool keep_alive, beast::error_code ec, std::size_t) 
 // stream cannot be trusted to start a new request.
 void http_session::refuse(http::status status, std::string_view why) {
   if (api_request_ && status == http::status::payload_too_large) {
-    return beast::async_write(
-        stream_,
-        api_error(parser_->get(), status, "too_large",
-                  "the body is over the limit of " +
-                      std::to_string(body_limit_for(parser_->get(), body_limit)) + " bytes"),
-        beast::bind_front_handler(&http_session::on_write, shared_from_this(), false));
+    const std::string limit = std::to_string(body_limit_for(parser_->get(), api(), body_limit));
+    const std::string message = is_upload_request(parser_->get())
+                                    ? "an upload is at most " + limit + " bytes (the server's --max-upload-bytes)"
+                                    : "the body is over the limit of " + limit + " bytes";
+    return beast::async_write(stream_, api_error(parser_->get(), status, "too_large", message),
+                              beast::bind_front_handler(&http_session::on_write, shared_from_this(), false));
   }
   auto res = std::make_shared<http::response<http::string_body>>(status, 11);
   res->set(http::field::server, "roomcast");

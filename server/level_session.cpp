@@ -335,6 +335,12 @@ std::optional<std::uint64_t> level_session::commit(participant& p, applied_edit 
     reply_error(p, error_kind::asset_error, built.message(), re);
     return std::nullopt;
   }
+  if (auto over = over_level_triangles(*built, max_level_triangles_)) {
+    const json::value* op = a.op.if_contains("op");
+    const std::string name = op && op->is_string() ? std::string(op->get_string()) : "edit";
+    reply_error(p, error_kind::too_large, name + ": " + *over, re);
+    return std::nullopt;
+  }
   level_doc before = std::move(level_);
   level_ = std::move(a.level);
   ++op_seq_;
@@ -619,7 +625,9 @@ void level_session::do_load_level(participant& p, const json::object& op, std::o
                          "level: \"" + name + "\" is not a level name (1.." +
                              std::to_string(max_level_name_bytes) + " of A-Z a-z 0-9 . _ -)",
                          re);
-    file = root / (stem + ".json");
+    auto path = resolve_under_root(root, root, stem + ".json");  // a symlink may lead out
+    if (!path) return reply_error(p, error_kind::invalid_argument, "level: " + path.message(), re);
+    file = *path;
   }
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec))
@@ -630,6 +638,8 @@ void level_session::do_load_level(participant& p, const json::object& op, std::o
   opened->level_dir = root;
   auto built = build_scene(opened->level, opened->level_dir, assets_);
   if (!built) return reply_error(p, error_kind::asset_error, "level: " + built.message(), re);
+  if (auto over = over_level_triangles(built->scene, max_level_triangles_))
+    return reply_error(p, error_kind::too_large, "level: " + *over, re);
   for (const std::string& w : opened->warnings) spdlog::warn("session {}: {}", name_, w);
   for (const std::string& w : built->warnings) spdlog::warn("session {}: {}", name_, w);
 
@@ -687,6 +697,10 @@ void level_session::do_save_level(participant& p, const json::object& op, std::o
     return reply_error(p, error_kind::invalid_argument,
                        "level: required: this level came from an OBJ and has no level file yet", re);
   }
+  // Resolved at every save: the file (or a new name) may be a symlink leading out.
+  auto resolved = resolve_under_root(root, root, file.lexically_relative(root).generic_string());
+  if (!resolved) return reply_error(p, error_kind::invalid_argument, "level: " + resolved.message(), re);
+  file = *resolved;
   // The session's paths are relative to the levels folder; the file's are
   // relative to the file (the same unless it lies in a subfolder).
   level_doc on_disk = doc;

@@ -69,6 +69,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   const std::string& name() const { return name_; }
   // Joins beyond this many participants are refused; set before start().
   void set_max_participants(std::size_t n) { max_participants_ = n; }
+  // Edits and loads that would take the level over this many triangles are
+  // refused with too_large; set before start().
+  void set_max_level_triangles(std::uint64_t n) { max_level_triangles_ = n; }
   // The session's editor and viewer tokens; thread-safe.
   const session_tokens& tokens() const { return tokens_; }
   summary info() const;
@@ -165,6 +168,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   summary summary_;
   std::uint64_t next_client_ = 1;
   std::size_t max_participants_ = 64;
+  std::uint64_t max_level_triangles_ = 16'000'000;
   bool stopped_ = false;
   bool started_ = false;
 

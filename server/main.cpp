@@ -39,6 +39,30 @@ int main(int argc, char** argv) {
   app.add_option("--max-sessions", o.max_sessions, "Sessions the server holds at most")
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
+  app.add_option("--max-message-bytes", o.max_message_bytes,
+                 "A client text message's size at most; a larger one closes the connection with 1009")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t(1024), std::size_t(16) << 20));
+  app.add_option("--max-view-width", o.max_view_width, "The widest view a client may ask for, in pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(roomcast::server::min_view_width, roomcast::server::max_view_width));
+  app.add_option("--max-view-height", o.max_view_height, "The tallest view a client may ask for, in pixels")
+      ->capture_default_str()
+      ->check(CLI::Range(roomcast::server::min_view_height, roomcast::server::max_view_height));
+  app.add_option("--max-unacked-frames", o.max_unacked_frames,
+                 "Frames sent to a client before it must ack one; then its newest frame waits")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
+  app.add_option("--max-upload-bytes", o.max_upload_bytes, "An uploaded asset's size at most (POST /api/assets)")
+      ->capture_default_str()
+      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 34));
+  app.add_option("--max-asset-triangles", o.max_asset_triangles, "Triangles one OBJ file may hold")
+      ->capture_default_str()
+      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 32));
+  app.add_option("--max-level-triangles", o.max_level_triangles,
+                 "Triangles of every model of a level together; edits and loads beyond are refused")
+      ->capture_default_str()
+      ->check(CLI::Range(std::uint64_t(1), std::uint64_t(1) << 40));
   app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();

@@ -79,6 +79,20 @@ render::result<built_scene> build_scene(const level_doc& level, const std::files
   return out;
 }
 
+std::uint64_t scene_triangles(const render::scene& scene) {
+  std::uint64_t n = 0;
+  for (const render::model_instance& m : scene.models)
+    if (m.mesh) n += m.mesh->triangle_count();
+  return n;
+}
+
+std::optional<std::string> over_level_triangles(const render::scene& scene, std::uint64_t limit) {
+  const std::uint64_t n = scene_triangles(scene);
+  if (n <= limit) return std::nullopt;
+  return "the level would hold " + std::to_string(n) + " triangles, over the limit of " +
+         std::to_string(limit) + " (the server's --max-level-triangles)";
+}
+
 render::result<opened_level> open_level(const std::filesystem::path& file, asset_store& assets) {
   std::error_code ec;
   const auto abs = std::filesystem::weakly_canonical(std::filesystem::absolute(file, ec), ec);

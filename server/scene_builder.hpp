@@ -1,6 +1,8 @@
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +26,12 @@ struct built_scene {
 inline constexpr std::uint32_t sprite_id_bit = 0x80000000u;
 render::result<built_scene> build_scene(const level_doc& level, const std::filesystem::path& level_dir,
                                         asset_store& assets);
+
+// The triangles a scene holds: each model's mesh, once per model using it.
+std::uint64_t scene_triangles(const render::scene& scene);
+// Why a level with this scene is over `limit` triangles (the server's
+// --max-level-triangles), or none when it is not.
+std::optional<std::string> over_level_triangles(const render::scene& scene, std::uint64_t limit);
 
 // A level file (.json) or an OBJ standing for the bare-OBJ level
 // (rendering-v1), read from under the store's root.

@@ -22,14 +22,19 @@ int cores() {
   return std::max(1, int(std::thread::hardware_concurrency()));
 }
 
+// On failure `code` says which kind: too_large for a level over
+// max_level_triangles, invalid_argument for the rest.
 render::result<std::shared_ptr<level_session>> load_session(asio::io_context& ioc, const std::string& session,
                                                             const std::string& level, asset_store& assets,
-                                                            metrics& stats, std::string editor_token) {
+                                                            metrics& stats, std::string editor_token,
+                                                            std::uint64_t max_level_triangles,
+                                                            error_kind& code) {
+  code = error_kind::invalid_argument;
   std::string name = level;
   const std::string ext = fs::path(name).extension().string();
   if (ext != ".json" && ext != ".obj") name += ".json";
   auto file = resolve_under_root(assets.root(), assets.root(), name);
-  if (!file) return render::error{"--level: " + file.message()};
+  if (!file) return file.err();
   auto opened = open_level(*file, assets);
   if (!opened) return opened.err();
   // A session keeps asset paths relative to the levels folder, as GET
@@ -38,13 +43,39 @@ render::result<std::shared_ptr<level_session>> load_session(asio::io_context& io
   opened->level_dir = assets.root();
   auto built = build_scene(opened->level, opened->level_dir, assets);
   if (!built) return render::error{file->filename().string() + ": " + built.message()};
+  if (auto over = over_level_triangles(built->scene, max_level_triangles)) {
+    code = error_kind::too_large;
+    return render::error{file->filename().string() + ": " + *over};
+  }
   for (const std::string& w : opened->warnings) spdlog::warn("{}", w);
   for (const std::string& w : built->warnings) spdlog::warn("{}", w);
   spdlog::info("level {}: {} models, {} sprites, {} lights", opened->level.name, opened->level.models.size(),
                opened->level.sprites.size(), opened->level.lights.size());
-  return std::make_shared<level_session>(
+  auto made = std::make_shared<level_session>(
       ioc, session, std::move(opened->level), std::move(built->scene), stats, assets, opened->level_dir,
       ext == ".obj" ? std::nullopt : std::optional<fs::path>(*file), std::move(editor_token));
+  made->set_max_level_triangles(max_level_triangles);
+  return made;
+}
+
+// Longer level names (of POST /api/sessions) are refused before any lookup.
+constexpr std::size_t max_level_path_bytes = 4096;
+
+// Options a program set out of range (the command line checks its own).
+std::optional<std::string> check_limits(const server_options& o) {
+  if (o.max_message_bytes < 1024 || o.max_message_bytes > (16u << 20))
+    return "--max-message-bytes: must be in 1024..16777216";
+  if (o.max_view_width < min_view_width || o.max_view_width > max_view_width)
+    return "--max-view-width: must be in " + std::to_string(min_view_width) + ".." +
+           std::to_string(max_view_width);
+  if (o.max_view_height < min_view_height || o.max_view_height > max_view_height)
+    return "--max-view-height: must be in " + std::to_string(min_view_height) + ".." +
+           std::to_string(max_view_height);
+  if (o.max_unacked_frames < 1 || o.max_unacked_frames > 64) return "--max-unacked-frames: must be in 1..64";
+  if (o.max_upload_bytes < 1) return "--max-upload-bytes: must be at least 1";
+  if (o.max_asset_triangles < 1) return "--max-asset-triangles: must be at least 1";
+  if (o.max_level_triangles < 1) return "--max-level-triangles: must be at least 1";
+  return std::nullopt;
 }
 
 bool valid_session_name(std::string_view name) {
@@ -80,14 +111,20 @@ render::result<bool> server::start() {
     return render::error{"--token: at most " + std::to_string(max_token_bytes) + " bytes"};
   if (options_.admin_token.size() > max_token_bytes)
     return render::error{"--admin-token: at most " + std::to_string(max_token_bytes) + " bytes"};
+  if (auto bad = check_limits(options_)) return render::error{*bad};
   std::error_code fec;
   if (!fs::is_directory(options_.levels_dir, fec))
     return render::error{"--levels: " + options_.levels_dir.string() + " is not a folder"};
-  assets_ = std::make_unique<asset_store>(options_.levels_dir);
+  render::obj_limits obj_limits;
+  obj_limits.max_triangles = options_.max_asset_triangles;
+  obj_limits.max_triangles_name = "the server's --max-asset-triangles";
+  assets_ = std::make_unique<asset_store>(options_.levels_dir, obj_limits);
   state_.levels_root = assets_->root();
-  auto session =
-      load_session(ioc_, options_.session, options_.level, *assets_, state_.stats, options_.editor_token);
-  if (!session) return session.err();
+  state_.obj_limits = obj_limits;
+  error_kind code{};
+  auto session = load_session(ioc_, options_.session, options_.level, *assets_, state_.stats,
+                              options_.editor_token, options_.max_level_triangles, code);
+  if (!session) return render::error{"--level: " + session.message()};
   (*session)->set_max_participants(options_.max_clients_per_session);
   first_session_ = *session;
   state_.add_session(*session);
@@ -102,6 +139,14 @@ render::result<bool> server::start() {
   state_.default_view = options_.default_view;
   state_.allowed_origins = options_.allowed_origins;
   state_.messages_per_second = options_.messages_per_second;
+  state_.max_message_bytes = options_.max_message_bytes;
+  state_.max_view_width = options_.max_view_width;
+  state_.max_view_height = options_.max_view_height;
+  state_.max_unacked_frames = options_.max_unacked_frames;
+  state_.max_upload_bytes = options_.max_upload_bytes;
+  // Clients that ask for no size get the default view, which must fit too.
+  state_.default_view.width = std::min(state_.default_view.width, options_.max_view_width);
+  state_.default_view.height = std::min(state_.default_view.height, options_.max_view_height);
 
   const int render_threads = options_.render_threads > 0 ? options_.render_threads : cores();
   // Two frames at once keep the cores busy while one is being encoded; each
@@ -187,9 +232,12 @@ std::string server::viewer_token() const {
 // POST /api/sessions: a new session on a level, started at once.
 std::variant<std::shared_ptr<level_session>, session_refusal> server::create_session(
     std::string level, std::optional<std::string> name) {
-  if (level.empty() || level.size() > 4096)
+  if (level.empty())
     return session_refusal{400, error_kind::invalid_argument,
                            "level: required: a level name or an OBJ asset"};
+  if (level.size() > max_level_path_bytes)
+    return session_refusal{400, error_kind::invalid_argument,
+                           "level: longer than " + std::to_string(max_level_path_bytes) + " bytes"};
   if (name && !valid_session_name(*name))
     return session_refusal{400, error_kind::invalid_argument,
                            "session: 1.." + std::to_string(max_id_bytes) + " of A-Z a-z 0-9 _ -"};
@@ -214,8 +262,11 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
     if (name) return session_refusal{409, error_kind::conflict, "session: \"" + *name + "\" exists"};
     chosen = base.substr(0, max_id_bytes - 1 - std::to_string(n).size()) + "-" + std::to_string(n);
   }
-  auto session = load_session(ioc_, chosen, file, *assets_, state_.stats, {});
-  if (!session) return session_refusal{400, error_kind::invalid_argument, "level: " + session.message()};
+  error_kind code{};
+  auto session =
+      load_session(ioc_, chosen, file, *assets_, state_.stats, {}, options_.max_level_triangles, code);
+  if (!session)
+    return session_refusal{code == error_kind::too_large ? 422 : 400, code, "level: " + session.message()};
   if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};
   (*session)->set_max_participants(options_.max_clients_per_session);
   state_.add_session(*session);

@@ -17,6 +17,7 @@
 
 #include "renderer/result.hpp"
 #include "server/asset_store.hpp"
+#include "server/asset_upload.hpp"
 #include "server/protocol.hpp"
 #include "server/server_state.hpp"
 
@@ -42,6 +43,17 @@ struct server_options {
   double messages_per_second = 300;
   std::size_t max_clients_per_session = 64;
   std::size_t max_sessions = 32;
+  // A client text message (protocol-v1: 64 KiB); a larger one closes with 1009.
+  std::size_t max_message_bytes = 64 * 1024;
+  // The largest view a client may ask for (hello, view), at most protocol-v1's.
+  int max_view_width = roomcast::server::max_view_width;
+  int max_view_height = roomcast::server::max_view_height;
+  // Frames sent to a client and not yet acked; then it waits (latest frame wins).
+  std::uint32_t max_unacked_frames = 2;
+  std::uint64_t max_upload_bytes = default_max_upload_bytes;  // POST /api/assets
+  std::uint64_t max_asset_triangles = 8'000'000;               // one OBJ file
+  // Every model of a level together (a mesh counts once per model using it).
+  std::uint64_t max_level_triangles = 16'000'000;
   bool handle_signals = false;  // stop on SIGINT and SIGTERM
 };
 

@@ -10,6 +10,8 @@
 #include <variant>
 #include <vector>
 
+#include "renderer/obj_loader.hpp"
+#include "server/asset_upload.hpp"
 #include "server/level_session.hpp"
 #include "server/metrics.hpp"
 #include "server/protocol.hpp"
@@ -40,6 +42,13 @@ struct server_state {
   view_settings default_view;
   std::vector<std::string> allowed_origins;  // besides the server's own (see origin_allowed)
   double messages_per_second = 300;          // per client, on average (see client_session)
+  // The server's limits on each client and on uploads (server_options has their defaults).
+  std::size_t max_message_bytes = 64 * 1024;
+  int max_view_width = roomcast::server::max_view_width;
+  int max_view_height = roomcast::server::max_view_height;
+  std::uint32_t max_unacked_frames = 2;
+  std::uint64_t max_upload_bytes = default_max_upload_bytes;
+  render::obj_limits obj_limits;  // for uploaded OBJ files, as the asset store's
   std::unique_ptr<render_pool> renderer;
   // Makes and starts a session on a level (a name from GET /api/levels or an
   // OBJ asset); the name is the level's unless given. Set by the server.

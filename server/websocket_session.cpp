@@ -1,5 +1,7 @@
 #include "server/websocket_session.hpp"
 
+#include <algorithm>
+
 #include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core/bind_handler.hpp>
@@ -16,13 +18,13 @@ namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
 
-// Client messages are at most 64 KiB (protocol-v1). The limit is checked
-// here, not with read_message_max: on that error Beast 1.81 sends its close
-// frame and then closes the socket after reading one 2 KiB chunk (its
-// teardown never counts what it read), so a client still sending gets a
-// reset and often never sees the 1009. Our own close handshake drains the
-// rest of the message first. Beast's limit stays as a backstop for giants.
-constexpr std::size_t max_message_bytes = 64 * 1024;
+// Client messages are at most the server's max_message_bytes (protocol-v1:
+// 64 KiB). The limit is checked here, not with read_message_max: on that
+// error Beast 1.81 sends its close frame and then closes the socket after
+// reading one 2 KiB chunk (its teardown never counts what it read), so a
+// client still sending gets a reset and often never sees the 1009. Our own
+// close handshake drains the rest of the message first. Beast's limit stays
+// as a backstop for giants.
 constexpr std::size_t read_chunk_bytes = 16 * 1024;
 constexpr std::size_t beast_message_max = 16 * 1024 * 1024;
 
@@ -59,7 +61,7 @@ void websocket_session::run(http::request<http::string_body> req) {
   deflate.server_enable = false;
   deflate.client_enable = false;
   ws_.set_option(deflate);
-  ws_.read_message_max(beast_message_max);
+  ws_.read_message_max(std::max(beast_message_max, 4 * state_.max_message_bytes));
   ws_.async_accept(req, beast::bind_front_handler(&websocket_session::on_accept, shared_from_this()));
 }
 
@@ -82,11 +84,13 @@ void websocket_session::on_read(beast::error_code ec, std::size_t) {
     fail(ec, "read");
     return shut_down();
   }
-  if (buffer_.size() > max_message_bytes) {
+  if (buffer_.size() > state_.max_message_bytes) {
     // Read no further: the close handshake reads and drops the rest.
-    spdlog::info("ws {}: a message over {} bytes, closing", peer_, max_message_bytes);
+    spdlog::info("ws {}: a message over {} bytes, closing", peer_, state_.max_message_bytes);
     buffer_.clear();
     state_.stats.ws_messages_received.fetch_add(1);
+    close_reason_ = "a message over " + std::to_string(state_.max_message_bytes) +
+                    " bytes (the server's --max-message-bytes)";
     return close(websocket::close_code::too_big);
   }
   if (!ws_.is_message_done()) return do_read();
@@ -162,7 +166,7 @@ void websocket_session::do_write() {
   }
   if (close_code_) {
     writing_ = true;
-    ws_.async_close(*close_code_,
+    ws_.async_close(websocket::close_reason(*close_code_, close_reason_),
                     beast::bind_front_handler(&websocket_session::on_close, shared_from_this()));
     return;
   }

@@ -73,6 +73,7 @@ class websocket_session : public session_client,
   std::shared_ptr<const std::string> text_;           // the text being written
   std::shared_ptr<std::vector<std::uint8_t>> frame_;  // the frame being written
   std::optional<boost::beast::websocket::close_code> close_code_;
+  std::string close_reason_;  // sent with the close, when there is one
 };
 
 }  // namespace roomcast::server

@@ -17,8 +17,10 @@ set(ROOMCAST_TEST_SOURCES
   server/frame_header_test.cpp
   server/api_test.cpp
   server/http_test.cpp
+  server/limits_test.cpp
   server/metrics_test.cpp
   server/origin_test.cpp
+  server/path_escape_test.cpp
   server/protocol_test.cpp
   server/render_pool_test.cpp
   server/server_test.cpp

@@ -236,7 +236,7 @@ TEST(Api, UploadOverTheLimitIs413) {
   const auto declared = send_raw(
       srv.port(),
       "POST /api/assets?name=big.obj HTTP/1.1\r\nHost: x\r\nAuthorization: Bearer " + srv.editor_token() +
-          "\r\nContent-Length: " + std::to_string(max_upload_bytes + 1) + "\r\n",
+          "\r\nContent-Length: " + std::to_string(default_max_upload_bytes + 1) + "\r\n",
       "");
   EXPECT_EQ(declared.status, 413);
   EXPECT_EQ(error_code_of(declared), "too_large");

@@ -126,6 +126,7 @@ class peer {
 
   // Waits for the server to close the connection; its close code.
   std::optional<std::uint16_t> wait_closed() { return ws_.wait_closed(); }
+  std::string close_reason() { return ws_.close_reason(); }
   void close() { ws_.close(); }
 
   json::object welcome;

@@ -45,6 +45,7 @@ void ws_client::do_read() {
     if (ec) {
       closed_ = true;
       close_code_ = ws_.reason().code;
+      close_reason_ = std::string(ws_.reason().reason.data(), ws_.reason().reason.size());
       cv_.notify_all();
       return;
     }
@@ -128,6 +129,11 @@ std::optional<std::uint16_t> ws_client::wait_closed(std::chrono::milliseconds ti
   std::unique_lock lock(mutex_);
   if (!cv_.wait_for(lock, timeout, [&] { return closed_; })) return std::nullopt;
   return close_code_;
+}
+
+std::string ws_client::close_reason() {
+  std::lock_guard lock(mutex_);
+  return close_reason_;
 }
 
 void ws_client::close() {

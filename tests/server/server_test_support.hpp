@@ -59,6 +59,8 @@ class ws_client {
   std::optional<frame> next_frame(std::chrono::milliseconds timeout = long_wait);
   // Waits for the server to close; the close code, or none on timeout.
   std::optional<std::uint16_t> wait_closed(std::chrono::milliseconds timeout = long_wait);
+  // The reason the server sent with its close (after wait_closed).
+  std::string close_reason();
   // Closes from this side with the close handshake.
   void close();
 
@@ -84,6 +86,7 @@ class ws_client {
   std::deque<message> received_;
   bool closed_ = false;
   std::uint16_t close_code_ = 0;
+  std::string close_reason_;
 };
 
 struct http_reply {
