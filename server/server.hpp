@@ -18,6 +18,7 @@
 
 #include "renderer/result.hpp"
 #include "server/asset_store.hpp"
+#include "server/asset_upload.hpp"
 #include "server/protocol.hpp"
 #include "server/server_state.hpp"
 
@@ -49,6 +50,17 @@ struct server_options {
   std::size_t snapshot_every = 1000;            // journal records between snapshots
   std::chrono::milliseconds journal_sync{200};  // most time a record waits to be flushed
   bool handle_signals = false;                  // stop on SIGINT and SIGTERM
+  // A client text message (protocol-v1: 64 KiB); a larger one closes with 1009.
+  std::size_t max_message_bytes = 64 * 1024;
+  // The largest view a client may ask for (hello, view), at most protocol-v1's.
+  int max_view_width = roomcast::server::max_view_width;
+  int max_view_height = roomcast::server::max_view_height;
+  // Frames sent to a client and not yet acked; then it waits (latest frame wins).
+  std::uint32_t max_unacked_frames = 2;
+  std::uint64_t max_upload_bytes = default_max_upload_bytes;  // POST /api/assets
+  std::uint64_t max_asset_triangles = 8'000'000;               // one OBJ file
+  // Every model of a level together (a mesh counts once per model using it).
+  std::uint64_t max_level_triangles = 16'000'000;
 };
 
 // The whole server: the level session, the render pool, the listener and the
@@ -82,7 +94,7 @@ class server {
   std::variant<std::shared_ptr<level_session>, session_refusal> create_session(
       std::string level, std::optional<std::string> name);
   render::result<std::shared_ptr<level_session>> load_session(const std::string& session, const std::string& level,
-                                                              token_pair tokens);
+                                                              token_pair tokens, error_kind& code);
   render::result<std::shared_ptr<level_session>> recover_session(const std::filesystem::path& dir);
   void recover_sessions();
 
