@@ -11,6 +11,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(ROOMCAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ROOMCAST_TSAN "Build with ThreadSanitizer" OFF)
 option(ROOMCAST_WERROR "Treat warnings as errors" ON)
 option(ROOMCAST_BUILD_TESTS "Build the tests" ON)
 option(ROOMCAST_BUILD_BENCH "Build the micro-benchmarks" ON)
@@ -27,6 +28,20 @@ endif()
 if(ROOMCAST_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+# ThreadSanitizer cannot be combined with AddressSanitizer. g++ warns
+# (-Wtsan) that TSan does not model Asio's std::atomic_thread_fence in its
+# handler completion; the hand-off of handlers between threads is ordered by
+# the scheduler's mutex, which TSan does see, so the warning is off.
+if(ROOMCAST_TSAN)
+  if(ROOMCAST_SANITIZE)
+    message(FATAL_ERROR "ROOMCAST_TSAN and ROOMCAST_SANITIZE are mutually exclusive")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-tsan)
+  endif()
+  add_link_options(-fsanitize=thread)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")

@@ -26,6 +26,15 @@ using detail::clip_vertex;
 using detail::shaded_triangle;
 using detail::textured_triangle;
 
+// ThreadSanitizer cannot see how libtbb, which is not instrumented, hands tasks
+// and their memory between threads, and takes the work of every frame for
+// races: in a build with it, frames use the calling thread only.
+#if defined(__SANITIZE_THREAD__)
+constexpr bool frames_on_one_thread = true;
+#else
+constexpr bool frames_on_one_thread = false;
+#endif
+
 // Triangles per front-end task: large enough to amortise the task, small
 // enough to balance two cores on a single big model.
 constexpr std::size_t triangles_per_chunk = 4096;
@@ -106,7 +115,7 @@ struct render_context::impl {
   std::vector<textured_triangle> sprite_triangles;
   tile_bins sprite_bins;
 
-  explicit impl(int t) : threads(std::max(1, t)), arena(std::max(1, t)) {}
+  explicit impl(int t) : threads(std::max(1, t)), arena(frames_on_one_thread ? 1 : threads) {}
 };
 
 render_context::render_context(int threads) : impl_(std::make_unique<impl>(threads)) {}

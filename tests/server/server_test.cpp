@@ -46,8 +46,10 @@ camera_doc camera_in(const json::object& presence, const std::string& id) {
   return c;
 }
 
-// Reads until nothing arrives for `quiet`, acking frames; the last presence seen.
-std::optional<json::object> last_presence_after_quiet(ws_client& c, std::chrono::milliseconds quiet) {
+// Reads until nothing arrives for `quiet`, acking frames; the last presence
+// seen. The header of the first frame read goes to `first_frame`, if given.
+std::optional<json::object> last_presence_after_quiet(ws_client& c, std::chrono::milliseconds quiet,
+                                                      std::optional<frame_header>* first_frame = nullptr) {
   std::optional<json::object> last;
   const auto deadline = std::chrono::steady_clock::now() + long_wait;
   while (std::chrono::steady_clock::now() < deadline) {
@@ -56,6 +58,7 @@ std::optional<json::object> last_presence_after_quiet(ws_client& c, std::chrono:
     if (m->binary) {
       auto h = read_frame_header(bytes_of(m->data));
       if (h) c.ack(h->frame);
+      if (h && first_frame && !*first_frame) *first_frame = h;
       continue;
     }
     json::value v = json::parse(m->data);
@@ -500,10 +503,11 @@ TEST(Server, SetCameraTeleportsClampsPitchAndTagsTheFrame) {
   ASSERT_TRUE(first);
   c.ack(first->header.frame);
   c.send(R"({"type":"set_camera","seq":42,"position":[1,2,5],"yaw":30,"pitch":120})");
-  auto f = c.next_frame();
+  // The presence may come before the frame or after it: one pass reads both.
+  std::optional<frame_header> f;
+  auto presence = last_presence_after_quiet(c, 1000ms, &f);
   ASSERT_TRUE(f);
-  EXPECT_EQ(f->header.seq, 42u);
-  auto presence = last_presence_after_quiet(c, 1000ms);
+  EXPECT_EQ(f->seq, 42u);
   ASSERT_TRUE(presence);
   const camera_doc cam = camera_in(*presence, text(*w, "client_id"));
   EXPECT_EQ(cam.position, (vec3{1, 2, 5}));
@@ -620,6 +624,11 @@ TEST(Server, MetricsCountFramesAndClients) {
     ASSERT_TRUE(c.join(srv.editor_token()));
     ASSERT_TRUE(c.next_frame());
     EXPECT_EQ(srv.get().stats().clients.load(), 1);
+    // The server counts a frame once its write completes, which may be after
+    // the client has read it.
+    const auto deadline = std::chrono::steady_clock::now() + long_wait;
+    while (srv.get().stats().frames_sent.load() < 1 && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(10ms);
     const auto reply = test::http_request(srv.port(), "/metrics");
     EXPECT_NE(reply.body.find("roomcast_frames_sent_total 1"), std::string::npos) << reply.body;
     EXPECT_NE(reply.body.find("roomcast_clients 1"), std::string::npos);
