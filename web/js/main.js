@@ -309,6 +309,8 @@ function main() {
     requests.rejoined(resumed);
     share.setRole(message.role);
     if (message.role === 'editor') takeLinks(message.links || null);
+    // The server could not keep this session's state on disk: say so at once.
+    if (message.role === 'editor' && typeof message.read_only === 'string') overlay.showError(message.read_only);
     editor.presence(state.people);
     people.update(state.people, state.clientId);
     drawLabels();
