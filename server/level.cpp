@@ -851,6 +851,22 @@ render::result<fs::path> resolve_under_root(const fs::path& root, const fs::path
   return real;
 }
 
+render::result<level_location> resolve_level(const fs::path& root, std::string_view name) {
+  const auto ends_with = [&](std::string_view suffix) {
+    return name.size() >= suffix.size() &&
+           std::equal(suffix.begin(), suffix.end(), name.end() - std::ptrdiff_t(suffix.size()),
+                      [](char a, char b) { return std::tolower((unsigned char)a) == std::tolower((unsigned char)b); });
+  };
+  level_location out;
+  out.bare_obj = ends_with(".obj");
+  std::string file(name);
+  if (!out.bare_obj && !ends_with(".json")) file += ".json";
+  auto path = resolve_under_root(root, root, file);
+  if (!path) return path.err();
+  out.file = std::move(*path);
+  return out;
+}
+
 render::result<parsed_level> read_level_file(const fs::path& file, const fs::path& root,
                                              std::uint64_t max_bytes) {
   std::error_code ec;

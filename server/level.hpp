@@ -152,6 +152,17 @@ render::result<std::filesystem::path> resolve_under_root(const std::filesystem::
                                                          const std::filesystem::path& base_dir,
                                                          std::string_view relative);
 
+// Where a level a user names lies under root: "lab", "lab.json" or
+// "sub/lab" is a level file (".json" added when missing), a path ending in
+// ".obj" (any case) an OBJ to open as a bare level. The one rule for
+// --level, POST /api/sessions and load_level; checked with
+// resolve_under_root, so messages start with the quoted path.
+struct level_location {
+  std::filesystem::path file;
+  bool bare_obj = false;
+};
+render::result<level_location> resolve_level(const std::filesystem::path& root, std::string_view name);
+
 // Rewrites every model asset and sprite texture of `level`, written relative
 // to from_dir, as the same file relative to to_dir. Lexical: both folders lie
 // under one root and the paths were checked with resolve_under_root.

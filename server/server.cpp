@@ -61,11 +61,9 @@ render::result<std::shared_ptr<level_session>> server::load_session(const std::s
                                                                     error_kind& code) {
   code = error_kind::invalid_argument;
   asset_store& assets = *assets_;
-  std::string name = level;
-  const std::string ext = fs::path(name).extension().string();
-  if (ext != ".json" && ext != ".obj") name += ".json";
-  auto file = resolve_under_root(assets.root(), assets.root(), name);
-  if (!file) return file.err();
+  auto where = resolve_level(assets.root(), level);
+  if (!where) return where.err();
+  const fs::path* file = &where->file;
   auto opened = open_level(*file, assets);
   if (!opened) return opened.err();
   // A session keeps asset paths relative to the levels folder, as GET
@@ -84,7 +82,7 @@ render::result<std::shared_ptr<level_session>> server::load_session(const std::s
                opened->level.sprites.size(), opened->level.lights.size());
   std::optional<fs::path> level_file;
   std::optional<std::string> relative;
-  if (ext != ".obj") {
+  if (!where->bare_obj) {
     level_file = *file;
     relative = file->lexically_relative(assets.root()).generic_string();
   }
@@ -359,15 +357,12 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
   if (name && !valid_session_name(*name))
     return session_refusal{400, error_kind::invalid_argument,
                            "session: 1.." + std::to_string(max_id_bytes) + " of A-Z a-z 0-9 _ -"};
-  std::string file = level;
-  const std::string ext = fs::path(file).extension().string();
-  if (ext != ".json" && ext != ".obj") file += ".json";
-  auto path = resolve_under_root(assets_->root(), assets_->root(), file);
-  if (!path) return session_refusal{400, error_kind::invalid_argument, "level: " + path.message()};
+  auto where = resolve_level(assets_->root(), level);
+  if (!where) return session_refusal{400, error_kind::invalid_argument, "level: " + where.message()};
   std::error_code ec;
-  if (!fs::is_regular_file(*path, ec))
+  if (!fs::is_regular_file(where->file, ec))
     return session_refusal{404, error_kind::not_found, "level: no level \"" + level + "\""};
-  std::string base = name ? *name : fs::path(file).stem().string();
+  std::string base = name ? *name : where->file.stem().string();
   if (!valid_session_name(base)) base = "session";
   // One at a time, so that two requests cannot both take a free name.
   std::lock_guard lock(create_mutex_);
@@ -381,7 +376,7 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
     chosen = base.substr(0, max_id_bytes - 1 - std::to_string(n).size()) + "-" + std::to_string(n);
   }
   error_kind code{};
-  auto session = load_session(chosen, file, token_pair{}, code);
+  auto session = load_session(chosen, level, token_pair{}, code);
   if (!session)
     return session_refusal{code == error_kind::too_large ? 422 : 400, code, "level: " + session.message()};
   if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};
