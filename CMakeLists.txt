@@ -14,6 +14,7 @@ option(ROOMCAST_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 option(ROOMCAST_WERROR "Treat warnings as errors" ON)
 option(ROOMCAST_BUILD_TESTS "Build the tests" ON)
 option(ROOMCAST_BUILD_BENCH "Build the micro-benchmarks" ON)
+option(ROOMCAST_FUZZ "Build the libFuzzer targets in fuzz/ (clang only; see docs/fuzzing.md)" OFF)
 
 add_compile_options(-Wall -Wextra)
 # g++ 12 reports std::string appends at -O3 as overlapping memcpy calls (GCC
@@ -26,6 +27,16 @@ if(ROOMCAST_WERROR)
 endif()
 if(ROOMCAST_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(ROOMCAST_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ROOMCAST_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Everything is instrumented for coverage and checked by ASan and UBSan; only
+  # the fuzz targets link libFuzzer's main (-fsanitize=fuzzer, in fuzz/).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
@@ -47,6 +58,9 @@ set(ROOMCAST_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "The shared f
 add_subdirectory(renderer)
 add_subdirectory(server)
 add_subdirectory(tools)
+if(ROOMCAST_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(ROOMCAST_BUILD_TESTS)
   enable_testing()

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <limits>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <streambuf>
 #include <system_error>
@@ -188,15 +189,12 @@ bool is_blank(char c) {
   return c == ' ' || c == '\t';
 }
 
-// Counts the triangles tinyobjloader's triangulation can make (k - 2 for a
-// face of k vertices) before it runs, so that a file over the limits is
-// refused before it is parsed, ear-clipped and held in memory. Lines and face
-// vertices are split as tinyobjloader splits them ('\n', '\r' or "\r\n" end a
-// line, a NUL ends its text, vertices are separated by spaces and tabs), so
-// the line numbers match its own messages.
-result<std::uint64_t> count_triangles(const char* data, std::size_t size, const std::string& prefix,
-                                      const obj_limits& limits) {
-  std::uint64_t triangles = 0;
+// Calls fn(line_number, first, last) for each line of the text, from its
+// first non-blank character to its end. Lines are split as tinyobjloader
+// splits them ('\n', '\r' or "\r\n" end a line), so line numbers match its
+// own messages.
+template <class Fn>
+void for_each_line(const char* data, std::size_t size, Fn fn) {
   std::size_t line = 0;
   const char* p = data;
   const char* const end = data + size;
@@ -206,6 +204,34 @@ result<std::uint64_t> count_triangles(const char* data, std::size_t size, const 
     while (eol < end && *eol != '\n' && *eol != '\r') ++eol;
     const char* q = p;
     while (q < eol && is_blank(*q)) ++q;
+    if (!fn(line, q, eol)) return;
+    p = eol;
+    if (p < end) p += (*p == '\r' && p + 1 < end && p[1] == '\n') ? 2 : 1;
+  }
+}
+
+// A `vw` (skin weight) line, as tinyobjloader recognises one.
+bool is_skin_weight_line(const char* first, const char* last) {
+  return last - first >= 3 && first[0] == 'v' && first[1] == 'w' && is_blank(first[2]);
+}
+
+// What a pass over the text finds before tinyobjloader sees it.
+struct obj_scan {
+  std::uint64_t triangles = 0;
+  std::size_t skin_weight_lines = 0;
+  std::size_t first_skin_weight_line = 0;
+};
+
+// Counts the triangles tinyobjloader's triangulation can make (k - 2 for a
+// face of k vertices) before it runs, so that a file over the limits is
+// refused before it is parsed, ear-clipped and held in memory, and counts the
+// `vw` lines. Face vertices are split as tinyobjloader splits them (a NUL
+// ends a line's text, vertices are separated by spaces and tabs).
+result<obj_scan> scan_obj(const char* data, std::size_t size, const std::string& prefix,
+                          const obj_limits& limits) {
+  obj_scan scan;
+  std::optional<error> failure;
+  for_each_line(data, size, [&](std::size_t line, const char* q, const char* eol) {
     if (eol - q >= 2 && q[0] == 'f' && is_blank(q[1])) {
       std::uint64_t vertices = 0;
       bool in_token = false;
@@ -215,15 +241,18 @@ result<std::uint64_t> count_triangles(const char* data, std::size_t size, const 
         in_token = !blank;
       }
       if (vertices > limits.max_face_vertices) {
-        return error{prefix + "line " + std::to_string(line) + ": a face of " + std::to_string(vertices) +
-                     " vertices, over the limit of " + std::to_string(limits.max_face_vertices)};
+        failure = error{prefix + "line " + std::to_string(line) + ": a face of " + std::to_string(vertices) +
+                        " vertices, over the limit of " + std::to_string(limits.max_face_vertices)};
+        return false;
       }
-      if (vertices >= 3) triangles += vertices - 2;
+      if (vertices >= 3) scan.triangles += vertices - 2;
+    } else if (is_skin_weight_line(q, eol)) {
+      if (scan.skin_weight_lines++ == 0) scan.first_skin_weight_line = line;
     }
-    p = eol;
-    if (p < end) p += (*p == '\r' && p + 1 < end && p[1] == '\n') ? 2 : 1;
-  }
-  return triangles;
+    return true;
+  });
+  if (failure) return *failure;
+  return scan;
 }
 
 std::string over_triangle_limit(const std::string& prefix, std::uint64_t count, std::uint64_t limit) {
@@ -264,9 +293,25 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   // 32-bit vertex indices: three per triangle must fit.
   constexpr std::uint64_t index_cap = std::numeric_limits<std::uint32_t>::max() / 3;
   const std::uint64_t triangle_limit = std::min<std::uint64_t>(limits.max_triangles, index_cap);
-  auto predicted = count_triangles(data, size, prefix, limits);
-  if (!predicted) return predicted.err();
-  if (*predicted > triangle_limit) return error{over_triangle_limit(prefix, *predicted, triangle_limit)};
+  auto scan = scan_obj(data, size, prefix, limits);
+  if (!scan) return scan.err();
+  const std::uint64_t predicted = scan->triangles;
+  if (predicted > triangle_limit) return error{over_triangle_limit(prefix, predicted, triangle_limit)};
+
+  // tinyobjloader converts a `vw` line's joint ids to int unchecked, which is
+  // undefined for one like 1e39. Skin weights mean nothing to a static mesh,
+  // so those lines become comments ('v' -> '#', line numbers unchanged) in a
+  // copy of the text, made only when there are any.
+  std::string without_skin_weights;
+  if (scan->skin_weight_lines > 0) {
+    without_skin_weights.assign(data, size);
+    char* const copy = without_skin_weights.data();
+    for_each_line(copy, size, [&](std::size_t, const char* q, const char* eol) {
+      if (is_skin_weight_line(q, eol)) copy[q - copy] = '#';
+      return true;
+    });
+    data = copy;
+  }
 
   tinyobj::attrib_t at;
   std::vector<tinyobj::shape_t> shapes;
@@ -286,6 +331,10 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   }
 
   loaded_mesh out;
+  if (scan->skin_weight_lines > 0) {
+    out.warnings.push_back(prefix + "line " + std::to_string(scan->first_skin_weight_line) + ": ignored " +
+                           std::to_string(scan->skin_weight_lines) + " skin weight line(s) (vw)");
+  }
   add_lines(tiny_warn, prefix, out.warnings);
   // Text in err after a successful parse was not fatal, so it is a warning.
   add_lines(tiny_err, prefix, out.warnings);
@@ -298,9 +347,9 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   // tinyobjloader's ear clipper gives up on some polygons (self-intersecting
   // ones, say) and drops what is left of them without a word; glref draws the
   // same triangles, but the user should hear of it.
-  if (tiny_triangles < *predicted) {
+  if (tiny_triangles < predicted) {
     out.warnings.push_back(prefix + "triangulation made " + std::to_string(tiny_triangles) +
-                           " triangle(s) where the faces have " + std::to_string(*predicted) +
+                           " triangle(s) where the faces have " + std::to_string(predicted) +
                            "; tinyobjloader dropped polygons it could not split (self-intersecting ones, or "
                            "quads with an out-of-range index)");
   }

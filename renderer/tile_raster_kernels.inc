@@ -93,18 +93,15 @@ inline v8i texel_index(v8f x, int n) {
   return i > n - 1 ? splat(n - 1) : i;
 }
 
-// The smallest of the eight lanes.
+// The smallest of the eight lanes. __builtin_shufflevector (constant lane
+// indices) is understood by both g++ (12 and later) and clang.
 inline float hmin(v8f v) {
-  using v8u = std::int32_t __attribute__((vector_size(32)));
-  v = v < __builtin_shuffle(v, v8u{4, 5, 6, 7, 0, 1, 2, 3})
-          ? v
-          : __builtin_shuffle(v, v8u{4, 5, 6, 7, 0, 1, 2, 3});
-  v = v < __builtin_shuffle(v, v8u{2, 3, 0, 1, 6, 7, 4, 5})
-          ? v
-          : __builtin_shuffle(v, v8u{2, 3, 0, 1, 6, 7, 4, 5});
-  v = v < __builtin_shuffle(v, v8u{1, 0, 3, 2, 5, 4, 7, 6})
-          ? v
-          : __builtin_shuffle(v, v8u{1, 0, 3, 2, 5, 4, 7, 6});
+  v8f s = __builtin_shufflevector(v, v, 4, 5, 6, 7, 0, 1, 2, 3);
+  v = v < s ? v : s;
+  s = __builtin_shufflevector(v, v, 2, 3, 0, 1, 6, 7, 4, 5);
+  v = v < s ? v : s;
+  s = __builtin_shufflevector(v, v, 1, 0, 3, 2, 5, 4, 7, 6);
+  v = v < s ? v : s;
   return v[0];
 }
 

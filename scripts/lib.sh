@@ -12,6 +12,9 @@ BUILD_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 
+# What scripts/fuzz needs besides: clang and its libFuzzer and sanitizer runtimes.
+FUZZ_PACKAGES=(clang libclang-rt-14-dev)
+
 # The browser tests: Debian's chromium (never a downloaded browser); Node and
 # npm for playwright-core, from Debian where the machine has none of its own.
 install_browser_test_tools() {

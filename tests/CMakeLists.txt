@@ -27,6 +27,9 @@ set(ROOMCAST_TEST_SOURCES
   server/sprite_motion_test.cpp
   server/tokens_test.cpp
   tools/render_tool_test.cpp
+  fuzz/regression_test.cpp
+  # The fuzz targets' drivers: the regression inputs go through the same code.
+  ${PROJECT_SOURCE_DIR}/fuzz/drivers.cpp
 )
 
 add_executable(roomcast_tests ${ROOMCAST_TEST_SOURCES} test_support.cpp)

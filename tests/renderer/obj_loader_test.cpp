@@ -437,6 +437,17 @@ TEST(ObjLoader, CrlfLinesAndCommentsAreFine) {
   EXPECT_EQ(f.r->mesh->triangle_count(), 1u);
 }
 
+// tinyobjloader casts a skin weight's joint id to int unchecked (1e39 is
+// undefined behaviour); such lines are ignored, with one warning.
+TEST(ObjLoader, SkinWeightLinesAreIgnoredWithAWarningNamingTheFirst) {
+  const std::string text = "v 0 0 0\nv 1 0 0\nv 0 1 0\n  vw 1 1e39 0.5\nvw 2 0 1\nf 1 2 3\n";
+  for (const auto& r : {loaded_file(text).r, load_obj_from_string(text, "upload.obj", {})}) {
+    ASSERT_TRUE(r.ok()) << r.message();
+    EXPECT_EQ(r->mesh->triangle_count(), 1u);
+    EXPECT_TRUE(any_warning_contains(*r, "line 4: ignored 2 skin weight line(s) (vw)"));
+  }
+}
+
 TEST(ObjLoader, FromStringMatchesFileAndReadsMtlFromFolder) {
   temp_dir dir;
   dir.write("c.mtl", "newmtl green\nKd 0 1 0\n");

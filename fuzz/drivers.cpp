@@ -1,0 +1,233 @@
+#include "fuzz/drivers.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <random>
+#include <stdexcept>
+#include <variant>
+
+#include <boost/json/parse.hpp>
+#include <boost/json/serialize.hpp>
+
+#include "renderer/image.hpp"
+#include "renderer/image_io.hpp"
+#include "renderer/obj_loader.hpp"
+#include "server/asset_store.hpp"
+#include "server/edit_ops.hpp"
+#include "server/level.hpp"
+#include "server/messages.hpp"
+#include "server/protocol.hpp"
+
+namespace roomcast::fuzz {
+namespace {
+
+namespace fs = std::filesystem;
+namespace json = boost::json;
+using namespace roomcast::server;
+
+// A broken promise: says which, and crashes so the fuzzer keeps the input.
+[[noreturn]] void broken(const char* what) {
+  std::fprintf(stderr, "fuzz driver: %s\n", what);
+  std::abort();
+}
+
+void expect(bool ok, const char* what) {
+  if (!ok) broken(what);
+}
+
+// A temporary folder for the life of the process, removed at exit.
+class scratch_dir {
+ public:
+  scratch_dir() {
+    std::random_device rd;
+    const fs::path base = fs::temp_directory_path();
+    for (int attempt = 0; attempt < 100 && path_.empty(); ++attempt) {
+      fs::path p = base / ("roomcast-fuzz-" + std::to_string(rd()));
+      if (fs::create_directory(p)) path_ = p;
+    }
+    if (path_.empty()) throw std::runtime_error("cannot create a temporary folder");
+  }
+  ~scratch_dir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  scratch_dir(const scratch_dir&) = delete;
+  scratch_dir& operator=(const scratch_dir&) = delete;
+
+  const fs::path& path() const { return path_; }
+
+  void write(const std::string& name, std::string_view text) const {
+    std::ofstream out(path_ / name, std::ios::binary | std::ios::trunc);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    if (!out) throw std::runtime_error("cannot write " + (path_ / name).string());
+  }
+
+ private:
+  fs::path path_;
+};
+
+// A level of one of each thing, with its assets in a temporary folder, for
+// the edits run_protocol applies: every op has an object to act on.
+struct edit_world {
+  scratch_dir dir;
+  asset_store assets{write_assets(dir)};
+  edit_context ctx{assets, assets.root()};
+  level_doc level = make_level();
+
+  static fs::path write_assets(const scratch_dir& d) {
+    d.write("a.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    render::image texture(2, 2);
+    for (auto& b : texture.rgba) b = 255;
+    auto png = render::encode_png(texture);
+    if (!png) throw std::runtime_error("cannot encode a PNG: " + png.message());
+    d.write("t.png", std::string_view(reinterpret_cast<const char*>(png->data()), png->size()));
+    return d.path();
+  }
+
+  static level_doc make_level() {
+    level_doc l;
+    l.name = "fuzz";
+    model_doc m;
+    m.id = "m1";
+    m.asset = "a.obj";
+    l.models.push_back(m);
+    sprite_doc s;
+    s.id = "s1";
+    s.texture = "t.png";
+    s.position = {1, 0, 1};
+    s.target = vec3{2, 0, 2};
+    l.sprites.push_back(s);
+    light_doc li;
+    li.id = "l1";
+    li.position = {0, 2, 0};
+    l.lights.push_back(li);
+    l.sun = sun_doc{};
+    return l;
+  }
+};
+
+edit_world& world() {
+  static edit_world w;
+  return w;
+}
+
+// A saved level reads back as the same document, and saves as the same bytes.
+void expect_round_trip(const level_doc& level) {
+  const std::string text = serialize_level(level);
+  auto again = parse_level(text, "");
+  expect(again.ok(), "a serialized level does not parse");
+  expect(again->level == level, "a serialized level reads back as another document");
+  expect(serialize_level(again->level) == text, "a level read back serializes to other bytes");
+}
+
+void check_edit(const edit_cmd& cmd) {
+  edit_world& w = world();
+  id_counters ids;
+  ids.observe(w.level);
+  edit_result r = apply_edit(w.level, cmd.op, ids, w.ctx);
+  w.assets.take_warnings();
+  const auto* applied = std::get_if<applied_edit>(&r);
+  if (!applied) {
+    expect(!std::get<edit_failure>(r).message.empty(), "an edit failed without a message");
+    return;
+  }
+  expect_round_trip(applied->level);
+  // The inverse takes the level back; undo runs it as a trusted op.
+  id_counters undo_ids = ids;
+  edit_result back = apply_edit(applied->level, applied->inverse, undo_ids, w.ctx, true);
+  w.assets.take_warnings();
+  const auto* undone = std::get_if<applied_edit>(&back);
+  if (!undone) {
+    std::fprintf(stderr, "inverse refused: %s\n", std::get<edit_failure>(back).message.c_str());
+    broken("the inverse of an applied edit is refused");
+  }
+  expect(undone->level == w.level, "the inverse of an edit does not restore the level");
+}
+
+}  // namespace
+
+outcome run_protocol(std::string_view input) {
+  parse_result r = parse_client_message(input);
+  if (const auto* e = std::get_if<protocol_error>(&r)) {
+    expect(!e->message.empty(), "a protocol error without a message");
+    // The reply the server sends must itself be JSON.
+    boost::system::error_code ec;
+    json::parse(error_message(*e), ec);
+    expect(!ec, "an error reply is not valid JSON");
+    return {false, e->message};
+  }
+  const auto& m = std::get<client_message>(r);
+  if (const auto* view = std::get_if<view_cmd>(&m.cmd)) {
+    const view_settings v = apply(view_settings{}, *view);
+    expect(v.width >= min_view_width && v.width <= max_view_width && v.height >= min_view_height &&
+               v.height <= max_view_height && v.quality >= 1 && v.quality <= 100 && v.max_fps >= 1 &&
+               v.max_fps <= max_max_fps,
+           "a view command outside the limits");
+  } else if (const auto* edit = std::get_if<edit_cmd>(&m.cmd)) {
+    check_edit(*edit);
+  }
+  return {true, {}};
+}
+
+outcome run_level(std::string_view input) {
+  auto r = parse_level(input, "fuzz.json");
+  if (!r) {
+    expect(!r.message().empty(), "a level error without a message");
+    return {false, r.message()};
+  }
+  expect_round_trip(r->level);
+  // The scene object of welcome reads back too (a bare scene object).
+  const std::string scene = json::serialize(scene_to_json(r->level));
+  auto again = parse_level(scene, "");
+  expect(again.ok(), "a scene object does not parse");
+  level_doc named = again->level;
+  named.name = r->level.name;
+  expect(named == r->level, "a scene object reads back as another document");
+  return {true, {}};
+}
+
+outcome run_obj(std::string_view input) {
+  static scratch_dir dir;
+  // The file as last written (none: absent); rewritten only when it changes,
+  // since most mutations leave the MTL part alone.
+  static std::optional<std::string> written;
+  std::string_view obj = input;
+  std::optional<std::string> mtl;
+  const std::size_t cut = input.find(obj_mtl_separator);
+  if (cut != std::string_view::npos) {
+    obj = input.substr(0, cut + 1);
+    mtl = std::string(input.substr(cut + obj_mtl_separator.size()));
+  }
+  if (mtl != written) {
+    if (mtl) {
+      dir.write("m.mtl", *mtl);
+    } else {
+      std::error_code ec;
+      fs::remove(dir.path() / "m.mtl", ec);
+    }
+    written = std::move(mtl);
+  }
+  auto r = render::load_obj_from_string(std::string(obj), "fuzz.obj", dir.path());
+  if (!r) {
+    expect(!r.message().empty(), "an OBJ error without a message");
+    return {false, r.message()};
+  }
+  const render::mesh& m = *r->mesh;
+  expect(m.triangle_count() > 0, "a mesh without triangles");
+  expect(m.indices.size() % 3 == 0, "indices not in threes");
+  expect(m.normals.size() == m.positions.size(), "not one normal per vertex");
+  expect(m.triangle_material.size() == m.triangle_count(), "not one material per triangle");
+  expect(!m.materials.empty(), "no default material");
+  for (std::uint32_t i : m.indices) expect(i < m.positions.size(), "an index past the vertices");
+  for (std::uint32_t i : m.triangle_material)
+    expect(i < m.materials.size(), "a material index past the materials");
+  for (const auto& p : m.positions)
+    expect(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z), "a vertex that is not finite");
+  return {true, {}};
+}
+
+}  // namespace roomcast::fuzz

@@ -1,0 +1,35 @@
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace roomcast::fuzz {
+
+// One input through one parser, as the fuzz targets and the regression tests
+// run it. Each driver also checks what the parser promises of a result (a
+// level reads back as itself, a mesh indexes only its own vertices, ...) and
+// aborts with a message on stderr when a promise is broken, so that a broken
+// promise is a crash the fuzzer keeps.
+
+// What the parser said: a value, or an error and its message.
+struct outcome {
+  bool ok = false;
+  std::string error;
+};
+
+// A client text message (parse_client_message); an edit that parses is then
+// applied to a small level with apply_edit, and undone with its inverse.
+outcome run_protocol(std::string_view input);
+
+// A level file's text (parse_level).
+outcome run_level(std::string_view input);
+
+// An OBJ file (load_obj_from_string). The text after the first line that is
+// exactly "#mtl" is the material library "m.mtl", written beside the OBJ in a
+// temporary folder so that `mtllib m.mtl` reads it.
+outcome run_obj(std::string_view input);
+
+// The line that separates an OBJ from its MTL in run_obj's input.
+inline constexpr std::string_view obj_mtl_separator = "\n#mtl\n";
+
+}  // namespace roomcast::fuzz
