@@ -294,16 +294,11 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   // 32-bit vertex indices: three per triangle must fit.
   constexpr std::uint64_t index_cap = std::numeric_limits<std::uint32_t>::max() / 3;
   const std::uint64_t triangle_limit = std::min<std::uint64_t>(limits.max_triangles, index_cap);
-<<<<<<< HEAD
-  auto predicted = count_triangles(data, size, prefix, limits);
-  if (!predicted) return predicted.err();
-  if (*predicted > triangle_limit)
-    return error{over_triangle_limit(prefix, *predicted, triangle_limit, limits.max_triangles_name)};
-=======
   auto scan = scan_obj(data, size, prefix, limits);
   if (!scan) return scan.err();
   const std::uint64_t predicted = scan->triangles;
-  if (predicted > triangle_limit) return error{over_triangle_limit(prefix, predicted, triangle_limit)};
+  if (predicted > triangle_limit)
+    return error{over_triangle_limit(prefix, predicted, triangle_limit, limits.max_triangles_name)};
 
   // tinyobjloader converts a `vw` line's joint ids to int unchecked, which is
   // undefined for one like 1e39. Skin weights mean nothing to a static mesh,
@@ -319,7 +314,6 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
     });
     data = copy;
   }
->>>>>>> fuzz
 
   tinyobj::attrib_t at;
   std::vector<tinyobj::shape_t> shapes;
