@@ -236,6 +236,11 @@ render::result<bool> server::start() {
   if (!options_.state_dir.empty()) recover_sessions();
   if (auto recovered = state_.find_session(options_.session)) {
     first_session_ = recovered;
+    // The session's own level wins over --level: say so when they differ.
+    if (const std::string level = recovered->info().level; fs::path(options_.level).stem().string() != level)
+      spdlog::warn("session {} goes on with its level {} from {}; --level {} is not loaded (load it from the "
+                   "page, or name another --session)",
+                   options_.session, level, options_.state_dir.string(), options_.level);
   } else {
     error_kind code{};
     auto session = load_session(options_.session, options_.level, token_pair(options_.editor_token), code);
