@@ -30,12 +30,16 @@ bool valid_session_name(std::string_view name) {
   });
 }
 
-// A new session's folder: its tokens and a first snapshot.
-level_session::persistence new_store(const server_options& o, const level_session& session,
-                                     const level_doc& level, const std::optional<std::string>& level_file) {
+// A session's folder, written afresh: its tokens and a snapshot at op_seq
+// (an empty journal). New sessions start at op 0; a recovered one at the op
+// its replay reached.
+level_session::persistence open_store(const server_options& o, const level_session& session,
+                                      std::uint64_t op_seq, const level_doc& level,
+                                      const std::optional<std::string>& level_file) {
   level_session::persistence p;
   p.snapshot_every = o.snapshot_every;
   p.sync_every = o.journal_sync;
+  p.op_seq = op_seq;
   auto store = session_store::open(o.state_dir / session.name());
   if (!store) {
     p.failure = store.message();
@@ -43,7 +47,7 @@ level_session::persistence new_store(const server_options& o, const level_sessio
   }
   if (auto w = (*store)->write_meta(session.name(), session.tokens().editor(), session.tokens().viewer()); !w)
     p.failure = w.message();
-  else if (auto s = (*store)->write_snapshot(0, level_file, level); !s)
+  else if (auto s = (*store)->write_snapshot(op_seq, level_file, level); !s)
     p.failure = s.message();
   else
     p.store = std::move(*store);
@@ -89,7 +93,7 @@ render::result<std::shared_ptr<level_session>> server::load_session(const std::s
   auto s = std::make_shared<level_session>(ioc_, session, opened->level, std::move(built->scene), state_.stats,
                                            assets, opened->level_dir, level_file, std::move(tokens));
   s->set_max_level_triangles(options_.max_level_triangles);
-  if (!options_.state_dir.empty()) s->persist_to(new_store(options_, *s, opened->level, relative));
+  if (!options_.state_dir.empty()) s->persist_to(open_store(options_, *s, 0, opened->level, relative));
   return s;
 }
 
@@ -144,21 +148,8 @@ render::result<std::shared_ptr<level_session>> server::recover_session(const fs:
   // A recovered level over a lowered limit still opens (it is the users'
   // work); edits that add to it are refused.
   s->set_max_level_triangles(options_.max_level_triangles);
-  level_session::persistence p;
-  p.snapshot_every = options_.snapshot_every;
-  p.sync_every = options_.journal_sync;
-  p.op_seq = r.op_seq;
+  level_session::persistence p = open_store(options_, *s, r.op_seq, r.level, r.level_file);
   p.ids = ids;
-  auto store = session_store::open(dir);
-  if (!store) {
-    p.failure = store.message();
-  } else if (auto m = (*store)->write_meta(name, s->tokens().editor(), s->tokens().viewer()); !m) {
-    p.failure = m.message();
-  } else if (auto w = (*store)->write_snapshot(r.op_seq, r.level_file, r.level); !w) {
-    p.failure = w.message();
-  } else {
-    p.store = std::move(*store);
-  }
   s->persist_to(std::move(p));
   spdlog::info("session {} recovered: level {} at op {} ({} ops from the journal onto the snapshot at op {})",
                name, r.level.name, r.op_seq, r.replayed, snapshot_seq);
