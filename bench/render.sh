@@ -5,6 +5,7 @@
 #   bench/render.sh                      # everything, 200 timed frames a run
 #   bench/render.sh --frames 50          # quicker
 #   bench/render.sh --scenes bunny,default --threads 1
+#   bench/render.sh --scenes textured,spot   # the textured scenes
 #
 # Prints a table and writes build/bench/render.csv (logs in build/bench/logs/).
 set -euo pipefail
@@ -17,7 +18,7 @@ BUILD_DIR="$REPO/build/release"
 SIZE=1280x720
 
 FRAMES=200
-SCENES=bunny,gallery,default
+SCENES=bunny,gallery,default,textured,spot
 THREADS=1,2
 BUILD=1
 
@@ -27,7 +28,9 @@ Usage: bench/render.sh [--frames N] [--scenes a,b] [--threads t1,t2] [--no-build
                        [--build-dir DIR] [--out DIR]
 
   --frames N       timed frames per run (default 200; each tool adds 3 warm-up frames)
-  --scenes a,b     scenes to run, from: bunny, gallery, default (default: all three)
+  --scenes a,b     scenes to run, from: bunny, gallery, default, textured, spot
+                   (default: all five; textured: the checker floor at eye height,
+                   spot: Spot with its texture, both bare-OBJ views)
   --threads t1,t2  thread counts (default 1,2)
   --no-build       use the existing roomcast build and glref binaries as they are
                    (glref: \$GLREF_BUILD/glref, default /tmp/glref-build/glref)
@@ -60,7 +63,7 @@ case "$FRAMES" in ''|*[!0-9]*|0) echo "render.sh: --frames wants a positive inte
 IFS=, read -r -a SCENE_LIST <<<"$SCENES"
 IFS=, read -r -a THREAD_LIST <<<"$THREADS"
 for s in "${SCENE_LIST[@]}"; do
-  case "$s" in bunny|gallery|default) ;; *) echo "render.sh: unknown scene '$s' (bunny, gallery, default)" >&2; exit 2 ;; esac
+  case "$s" in bunny|gallery|default|textured|spot) ;; *) echo "render.sh: unknown scene '$s' (bunny, gallery, default, textured, spot)" >&2; exit 2 ;; esac
 done
 for t in "${THREAD_LIST[@]}"; do
   case "$t" in ''|*[!0-9]*) echo "render.sh: bad thread count '$t'" >&2; exit 2 ;; esac
@@ -127,6 +130,8 @@ scene_level() {
     bunny) echo "$MODELS/stanford-bunny.obj" ;;
     gallery) echo "$OUT/gallery.json" ;;
     default) echo "$REPO/levels/default.json" ;;
+    textured) echo "$MODELS/textured-floor.obj" ;;
+    spot) echo "$MODELS/spot-textured.obj" ;;
   esac
 }
 

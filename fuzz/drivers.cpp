@@ -21,6 +21,8 @@
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/obj_loader.hpp"
+#include "renderer/rasterizer.hpp"
+#include "renderer/scene.hpp"
 #include "server/session/messages.hpp"
 #include "server/session/protocol.hpp"
 
@@ -192,28 +194,90 @@ outcome run_level(std::string_view input) {
   return {true, {}};
 }
 
+namespace {
+
+std::string_view bytes_of(const std::vector<std::uint8_t>& v) {
+  return {reinterpret_cast<const char*>(v.data()), v.size()};
+}
+
+// The images run_obj's MTL may name, written once.
+const scratch_dir& texture_dir() {
+  static const scratch_dir dir;
+  static const bool written = [] {
+    render::image small(4, 4);
+    for (std::size_t i = 0; i < small.rgba.size(); ++i) small.rgba[i] = std::uint8_t(i * 37);
+    auto png = render::encode_png(small);
+    render::jpeg_encoder jpeg;
+    std::vector<std::uint8_t> jpg;
+    auto big = render::encode_png(render::image(80, 80));
+    if (!png || !big || !jpeg.encode(small, 90, jpg))
+      throw std::runtime_error("cannot encode the test images");
+    dir.write("good.png", bytes_of(*png));
+    dir.write("good.jpg", bytes_of(jpg));
+    dir.write("broken.png", bytes_of(*png).substr(0, png->size() / 2));
+    dir.write("big.png", bytes_of(*big));
+    return true;
+  }();
+  (void)written;
+  return dir;
+}
+
+// Writes `text` as `name`, or removes the file for none; `last` is what was
+// written before, so that an unchanged part is not written again (most
+// mutations leave the MTL and the image alone).
+void write_part(const scratch_dir& dir, const std::string& name, std::optional<std::string> text,
+                std::optional<std::string>& last) {
+  if (text == last) return;
+  if (text) {
+    dir.write(name, *text);
+  } else {
+    std::error_code ec;
+    fs::remove(dir.path() / name, ec);
+  }
+  last = std::move(text);
+}
+
+// A mesh with a texture, drawn small from in front of its box: whatever the
+// coordinates are (huge, not finite), the kernels must stay in bounds.
+void draw_textured(const std::shared_ptr<const render::mesh>& m) {
+  render::scene s;
+  s.ambient = 1.0f;
+  render::model_instance inst;
+  inst.mesh = m;
+  s.models.push_back(inst);
+  render::render_context ctx(1);
+  render::image frame(24, 16);
+  render::render_frame(s, render::camera{{0.0f, 0.5f, 3.0f}, 0.0f, 0.0f}, {&frame, nullptr}, ctx);
+}
+
+}  // namespace
+
 outcome run_obj(std::string_view input) {
-  static scratch_dir dir;
-  // The file as last written (none: absent); rewritten only when it changes,
-  // since most mutations leave the MTL part alone.
-  static std::optional<std::string> written;
+  const scratch_dir& dir = texture_dir();
+  static std::optional<std::string> written_mtl, written_image;
   std::string_view obj = input;
-  std::optional<std::string> mtl;
+  std::optional<std::string> mtl, img;
   const std::size_t cut = input.find(obj_mtl_separator);
   if (cut != std::string_view::npos) {
     obj = input.substr(0, cut + 1);
-    mtl = std::string(input.substr(cut + obj_mtl_separator.size()));
-  }
-  if (mtl != written) {
-    if (mtl) {
-      dir.write("m.mtl", *mtl);
-    } else {
-      std::error_code ec;
-      fs::remove(dir.path() / "m.mtl", ec);
+    std::string_view rest = input.substr(cut + obj_mtl_separator.size());
+    const std::size_t image_cut = rest.find(mtl_image_separator);
+    if (image_cut != std::string_view::npos) {
+      img = std::string(rest.substr(image_cut + mtl_image_separator.size()));
+      rest = rest.substr(0, image_cut + 1);
     }
-    written = std::move(mtl);
+    mtl = std::string(rest);
   }
-  auto r = render::load_obj_from_string(std::string(obj), "fuzz.obj", dir.path());
+  write_part(dir, "m.mtl", std::move(mtl), written_mtl);
+  if (img != written_image) {
+    std::optional<std::string> again = img;
+    write_part(dir, "img.png", std::move(img), written_image);
+    std::optional<std::string> unused;
+    write_part(dir, "img.jpg", std::move(again), unused);
+  }
+  render::obj_limits limits;
+  limits.max_texture_pixels = 64 * 64;
+  auto r = render::load_obj_from_string(std::string(obj), "fuzz.obj", dir.path(), limits);
   if (!r) {
     expect(!r.message().empty(), "an OBJ error without a message");
     return {false, r.message()};
@@ -229,6 +293,22 @@ outcome run_obj(std::string_view input) {
     expect(i < m.materials.size(), "a material index past the materials");
   for (const auto& p : m.positions)
     expect(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z), "a vertex that is not finite");
+  expect(m.material_textures.size() == m.materials.size(), "not one texture slot per material");
+  expect(m.material_texture_names.size() == m.materials.size(), "not one texture name per material");
+  expect(m.uvs.empty() || m.uvs.size() == m.positions.size(), "not one (u, v) per vertex");
+  for (const auto& t : m.material_textures) {
+    if (!t) continue;
+    expect(!t->levels.empty() && t->width() >= 1 && t->height() >= 1, "an empty texture");
+    expect(std::uint64_t(t->width()) * std::uint64_t(t->height()) <= limits.max_texture_pixels,
+           "a texture over the limit");
+    const auto& last = t->levels.back();
+    expect(last.width == 1 && last.height == 1, "a mip chain that does not end at 1x1");
+    expect(std::size_t(last.offset) + 1 == t->texels.size(), "texels past the mip chain");
+  }
+  if (m.textured()) {
+    expect(!m.uvs.empty(), "a textured mesh without (u, v)");
+    draw_textured(r->mesh);
+  }
   return {true, {}};
 }
 

@@ -26,10 +26,15 @@ outcome run_level(std::string_view input);
 
 // An OBJ file (load_obj_from_string). The text after the first line that is
 // exactly "#mtl" is the material library "m.mtl", written beside the OBJ in a
-// temporary folder so that `mtllib m.mtl` reads it.
+// temporary folder so that `mtllib m.mtl` reads it; in that, the bytes after
+// a line "#img" are an image written as "img.png" and "img.jpg". The folder
+// also holds good.png, good.jpg, broken.png and big.png (over the driver's
+// texture limit) for `map_Kd` to name. A mesh with a texture is drawn once,
+// small, so the textured kernels see what the loader made of the input.
 outcome run_obj(std::string_view input);
 
-// The line that separates an OBJ from its MTL in run_obj's input.
+// The lines that separate an OBJ from its MTL, and the MTL from an image, in run_obj's input.
 inline constexpr std::string_view obj_mtl_separator = "\n#mtl\n";
+inline constexpr std::string_view mtl_image_separator = "\n#img\n";
 
 }  // namespace roomcast::fuzz

@@ -16,7 +16,10 @@ std::filesystem::path canonical_or_self(const std::filesystem::path& p) {
 
 asset_store::asset_store(std::filesystem::path root, render::obj_limits obj_limits,
                          render::image_limits image_limits)
-    : root_(canonical_or_self(root)), obj_limits_(obj_limits), image_limits_(image_limits) {}
+    : root_(canonical_or_self(root)), obj_limits_(std::move(obj_limits)), image_limits_(image_limits) {
+  // A model's textures, as every asset, must lie under the levels root.
+  if (obj_limits_.texture_root.empty()) obj_limits_.texture_root = root_;
+}
 
 // One file loaded once and kept in `cache`. Loading happens outside the lock:
 // a big file must not stall other users. Threads that loaded the same file at

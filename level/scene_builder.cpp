@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <optional>
+#include <set>
 #include <utility>
 
 #include "level/level_files.hpp"
@@ -108,6 +109,25 @@ std::optional<std::string> over_level_triangles(const render::scene& scene, std:
   if (n <= limit) return std::nullopt;
   return "the level would hold " + std::to_string(n) + " triangles, over the limit of " +
          std::to_string(limit) + " (the server's --max-level-triangles)";
+}
+
+std::uint64_t scene_texture_bytes(const render::scene& scene) {
+  std::set<const render::texture*> seen;
+  std::uint64_t bytes = 0;
+  for (const render::model_instance& m : scene.models) {
+    if (!m.mesh) continue;
+    for (const auto& t : m.mesh->material_textures)
+      if (t && seen.insert(t.get()).second) bytes += t->bytes();
+  }
+  return bytes;
+}
+
+std::optional<std::string> over_level_textures(const render::scene& scene, std::uint64_t limit) {
+  const std::uint64_t bytes = scene_texture_bytes(scene);
+  if (bytes <= limit) return std::nullopt;
+  auto mib = [](std::uint64_t b) { return std::to_string((b + (1u << 20) - 1) >> 20); };
+  return "the level's textures would take " + mib(bytes) + " MiB with their mipmaps, over the limit of " +
+         mib(limit) + " MiB (max_level_texture_bytes)";
 }
 
 result<opened_level> open_level(const std::filesystem::path& file, asset_store& assets) {

@@ -33,6 +33,14 @@ std::uint64_t scene_triangles(const render::scene& scene);
 // --max-level-triangles), or none when it is not.
 std::optional<std::string> over_level_triangles(const render::scene& scene, std::uint64_t limit);
 
+// The memory a level's model textures may take, each distinct texture (with
+// its mip chain) counted once however many models use it.
+inline constexpr std::uint64_t max_level_texture_bytes = 512ull << 20;
+std::uint64_t scene_texture_bytes(const render::scene& scene);
+// Why a level with this scene holds more texture memory than `limit`, or none.
+std::optional<std::string> over_level_textures(const render::scene& scene,
+                                               std::uint64_t limit = max_level_texture_bytes);
+
 // A level file (.json) or an OBJ standing for the bare-OBJ level
 // (docs/rendering.md), read from under the store's root.
 struct opened_level {

@@ -37,6 +37,8 @@ open_result open_session_level(level_doc level, const std::string& subject, asse
   if (max_triangles)
     if (auto over = over_level_triangles(built->scene, *max_triangles))
       return open_failure{open_error::too_large, subject + ": " + *over};
+  if (auto over = over_level_textures(built->scene))
+    return open_failure{open_error::too_large, subject + ": " + *over};
   return session_level{std::move(level), std::move(built->scene), std::move(built->warnings)};
 }
 

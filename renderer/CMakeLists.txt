@@ -8,6 +8,7 @@ add_library(roomcast_renderer STATIC
   outline.cpp
   rasterizer.cpp
   sprite_setup.cpp
+  texture.cpp
   tile_raster.cpp
   tile_raster_avx2.cpp
   tile_raster_generic.cpp

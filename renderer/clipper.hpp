@@ -28,10 +28,11 @@ inline constexpr std::uint32_t frustum_planes = 0x3f;
 inline constexpr std::uint32_t clipping_planes = plane_near | plane_far | 0xf00;
 
 // A vertex being clipped: clip-space position and attributes interpolated
-// linearly in clip space (which is what keeps them perspective-correct).
+// linearly in clip space (which is what keeps them perspective-correct):
+// a model's front and back light and its (u, v), or a sprite's (u, v).
 struct clip_vertex {
   glm::vec4 pos;
-  std::array<float, 6> attr;
+  std::array<float, 8> attr;
 };
 
 inline constexpr int max_clipped_vertices = 3 + 6;

@@ -282,10 +282,8 @@ result<bool> jpeg_encoder::encode(const image& img, int quality, std::vector<std
   return true;
 }
 
-result<image> decode_jpeg(std::span<const std::uint8_t> bytes) {
-  // Frames read back are far smaller than this, but the header is untrusted
-  // input and must not choose the allocation's size unchecked.
-  const image_limits limits;
+// The header is untrusted input and must not choose the allocation's size unchecked.
+result<image> decode_jpeg(std::span<const std::uint8_t> bytes, const image_limits& limits) {
   if (bytes.empty()) return error{"JPEG: the data is empty"};
   if (bytes.size() > limits.max_bytes) {
     return error{"JPEG: the data is " + std::to_string(bytes.size()) + " bytes, more than the limit of " +
@@ -315,6 +313,33 @@ result<image> decode_jpeg(std::span<const std::uint8_t> bytes) {
                     width, width * 4, height, TJPF_RGBA, TJFLAG_LIMITSCANS) != 0) {
     return error{std::string("JPEG: decoding failed: ") + tjGetErrorStr2(handle.get())};
   }
+  return img;
+}
+
+namespace {
+std::string lower_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext;
+}
+}  // namespace
+
+bool is_png_name(const std::filesystem::path& path) {
+  return lower_extension(path) == ".png";
+}
+
+bool is_jpeg_name(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  return ext == ".jpg" || ext == ".jpeg";
+}
+
+result<image> read_image(const std::filesystem::path& path, const image_limits& limits) {
+  if (is_png_name(path)) return read_png(path, limits);
+  if (!is_jpeg_name(path)) return named(path, "not a PNG or JPEG file (.png, .jpg or .jpeg)");
+  auto bytes = read_file(path, limits.max_bytes);
+  if (!bytes) return bytes.err();
+  auto img = decode_jpeg(*bytes, limits);
+  if (!img) return named(path, img.message());
   return img;
 }
 

@@ -42,8 +42,17 @@ class jpeg_encoder {
   void* handle_;
 };
 
-// Decodes a JPEG to RGBA (tests and tools read frames back with it).
-result<image> decode_jpeg(std::span<const std::uint8_t> bytes);
+// Decodes a JPEG to RGBA (tests and tools read frames back with it; model
+// textures and uploads are JPEGs too).
+result<image> decode_jpeg(std::span<const std::uint8_t> bytes, const image_limits& limits = {});
+
+// Whether a file name ends in .png, .jpg or .jpeg (any case): the images
+// read_image reads.
+bool is_png_name(const std::filesystem::path& path);
+bool is_jpeg_name(const std::filesystem::path& path);
+
+// A PNG or a JPEG, chosen by the extension; anything else is an error.
+result<image> read_image(const std::filesystem::path& path, const image_limits& limits = {});
 
 // Reads or writes a whole file; errors name the file and the system's reason.
 // read_file reads regular files only, of at most max_bytes

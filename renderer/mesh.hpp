@@ -2,10 +2,14 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
+
+#include "renderer/texture.hpp"
 
 namespace roomcast::render {
 
@@ -25,9 +29,13 @@ struct aabb {
 struct mesh {
   std::string name;  // the file it came from, for diagnostics
 
-  // Unique vertices: one per (position index, normal index) pair of the file.
+  // Unique vertices: one per (position, normal, texture coordinate) index
+  // triple of the file.
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;  // unit length, or zero (ambient only)
+  // Each vertex's `vt` (u, v), (0, 0) without one; empty when the file has
+  // no `vt` and no material a texture (nothing samples them then).
+  std::vector<glm::vec2> uvs;
 
   // Three vertex indices per triangle, in file order.
   std::vector<std::uint32_t> indices;
@@ -36,11 +44,19 @@ struct mesh {
   // Each material's diffuse colour (MTL Kd); materials[0] is (1,1,1), used by
   // triangles without a material.
   std::vector<glm::vec3> materials{glm::vec3(1.0f)};
+  // Per material, as `materials`: its map_Kd texture, null when it has none
+  // or it could not be read; and the name the MTL gave it (empty: none).
+  std::vector<std::shared_ptr<const texture>> material_textures{nullptr};
+  std::vector<std::string> material_texture_names{std::string()};
 
   // Over every `v` of the file, used or not (docs/rendering.md: pivots, bare OBJ).
   aabb bounds;
 
   std::size_t triangle_count() const { return indices.size() / 3; }
+  // Whether any material has a texture.
+  bool textured() const;
+  // The memory of the distinct textures the mesh holds.
+  std::size_t texture_bytes() const;
   std::size_t vertex_count() const { return positions.size(); }
 };
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <optional>
@@ -21,6 +22,8 @@
 
 #include "common/files.hpp"
 #include "common/paths.hpp"
+#include "renderer/image_io.hpp"
+#include "renderer/texture.hpp"
 
 namespace roomcast::render {
 namespace {
@@ -75,6 +78,8 @@ result<std::string> read_bounded(const std::filesystem::path& path, std::uint64_
   return text;
 }
 
+void warn_texture_options(const std::string& text, const std::string& prefix, std::vector<std::string>& out);
+
 // Reads the MTL libraries an OBJ names (`mtllib`) from one folder, the way
 // tinyobjloader's MaterialFileReader does (folder + "/" + name), with the
 // same checks as the OBJ itself: regular files only, at most max_bytes.
@@ -113,6 +118,7 @@ class mtl_folder_reader final : public tinyobj::MaterialReader {
     // LoadMtl's warnings do not say which library they are about.
     std::vector<std::string> lines;
     add_lines(mtl_warn, path.string() + ": ", lines);
+    warn_texture_options(*text, path.string() + ": ", lines);
     for (const auto& line : lines) append(warn, line);
     return true;
   }
@@ -149,6 +155,25 @@ void for_each_line(const char* data, std::size_t size, Fn fn) {
     p = eol;
     if (p < end) p += (*p == '\r' && p + 1 < end && p[1] == '\n') ? 2 : 1;
   }
+}
+
+// rendering.md: MTL texture options (`map_Kd -s 2 2 1 file.png`) are
+// ignored, with a warning per line; tinyobjloader has already taken the file
+// name from the end of the line.
+void warn_texture_options(const std::string& text, const std::string& prefix, std::vector<std::string>& out) {
+  for_each_line(text.data(), text.size(), [&](std::size_t line, const char* q, const char* eol) {
+    static constexpr char keyword[] = "map_Kd";
+    constexpr std::size_t n = sizeof keyword - 1;
+    if (std::size_t(eol - q) <= n || std::memcmp(q, keyword, n) != 0 || !is_blank(q[n])) return true;
+    for (const char* c = q + n; c + 1 < eol; ++c) {
+      if (is_blank(c[0]) && c[1] == '-') {
+        out.push_back(prefix + "line " + std::to_string(line) +
+                      ": map_Kd options ignored (only the file name is used)");
+        break;
+      }
+    }
+    return true;
+  });
 }
 
 // A `vw` (skin weight) line, as tinyobjloader recognises one.
@@ -206,6 +231,7 @@ std::string over_triangle_limit(const std::string& prefix, std::uint64_t count, 
 struct triangle {
   int v[3];
   int n[3];  // -1: no usable `vn`, the computed normal is used
+  int t[3];  // -1: no usable `vt`, (u, v) = (0, 0)
   std::uint32_t material;
 };
 
@@ -336,7 +362,7 @@ struct kept_triangles {
 // Face `f` of `sm`, whose indices start at `offset`, as a triangle; false
 // when a vertex index is out of range. A bad normal index only counts.
 bool read_face(const tinyobj::mesh_t& sm, std::size_t f, std::size_t offset, std::size_t nv, std::size_t nn,
-               std::size_t material_count, triangle& t, std::size_t& bad_normals) {
+               std::size_t nt, std::size_t material_count, triangle& t, std::size_t& bad_normals) {
   bool valid = true;
   for (int k = 0; k < 3; ++k) {
     const tinyobj::index_t& ix = sm.indices[offset + static_cast<std::size_t>(k)];
@@ -344,6 +370,9 @@ bool read_face(const tinyobj::mesh_t& sm, std::size_t f, std::size_t offset, std
     if (ix.vertex_index < 0 || static_cast<std::size_t>(ix.vertex_index) >= nv) valid = false;
     t.v[k] = ix.vertex_index;
     t.n[k] = -1;
+    // An out-of-range `vt` is (0, 0), as in glref.
+    t.t[k] =
+        ix.texcoord_index >= 0 && static_cast<std::size_t>(ix.texcoord_index) < nt ? ix.texcoord_index : -1;
     if (ix.normal_index >= 0 && static_cast<std::size_t>(ix.normal_index) < nn) {
       t.n[k] = ix.normal_index;
     } else if (ix.normal_index != -1) {
@@ -363,6 +392,7 @@ kept_triangles collect_triangles(const tiny_obj& tiny, std::size_t tiny_triangle
   kept.tris.reserve(tiny_triangles);
   const std::size_t nv = tiny.at.vertices.size() / 3;
   const std::size_t nn = tiny.at.normals.size() / 3;
+  const std::size_t nt = tiny.at.texcoords.size() / 2;
   for (const auto& shape : tiny.shapes) {
     const auto& sm = shape.mesh;
     std::size_t offset = 0;
@@ -375,7 +405,7 @@ kept_triangles collect_triangles(const tiny_obj& tiny, std::size_t tiny_triangle
         continue;
       }
       triangle t{};
-      if (read_face(sm, f, offset, nv, nn, tiny.materials.size(), t, kept.bad_normals))
+      if (read_face(sm, f, offset, nv, nn, nt, tiny.materials.size(), t, kept.bad_normals))
         kept.tris.push_back(t);
       else
         ++kept.bad_faces;
@@ -419,17 +449,32 @@ std::vector<glm::dvec3> normal_sums(const tinyobj::attrib_t& at, const std::vect
   return sums;
 }
 
-// Pass 3: one vertex per (position index, normal index or none), numbered in
-// order of first use, which is glref's vertex order.
+// A vertex's identity in the file: its position, normal and texture
+// coordinate indices (the last two -1 when absent).
+struct vertex_key {
+  int v, n, t;
+  bool operator==(const vertex_key&) const = default;
+};
+struct vertex_key_hash {
+  std::size_t operator()(const vertex_key& k) const {
+    const std::uint64_t a = (std::uint64_t(std::uint32_t(k.v)) << 32) | std::uint32_t(k.n + 1);
+    return std::hash<std::uint64_t>()(a) ^
+           (std::hash<std::uint32_t>()(std::uint32_t(k.t + 1)) * 0x9e3779b97f4a7c15ull);
+  }
+};
+
+// Pass 3: one vertex per (position, normal or none, texture coordinate or
+// none), numbered in order of first use, which is glref's vertex order.
+// `with_uvs`: the mesh keeps each vertex's (u, v).
 void add_vertices(const tinyobj::attrib_t& at, const std::vector<triangle>& tris,
-                  const std::vector<glm::dvec3>& sums, mesh& m) {
-  std::unordered_map<std::uint64_t, std::uint32_t> vertex_of;
+                  const std::vector<glm::dvec3>& sums, bool with_uvs, mesh& m) {
+  std::unordered_map<vertex_key, std::uint32_t, vertex_key_hash> vertex_of;
   vertex_of.reserve(tris.size() * 2);
   m.indices.reserve(tris.size() * 3);
   m.triangle_material.reserve(tris.size());
   for (const triangle& t : tris) {
     for (int k = 0; k < 3; ++k) {
-      const std::uint64_t key = (std::uint64_t(std::uint32_t(t.v[k])) << 32) | std::uint32_t(t.n[k] + 1);
+      const vertex_key key{t.v[k], t.n[k], with_uvs ? t.t[k] : -1};
       auto [it, inserted] = vertex_of.try_emplace(key, static_cast<std::uint32_t>(m.positions.size()));
       if (inserted) {
         m.positions.push_back(position_of(at, t.v[k]));
@@ -439,6 +484,10 @@ void add_vertices(const tinyobj::attrib_t& at, const std::vector<triangle>& tris
         } else {
           m.normals.push_back(unit_or_zero(sums[static_cast<std::size_t>(t.v[k])]));
         }
+        if (with_uvs) {
+          const std::size_t q = 2 * static_cast<std::size_t>(key.t);
+          m.uvs.push_back(key.t >= 0 ? glm::vec2(at.texcoords[q], at.texcoords[q + 1]) : glm::vec2(0.0f));
+        }
       }
       m.indices.push_back(it->second);
     }
@@ -446,10 +495,56 @@ void add_vertices(const tinyobj::attrib_t& at, const std::vector<triangle>& tris
   }
 }
 
+// Each material's map_Kd, looked for as the MTL was (relative to the OBJ's
+// folder) and only inside the texture root; several materials naming one
+// file share it. What cannot be had is a warning: the triangles are drawn
+// untextured.
+void load_textures(const tiny_obj& tiny, const std::filesystem::path& mtl_dir, const std::string& prefix,
+                   const obj_limits& limits, mesh& m, std::vector<std::string>& warnings) {
+  std::map<std::filesystem::path, std::shared_ptr<const texture>> loaded;
+  const std::filesystem::path root = limits.texture_root.empty() ? mtl_dir : limits.texture_root;
+  const image_limits il{limits.max_texture_file_bytes, limits.max_texture_pixels};
+  for (std::size_t i = 0; i < tiny.materials.size(); ++i) {
+    const std::string& name = tiny.materials[i].diffuse_texname;
+    m.material_texture_names[i + 1] = name;
+    if (name.empty()) continue;
+    const std::string what = prefix + "texture '" + name + "' of material '" + tiny.materials[i].name + "'";
+    if (mtl_dir.empty()) {
+      warnings.push_back(what + " not loaded: no folder to look for it in; drawn untextured");
+      continue;
+    }
+    const std::filesystem::path path = mtl_dir / std::filesystem::path(name).relative_path();
+    if (!common::resolves_within(root, path)) {
+      warnings.push_back(what + " not loaded: it lies outside the levels folder; drawn untextured");
+      continue;
+    }
+    std::error_code ec;
+    const std::filesystem::path key = std::filesystem::weakly_canonical(path, ec);
+    auto& slot = loaded[ec ? path : key];
+    if (!slot) {
+      auto img = read_image(path, il);
+      if (!img) {
+        std::string why = img.message();
+        if (why.find("more than the limit") != std::string::npos && !limits.max_texture_pixels_name.empty())
+          why += " (" + limits.max_texture_pixels_name + ")";
+        warnings.push_back(what + " not loaded: " + why + "; drawn untextured");
+        continue;
+      }
+      if (img->width <= 0 || img->height <= 0) {
+        warnings.push_back(what + " not loaded: the image is empty; drawn untextured");
+        continue;
+      }
+      slot = std::make_shared<const texture>(make_texture(*img));
+    }
+    m.material_textures[i + 1] = slot;
+  }
+}
+
 // The mesh of the kept triangles: bounds over every position (used or not),
-// Kd per material, then the normals and vertices.
+// Kd and texture per material, then the normals and vertices.
 std::shared_ptr<mesh> build_mesh(const std::string& name, const tiny_obj& tiny,
-                                 const std::vector<triangle>& tris) {
+                                 const std::vector<triangle>& tris, const std::filesystem::path& mtl_dir,
+                                 const obj_limits& limits, std::vector<std::string>& warnings) {
   auto m = std::make_shared<mesh>();
   m->name = name;
   const std::size_t nv = tiny.at.vertices.size() / 3;
@@ -457,7 +552,15 @@ std::shared_ptr<mesh> build_mesh(const std::string& name, const tiny_obj& tiny,
   m->materials.reserve(tiny.materials.size() + 1);
   for (const auto& tm : tiny.materials)
     m->materials.emplace_back(tm.diffuse[0], tm.diffuse[1], tm.diffuse[2]);
-  add_vertices(tiny.at, tris, normal_sums(tiny.at, tris), *m);
+  m->material_textures.resize(m->materials.size());
+  m->material_texture_names.resize(m->materials.size());
+  load_textures(tiny, mtl_dir, name + ": ", limits, *m, warnings);
+  // Texture coordinates are kept when the file has any: a texture, the
+  // MTL's or a level's, may be applied to them.
+  const bool with_uvs =
+      !tiny.at.texcoords.empty() || std::any_of(m->material_textures.begin(), m->material_textures.end(),
+                                                [](const auto& t) { return t != nullptr; });
+  add_vertices(tiny.at, tris, normal_sums(tiny.at, tris), with_uvs, *m);
   return m;
 }
 
@@ -488,7 +591,7 @@ result<loaded_mesh> parse_obj(const char* data, std::size_t size, const std::str
   if (auto bad = non_finite_vertex(tiny->at, prefix)) return *bad;
   const kept_triangles kept = collect_triangles(*tiny, *tiny_triangles);
   if (auto none = report_left_out(kept, prefix, out.warnings)) return *none;
-  out.mesh = build_mesh(name, *tiny, kept.tris);
+  out.mesh = build_mesh(name, *tiny, kept.tris, mtl_dir, limits, out.warnings);
   return out;
 }
 

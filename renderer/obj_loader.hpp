@@ -21,6 +21,16 @@ struct obj_limits {
   // so one long `f` line could stall the loader for minutes; with this cap a
   // file's ear clipping costs at most ~2 ns x max_triangles x this (~4 s).
   std::uint64_t max_face_vertices = 256;
+
+  // Model textures (MTL map_Kd): the largest image, in pixels, with the name
+  // of the setting it comes from for its message; the largest file; and the
+  // folder every texture must lie in (empty: the OBJ's own folder). A texture
+  // over a limit, outside the folder or unreadable is a warning, and its
+  // triangles are drawn untextured.
+  std::uint64_t max_texture_pixels = 4096ull * 4096ull;
+  std::string max_texture_pixels_name;
+  std::uint64_t max_texture_file_bytes = 32ull << 20;
+  std::filesystem::path texture_root;
 };
 
 struct loaded_mesh {
@@ -31,7 +41,8 @@ struct loaded_mesh {
 
 // Loads an OBJ (and the MTL files it names, from its folder) the way
 // docs/rendering.md says: tinyobjloader with triangulation, `vn` where present,
-// area-weighted normals otherwise, Kd per triangle. A file that cannot be used
+// area-weighted normals otherwise, Kd per triangle, `vt` and each material's
+// map_Kd texture (PNG or JPEG, decoded once, with its mip chain). A file that cannot be used
 // is an error naming the file and, where there is one, the line.
 result<loaded_mesh> load_obj(const std::filesystem::path& path, const obj_limits& limits = {});
 

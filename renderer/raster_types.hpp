@@ -3,6 +3,7 @@
 #include <cstdint>
 
 #include "renderer/image.hpp"
+#include "renderer/texture.hpp"
 
 namespace roomcast::render::detail {
 
@@ -25,6 +26,14 @@ struct shaded_triangle {
   float inv_w[3];
   float r[3], g[3], b[3];
   std::uint32_t id;
+};
+
+// A model's triangle whose material has a texture: the shaded triangle and
+// each vertex's (u, v), for the textured path of the tile kernels.
+struct mapped_triangle {
+  shaded_triangle shade;
+  float u[3], v[3];
+  const render::texture* texture;
 };
 
 // A sprite's half: the same, with texture coordinates and one light colour.

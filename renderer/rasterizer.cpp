@@ -24,6 +24,7 @@ namespace roomcast::render {
 namespace {
 
 using detail::clip_vertex;
+using detail::mapped_triangle;
 using detail::placement;
 using detail::shaded_triangle;
 using detail::tile_bins;
@@ -52,11 +53,17 @@ struct model_work {
   glm::mat3 normal;
 };
 
+// A bin entry with this bit names a triangle of chunk::mapped, without it
+// one of chunk::triangles: both kinds share the bins so that a tile draws
+// them in the model's triangle order.
+constexpr std::uint32_t mapped_bit = 0x80000000u;
+
 // A run of one model's triangles, set up by one task, binned by tile.
 struct chunk {
   std::uint32_t model;  // index into model_work
   std::uint32_t first_triangle, end_triangle;
   std::vector<shaded_triangle> triangles;
+  std::vector<mapped_triangle> mapped;  // textured ones
   tile_bins bins;
   std::uint64_t drawn = 0;
 };
@@ -124,19 +131,25 @@ light_rig make_light_rig(const scene& s, std::vector<float>& soa) {
 }
 
 // Sets up one triangle from snapped vertices and bins it. `light[k]` points
-// at vertex k's front (0..2) and back (3..5) light.
+// at vertex k's front (0..2) and back (3..5) light, `uv[k]` at its (u, v)
+// (read only when the mesh has a texture: `Textured`); with `coloured` the
+// light is already the clamped colour (a clipped triangle's, see setup_triangles).
 // Inlined into both callers: most triangles of a dense mesh are rejected
 // within a few instructions, and a call would put the coordinates through memory.
 // The base colour is only looked up for triangles that are kept.
+template <bool Textured>
 [[gnu::always_inline]] inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[3],
                                                  const std::int32_t (&y)[3], const float (&inv_w)[3],
-                                                 const float* const (&light)[3], const model_work& w,
-                                                 std::uint32_t triangle, bool cull, std::uint32_t id) {
+                                                 const float* const (&light)[3], const float* const (&uv)[3],
+                                                 const model_work& w, std::uint32_t triangle, bool cull,
+                                                 std::uint32_t id, bool coloured = false) {
   placement p;
   if (!detail::place_triangle(x, y, vp, p)) return;
   if (cull && !p.front) return;
   const mesh& m = *w.model->mesh;
-  const glm::vec3 base = w.model->color * m.materials[m.triangle_material[triangle]];
+  const std::uint32_t material = m.triangle_material[triangle];
+  // clamp(1 x c) is c for a colour already in [0, 1].
+  const glm::vec3 base = coloured ? glm::vec3(1.0f) : w.model->color * m.materials[material];
   shaded_triangle t;
   const int side = p.front ? 0 : 3;
   for (int k = 0; k < 3; ++k) {
@@ -149,18 +162,34 @@ light_rig make_light_rig(const scene& s, std::vector<float>& soa) {
     t.b[k] = std::clamp(base.b * light[v][side + 2], 0.0f, 1.0f);
   }
   t.id = id;
-  detail::keep_triangle(c.triangles, c.bins, t, p, vp);
   ++c.drawn;
+  if constexpr (Textured) {
+    if (const texture* tex = m.material_textures[material].get()) {
+      mapped_triangle mt;
+      mt.shade = t;
+      for (int k = 0; k < 3; ++k) {
+        mt.u[k] = uv[p.order[k]][0];
+        mt.v[k] = uv[p.order[k]][1];
+      }
+      mt.texture = tex;
+      const auto index = std::uint32_t(c.mapped.size()) | mapped_bit;
+      c.mapped.push_back(mt);
+      c.bins.add(index, p, vp.tiles_x);
+      return;
+    }
+  }
+  detail::keep_triangle(c.triangles, c.bins, t, p, vp);
 }
 
-void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
-                 const detail::vertex_cold* cold, const viewport& vp) {
-  c.triangles.clear();
-  c.bins.clear();
-  c.drawn = 0;
+// Set-up of a chunk's triangles; `Textured` when the mesh has a texture, so
+// that untextured meshes run the code they ran before textures existed.
+template <bool Textured>
+void setup_triangles(chunk& c, const model_work& w, const detail::vertex_hot* hot,
+                     const detail::vertex_cold* cold, const viewport& vp) {
   const mesh& m = *w.model->mesh;
   const bool cull = w.model->backface_cull;
   const std::uint32_t id = w.model->id;
+  const float* const no_uv[3] = {nullptr, nullptr, nullptr};
   for (std::uint32_t t = c.first_triangle; t < c.end_triangle; ++t) {
     const std::uint32_t* idx = &m.indices[std::size_t(t) * 3];
     const detail::vertex_hot* v[3] = {&hot[idx[0]], &hot[idx[1]], &hot[idx[2]]};
@@ -172,20 +201,49 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
       const float iw[3] = {v[0]->inv_w, v[1]->inv_w, v[2]->inv_w};
       // Addresses only: the light is read once the triangle proves visible.
       const float* const light[3] = {cold[idx[0]].light, cold[idx[1]].light, cold[idx[2]].light};
-      emit_triangle(c, vp, x, y, iw, light, w, t, cull, id);
+      if constexpr (Textured) {
+        const float* const uv[3] = {&m.uvs[idx[0]].x, &m.uvs[idx[1]].x, &m.uvs[idx[2]].x};
+        emit_triangle<true>(c, vp, x, y, iw, light, uv, w, t, cull, id);
+      } else {
+        emit_triangle<false>(c, vp, x, y, iw, light, no_uv, w, t, cull, id);
+      }
       continue;
     }
+    // Colours are clamped at the vertices, then clipped (as in OpenGL): a
+    // vertex lit beyond 1 must not brighten the points clipping makes.
     clip_vertex in[3];
+    const glm::vec3 base = w.model->color * m.materials[m.triangle_material[t]];
     for (int k = 0; k < 3; ++k) {
       const detail::vertex_cold& vc = cold[idx[k]];
       in[k].pos = vc.clip;
-      std::copy(std::begin(vc.light), std::end(vc.light), in[k].attr.begin());
+      for (int side = 0; side < 6; side += 3)
+        for (int ch = 0; ch < 3; ++ch)
+          in[k].attr[std::size_t(side + ch)] = std::clamp(base[ch] * vc.light[side + ch], 0.0f, 1.0f);
+      if constexpr (Textured) {
+        in[k].attr[6] = m.uvs[idx[k]].x;
+        in[k].attr[7] = m.uvs[idx[k]].y;
+      }
     }
-    detail::clip_and_emit(in, crossing, vp,
-                          [&](const auto& x, const auto& y, const auto& iw, const auto& light) {
-                            emit_triangle(c, vp, x, y, iw, light, w, t, cull, id);
-                          });
+    detail::clip_and_emit(
+        in, crossing, vp, [&](const auto& x, const auto& y, const auto& iw, const auto& attr) {
+          const float* const uv[3] = {attr[0] + 6, attr[1] + 6, attr[2] + 6};
+          emit_triangle<Textured>(c, vp, x, y, iw, attr, uv, w, t, cull, id, /*coloured=*/true);
+        });
   }
+}
+
+void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
+                 const detail::vertex_cold* cold, const viewport& vp) {
+  c.triangles.clear();
+  c.mapped.clear();
+  c.bins.clear();
+  c.drawn = 0;
+  // A mesh with a texture always has its (u, v), one per vertex.
+  const mesh& m = *w.model->mesh;
+  if (m.textured() && m.uvs.size() == m.positions.size())
+    setup_triangles<true>(c, w, hot, cold, vp);
+  else
+    setup_triangles<false>(c, w, hot, cold, vp);
   c.bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
 }
 
@@ -316,7 +374,12 @@ void raster_tiles(const scene& s, const viewport& vp, const detail::frame_buffer
     for (std::size_t ci = 0; ci < ctx.chunk_count; ++ci) {
       const chunk& c = ctx.chunks[ci];
       const auto [first, last] = c.bins.of_tile(ti);
-      for (const std::uint32_t* e = first; e != last; ++e) detail::raster_shaded(fb, rect, c.triangles[*e]);
+      for (const std::uint32_t* e = first; e != last; ++e) {
+        if (*e & mapped_bit)
+          detail::raster_mapped(fb, rect, c.mapped[*e & ~mapped_bit]);
+        else
+          detail::raster_shaded(fb, rect, c.triangles[*e]);
+      }
     }
     const auto [first, last] = ctx.sprites.bins.of_tile(ti);
     for (const std::uint32_t* e = first; e != last; ++e)

@@ -8,10 +8,12 @@ namespace roomcast::render::detail {
 
 namespace avx2 {
 void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triangle& t);
+void raster_mapped(const frame_buffers& fb, pixel_rect tile, const mapped_triangle& t);
 void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_triangle& t);
 }  // namespace avx2
 namespace generic {
 void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triangle& t);
+void raster_mapped(const frame_buffers& fb, pixel_rect tile, const mapped_triangle& t);
 void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_triangle& t);
 }  // namespace generic
 
@@ -77,6 +79,13 @@ void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triang
     avx2::raster_shaded(fb, tile, t);
   else
     generic::raster_shaded(fb, tile, t);
+}
+
+void raster_mapped(const frame_buffers& fb, pixel_rect tile, const mapped_triangle& t) {
+  if (active() == simd_level::avx2)
+    avx2::raster_mapped(fb, tile, t);
+  else
+    generic::raster_mapped(fb, tile, t);
 }
 
 void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_triangle& t) {

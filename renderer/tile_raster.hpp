@@ -22,6 +22,11 @@ void clear_tile(const frame_buffers& fb, pixel_rect tile, std::uint32_t backgrou
 // Gouraud colour. `tile` lies inside the padded buffers.
 void raster_shaded(const frame_buffers& fb, pixel_rect tile, const shaded_triangle& t);
 
+// The same for a model's textured triangle (docs/rendering.md "Textures on
+// models"): perspective-correct (u, v), repeat, trilinear filtering with the
+// level of detail from each 2x2 pixel block's derivatives, texel times colour.
+void raster_mapped(const frame_buffers& fb, pixel_rect tile, const mapped_triangle& t);
+
 // The same for a sprite's half: perspective-correct texture coordinates,
 // nearest texel, texels with alpha < 0.5 discarded, colour texel x light.
 void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_triangle& t);

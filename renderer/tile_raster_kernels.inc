@@ -424,4 +424,6 @@ void raster_textured(const frame_buffers& fb, pixel_rect tile, const textured_tr
   });
 }
 
+#include "renderer/tile_raster_mapped.inc"
+
 }  // namespace roomcast::render::detail::ROOMCAST_KERNEL_NS

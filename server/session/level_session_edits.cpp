@@ -90,7 +90,9 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
     return std::nullopt;
   }
   log_warnings(built->warnings);
-  if (auto over = level::over_level_triangles(built->scene, max_level_triangles_)) {
+  auto over = level::over_level_triangles(built->scene, max_level_triangles_);
+  if (!over) over = level::over_level_textures(built->scene);
+  if (over) {
     const json::value* op = a.op.if_contains("op");
     const std::string name = op && op->is_string() ? std::string(op->get_string()) : "edit";
     reply_error(p, error_kind::too_large, name + ": " + *over, re);

@@ -10,8 +10,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
+#include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -29,19 +32,30 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The acceptance measures, as glref compare computes them.
-constexpr double min_psnr_db = 35.0;
-constexpr double max_pct_pixels_over_16 = 0.5;
+// The acceptance measures, as glref compare computes them
+// (docs/rendering.md): frames with a textured model get the looser bounds
+// of "Textures on models", since filtering differs a little between
+// implementations.
+struct thresholds {
+  double min_psnr_db;
+  double max_pct_pixels_over_16;
+};
+constexpr thresholds untextured_bounds{35.0, 0.5};
+constexpr thresholds textured_bounds{32.0, 1.0};
 constexpr int render_threads = 2;
 
-bool within_thresholds(const image_difference& d) {
-  return d.psnr_db >= min_psnr_db && d.pct_pixels_over_16 <= max_pct_pixels_over_16;
+bool within(const image_difference& d, const thresholds& t) {
+  return d.psnr_db >= t.min_psnr_db && d.pct_pixels_over_16 <= t.max_pct_pixels_over_16;
 }
 
-std::string describe(const image_difference& d) {
+bool within_thresholds(const image_difference& d) {
+  return within(d, untextured_bounds);
+}
+
+std::string describe(const image_difference& d, const thresholds& t = untextured_bounds) {
   std::ostringstream s;
-  s << std::fixed << std::setprecision(3) << "psnr_db " << d.psnr_db << " (need >= " << min_psnr_db
-    << "), pct_pixels_over_16 " << d.pct_pixels_over_16 << " (need <= " << max_pct_pixels_over_16
+  s << std::fixed << std::setprecision(3) << "psnr_db " << d.psnr_db << " (need >= " << t.min_psnr_db
+    << "), pct_pixels_over_16 " << d.pct_pixels_over_16 << " (need <= " << t.max_pct_pixels_over_16
     << "), max_abs " << d.max_abs << ", mean_abs " << std::setprecision(6) << d.mean_abs;
   return s.str();
 }
@@ -149,10 +163,20 @@ std::vector<golden_view> read_manifest() {
   return views;
 }
 
+// A view as the project renders it, and the bounds it is held to.
+struct rendered_view {
+  image frame;
+  thresholds bounds;
+};
+
+// Changes a scene before it is drawn: the tests that show the thresholds
+// catch a wrong texture path draw with one.
+using scene_change = std::function<void(scene&)>;
+
 // Loads the view's level as the server would and renders it without sprites
 // (glref does not draw them). Fails the current test and returns nothing when
 // the level cannot be loaded.
-std::optional<image> render_view(const golden_view& v) {
+std::optional<rendered_view> render_view(const golden_view& v, const scene_change& change = {}) {
   fs::path file, root;
   if (v.level.rfind("models:", 0) == 0) {
     file = test::models_dir() / v.level.substr(7);
@@ -173,11 +197,14 @@ std::optional<image> render_view(const golden_view& v) {
     return std::nullopt;
   }
   built->scene.sprites.clear();
+  const bool textured = std::any_of(built->scene.models.begin(), built->scene.models.end(),
+                                    [](const model_instance& m) { return m.mesh && m.mesh->textured(); });
+  if (change) change(built->scene);
 
   render_context ctx(render_threads);
-  image frame(v.width, v.height);
-  render_frame(built->scene, v.cam.value_or(built->spawn), {&frame, nullptr}, ctx);
-  return frame;
+  rendered_view out{image(v.width, v.height), textured ? textured_bounds : untextured_bounds};
+  render_frame(built->scene, v.cam.value_or(built->spawn), {&out.frame, nullptr}, ctx);
+  return out;
 }
 
 std::optional<image> read_golden(const std::string& name) {
@@ -201,8 +228,10 @@ class GoldenView : public ::testing::TestWithParam<golden_view> {};
 TEST_P(GoldenView, MatchesGlref) {
   const golden_view& v = GetParam();
   if (!v.problem.empty()) FAIL() << v.where << ": " << v.problem;
-  const auto rendered = render_view(v);
-  if (!rendered) return;
+  const auto view = render_view(v);
+  if (!view) return;
+  const image* rendered = &view->frame;
+  const thresholds& bounds = view->bounds;
   const auto golden = read_golden(v.name);
   if (!golden) return;
   ASSERT_EQ(golden->width, v.width) << v.name << ".png does not have the size of " << v.where;
@@ -211,11 +240,11 @@ TEST_P(GoldenView, MatchesGlref) {
   // A is the reference, as in `glref compare golden.png rendered.png`.
   const auto diff = compare_images(*golden, *rendered);
   ASSERT_TRUE(diff.ok()) << diff.message();
-  std::cout << "[ measures ] " << v.name << ": " << describe(*diff) << "\n";
+  std::cout << "[ measures ] " << v.name << ": " << describe(*diff, bounds) << "\n";
   RecordProperty("psnr_db", std::to_string(diff->psnr_db));
   RecordProperty("pct_pixels_over_16", std::to_string(diff->pct_pixels_over_16));
   RecordProperty("max_abs", diff->max_abs);
-  if (within_thresholds(*diff)) return;
+  if (within(*diff, bounds)) return;
 
   std::error_code ec;
   fs::create_directories(failure_dir(), ec);
@@ -224,7 +253,7 @@ TEST_P(GoldenView, MatchesGlref) {
   const auto wrote_rendered = write_image(rendered_png, *rendered);
   const auto wrote_diff = write_image(diff_png, difference_image(*golden, *rendered));
   ADD_FAILURE() << v.name << " (" << v.level << ", " << v.where << ") differs from glref's "
-                << (golden_dir() / (v.name + ".png")).string() << ": " << describe(*diff) << "\n"
+                << (golden_dir() / (v.name + ".png")).string() << ": " << describe(*diff, bounds) << "\n"
                 << "  rendered:   "
                 << (wrote_rendered ? fs::absolute(rendered_png).string() : wrote_rendered.message()) << "\n"
                 << "  difference: " << (wrote_diff ? fs::absolute(diff_png).string() : wrote_diff.message())
@@ -257,8 +286,9 @@ TEST(GoldenThresholds, RejectAShiftedRender) {
   const auto views = read_manifest();
   const golden_view* bunny = find_view(views, "bunny");
   ASSERT_NE(bunny, nullptr) << "views.txt has no view \"bunny\"";
-  const auto rendered = render_view(*bunny);
-  if (!rendered) return;
+  const auto view = render_view(*bunny);
+  if (!view) return;
+  const image* rendered = &view->frame;
   const auto golden = read_golden(bunny->name);
   if (!golden) return;
 
@@ -280,8 +310,9 @@ TEST(GoldenThresholds, RejectAnotherView) {
   ASSERT_NE(back, nullptr) << "views.txt has no view \"teapot_back\"";
   ASSERT_EQ(teapot->width, back->width);
   ASSERT_EQ(teapot->height, back->height);
-  const auto rendered = render_view(*back);
-  if (!rendered) return;
+  const auto view = render_view(*back);
+  if (!view) return;
+  const image* rendered = &view->frame;
   const auto golden = read_golden(teapot->name);
   if (!golden) return;
 
@@ -289,6 +320,82 @@ TEST(GoldenThresholds, RejectAnotherView) {
   ASSERT_TRUE(d.ok()) << d.message();
   std::cout << "[ measures ] teapot_back against teapot: " << describe(*d) << "\n";
   EXPECT_FALSE(within_thresholds(*d)) << "teapot_back's render passes as teapot: " << describe(*d);
+}
+
+// The textured bounds are not so loose that a wrong texture path passes: v
+// running from the image's top, coordinates clamped instead of repeated, or
+// sampling without mipmaps each fail them on a view where the mistake shows.
+
+// Every textured mesh of the scene replaced by a copy that `edit` changed.
+void change_textured_meshes(scene& s, const std::function<void(mesh&)>& edit) {
+  std::map<const mesh*, std::shared_ptr<const mesh>> copies;
+  for (model_instance& m : s.models) {
+    if (!m.mesh || !m.mesh->textured()) continue;
+    auto& copy = copies[m.mesh.get()];
+    if (!copy) {
+      auto changed = std::make_shared<mesh>(*m.mesh);
+      edit(*changed);
+      copy = std::move(changed);
+    }
+    m.mesh = copy;
+  }
+}
+
+// Every texture of the scene's meshes replaced by a copy that `edit` changed.
+scene_change change_textures(std::function<void(texture&)> edit) {
+  return [edit = std::move(edit)](scene& s) {
+    change_textured_meshes(s, [&](mesh& m) {
+      for (auto& t : m.material_textures) {
+        if (!t) continue;
+        auto changed = std::make_shared<texture>(*t);
+        edit(*changed);
+        t = std::move(changed);
+      }
+    });
+  };
+}
+
+void expect_wrong_render_fails(const std::string& name, const scene_change& change, const std::string& what) {
+  const auto views = read_manifest();
+  const golden_view* v = find_view(views, name);
+  ASSERT_NE(v, nullptr) << "views.txt has no view \"" << name << "\"";
+  const auto right = render_view(*v);
+  const auto wrong = render_view(*v, change);
+  if (!right || !wrong) return;
+  const auto golden = read_golden(v->name);
+  if (!golden) return;
+  ASSERT_EQ(right->bounds.min_psnr_db, textured_bounds.min_psnr_db) << name << " is not a textured view";
+
+  const auto same = compare_images(*golden, right->frame);
+  ASSERT_TRUE(same.ok()) << same.message();
+  EXPECT_TRUE(within(*same, textured_bounds)) << describe(*same, textured_bounds);
+  const auto d = compare_images(*golden, wrong->frame);
+  ASSERT_TRUE(d.ok()) << d.message();
+  std::cout << "[ measures ] " << name << " with " << what << ": " << describe(*d, textured_bounds) << "\n";
+  EXPECT_FALSE(within(*d, textured_bounds))
+      << name << " with " << what << " passes: " << describe(*d, textured_bounds);
+}
+
+TEST(GoldenThresholds, RejectAFlippedV) {
+  expect_wrong_render_fails(
+      "spot_textured",
+      [](scene& s) {
+        change_textured_meshes(s, [](mesh& m) {
+          for (auto& uv : m.uvs) uv.y = 1.0f - uv.y;
+        });
+      },
+      "v flipped");
+}
+
+TEST(GoldenThresholds, RejectClampingInsteadOfRepeating) {
+  expect_wrong_render_fails("floor_above",
+                            change_textures([](texture& t) { t.wrap = texture::wrap_mode::clamp_to_edge; }),
+                            "coordinates clamped to the edge");
+}
+
+TEST(GoldenThresholds, RejectSamplingWithoutMipmaps) {
+  expect_wrong_render_fails("floor_grazing", change_textures([](texture& t) { t.levels.resize(1); }),
+                            "no mipmaps");
 }
 
 }  // namespace
