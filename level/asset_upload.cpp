@@ -48,7 +48,7 @@ upload_outcome validate(std::string_view name, const std::string& bytes, const f
   } else if (kind == asset_kind::texture) {
     const std::span<const std::uint8_t> data(reinterpret_cast<const std::uint8_t*>(bytes.data()),
                                              bytes.size());
-    auto decoded = render::decode_png(data);
+    auto decoded = render::is_jpeg_name(shown) ? render::decode_jpeg(data) : render::decode_png(data);
     if (!decoded) {
       out.message = shown + ": " + decoded.message();
       return out;

@@ -47,7 +47,9 @@ std::optional<std::string> check_session_name(std::string_view name) {
 asset_kind asset_kind_of(std::string_view file_name) {
   if (common::ends_with_icase(file_name, ".obj")) return asset_kind::model;
   if (common::ends_with_icase(file_name, ".mtl")) return asset_kind::material;
-  if (common::ends_with_icase(file_name, ".png")) return asset_kind::texture;
+  if (common::ends_with_icase(file_name, ".png") || common::ends_with_icase(file_name, ".jpg") ||
+      common::ends_with_icase(file_name, ".jpeg"))
+    return asset_kind::texture;
   return asset_kind::other;
 }
 
@@ -61,7 +63,7 @@ std::optional<std::string> check_upload_name(std::string_view name) {
     return refuse("it may hold only letters, digits, '.', '_' and '-' (no folders)");
   if (name.front() == '.') return refuse("it may not start with '.'");
   if (asset_kind_of(name) == asset_kind::other)
-    return refuse("it must end in .obj, .mtl or .png (in any case)");
+    return refuse("it must end in .obj, .mtl, .png, .jpg or .jpeg (in any case)");
   return std::nullopt;
 }
 

@@ -47,7 +47,7 @@ std::optional<std::string> check_session_name(std::string_view name);
 
 // What an asset file is, by its extension in any case: the one table behind
 // the asset listing and the upload check.
-enum class asset_kind { other, model, material, texture };  // .obj, .mtl, .png
+enum class asset_kind { other, model, material, texture };  // .obj, .mtl, .png/.jpg/.jpeg
 asset_kind asset_kind_of(std::string_view file_name);
 
 // An upload name: a plain file name, 1..100 of A-Z a-z 0-9 . _ -, not

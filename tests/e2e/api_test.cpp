@@ -284,7 +284,8 @@ TEST(AssetUpload, NameRules) {
   EXPECT_TRUE(level::check_upload_name(".obj"));
   EXPECT_TRUE(level::check_upload_name("a.obj/"));
   EXPECT_TRUE(level::check_upload_name(std::string_view("a\0.obj", 6)));
-  EXPECT_TRUE(level::check_upload_name("a.jpg"));
+  EXPECT_FALSE(level::check_upload_name("a.jpg"));
+  EXPECT_TRUE(level::check_upload_name("a.gif"));
 }
 
 }  // namespace

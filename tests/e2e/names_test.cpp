@@ -321,7 +321,7 @@ TEST(Names, AnUploadNameGetsTheRuleTheAssetListingFollows) {
       {".x.obj", false, &obj},
       {"a/b.obj", false, &obj},
       {"../x.obj", false, &obj},
-      {"x.jpg", false, &png_bytes},
+      {"x.gif", false, &png_bytes},
       {"a.JSON", false, &obj},
       {"x" + nul + ".obj", false, &obj},
       {std::string(97, 'n') + ".obj", false, &obj},

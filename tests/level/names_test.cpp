@@ -61,7 +61,9 @@ TEST(AssetKinds, GoByTheExtensionInAnyCase) {
   EXPECT_EQ(asset_kind_of("X.OBJ"), asset_kind::model);
   EXPECT_EQ(asset_kind_of("a.Mtl"), asset_kind::material);
   EXPECT_EQ(asset_kind_of("dir/a.PNG"), asset_kind::texture);
-  EXPECT_EQ(asset_kind_of("a.jpg"), asset_kind::other);
+  EXPECT_EQ(asset_kind_of("a.jpg"), asset_kind::texture);
+  EXPECT_EQ(asset_kind_of("a.JPEG"), asset_kind::texture);
+  EXPECT_EQ(asset_kind_of("a.gif"), asset_kind::other);
   EXPECT_EQ(asset_kind_of("obj"), asset_kind::other);
 }
 
@@ -79,8 +81,8 @@ TEST(UploadNames, ArePlainFileNamesOfAssets) {
             "\"a\\u0000.obj\" is not an upload name: it may hold only letters, digits, '.', '_' and '-' (no "
             "folders)");
   EXPECT_EQ(check_upload_name(".obj"), "\".obj\" is not an upload name: it may not start with '.'");
-  EXPECT_EQ(check_upload_name("a.jpg"),
-            "\"a.jpg\" is not an upload name: it must end in .obj, .mtl or .png (in any case)");
+  EXPECT_EQ(check_upload_name("a.gif"),
+            "\"a.gif\" is not an upload name: it must end in .obj, .mtl, .png, .jpg or .jpeg (in any case)");
 }
 
 // resolve_level is the one reading of a level name for load_level, --level
