@@ -1,8 +1,11 @@
 #include "level/asset_listing.hpp"
 
 #include <algorithm>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
+#include "common/files.hpp"
 #include "common/paths.hpp"
 #include "level/names.hpp"
 
@@ -25,7 +28,41 @@ bool is_listable_file(const fs::directory_entry& entry, const fs::path& root) {
   return !ec && common::is_within(root, real);
 }
 
+// Whether one of the text's lines starts with `keyword` and a blank; calls
+// fn(rest of the line) for each such line until fn returns true.
+template <class Fn>
+bool any_statement(const std::string& text, std::string_view keyword, Fn fn) {
+  std::istringstream lines(text);
+  std::string line;
+  while (std::getline(lines, line)) {
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first == std::string::npos || line.compare(first, keyword.size(), keyword) != 0) continue;
+    const std::size_t after = first + keyword.size();
+    if (after >= line.size() || (line[after] != ' ' && line[after] != '\t')) continue;
+    if (fn(line.substr(after + 1))) return true;
+  }
+  return false;
+}
+
 }  // namespace
+
+bool obj_has_textures(const fs::path& obj, const fs::path& root) {
+  std::ifstream in(obj, std::ios::binary);
+  std::string head(textured_scan_bytes, '\0');
+  in.read(head.data(), std::streamsize(head.size()));
+  head.resize(std::size_t(in.gcount()));
+  return any_statement(head, "mtllib", [&](const std::string& names) {
+    std::istringstream each(names);
+    std::string name;
+    while (each >> name) {
+      const fs::path mtl = obj.parent_path() / fs::path(name).relative_path();
+      if (!common::resolves_within(root, mtl)) continue;
+      auto text = common::read_bounded(mtl, max_scanned_mtl_bytes);
+      if (text && any_statement(*text, "map_Kd", [](const std::string&) { return true; })) return true;
+    }
+    return false;
+  });
+}
 
 std::vector<level_entry> list_levels(const fs::path& root) {
   std::vector<level_entry> out;
@@ -67,6 +104,8 @@ asset_listing list_assets(const fs::path& root) {
   }
   std::sort(out.models.begin(), out.models.end());
   std::sort(out.textures.begin(), out.textures.end());
+  for (const std::string& m : out.models)
+    if (obj_has_textures(root / m, root)) out.textured_models.push_back(m);
   return out;
 }
 

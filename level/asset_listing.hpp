@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -18,8 +19,19 @@ struct level_entry {
 
 struct asset_listing {
   std::vector<std::string> models;    // .obj in any case (asset_kind_of), relative to the root with '/'
-  std::vector<std::string> textures;  // .png in any case, likewise
+  std::vector<std::string> textures;  // .png, .jpg and .jpeg in any case, likewise
+  // The models whose material library gives a material a texture (map_Kd),
+  // sorted: what the page marks as textured.
+  std::vector<std::string> textured_models;
 };
+
+// Whether the OBJ names, in one of its first lines (the first
+// textured_scan_bytes), a material library beside it that gives a material
+// a texture. Cheap enough for every listing: it reads at most those bytes of
+// the OBJ and each library of at most max_scanned_mtl_bytes.
+inline constexpr std::size_t textured_scan_bytes = 64 * 1024;
+inline constexpr std::uint64_t max_scanned_mtl_bytes = 1 << 20;
+bool obj_has_textures(const std::filesystem::path& obj, const std::filesystem::path& root);
 
 // Bounds on the walk, so a huge or deep folder cannot stall an I/O thread.
 inline constexpr int max_listing_depth = 8;
@@ -32,7 +44,7 @@ inline constexpr std::size_t max_listing_entries = 20000;  // entries looked at,
 // of the root are left out.
 std::vector<level_entry> list_levels(const std::filesystem::path& root);
 
-// The OBJ and PNG files under root (canonical), by asset_kind_of, the table
+// The OBJ and image files under root (canonical), by asset_kind_of, the table
 // uploads are checked with; at most max_listing_depth folders down, sorted.
 // Hidden files and folders are skipped; folder symlinks are not followed and
 // file symlinks are listed only when they stay under root.

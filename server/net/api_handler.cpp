@@ -147,8 +147,11 @@ http::message_generator assets_response(const request& req, const api_context& a
   const level::asset_listing listing = level::list_assets(api.levels_root);
   json::array models(listing.models.begin(), listing.models.end());
   json::array textures(listing.textures.begin(), listing.textures.end());
+  json::array textured(listing.textured_models.begin(), listing.textured_models.end());
   return json_response(req, http::status::ok,
-                       json::object{{"models", std::move(models)}, {"textures", std::move(textures)}},
+                       json::object{{"models", std::move(models)},
+                                    {"textures", std::move(textures)},
+                                    {"textured", std::move(textured)}},
                        req.keep_alive());
 }
 

@@ -106,6 +106,9 @@ test('uploads go material libraries first, then textures, then OBJs', () => {
   const names = uploadOrder(['a.obj', 'b.png', 'c.MTL', 'd.txt', 'e.mtl', 'f.obj'].map((name) => ({ name })))
     .map((f) => f.name);
   assert.deepEqual(names, ['c.MTL', 'e.mtl', 'b.png', 'a.obj', 'f.obj', 'd.txt']);
+  // JPEG textures go with the PNGs, before the OBJ whose MTL names them.
+  const withJpeg = uploadOrder(['m.obj', 'w.JPG', 'm.mtl', 'f.jpeg'].map((name) => ({ name }))).map((f) => f.name);
+  assert.deepEqual(withJpeg, ['m.mtl', 'w.JPG', 'f.jpeg', 'm.obj']);
 });
 
 test('over background, things go 3 m ahead of the camera at its feet', () => {

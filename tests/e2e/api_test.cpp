@@ -126,7 +126,21 @@ TEST(Api, AssetsListsModelsAndTexturesRecursively) {
   const auto r = http_request(srv.port(), "/api/assets");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(json::parse(r.body), json::parse(R"({"models":["assets/house.obj","assets/inside.obj","cube.obj"],
-                                                 "textures":["assets/ghost.png"]})"));
+                                                 "textures":["assets/ghost.png"],"textured":[]})"));
+}
+
+TEST(Api, AssetListMarksTheModelsWithTextures) {
+  tiny_site site;
+  site.dir.write("levels/assets/crate.mtl", "newmtl wood\nKd 1 1 1\nmap_Kd crate.jpg\n");
+  site.dir.write("levels/assets/crate.obj", std::string("mtllib crate.mtl\nusemtl wood\n") + triangle_obj);
+  site.dir.write("levels/assets/plain.mtl", "newmtl grey\nKd 0.5 0.5 0.5\n");
+  site.dir.write("levels/assets/plain.obj", std::string("mtllib plain.mtl\nusemtl grey\n") + triangle_obj);
+  // A library outside the levels folder is not read, whatever it says.
+  site.dir.write("secret.mtl", "newmtl t\nmap_Kd x.png\n");
+  site.dir.write("levels/assets/sneaky.obj", std::string("mtllib ../../secret.mtl\n") + triangle_obj);
+  test_server srv(site);
+  const auto listed = json::parse(http_request(srv.port(), "/api/assets").body);
+  EXPECT_EQ(listed.as_object().at("textured"), json::parse(R"(["assets/crate.obj"])"));
 }
 
 TEST(Api, UnknownRoutesAndMethodsAreJsonErrors) {

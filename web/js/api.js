@@ -46,10 +46,11 @@ export async function listAssets() {
   return {
     models: Array.isArray(body?.models) ? body.models : [],
     textures: Array.isArray(body?.textures) ? body.textures : [],
+    textured: Array.isArray(body?.textured) ? body.textured : [],
   };
 }
 
-const UPLOAD_RANK = { mtl: 0, png: 1, obj: 2 };
+const UPLOAD_RANK = { mtl: 0, png: 1, jpg: 1, jpeg: 1, obj: 2 };
 
 export function extensionOf(name) {
   const dot = name.lastIndexOf('.');

@@ -16,7 +16,7 @@ export class Library {
     this.token_ = token;
     this.changed_ = changed || (() => {});
     this.uploading_ = false;
-    this.assets = { models: [], textures: [] };
+    this.assets = { models: [], textures: [], textured: [] };
     elements.addModel.addEventListener('click', () => add('model', elements.models.value));
     elements.addSprite.addEventListener('click', () => add('sprite', elements.textures.value));
     elements.addLight.addEventListener('click', () => addLight());
@@ -39,7 +39,9 @@ export class Library {
       this.changed_();
       return;
     }
-    fill(models, this.assets.models, prefer.model);
+    // Models whose materials have textures are marked, so one can tell them apart.
+    const textured = new Set(this.assets.textured);
+    fill(models, this.assets.models, prefer.model, (p) => (textured.has(p) ? `${p} (textured)` : p));
     fill(textures, this.assets.textures, prefer.texture);
     this.e_.addModel.disabled = this.assets.models.length === 0;
     this.e_.addSprite.disabled = this.assets.textures.length === 0;
@@ -83,9 +85,9 @@ export class Library {
   }
 }
 
-function fill(select, paths, prefer) {
+function fill(select, paths, prefer, label = (p) => p) {
   const keep = prefer || select.value;
-  select.replaceChildren(...paths.map((p) => el('option', { value: p, textContent: p })));
+  select.replaceChildren(...paths.map((p) => el('option', { value: p, textContent: label(p) })));
   if (paths.includes(keep)) select.value = keep;
   select.disabled = paths.length === 0;
 }
