@@ -3,6 +3,7 @@ add_library(roomcast_renderer STATIC
   clipper.cpp
   image_compare.cpp
   image_io.cpp
+  material_textures.cpp
   mesh.cpp
   obj_loader.cpp
   outline.cpp

@@ -22,8 +22,7 @@
 
 #include "common/files.hpp"
 #include "common/paths.hpp"
-#include "renderer/image_io.hpp"
-#include "renderer/texture.hpp"
+#include "renderer/material_textures.hpp"
 
 namespace roomcast::render {
 namespace {
@@ -495,51 +494,6 @@ void add_vertices(const tinyobj::attrib_t& at, const std::vector<triangle>& tris
   }
 }
 
-// Each material's map_Kd, looked for as the MTL was (relative to the OBJ's
-// folder) and only inside the texture root; several materials naming one
-// file share it. What cannot be had is a warning: the triangles are drawn
-// untextured.
-void load_textures(const tiny_obj& tiny, const std::filesystem::path& mtl_dir, const std::string& prefix,
-                   const obj_limits& limits, mesh& m, std::vector<std::string>& warnings) {
-  std::map<std::filesystem::path, std::shared_ptr<const texture>> loaded;
-  const std::filesystem::path root = limits.texture_root.empty() ? mtl_dir : limits.texture_root;
-  const image_limits il{limits.max_texture_file_bytes, limits.max_texture_pixels};
-  for (std::size_t i = 0; i < tiny.materials.size(); ++i) {
-    const std::string& name = tiny.materials[i].diffuse_texname;
-    m.material_texture_names[i + 1] = name;
-    if (name.empty()) continue;
-    const std::string what = prefix + "texture '" + name + "' of material '" + tiny.materials[i].name + "'";
-    if (mtl_dir.empty()) {
-      warnings.push_back(what + " not loaded: no folder to look for it in; drawn untextured");
-      continue;
-    }
-    const std::filesystem::path path = mtl_dir / std::filesystem::path(name).relative_path();
-    if (!common::resolves_within(root, path)) {
-      warnings.push_back(what + " not loaded: it lies outside the levels folder; drawn untextured");
-      continue;
-    }
-    std::error_code ec;
-    const std::filesystem::path key = std::filesystem::weakly_canonical(path, ec);
-    auto& slot = loaded[ec ? path : key];
-    if (!slot) {
-      auto img = read_image(path, il);
-      if (!img) {
-        std::string why = img.message();
-        if (why.find("more than the limit") != std::string::npos && !limits.max_texture_pixels_name.empty())
-          why += " (" + limits.max_texture_pixels_name + ")";
-        warnings.push_back(what + " not loaded: " + why + "; drawn untextured");
-        continue;
-      }
-      if (img->width <= 0 || img->height <= 0) {
-        warnings.push_back(what + " not loaded: the image is empty; drawn untextured");
-        continue;
-      }
-      slot = std::make_shared<const texture>(make_texture(*img));
-    }
-    m.material_textures[i + 1] = slot;
-  }
-}
-
 // The mesh of the kept triangles: bounds over every position (used or not),
 // Kd and texture per material, then the normals and vertices.
 std::shared_ptr<mesh> build_mesh(const std::string& name, const tiny_obj& tiny,
@@ -554,7 +508,7 @@ std::shared_ptr<mesh> build_mesh(const std::string& name, const tiny_obj& tiny,
     m->materials.emplace_back(tm.diffuse[0], tm.diffuse[1], tm.diffuse[2]);
   m->material_textures.resize(m->materials.size());
   m->material_texture_names.resize(m->materials.size());
-  load_textures(tiny, mtl_dir, name + ": ", limits, *m, warnings);
+  load_material_textures(tiny.materials, mtl_dir, name + ": ", limits, *m, warnings);
   // Texture coordinates are kept when the file has any: a texture, the
   // MTL's or a level's, may be applied to them.
   const bool with_uvs =
