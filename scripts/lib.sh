@@ -10,7 +10,12 @@ BUILD_PACKAGES=(
   libtinyobjloader-dev libpng-dev libturbojpeg0-dev
   libglm-dev libtbb-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libssl-dev
 )
+
+# Programs the TLS tests run: openssl makes their certificates, nginx stands
+# in front of the server as a reverse proxy terminating TLS.
+TEST_TOOL_PACKAGES=(openssl nginx)
 
 # What scripts/fuzz needs besides: clang and its libFuzzer and sanitizer runtimes.
 FUZZ_PACKAGES=(clang libclang-rt-14-dev)

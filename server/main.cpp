@@ -50,6 +50,20 @@ void add_basic_options(CLI::App& app, command_line& c) {
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error or off")->capture_default_str();
 }
 
+// HTTPS and the addresses links name (docs/deploy.md).
+void add_network_options(CLI::App& app, server_options& o) {
+  app.add_option("--tls-cert", o.tls_cert,
+                 "A PEM certificate (its chain after it): the port then speaks HTTPS and WSS only; "
+                 "SIGHUP reads it again");
+  app.add_option("--tls-key", o.tls_key, "The PEM private key of --tls-cert");
+  app.add_option("--public-url", o.public_url,
+                 "The address people reach the server by, for every link and the Origin check "
+                 "(e.g. https://levels.example.org behind a proxy); default: the address a request came to");
+  app.add_option("--trusted-proxy", o.trusted_proxies,
+                 "The IP address of a reverse proxy whose X-Forwarded-Proto and X-Forwarded-Host are "
+                 "believed; repeatable");
+}
+
 void add_state_options(CLI::App& app, command_line& c) {
   app.add_option("--state-dir", c.options.state_dir,
                  "Where sessions keep their journals and snapshots, and are recovered from at start "
@@ -119,6 +133,7 @@ int main(int argc, char** argv) {
 
   CLI::App app{"roomcast: a level editor server that renders and streams frames to a browser"};
   add_basic_options(app, c);
+  add_network_options(app, c.options);
   add_state_options(app, c);
   add_limit_options(app, c.options);
   try {
@@ -141,7 +156,14 @@ int main(int argc, char** argv) {
     std::cerr << "roomcast: " << started.message() << "\n";
     return 1;
   }
-  std::cout << "roomcast listening on " << srv.base_url() << "\n"
+  // Links never name 0.0.0.0, which no browser can open: say which name they use.
+  std::string where;
+  if (srv.base_url() != srv.listen_url())
+    where = c.options.public_url.empty()
+                ? " (every address; the links name this machine as " + srv.link_host() +
+                      ", and --public-url sets the name others should use)"
+                : " (the links name --public-url)";
+  std::cout << "roomcast listening on " << srv.listen_url() << where << "\n"
             << "editor link: " << srv.link(srv.editor_token()) << "\n"
             << "viewer link: " << srv.link(srv.viewer_token()) << "\n"
             << "admin token: " << srv.admin_token() << " (POST /api/sessions makes more sessions)"

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cctype>
 
+#include <netdb.h>
+#include <unistd.h>
+
 #include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 
@@ -10,7 +13,9 @@
 #include "level/names.hpp"
 #include "level/session_level.hpp"
 #include "level/session_store.hpp"
+#include "server/net/forwarded.hpp"
 #include "server/net/listener.hpp"
+#include "server/net/tls_context.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -84,6 +89,7 @@ result<std::shared_ptr<level_session>> server::load_session(const std::string& s
   auto s = std::make_shared<level_session>(ioc_, session, std::move(next), state_.stats, assets, level_file,
                                            std::move(tokens));
   s->set_max_level_triangles(options_.max_level_triangles);
+  s->set_link_base(options_.public_url);
   if (!options_.state_dir.empty()) s->persist_to(open_store(options_, *s, 0, first, relative));
   return s;
 }
@@ -136,6 +142,7 @@ result<std::shared_ptr<level_session>> server::recover_session(const fs::path& d
   auto s = std::make_shared<level_session>(ioc_, name, std::move(std::get<level::session_level>(opened)),
                                            state_.stats, *assets_, level_file, std::move(tokens));
   s->set_max_level_triangles(options_.max_level_triangles);
+  s->set_link_base(options_.public_url);
   level_session::persistence p = open_store(options_, *s, r.op_seq, r.level, r.level_file);
   p.ids = ids;
   s->persist_to(std::move(p));
@@ -208,6 +215,28 @@ result<bool> server::check_options() const {
   return true;
 }
 
+result<bool> server::check_net_options() {
+  if (!options_.public_url.empty()) {
+    auto url = normalize_public_url(options_.public_url);
+    if (!url) return url.err();
+    options_.public_url = *url;
+  }
+  for (std::string& proxy : options_.trusted_proxies) {
+    boost::system::error_code ec;
+    const auto address = asio::ip::make_address(proxy, ec);
+    if (ec) return error{"--trusted-proxy " + proxy + ": not an IP address: " + ec.message()};
+    proxy = address.to_string();  // the form the peer's address is compared in
+  }
+  if (options_.tls_cert.empty() != options_.tls_key.empty())
+    return error{options_.tls_cert.empty() ? "--tls-key needs --tls-cert" : "--tls-cert needs --tls-key"};
+  if (!options_.tls_cert.empty()) {
+    auto tls = tls_files::load(options_.tls_cert, options_.tls_key);
+    if (!tls) return tls.err();
+    tls_ = *tls;
+  }
+  return true;
+}
+
 result<bool> server::open_first_session() {
   if (auto recovered = state_.find_session(options_.session)) {
     first_session_ = recovered;
@@ -236,6 +265,10 @@ void server::share_settings() {
     spdlog::warn("--web: {} is not a folder; no page is served", options_.web_dir.string());
   state_.default_view = options_.default_view;
   state_.allowed_origins = options_.allowed_origins;
+  // Pages served under the public URL open sessions with it as their Origin.
+  if (!options_.public_url.empty()) state_.allowed_origins.push_back(options_.public_url);
+  state_.public_url = options_.public_url;
+  state_.trusted_proxies = options_.trusted_proxies;
   state_.messages_per_second = options_.messages_per_second;
   state_.max_message_bytes = options_.max_message_bytes;
   state_.max_view_width = options_.max_view_width;
@@ -251,7 +284,7 @@ result<bool> server::listen() {
   boost::system::error_code ec;
   const auto address = asio::ip::make_address(options_.host, ec);
   if (ec) return error{"--host: " + options_.host + ": " + ec.message()};
-  listener_ = std::make_shared<listener>(ioc_, state_);
+  listener_ = std::make_shared<listener>(ioc_, state_, tls_);
   ec = listener_->open({address, options_.port});
   if (ec)
     return error{"cannot listen on " + options_.host + ":" + std::to_string(options_.port) + ": " +
@@ -263,6 +296,7 @@ result<bool> server::listen() {
 
 result<bool> server::start() {
   if (auto checked = check_options(); !checked) return checked;
+  if (auto checked = check_net_options(); !checked) return checked;
   render::obj_limits obj_limits;
   obj_limits.max_triangles = options_.max_asset_triangles;
   obj_limits.max_triangles_name = "the server's --max-asset-triangles";
@@ -287,17 +321,31 @@ result<bool> server::start() {
   if (options_.handle_signals) {
     signals_.add(SIGINT);
     signals_.add(SIGTERM);
-    signals_.async_wait([this](boost::system::error_code e, int sig) {
-      if (e) return;
-      spdlog::info("signal {}: stopping", sig);
-      stop();
-    });
+    if (tls_) signals_.add(SIGHUP);
+    wait_for_signal();
   }
   const int io_threads = options_.io_threads > 0 ? options_.io_threads : std::clamp(cores() / 2, 2, 4);
   for (int i = 0; i < io_threads; ++i) threads_.emplace_back([this] { ioc_.run(); });
-  spdlog::info("listening on {}:{} ({} I/O threads, {} render workers x {} threads)", options_.host, port_,
-               io_threads, workers, render_threads);
+  spdlog::info("listening on {}:{} ({}, {} I/O threads, {} render workers x {} threads)", options_.host,
+               port_, tls_ ? "HTTPS and WSS" : "plain HTTP", io_threads, workers, render_threads);
   return true;
+}
+
+// SIGINT and SIGTERM stop the server; SIGHUP reads the TLS files again (a
+// renewed certificate), for new connections only: open ones go on.
+void server::wait_for_signal() {
+  signals_.async_wait([this](boost::system::error_code e, int sig) {
+    if (e) return;
+    if (sig != SIGHUP) {
+      spdlog::info("signal {}: stopping", sig);
+      return stop();
+    }
+    if (auto reloaded = tls_->reload(); reloaded)
+      spdlog::info("SIGHUP: the TLS certificate and key are read again; new connections use them");
+    else
+      spdlog::error("SIGHUP: {}; connections go on with the certificate loaded before", reloaded.message());
+    wait_for_signal();
+  });
 }
 
 void server::stop() {
@@ -331,8 +379,29 @@ void server::wait() {
   if (state_.renderer) state_.renderer->stop();
 }
 
+std::string server::listen_url() const {
+  const bool v6 = options_.host.find(':') != std::string::npos;
+  const std::string host = v6 ? "[" + options_.host + "]" : options_.host;
+  return std::string(tls_ ? "https" : "http") + "://" + host + ":" + std::to_string(port_);
+}
+
+std::string server::link_host() const {
+  boost::system::error_code ec;
+  const auto address = asio::ip::make_address(options_.host, ec);
+  if (ec || !address.is_unspecified()) return address.is_v6() ? "[" + options_.host + "]" : options_.host;
+  char name[256] = {};
+  addrinfo* found = nullptr;
+  if (::gethostname(name, sizeof name - 1) == 0 && name[0] &&
+      ::getaddrinfo(name, nullptr, nullptr, &found) == 0) {
+    ::freeaddrinfo(found);
+    return name;
+  }
+  return "127.0.0.1";
+}
+
 std::string server::base_url() const {
-  return "http://" + options_.host + ":" + std::to_string(port_);
+  if (!options_.public_url.empty()) return options_.public_url;
+  return std::string(tls_ ? "https" : "http") + "://" + link_host() + ":" + std::to_string(port_);
 }
 
 std::string server::link(const std::string& token) const {

@@ -25,6 +25,7 @@
 namespace roomcast::server {
 
 class listener;
+class tls_files;
 
 struct server_options {
   std::string host = "127.0.0.1";
@@ -61,6 +62,14 @@ struct server_options {
   std::uint64_t max_asset_triangles = 8'000'000;                     // one OBJ file
   // Every model of a level together (a mesh counts once per model using it).
   std::uint64_t max_level_triangles = 16'000'000;
+  // HTTPS and WSS on the port (PEM files, the chain after the certificate);
+  // both empty: plain HTTP. SIGHUP reads them again when handle_signals.
+  std::filesystem::path tls_cert, tls_key;
+  // The address people reach the server by (see server_state::public_url);
+  // empty: links name the address each request came to.
+  std::string public_url;
+  // Reverse proxies whose X-Forwarded-Proto and X-Forwarded-Host count.
+  std::vector<std::string> trusted_proxies;
 };
 
 // The whole server: the level session, the render pool, the listener and the
@@ -79,7 +88,16 @@ class server {
   void wait();
 
   std::uint16_t port() const { return port_; }
-  std::string base_url() const;  // http://host:port
+  // Where the server listens, as bound: http://0.0.0.0:8080.
+  std::string listen_url() const;
+  // What printed links start with: --public-url, else the listening address
+  // with a name others can use in place of 0.0.0.0 (link_host()).
+  std::string base_url() const;
+  // The host printed links name when the server listens on every address
+  // (0.0.0.0 or ::): the machine's name if it resolves, else 127.0.0.1;
+  // otherwise --host itself.
+  std::string link_host() const;
+  bool encrypted() const { return tls_ != nullptr; }
   // The link a user shares: base_url()/?session=...&token=...
   std::string link(const std::string& token) const;
   // The first session's tokens (they change when an editor regenerates them).
@@ -90,13 +108,16 @@ class server {
   const metrics& stats() const { return state_.stats; }
 
  private:
-  // The steps of start(): options refused with a message naming the flag;
+  // The steps of start(): options refused with a message naming the flag
+  // (the network's: --public-url normalized, TLS files loaded);
   // the first session recovered or opened on --level; what every connection
   // reads; the listening socket.
   result<bool> check_options() const;
   result<bool> open_first_session();
   void share_settings();
   result<bool> listen();
+  result<bool> check_net_options();
+  void wait_for_signal();
   void poll_stopped();
   std::variant<std::shared_ptr<level_session>, session_refusal> create_session(
       std::string level, std::optional<std::string> name);
@@ -113,6 +134,7 @@ class server {
   boost::asio::signal_set signals_;
   boost::asio::steady_timer stop_timer_;
   std::shared_ptr<listener> listener_;
+  std::shared_ptr<tls_files> tls_;
   std::vector<std::thread> threads_;
   std::atomic<bool> stopping_{false};
   std::chrono::steady_clock::time_point stop_deadline_{};

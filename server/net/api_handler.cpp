@@ -90,21 +90,21 @@ std::optional<http::message_generator> check_admin(const http_request_header& re
                         "send the admin token as 'Authorization: Bearer <token>'", keep_alive);
 }
 
-json::object session_json(const level_session& s) {
+json::object session_json(const level_session& s, const std::string& link_base) {
   const auto info = s.info();
   const auto& tokens = s.tokens();
   return json::object{{"session", s.name()},
                       {"level", info.level},
                       {"participants", info.participants},
-                      {"editor_link", session_link(s.name(), tokens.editor())},
-                      {"viewer_link", session_link(s.name(), tokens.viewer())}};
+                      {"editor_link", link_base + session_link(s.name(), tokens.editor())},
+                      {"viewer_link", link_base + session_link(s.name(), tokens.viewer())}};
 }
 
 http::message_generator sessions_response(const request& req, const api_context& api) {
   const bool keep_alive = req.keep_alive();
   if (auto refused = check_admin(req, api, keep_alive)) return std::move(*refused);
   json::array list;
-  for (const auto& s : api.state->sessions()) list.push_back(session_json(*s));
+  for (const auto& s : api.state->sessions()) list.push_back(session_json(*s, api.link_base));
   return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
 }
 
@@ -131,7 +131,7 @@ http::message_generator create_session_response(const request& req, const api_co
   if (auto* refusal = std::get_if<session_refusal>(&made))
     return error_response(req, http::status(refusal->status), to_string(refusal->code), refusal->message,
                           keep_alive);
-  json::object out = session_json(*std::get<std::shared_ptr<level_session>>(made));
+  json::object out = session_json(*std::get<std::shared_ptr<level_session>>(made), api.link_base);
   out.erase("participants");
   return json_response(req, http::status::created, out, keep_alive);
 }

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <string>
 
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/message_generator.hpp>
@@ -35,6 +36,8 @@ struct api_context {
   server_state* state = nullptr;      // tokens and sessions
   std::uint64_t max_upload_bytes = level::default_max_upload_bytes;
   render::obj_limits obj_limits;  // what an uploaded OBJ may hold
+  // What session links start with ("https://host:port", see link_base); empty: relative.
+  std::string link_base;
 };
 
 using http_request_header = boost::beast::http::request_header<>;

@@ -1,5 +1,6 @@
 #include "server/net/http_session.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include <spdlog/spdlog.h>
@@ -22,8 +23,14 @@ constexpr auto http_timeout = std::chrono::seconds(30);
 
 }  // namespace
 
-http_session::http_session(asio::ip::tcp::socket&& socket, server_state& state)
-    : stream_(std::move(socket)), state_(state) {}
+http_session::http_session(flex_stream&& stream, beast::flat_buffer&& buffer, server_state& state)
+    : stream_(std::move(stream)), buffer_(std::move(buffer)), state_(state) {
+  beast::error_code ec;
+  const auto peer = beast::get_lowest_layer(stream_).socket().remote_endpoint(ec);
+  if (!ec)
+    from_trusted_proxy_ = std::find(state_.trusted_proxies.begin(), state_.trusted_proxies.end(),
+                                    peer.address().to_string()) != state_.trusted_proxies.end();
+}
 
 void http_session::run() {
   // On the connection's strand, so nothing here races its handlers.
@@ -43,7 +50,7 @@ void http_session::do_read() {
   // No limit while the header is read: the route decides it (on_read_header).
   parser_->body_limit(boost::none);
   api_request_ = false;
-  stream_.expires_after(http_timeout);
+  beast::get_lowest_layer(stream_).expires_after(http_timeout);
   http::async_read_header(stream_, buffer_, *parser_,
                           beast::bind_front_handler(&http_session::on_read_header, shared_from_this()));
 }
@@ -52,6 +59,7 @@ void http_session::on_read_header(beast::error_code ec, std::size_t bytes) {
   if (ec) return on_read(ec, bytes);
   const auto& req = parser_->get();
   api_request_ = is_api_target(req.target());
+  origin_ = origin_of(req, stream_.encrypted(), from_trusted_proxy_);
   const std::uint64_t limit = body_limit_for(req, api(), body_limit);
   if (auto early = answer_before_body(req, api(), body_limit)) {
     // The body stays unread, so the connection cannot carry another request.
@@ -91,12 +99,12 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
   if (websocket::is_upgrade(req)) {
     const std::string_view target = req.target();
     if (target.substr(0, target.find('?')) == "/ws") {
-      if (!origin_allowed(req[http::field::origin], req[http::field::host], state_.allowed_origins)) {
+      if (!origin_allowed(req[http::field::origin], origin_.host, state_.allowed_origins)) {
         spdlog::info("ws: refused an upgrade from origin {}", std::string(req[http::field::origin]));
         return refuse(http::status::forbidden,
                       "this origin may not open a session here; the server's --allow-origin adds one");
       }
-      std::make_shared<websocket_session>(stream_.release_socket(), state_)->run(parser_->release());
+      std::make_shared<websocket_session>(std::move(stream_), state_)->run(parser_->release());
       return;
     }
   }
@@ -140,8 +148,9 @@ void http_session::refuse(http::status status, std::string_view why) {
 }
 
 void http_session::do_close() {
-  beast::error_code ec;
-  stream_.socket().shutdown(asio::ip::tcp::socket::shutdown_send, ec);
+  // A TLS peer that never answers close_notify must not hold the connection.
+  beast::get_lowest_layer(stream_).expires_after(std::chrono::seconds(5));
+  stream_.async_shutdown([self = shared_from_this()](beast::error_code) {});
 }
 
 }  // namespace roomcast::server

@@ -7,13 +7,18 @@
 
 #include "server/net/boost_names.hpp"
 #include "server/net/http_session.hpp"
+#include "server/net/tls_session.hpp"
 
 namespace roomcast::server {
 
 using tcp = asio::ip::tcp;
 
-listener::listener(asio::io_context& ioc, server_state& state)
-    : ioc_(ioc), acceptor_(asio::make_strand(ioc)), retry_timer_(acceptor_.get_executor()), state_(state) {}
+listener::listener(asio::io_context& ioc, server_state& state, std::shared_ptr<tls_files> tls)
+    : ioc_(ioc),
+      acceptor_(asio::make_strand(ioc)),
+      retry_timer_(acceptor_.get_executor()),
+      state_(state),
+      tls_(std::move(tls)) {}
 
 boost::system::error_code listener::open(const tcp::endpoint& endpoint) {
   boost::system::error_code ec;
@@ -67,7 +72,12 @@ void listener::on_accept(boost::system::error_code ec, tcp::socket socket) {
   // adds tens of milliseconds to every frame. Input latency matters more here.
   boost::system::error_code ignored;
   socket.set_option(tcp::no_delay(true), ignored);
-  std::make_shared<http_session>(std::move(socket), state_)->run();
+  if (tls_)
+    std::make_shared<tls_session>(std::move(socket), tls_, state_)->run();
+  else
+    std::make_shared<http_session>(flex_stream(beast::tcp_stream(std::move(socket))), beast::flat_buffer(),
+                                   state_)
+        ->run();
   do_accept();
 }
 

@@ -6,15 +6,18 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 
+#include "server/net/tls_context.hpp"
 #include "server/session/server_state.hpp"
 
 namespace roomcast::server {
 
 // Accepts connections and starts an http_session on each, every socket on
-// its own strand. Lives while an accept is pending, until stop().
+// its own strand; with TLS files, a tls_session first (the port then speaks
+// HTTPS and WSS only). Lives while an accept is pending, until stop().
 class listener : public std::enable_shared_from_this<listener> {
  public:
-  listener(boost::asio::io_context& ioc, server_state& state);
+  // tls: null for plain HTTP.
+  listener(boost::asio::io_context& ioc, server_state& state, std::shared_ptr<tls_files> tls = nullptr);
 
   // Binds and listens; port 0 picks a free one.
   boost::system::error_code open(const boost::asio::ip::tcp::endpoint& endpoint);
@@ -31,6 +34,7 @@ class listener : public std::enable_shared_from_this<listener> {
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer retry_timer_;  // after an accept error such as EMFILE
   server_state& state_;
+  std::shared_ptr<tls_files> tls_;
 };
 
 }  // namespace roomcast::server

@@ -52,8 +52,8 @@ std::string peer_of(const asio::ip::tcp::socket& s) {
 
 }  // namespace
 
-websocket_session::websocket_session(asio::ip::tcp::socket&& socket, server_state& state)
-    : ws_(std::move(socket)),
+websocket_session::websocket_session(flex_stream&& stream, server_state& state)
+    : ws_(std::move(stream)),
       state_(state),
       client_(ws_.get_executor(), *this, state),
       peer_(peer_of(beast::get_lowest_layer(ws_).socket())) {}

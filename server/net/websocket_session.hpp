@@ -8,11 +8,11 @@
 #include <vector>
 
 #include <boost/beast/core/flat_buffer.hpp>
-#include <boost/beast/core/tcp_stream.hpp>
 #include <boost/beast/http/message.hpp>
 #include <boost/beast/http/string_body.hpp>
 #include <boost/beast/websocket/stream.hpp>
 
+#include "server/net/flex_stream.hpp"
 #include "server/session/client_session.hpp"
 #include "server/session/server_state.hpp"
 #include "server/session/session_client.hpp"
@@ -27,7 +27,7 @@ class websocket_session : public session_client,
                           public client_link,
                           public std::enable_shared_from_this<websocket_session> {
  public:
-  websocket_session(boost::asio::ip::tcp::socket&& socket, server_state& state);
+  websocket_session(flex_stream&& stream, server_state& state);
   ~websocket_session() override;
 
   void run(boost::beast::http::request<boost::beast::http::string_body> req);
@@ -60,7 +60,7 @@ class websocket_session : public session_client,
   void on_close(boost::beast::error_code ec);
   void shut_down();
 
-  boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
+  boost::beast::websocket::stream<flex_stream> ws_;
   boost::beast::flat_buffer buffer_;
   server_state& state_;
   client_session client_;

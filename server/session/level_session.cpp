@@ -202,8 +202,8 @@ void level_session::turn_editing_off(const std::string& read_only) {
 }
 
 json::object level_session::links_json() const {
-  return json::object{{"editor", session_link(name_, tokens_.editor())},
-                      {"viewer", session_link(name_, tokens_.viewer())}};
+  return json::object{{"editor", link_base_ + session_link(name_, tokens_.editor())},
+                      {"viewer", link_base_ + session_link(name_, tokens_.viewer())}};
 }
 
 void level_session::regenerate_link(std::string client_id, participant_role role,

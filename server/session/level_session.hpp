@@ -90,6 +90,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // Edits and loads that would take the level over this many triangles are
   // refused with too_large; set before start().
   void set_max_level_triangles(std::uint64_t n) { max_level_triangles_ = n; }
+  // What the links in welcome and links messages start with: the server's
+  // public URL ("https://levels.example.org"), or empty for links relative
+  // to the page's own address; set before start().
+  void set_link_base(std::string base) { link_base_ = std::move(base); }
   // The session's editor and viewer tokens; thread-safe.
   const session_tokens& tokens() const { return tokens_; }
   summary info() const;
@@ -162,6 +166,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   mutable std::mutex summary_mutex_;
   summary summary_;
   std::uint64_t max_level_triangles_ = 16'000'000;
+  std::string link_base_;
   bool stopped_ = false;
   bool started_ = false;
 

@@ -41,7 +41,13 @@ struct server_state {
   std::filesystem::path levels_root;  // canonical: what /api lists and where uploads go
   view_settings default_view;
   std::vector<std::string> allowed_origins;  // besides the server's own (see origin_allowed)
-  double messages_per_second = 300;          // per client, on average (see client_session)
+  // The address people reach the server by ("https://levels.example.org",
+  // no path), the base of every link; empty: the address a request came to.
+  std::string public_url;
+  // Peers whose X-Forwarded-Proto and X-Forwarded-Host are believed (a
+  // reverse proxy in front), as addresses in their text form.
+  std::vector<std::string> trusted_proxies;
+  double messages_per_second = 300;  // per client, on average (see client_session)
   // The server's limits on each client and on uploads (server_options has their defaults).
   std::size_t max_message_bytes = 64 * 1024;
   int max_view_width = roomcast::server::max_view_width;

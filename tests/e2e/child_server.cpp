@@ -69,7 +69,7 @@ child_server::child_server(options o) {
     text.append(buf, std::size_t(n));
     std::smatch m;
     if (text.find("admin token:") != std::string::npos &&
-        std::regex_search(text, m, std::regex("listening on http://[0-9.]+:([0-9]+)"))) {
+        std::regex_search(text, m, std::regex("listening on https?://[0-9.]+:([0-9]+)"))) {
       port_ = std::uint16_t(std::stoi(m[1]));
       editor_token_ = token_of(text, "editor");
       viewer_token_ = token_of(text, "viewer");

@@ -6,6 +6,7 @@
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/ssl/host_name_verification.hpp>
 #include <boost/beast/core/bind_handler.hpp>
 #include <boost/beast/core/buffers_to_string.hpp>
 #include <boost/beast/http.hpp>
@@ -22,9 +23,25 @@ namespace websocket = beast::websocket;
 namespace json = boost::json;
 using tcp = asio::ip::tcp;
 
-ws_client::ws_client(std::uint16_t port) : work_(ioc_.get_executor()), ws_(ioc_) {
-  beast::get_lowest_layer(ws_).connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
-  ws_.handshake("127.0.0.1:" + std::to_string(port), "/ws");
+server::flex_stream connect_stream(asio::io_context& ioc, std::uint16_t port,
+                                   const std::optional<tls_client>& tls) {
+  beast::tcp_stream tcp(ioc);
+  tcp.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), port));
+  if (!tls) return server::flex_stream(std::move(tcp));
+  auto ctx = std::make_shared<asio::ssl::context>(asio::ssl::context::tls_client);
+  ctx->load_verify_file(tls->ca_file.string());
+  ctx->set_verify_mode(asio::ssl::verify_peer);
+  server::flex_stream::tls_stream stream(std::move(tcp), *ctx);
+  if (!SSL_set_tlsext_host_name(stream.native_handle(), tls->host.c_str()))
+    throw std::runtime_error("cannot set the TLS server name");
+  stream.set_verify_callback(asio::ssl::host_name_verification(tls->host));
+  stream.handshake(asio::ssl::stream_base::client);
+  return server::flex_stream(std::move(stream), ctx);
+}
+
+ws_client::ws_client(std::uint16_t port, const std::optional<tls_client>& tls)
+    : work_(ioc_.get_executor()), ws_(connect_stream(ioc_, port, tls)) {
+  ws_.handshake((tls ? tls->host : std::string("127.0.0.1")) + ":" + std::to_string(port), "/ws");
   ws_.read_message_max(64 << 20);
   do_read();
   thread_ = std::thread([this] { ioc_.run(); });

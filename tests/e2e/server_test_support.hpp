@@ -15,10 +15,10 @@
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/beast/core/flat_buffer.hpp>
-#include <boost/beast/core/tcp_stream.hpp>
 #include <boost/beast/websocket/stream.hpp>
 #include <boost/json/object.hpp>
 
+#include "server/net/flex_stream.hpp"
 #include "server/server.hpp"
 #include "server/session/frame_header.hpp"
 #include "tests/test_support.hpp"
@@ -30,6 +30,17 @@ using namespace std::chrono_literals;
 // Generous: the tests must pass on a loaded two-core machine.
 inline constexpr std::chrono::milliseconds long_wait = 20s;
 
+// How a test client speaks TLS: the CA it trusts and the name it asks for
+// (SNI) and checks in the server's certificate.
+struct tls_client {
+  std::filesystem::path ca_file;
+  std::string host = "localhost";
+};
+
+// A TCP connection to 127.0.0.1:port, over TLS (handshake done) when `tls`.
+server::flex_stream connect_stream(boost::asio::io_context& ioc, std::uint16_t port,
+                                   const std::optional<tls_client>& tls);
+
 // A WebSocket client for tests: connects in the constructor, then reads on
 // its own thread into a queue the test takes messages from with a timeout.
 class ws_client {
@@ -39,7 +50,8 @@ class ws_client {
     std::string data;
   };
 
-  explicit ws_client(std::uint16_t port);
+  // With `tls`, WSS: the handshake checks the certificate.
+  explicit ws_client(std::uint16_t port, const std::optional<tls_client>& tls = std::nullopt);
   ~ws_client();
   ws_client(const ws_client&) = delete;
   ws_client& operator=(const ws_client&) = delete;
@@ -75,7 +87,7 @@ class ws_client {
 
   boost::asio::io_context ioc_;
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_;
-  boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
+  boost::beast::websocket::stream<server::flex_stream> ws_;
   boost::beast::flat_buffer buffer_;
   std::deque<std::pair<bool, std::string>> writes_;  // (binary, payload)
   bool writing_ = false;

@@ -50,7 +50,8 @@ TEST(Sessions, TheAdminMakesAndListsSessionsAndNobodyElseMay) {
   const json::object m = parse_object(made.body);
   EXPECT_EQ(text(m, "session"), "default");  // the level's name: "lobby" is the first session's
   EXPECT_EQ(text(m, "level"), "tiny");
-  EXPECT_TRUE(text(m, "editor_link").starts_with("/?session=default&token=")) << made.body;
+  // Absolute, for the address the request came to (its Host header).
+  EXPECT_TRUE(text(m, "editor_link").starts_with("http://127.0.0.1/?session=default&token=")) << made.body;
   EXPECT_NE(token_of(m.at("editor_link")), token_of(m.at("viewer_link")));
 
   // The same level again gets a name of its own; a name asked for that is taken is refused.
