@@ -69,9 +69,9 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
     child.on('exit', (code, signal) => fail(new Error(`server exited (${code ?? signal})`)));
     child.stdout.on('data', (d) => {
       stdout = (stdout + d).slice(-65536);
-      const base = /roomcast listening on (http:\/\/\S+)/.exec(stdout);
-      const editor = /editor link: (http:\/\/\S+)/.exec(stdout);
-      const viewer = /viewer link: (http:\/\/\S+)/.exec(stdout);
+      const base = /roomcast listening on (https?:\/\/\S+)/.exec(stdout);
+      const editor = /editor link: (https?:\/\/\S+)/.exec(stdout);
+      const viewer = /viewer link: (https?:\/\/\S+)/.exec(stdout);
       if (base && editor && viewer) {
         clearTimeout(timer);
         child.removeAllListeners('exit');
@@ -99,11 +99,12 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
   };
 }
 
-export function launchBrowser() {
+// extraArgs: more Chromium switches (a host resolver rule, certificate errors).
+export function launchBrowser(extraArgs = []) {
   return chromium.launch({
     executablePath: chromiumBin,
     args: ['--headless', '--no-sandbox', '--disable-gpu', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+      '--disable-background-networking', '--disable-component-update', '--disable-sync', ...extraArgs],
     timeout: STARTUP_MS,
   });
 }

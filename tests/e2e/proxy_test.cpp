@@ -20,11 +20,10 @@
 namespace roomcast::server {
 namespace {
 
+namespace json = boost::json;
 namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
-namespace json = boost::json;
-using namespace std::chrono_literals;
 
 // A port nobody listens on now (the kernel's choice for port 0).
 std::uint16_t free_port() {
@@ -108,7 +107,7 @@ TEST(Proxy, NginxTerminatesTlsInFrontOfRoomcast) {
     try {
       c = std::make_unique<test::ws_client>(port, tls);
     } catch (const std::exception&) {
-      std::this_thread::sleep_for(50ms);
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
   }
   ASSERT_TRUE(c) << "no WSS connection through nginx on port " << port;

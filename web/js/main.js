@@ -61,7 +61,7 @@ function createCore(params) {
   state.view = viewer.viewSize;
   return {
     params, scene, state, canvas, storage, who, link, conn, viewer,
-    overlay: new Overlay({ root: $('overlay'), state }),
+    overlay: new Overlay({ root: $('overlay'), state, socketUrl: socketUrl() }),
     notices: new Notices($('notices')),
     input: new Input({ send: (m) => conn.send(m), canvas }),
     latency: new LatencyMeter((seq) => conn.takeSendTime(seq)),

@@ -39,11 +39,18 @@ class RollingWindow {
   }
 }
 
+// Whether the page's socket is encrypted, in words, from its URL: wss://
+// (the page came over HTTPS) is TLS all the way to the server or its proxy.
+export function encryptionText(socketUrl) {
+  return String(socketUrl).startsWith('wss:') ? 'encrypted (TLS)' : 'not encrypted';
+}
+
 const fmt = (v, digits, unit = '') => (Number.isFinite(v) ? `${v.toFixed(digits)}${unit}` : '–');
 
 export class Overlay {
-  constructor({ root, state }) {
+  constructor({ root, state, socketUrl = '' }) {
     this.state_ = state; // the page's window.roomcast object
+    this.encryption_ = encryptionText(socketUrl);
     this.status_ = root.querySelector('#status');
     this.stats_ = root.querySelector('#stats');
     this.error_ = root.querySelector('#error');
@@ -119,6 +126,7 @@ export class Overlay {
         : '–'],
       ['facing', cam ? `yaw ${fmt(cam.yaw, 0)}° · pitch ${fmt(cam.pitch, 0)}°` : '–'],
       ['session', st.session ? `${st.session} as ${st.role || '…'} (${st.participants} here)` : '–'],
+      ['link', this.encryption_],
     ];
     const frag = document.createDocumentFragment();
     for (const [k, v] of rows) {
