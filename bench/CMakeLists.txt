@@ -3,6 +3,11 @@ add_executable(roomcast-bench-stages render_stages.cpp)
 target_link_libraries(roomcast-bench-stages PRIVATE roomcast_level roomcast_renderer PkgConfig::TURBOJPEG benchmark::benchmark)
 target_compile_definitions(roomcast-bench-stages PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# What TLS costs per 720p frame: OpenSSL encrypting a frame's bytes with the
+# server's own context. See docs/performance.md "TLS".
+add_executable(roomcast-bench-tls tls_frame.cpp)
+target_link_libraries(roomcast-bench-tls PRIVATE roomcast_net benchmark::benchmark)
+
 # What the WebSocket load tools share: the started server and its options, the
 # WebSocket client and its frame checks (with the server's own frame header, hence
 # roomcast_session), /proc.
