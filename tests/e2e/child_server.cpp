@@ -87,6 +87,10 @@ child_server::~child_server() {
   kill();
 }
 
+void child_server::signal(int sig) const {
+  if (pid_ > 0) ::kill(pid_, sig);
+}
+
 void child_server::kill() {
   if (pid_ <= 0) return;
   ::kill(pid_, SIGKILL);

@@ -30,6 +30,8 @@ class child_server {
   std::uint16_t port() const { return port_; }
   const std::string& editor_token() const { return editor_token_; }
   const std::string& viewer_token() const { return viewer_token_; }
+  // Sends a signal (SIGHUP: read the TLS files again).
+  void signal(int sig) const;
   // SIGKILL, then waits for the process to be gone.
   void kill();
   // SIGTERM; the exit status once it has exited (-1 when it did not in time).

@@ -2,7 +2,12 @@
 // edits; bad certificate files are refused at start naming the file; plain
 // HTTP to the TLS port is answered, not left hanging. The certificates come
 // from a CA made for each test with the openssl command line.
+#include <signal.h>
+
 #include <gtest/gtest.h>
+
+#include <filesystem>
+#include <thread>
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/read.hpp>
@@ -12,6 +17,7 @@
 #include <boost/json.hpp>
 
 #include "server/session/frame_header.hpp"
+#include "tests/e2e/child_server.hpp"
 #include "tests/e2e/server_test_support.hpp"
 #include "tests/e2e/test_ca.hpp"
 
@@ -177,6 +183,61 @@ TEST(Tls, PlainHttpToTheTlsPortIsRedirectedOrRefusedAndClosed) {
   EXPECT_TRUE(post.starts_with("HTTP/1.1 400")) << post;
   const std::string junk = raw_exchange(srv.port(), "hello\r\n\r\n");
   EXPECT_TRUE(junk.starts_with("HTTP/1.1 400")) << junk;
+}
+
+// A client of `ca` connects, or throws; the welcome it got.
+bool joins(std::uint16_t port, const test_ca& ca, const std::string& token) {
+  ws_client c(port, test::tls_client{ca.ca_file(), "localhost"});
+  return bool(c.join(token));
+}
+
+TEST(Tls, SighupReadsTheFilesAgainAndDropsNobody) {
+  test_ca first, second;
+  tiny_site site;
+  const auto cert = first.issue("server");
+  test::temp_dir state;
+  test::child_server::options o;
+  o.levels = site.levels();
+  o.state = state.path() / "state";
+  o.extra_args = {"--tls-cert", cert.cert.string(), "--tls-key", cert.key.string()};
+  test::child_server srv(o);
+  ws_client open(srv.port(), test::tls_client{first.ca_file(), "localhost"});
+  ASSERT_TRUE(open.join(srv.editor_token()));
+
+  // A renewed certificate, from another CA, over the same files.
+  const auto renewed = second.issue("renewed");
+  std::filesystem::copy_file(renewed.cert, cert.cert, std::filesystem::copy_options::overwrite_existing);
+  std::filesystem::copy_file(renewed.key, cert.key, std::filesystem::copy_options::overwrite_existing);
+  srv.signal(SIGHUP);
+  // New connections get the new certificate once the server has read it.
+  bool renewed_seen = false;
+  for (int i = 0; i < 200 && !renewed_seen; ++i) {
+    try {
+      renewed_seen = joins(srv.port(), second, srv.editor_token());
+    } catch (const std::exception&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  }
+  EXPECT_TRUE(renewed_seen) << srv.log();
+  EXPECT_THROW(joins(srv.port(), first, srv.editor_token()), std::exception);
+
+  // Bad files on the next SIGHUP: the server says so and keeps the last good ones.
+  test::temp_dir bad;
+  std::filesystem::copy_file(bad.write("empty.pem", ""), cert.cert,
+                             std::filesystem::copy_options::overwrite_existing);
+  srv.signal(SIGHUP);
+  for (int i = 0; i < 200 && srv.log().find("SIGHUP: --tls-cert") == std::string::npos; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_NE(srv.log().find("SIGHUP: --tls-cert " + cert.cert.string() + ": holds no PEM certificate"),
+            std::string::npos)
+      << srv.log();
+  EXPECT_TRUE(joins(srv.port(), second, srv.editor_token()));
+
+  // The connection from before the reloads goes on.
+  open.send(R"({"type":"edit","seq":3,"op":"remove_model","id":"m1"})");
+  auto applied = open.next_of_type("applied");
+  ASSERT_TRUE(applied);
+  EXPECT_EQ(applied->at("re").to_number<int>(), 3);
 }
 
 }  // namespace
