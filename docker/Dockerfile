@@ -18,6 +18,7 @@ RUN apt-get update \
       libboost1.81-dev libboost-json1.81-dev \
       libtinyobjloader-dev libpng-dev libturbojpeg0-dev \
       libglm-dev libtbb-dev libcli11-dev libspdlog-dev \
+      libssl-dev \
  && rm -rf /var/lib/apt/lists/*
 
 COPY . /src
@@ -31,7 +32,7 @@ FROM debian:bookworm-slim
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       libboost-json1.81.0 libtbb12 libpng16-16 libturbojpeg0 libtinyobjloader2rc10 \
-      libspdlog1.10 libfmt9 libstdc++6 libgcc-s1 zlib1g \
+      libspdlog1.10 libfmt9 libstdc++6 libgcc-s1 zlib1g libssl3 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --user-group --uid 10001 --home-dir /opt/roomcast --no-create-home \
       --shell /usr/sbin/nologin roomcast
