@@ -66,6 +66,15 @@ find_package(tinyobjloader REQUIRED)
 find_package(Boost 1.81 REQUIRED COMPONENTS json)
 find_package(CLI11 REQUIRED)
 pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+# The video stream: OpenH264 and libvpx encode, libyuv converts RGBA to I420
+# (Debian ships no pkg-config file for libyuv).
+pkg_check_modules(OPENH264 REQUIRED IMPORTED_TARGET openh264)
+pkg_check_modules(VPX REQUIRED IMPORTED_TARGET vpx)
+find_library(LIBYUV_LIBRARY yuv REQUIRED)
+find_path(LIBYUV_INCLUDE_DIR libyuv.h REQUIRED)
+add_library(roomcast_libyuv INTERFACE)
+target_link_libraries(roomcast_libyuv INTERFACE ${LIBYUV_LIBRARY})
+target_include_directories(roomcast_libyuv SYSTEM INTERFACE ${LIBYUV_INCLUDE_DIR})
 
 # Each layer's headers are reachable only through an include root of its own
 # (a folder holding one link to the layer's sources), which a target gets by

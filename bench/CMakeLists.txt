@@ -43,3 +43,9 @@ if(ROOMCAST_BUILD_TESTS)
            --server-log ${CMAKE_CURRENT_BINARY_DIR}/soak-test.log)
   set_tests_properties(bench.latency bench.latency_edit bench.soak PROPERTIES TIMEOUT 60 LABELS bench)
 endif()
+
+# roomcast-bench-encode: OpenH264, libvpx VP8 and JPEG on frames of the default level
+# along the scripted walk: encode time on one thread, size, SSIM. See README.md.
+add_executable(roomcast-bench-encode encode.cpp walk_path.cpp)
+target_link_libraries(roomcast-bench-encode PRIVATE roomcast_bench_support roomcast_level)
+target_compile_definitions(roomcast-bench-encode PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -15,11 +15,15 @@ add_library(roomcast_renderer STATIC
   vertex_avx2.cpp
   vertex_generic.cpp
   vertex_stage.cpp
+  video_codec.cpp
+  openh264_codec.cpp
+  vpx_codec.cpp
 )
 roomcast_include_root(roomcast_renderer renderer)
 target_link_libraries(roomcast_renderer
   PUBLIC roomcast_common glm::glm
-  PRIVATE TBB::tbb PNG::PNG PkgConfig::TURBOJPEG tinyobjloader::tinyobjloader Threads::Threads)
+  PRIVATE TBB::tbb PNG::PNG PkgConfig::TURBOJPEG tinyobjloader::tinyobjloader Threads::Threads
+          PkgConfig::OPENH264 PkgConfig::VPX roomcast_libyuv)
 # glm's experimental extensions (quaternions, matrix decompositions) are used.
 target_compile_definitions(roomcast_renderer PUBLIC GLM_ENABLE_EXPERIMENTAL)
 # The AVX2 kernels; no FMA contraction, so both kernel sets give the same pixels.

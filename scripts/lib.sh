@@ -10,6 +10,7 @@ BUILD_PACKAGES=(
   libtinyobjloader-dev libpng-dev libturbojpeg0-dev
   libglm-dev libtbb-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  libopenh264-dev libvpx-dev libyuv-dev
 )
 
 # What scripts/fuzz needs besides: clang and its libFuzzer and sanitizer runtimes.
