@@ -49,3 +49,8 @@ endif()
 add_executable(roomcast-bench-encode encode.cpp walk_path.cpp)
 target_link_libraries(roomcast-bench-encode PRIVATE roomcast_bench_support roomcast_level)
 target_compile_definitions(roomcast-bench-encode PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# roomcast-link: a TCP proxy adding one-way delay and a rate limit per direction,
+# for measuring the stream over a slower, longer link. See README.md.
+add_executable(roomcast-link link_proxy.cpp)
+target_link_libraries(roomcast-link PRIVATE roomcast_bench_support)

@@ -44,12 +44,16 @@ std::optional<server::frame_header> frame_checker::check(std::span<const std::ui
   if (h.width != width || h.height != height)
     note("frame is " + std::to_string(h.width) + "x" + std::to_string(h.height) + ", view is " +
          std::to_string(width) + "x" + std::to_string(height));
-  const auto want = format == "png" ? server::frame_format::png : server::frame_format::jpeg;
+  const auto want = format == "png"    ? server::frame_format::png
+                    : format == "h264" ? server::frame_format::h264
+                                       : server::frame_format::jpeg;
   if (h.format != want)
     note("frame format " + std::to_string(int(h.format)) + ", asked " + std::to_string(int(want)));
   const auto image = message.subspan(server::frame_header_size);
   if (want == server::frame_format::jpeg && !complete_jpeg(image))
     note("frame " + std::to_string(h.frame) + " is not a complete JPEG (SOI..EOI)");
+  if (want == server::frame_format::h264 && checked_ == 0 && !h.keyframe)
+    note("the first H.264 frame is not a keyframe");
   if (want == server::frame_format::png && !starts_with(image, "\x89PNG\r\n\x1a\n", 8))
     note("frame " + std::to_string(h.frame) + " is not a PNG");
   last_frame_ = h.frame;

@@ -128,6 +128,7 @@ void ws_client::on_handshake(beast::error_code ec) {
                      {"name", name_},
                      {"width", cfg_.width},
                      {"height", cfg_.height}};
+  if (cfg_.format == "h264") hello["formats"] = json::array{"h264"};
   send(json::serialize(hello));
   do_read();
 }

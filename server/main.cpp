@@ -22,6 +22,7 @@ struct command_line {
   server_options options;
   std::string log_level = "info";
   bool no_state = false;
+  bool no_video = false;
   int snapshot_every = 0;
   int journal_sync_ms = 0;
 };
@@ -48,6 +49,7 @@ void add_basic_options(CLI::App& app, command_line& c) {
   app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error or off")->capture_default_str();
+  app.add_flag("--no-video", c.no_video, "Send JPEG frames to every client, also those that decode H.264");
 }
 
 void add_state_options(CLI::App& app, command_line& c) {
@@ -81,7 +83,9 @@ void add_limit_options(CLI::App& app, server_options& o) {
   add_bounded(app, "--max-view-height", o.max_view_height, "The tallest view a client may ask for, in pixels",
               srv::min_view_height, srv::max_view_height);
   add_bounded(app, "--max-unacked-frames", o.max_unacked_frames,
-              "Frames sent to a client before it must ack one; then its newest frame waits", 1, 64);
+              "Frames sent to a client before it must ack one, until its acks have measured the link", 1, 64);
+  add_bounded(app, "--max-send-window", o.max_send_window,
+              "The most frames in flight to a client, however long and fast its link", 1, 64);
   add_bounded(app, "--max-upload-bytes", o.max_upload_bytes,
               "An uploaded asset's size at most (POST /api/assets)", u64(1), u64(1) << 34);
   add_bounded(app, "--max-asset-triangles", o.max_asset_triangles, "Triangles one OBJ file may hold", u64(1),
@@ -94,6 +98,7 @@ void add_limit_options(CLI::App& app, server_options& o) {
 // The options as the server takes them, once the command line is parsed.
 server_options finish(command_line& c) {
   server_options& o = c.options;
+  o.video = !c.no_video;
   if (c.no_state) {
     o.state_dir.clear();
   } else if (o.state_dir.empty()) {

@@ -99,6 +99,7 @@ std::optional<std::string> check_limits(const server_options& o) {
     return "--max-view-height: must be in " + std::to_string(min_view_height) + ".." +
            std::to_string(max_view_height);
   if (o.max_unacked_frames < 1 || o.max_unacked_frames > 64) return "--max-unacked-frames: must be in 1..64";
+  if (o.max_send_window < 1 || o.max_send_window > 64) return "--max-send-window: must be in 1..64";
   if (o.max_upload_bytes < 1) return "--max-upload-bytes: must be at least 1";
   if (o.max_asset_triangles < 1) return "--max-asset-triangles: must be at least 1";
   if (o.max_level_triangles < 1) return "--max-level-triangles: must be at least 1";
@@ -241,6 +242,8 @@ void server::share_settings() {
   state_.max_view_width = options_.max_view_width;
   state_.max_view_height = options_.max_view_height;
   state_.max_unacked_frames = options_.max_unacked_frames;
+  state_.video = options_.video;
+  state_.max_send_window = options_.max_send_window;
   state_.max_upload_bytes = options_.max_upload_bytes;
   // Clients that ask for no size get the default view, which must fit too.
   state_.default_view.width = std::min(state_.default_view.width, options_.max_view_width);

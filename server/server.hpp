@@ -57,6 +57,10 @@ struct server_options {
   int max_view_height = roomcast::server::max_view_height;
   // Frames sent to a client and not yet acked; then it waits (latest frame wins).
   std::uint32_t max_unacked_frames = 2;
+  // The most frames in flight to one client once its acks have measured the
+  // link (the window starts at max_unacked_frames; see send_window).
+  std::uint32_t max_send_window = 16;
+  bool video = true;  // the H.264 stream for clients that decode it; off: JPEG for all
   std::uint64_t max_upload_bytes = level::default_max_upload_bytes;  // POST /api/assets
   std::uint64_t max_asset_triangles = 8'000'000;                     // one OBJ file
   // Every model of a level together (a mesh counts once per model using it).

@@ -13,11 +13,14 @@ add_library(roomcast_session STATIC
   participants.cpp
   picking.cpp
   protocol.cpp
+  rate_control.cpp
   render_pool.cpp
   scene_publisher.cpp
+  send_window.cpp
   session_persistence.cpp
   sprite_motion.cpp
   tokens.cpp
+  video_stream.cpp
 )
 roomcast_include_root(roomcast_session server/session)
 target_link_libraries(roomcast_session

@@ -1,5 +1,7 @@
 #include "server/session/client_session.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include <spdlog/spdlog.h>
@@ -33,7 +35,13 @@ std::shared_ptr<const render::scene> scene_of(const std::shared_ptr<const scene_
 }  // namespace
 
 client_session::client_session(asio::any_io_executor strand, client_link& link, server_state& state)
-    : strand_(strand), link_(link), state_(state), view_(state.default_view), wake_timer_(strand) {}
+    : strand_(strand),
+      link_(link),
+      state_(state),
+      view_(state.default_view),
+      window_(state.max_unacked_frames, std::max(state.max_unacked_frames, state.max_send_window)),
+      rate_(default_bitrate_kbps(view_.width, view_.height)),
+      wake_timer_(strand) {}
 
 void client_session::on_text(std::string_view text) {
   if (closed_) return;
@@ -103,9 +111,18 @@ void client_session::handle(client_message&& m) {
   } else if (auto* v = std::get_if<view_cmd>(&c)) {
     if (auto over = over_view_limit("view", v->width, v->height))
       return reply_error(error_kind::invalid_argument, *over, m.seq);
+    if (auto refused = refuse_format(*v)) return reply_error(error_kind::invalid_argument, *refused, m.seq);
     const view_settings next = apply(view_, *v);
     if (next != view_) dirty_ = true;
+    // A new size or a return to the stream starts it again from a keyframe.
+    if (next.width != view_.width || next.height != view_.height || next.format != view_.format)
+      keyframe_wanted_ = true;
     view_ = next;
+  } else if (std::holds_alternative<keyframe_cmd>(c)) {
+    if (is_video(view_)) {
+      keyframe_wanted_ = true;
+      dirty_ = true;
+    }
   } else if (auto* a = std::get_if<ack_cmd>(&c)) {
     return on_ack(a->frame, m.seq);
   } else if (auto* s = std::get_if<select_cmd>(&c)) {
@@ -140,6 +157,9 @@ void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
     return reply_error(error_kind::invalid_argument, *over, seq);
   if (h.width) view_.width = *h.width;
   if (h.height) view_.height = *h.height;
+  // Video when the client decodes it and the server sends it; else JPEG.
+  takes_h264_ = h.takes_h264 && state_.video;
+  if (takes_h264_) view_.format = frame_format::h264;
   role_ = *role;
   joining_ = true;
   session_ = std::move(session);
@@ -218,6 +238,12 @@ std::optional<std::string> client_session::over_view_limit(std::string_view type
   return std::nullopt;
 }
 
+std::optional<std::string> client_session::refuse_format(const view_cmd& v) const {
+  if (v.format != frame_format::h264 || takes_h264_) return std::nullopt;
+  return state_.video ? "view.format: h264 needs \"h264\" in hello.formats"
+                      : "view.format: this server sends no video (--no-video)";
+}
+
 void client_session::camera_changed() {
   dirty_ = true;
   session_->update_camera(client_id_, rig_.camera());
@@ -236,11 +262,12 @@ void client_session::maybe_render() {
   // While keys are held the camera keeps moving: come back every frame period.
   if (rig_.moving()) schedule_wake(now + frame_period());
   if (!dirty_ || rendering_) return;
-  // A frame already waits and cannot go yet: the client is max_unacked_frames behind
+  // A frame already waits and cannot go yet: the client's send window is full
   // (an ack calls again), or its socket is still taking the previous frame
   // (frame_written calls again). Rendering more would only replace it, so a
   // client that stops reading costs no render time.
-  if (pending_ && (behind() || frame_in_write_)) return;
+  // A video frame that waits is never replaced: the next is rendered once it is sent.
+  if (pending_ && (behind() || frame_in_write_ || is_video(pending_view_.view))) return;
   const auto earliest = last_render_ + frame_period();
   if (now < earliest) return schedule_wake(earliest);
   start_render(now);
@@ -250,8 +277,19 @@ void client_session::start_render(clock::time_point now) {
   dirty_ = false;
   rendering_ = true;
   last_render_ = now;
-  const frame_view v{to_render_camera(rig_.camera()), view_};
-  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {}};
+  frame_view v{to_render_camera(rig_.camera()), view_};
+  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {}, nullptr, false, 0};
+  if (is_video(v.view)) {
+    // H.264 pictures have an even width and height: an odd view loses a column or row.
+    v.view.width &= ~1;
+    v.view.height &= ~1;
+    job.view = v.view;
+    if (!video_) video_ = std::make_shared<video_stream>();
+    job.video = video_;
+    job.keyframe = std::exchange(keyframe_wanted_, false);
+    rate_.set_max(default_bitrate_kbps(v.view.width, v.view.height));
+    job.bitrate_kbps = rate_.bitrate_kbps();
+  }
   // Everyone's selection, in their colour, and everyone else's avatar.
   for (const auto& s : scene_->selections) job.outlines.push_back(s.mark);
   // One standing where this camera is (everyone starts at the spawn) would
@@ -275,6 +313,7 @@ void client_session::on_rendered(frame_result r, frame_view v) {
   if (closed_) return;
   if (!r.message) {
     spdlog::warn("{}: a frame failed: {}", client_id_, r.error);
+    if (is_video(v.view)) keyframe_wanted_ = true;
   } else {
     if (pending_) state_.stats.frames_replaced.fetch_add(1);
     pending_ = std::move(r.message);
@@ -287,6 +326,7 @@ void client_session::on_rendered(frame_result r, frame_view v) {
 std::shared_ptr<std::vector<std::uint8_t>> client_session::take_frame() {
   if (!pending_ || behind()) return nullptr;
   ++frames_sent_;
+  window_.sent(frames_sent_, pending_->size(), clock::now());
   set_frame_number(std::span<std::uint8_t, frame_header_size>(pending_->data(), frame_header_size),
                    frames_sent_);
   sent_view_ = pending_view_;
@@ -303,16 +343,35 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
   if (frame > frames_sent_)
     return reply_error(error_kind::invalid_argument,
                        "ack.frame: frame " + std::to_string(frame) + " was not sent", seq);
-  if (frame > frames_acked_) frames_acked_ = frame;
+  const auto now = clock::now();
+  window_.acked(frame, now);
+  rate_.update(window_.smoothed_rtt_seconds(), window_.min_rtt_seconds(),
+               window_.delivery_rate_bytes_per_second(), now);
+  report_stream(now);
   // A frame that waited while the client was behind is stale once the view has
   // changed since it was rendered: the newest picture wins, so render afresh
   // rather than send the old one.
-  if (pending_ && dirty_ && !rendering_ && !frame_in_write_) {
+  if (pending_ && dirty_ && !rendering_ && !frame_in_write_ && !is_video(pending_view_.view)) {
     pending_.reset();
     state_.stats.frames_replaced.fetch_add(1);
   }
   link_.frame_ready();
   maybe_render();
+}
+
+void client_session::report_stream(clock::time_point now) {
+  if (now - last_report_ < std::chrono::seconds(1) || window_.min_rtt_seconds() <= 0) return;
+  last_report_ = now;
+  json::object out{{"type", "stream"},
+                   {"format", is_video(view_)                     ? "h264"
+                              : view_.format == frame_format::png ? "png"
+                                                                  : "jpeg"},
+                   {"window", window_.frames()},
+                   {"rtt_ms", std::round(window_.smoothed_rtt_seconds() * 10000) / 10},
+                   {"min_rtt_ms", std::round(window_.min_rtt_seconds() * 10000) / 10},
+                   {"delivery_kbps", std::round(window_.delivery_rate_bytes_per_second() * 8 / 1000)}};
+  if (is_video(view_)) out["bitrate_kbps"] = rate_.bitrate_kbps();
+  link_.send_text(shared_text(json::serialize(out)));
 }
 
 void client_session::schedule_wake(clock::time_point at) {
@@ -341,7 +400,7 @@ void client_session::do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq
                        seq);
   if (picking_) return reply_error(error_kind::rate_limited, "pick: one pick at a time", seq);
   picking_ = true;
-  frame_job job{scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}, {}};
+  frame_job job{scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}, {}, nullptr, false, 0};
   state_.renderer->submit(std::move(job), [self = link_.self(), this, strand = strand_, snap = scene_,
                                            seq](frame_result r) mutable {
     asio::post(strand, [self = std::move(self), this, snap = std::move(snap), r = std::move(r), seq] {

@@ -13,9 +13,12 @@
 
 #include "server/session/camera_rig.hpp"
 #include "server/session/protocol.hpp"
+#include "server/session/rate_control.hpp"
 #include "server/session/scene_snapshot.hpp"
+#include "server/session/send_window.hpp"
 #include "server/session/server_state.hpp"
 #include "server/session/session_client.hpp"
+#include "server/session/video_stream.hpp"
 
 namespace roomcast::server {
 
@@ -43,8 +46,8 @@ class client_session {
 
   void on_text(std::string_view text);
   void on_scene(std::shared_ptr<const scene_snapshot> scene);
-  // The next frame to send, numbered, when one waits and the client is not
-  // the server's max_unacked_frames behind; else null.
+  // The next frame to send, numbered, when one waits and the client's send
+  // window has room; else null.
   std::shared_ptr<std::vector<std::uint8_t>> take_frame();
   // The frame take_frame gave is written (or the write failed).
   void frame_written();
@@ -68,7 +71,12 @@ class client_session {
   // Why a width or height asked for is over the server's limit, or none.
   std::optional<std::string> over_view_limit(std::string_view type, std::optional<int> width,
                                              std::optional<int> height) const;
-  bool behind() const { return frames_sent_ - frames_acked_ >= state_.max_unacked_frames; }
+  bool behind() const { return window_.full(); }
+
+  // Whether the view is the video stream, whose frames are never replaced or
+  // dropped once encoded (each refers to the one before).
+  static bool is_video(const view_settings& v) { return v.format == frame_format::h264; }
+  std::optional<std::string> refuse_format(const view_cmd& v) const;
 
   void camera_changed();
   bool take_rate_token(std::optional<std::uint32_t> seq);
@@ -76,6 +84,8 @@ class client_session {
   void start_render(clock::time_point now);
   void on_rendered(frame_result r, frame_view v);
   void on_ack(std::uint32_t frame, std::optional<std::uint32_t> seq);
+  // At most once a second: the "stream" message (window, RTT, rates).
+  void report_stream(clock::time_point now);
   void schedule_wake(clock::time_point at);
   clock::duration frame_period() const;
 
@@ -112,7 +122,14 @@ class client_session {
   std::optional<frame_view> sent_view_;  // of the last frame sent, for picking
   bool frame_in_write_ = false;
   std::uint32_t frames_sent_ = 0;
-  std::uint32_t frames_acked_ = 0;
+  send_window window_;  // how many frames may be un-acked, from the acks
+  rate_control rate_;   // the video bitrate, from what the window measures
+  clock::time_point last_report_{};
+  // The video stream: whether the client takes it (hello.formats), its
+  // encoder, and whether the next frame must be a keyframe.
+  bool takes_h264_ = false;
+  std::shared_ptr<video_stream> video_;
+  bool keyframe_wanted_ = true;
 
   boost::asio::steady_timer wake_timer_;
   bool wake_armed_ = false;

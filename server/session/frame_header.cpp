@@ -3,6 +3,9 @@
 namespace roomcast::server {
 namespace {
 
+// Byte 17, the flags.
+constexpr std::uint8_t keyframe_flag = 1;
+
 void put_u16(std::uint8_t* p, std::uint16_t v) {
   p[0] = std::uint8_t(v);
   p[1] = std::uint8_t(v >> 8);
@@ -31,7 +34,8 @@ void write_frame_header(const frame_header& h, std::span<std::uint8_t, frame_hea
   put_u16(p + 12, h.width);
   put_u16(p + 14, h.height);
   p[16] = std::uint8_t(h.format);
-  p[17] = p[18] = p[19] = 0;
+  p[17] = h.keyframe ? keyframe_flag : 0;
+  p[18] = p[19] = 0;
   put_u32(p + 20, h.render_us);
   put_u32(p + 24, h.encode_us);
 }
@@ -44,14 +48,15 @@ std::optional<frame_header> read_frame_header(std::span<const std::uint8_t> byte
   if (bytes.size() < frame_header_size) return std::nullopt;
   const std::uint8_t* p = bytes.data();
   if (p[0] != 'R' || p[1] != 'C' || p[2] != 'F' || p[3] != '1') return std::nullopt;
-  if (p[16] != 1 && p[16] != 2) return std::nullopt;
-  if (p[17] != 0 || p[18] != 0 || p[19] != 0) return std::nullopt;
+  if (p[16] < 1 || p[16] > 3) return std::nullopt;
+  if ((p[17] & ~keyframe_flag) != 0 || p[18] != 0 || p[19] != 0) return std::nullopt;
   frame_header h;
   h.frame = get_u32(p + 4);
   h.seq = get_u32(p + 8);
   h.width = get_u16(p + 12);
   h.height = get_u16(p + 14);
   h.format = frame_format(p[16]);
+  h.keyframe = (p[17] & keyframe_flag) != 0;
   h.render_us = get_u32(p + 20);
   h.encode_us = get_u32(p + 24);
   return h;

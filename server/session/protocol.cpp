@@ -131,6 +131,9 @@ std::optional<int> to_int(const std::optional<std::int64_t>& v) {
 
 using parsed = std::variant<command, std::string>;  // the command, or the invalid_argument message
 
+constexpr std::size_t max_formats = 8;
+const std::string formats_rule = "must be an array of at most 8 strings (\"h264\", \"jpeg\", \"png\")";
+
 parsed parse_hello(field_reader& r) {
   hello_cmd h;
   const json::value* protocol = r.find("protocol");
@@ -143,6 +146,17 @@ parsed parse_hello(field_reader& r) {
   h.height = to_int(r.integer("height", min_view_height, max_view_height, false));
   h.resume = r.string("resume", max_token_bytes, false, true).value_or("");
   if (r.failed()) return r.error();
+  // Formats this server does not know are passed over, so a client may list
+  // more than one server understands.
+  if (const json::value* f = r.find("formats")) {
+    const auto* list = f->if_array();
+    if (!list || list->size() > max_formats) return "hello.formats: " + formats_rule;
+    for (const json::value& e : *list) {
+      if (!e.is_string() || e.get_string().size() > max_key_code_bytes)
+        return "hello.formats: " + formats_rule;
+      if (e.get_string() == "h264") h.takes_h264 = true;
+    }
+  }
   return h;
 }
 
@@ -196,8 +210,10 @@ parsed parse_view(field_reader& r) {
       v.format = frame_format::jpeg;
     else if (f->is_string() && f->get_string() == "png")
       v.format = frame_format::png;
+    else if (f->is_string() && f->get_string() == "h264")
+      v.format = frame_format::h264;
     else
-      r.fail("format", "must be \"jpeg\" or \"png\"");
+      r.fail("format", "must be \"jpeg\", \"png\" or \"h264\"");
   }
   if (r.failed()) return r.error();
   return v;
@@ -254,6 +270,7 @@ constexpr message_parser parsers[] = {
     {"pick", parse_pick},
     {"edit", parse_edit},
     {"regenerate_link", parse_regenerate_link},
+    {"keyframe", [](field_reader&) -> parsed { return keyframe_cmd{}; }},
 };
 
 }  // namespace

@@ -17,7 +17,9 @@ namespace roomcast::server {
 // The client messages of docs/protocol.md, parsed into typed commands. Parsing never
 // throws: any text gives either a command or a protocol error naming the field.
 
-enum class frame_format : std::uint8_t { jpeg = 1, png = 2 };
+// How a frame's picture is encoded: one image per frame (JPEG, PNG), or the
+// next frame of the client's H.264 stream (docs/protocol.md "Video").
+enum class frame_format : std::uint8_t { jpeg = 1, png = 2, h264 = 3 };
 
 // What a client's frames look like ("view"); every client starts with these.
 struct view_settings {
@@ -47,7 +49,8 @@ struct hello_cmd {
   std::string token;
   std::string name;
   std::optional<int> width, height;
-  std::string resume;  // from an earlier welcome: come back as that participant
+  std::string resume;       // from an earlier welcome: come back as that participant
+  bool takes_h264 = false;  // hello.formats lists "h264": the client decodes the video stream
 };
 struct key_cmd {
   std::string code;
@@ -80,12 +83,14 @@ struct pick_cmd {
 struct regenerate_link_cmd {
   participant_role role = participant_role::viewer;
 };
+// After a decode error: make the next frame of the video stream a keyframe.
+struct keyframe_cmd {};
 struct edit_cmd {
   boost::json::object op;  // the whole message, checked by the level model
 };
 
 using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
-                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd>;
+                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;

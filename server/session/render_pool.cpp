@@ -96,6 +96,7 @@ frame_result render_pool::run_job(const frame_job& job, worker& w) {
   h.format = job.view.format;
   h.render_us = micros(t1 - t0);
   h.encode_us = micros(t2 - t1);
+  h.keyframe = *encoded;
   auto message = std::make_shared<std::vector<std::uint8_t>>(frame_header_size + w.encoded.size());
   write_frame_header(h, std::span<std::uint8_t, frame_header_size>(message->data(), frame_header_size));
   std::copy(w.encoded.begin(), w.encoded.end(), message->begin() + frame_header_size);
@@ -124,9 +125,15 @@ result<bool> render_pool::encode(const frame_job& job, worker& w) {
     auto png = render::encode_png(w.color, 1);
     if (!png) return png.err();
     w.encoded = std::move(*png);
-    return true;
+    return false;
   }
-  return w.jpeg.encode(w.color, job.view.quality, w.encoded);
+  if (job.view.format == frame_format::h264) {
+    if (!job.video) return error{"an H.264 frame without its stream"};
+    return job.video->encode(w.color, job.keyframe, job.bitrate_kbps, w.encoded);
+  }
+  auto jpeg = w.jpeg.encode(w.color, job.view.quality, w.encoded);
+  if (!jpeg) return jpeg.err();
+  return false;
 }
 
 }  // namespace roomcast::server

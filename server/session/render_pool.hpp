@@ -21,6 +21,7 @@
 #include "server/session/metrics.hpp"
 #include "server/session/picking.hpp"
 #include "server/session/protocol.hpp"
+#include "server/session/video_stream.hpp"
 
 namespace roomcast::server {
 
@@ -38,6 +39,11 @@ struct frame_job {
   std::vector<render::outline_mark> outlines;
   // Other participants, drawn as avatars at their cameras (not in pick jobs).
   std::vector<avatar_mark> avatars;
+  // For an H.264 view: the client's stream, whether this frame must be a
+  // keyframe, and the bitrate to encode at.
+  std::shared_ptr<video_stream> video;
+  bool keyframe = false;
+  int bitrate_kbps = 0;
 };
 
 struct frame_result {
@@ -86,6 +92,7 @@ class render_pool {
   // what lies under the point); the times go to the metrics.
   frame_result run_job(const frame_job& job, worker& w);
   void draw(const frame_job& job, worker& w);
+  // True when the frame is a keyframe of a video stream.
   result<bool> encode(const frame_job& job, worker& w);
 
   metrics& stats_;

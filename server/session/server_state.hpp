@@ -47,6 +47,8 @@ struct server_state {
   int max_view_width = roomcast::server::max_view_width;
   int max_view_height = roomcast::server::max_view_height;
   std::uint32_t max_unacked_frames = 2;
+  std::uint32_t max_send_window = 16;  // the window's bound (send_window)
+  bool video = true;                   // clients that decode H.264 get the video stream (off: --no-video)
   std::uint64_t max_upload_bytes = level::default_max_upload_bytes;
   render::obj_limits obj_limits;  // for uploaded OBJ files, as the asset store's
   std::unique_ptr<render_pool> renderer;

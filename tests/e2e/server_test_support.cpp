@@ -142,9 +142,15 @@ void ws_client::close() {
 }
 
 std::optional<json::object> ws_client::join(const std::string& token, int width, int height,
-                                            const std::string& session) {
+                                            const std::string& session,
+                                            const std::vector<std::string>& formats) {
   json::object hello{{"type", "hello"}, {"protocol", 1},  {"session", session}, {"token", token},
                      {"name", "test"},  {"width", width}, {"height", height}};
+  if (!formats.empty()) {
+    json::array list;
+    for (const std::string& f : formats) list.emplace_back(f);
+    hello["formats"] = std::move(list);
+  }
   send(json::serialize(hello));
   return next_of_type("welcome");
 }

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
@@ -64,9 +65,11 @@ class ws_client {
   // Closes from this side with the close handshake.
   void close();
 
-  // hello with the given token and a small view; the welcome message.
+  // hello with the given token and a small view (and the formats it takes,
+  // when not empty); the welcome message.
   std::optional<boost::json::object> join(const std::string& token, int width = 64, int height = 48,
-                                          const std::string& session = "lobby");
+                                          const std::string& session = "lobby",
+                                          const std::vector<std::string>& formats = {});
   void ack(std::uint32_t frame);
 
  private:

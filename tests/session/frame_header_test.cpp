@@ -29,11 +29,27 @@ TEST(FrameHeader, RejectsWhatIsNotAFrame) {
   bad[0] = 'X';
   EXPECT_FALSE(read_frame_header(bad));
   bad = b;
-  bad[16] = 3;
+  bad[16] = 4;
+  EXPECT_FALSE(read_frame_header(bad));
+  bad = b;
+  bad[17] = 2;
   EXPECT_FALSE(read_frame_header(bad));
   bad = b;
   bad[18] = 1;
   EXPECT_FALSE(read_frame_header(bad));
+}
+
+TEST(FrameHeader, AVideoFrameSaysWhetherItIsAKeyframe) {
+  frame_header h{1, 2, 64, 32, frame_format::h264, 10, 20, true};
+  std::array<std::uint8_t, frame_header_size> b{};
+  write_frame_header(h, b);
+  EXPECT_EQ(b[16], 3);
+  EXPECT_EQ(b[17], 1);
+  EXPECT_EQ(read_frame_header(b), h);
+  h.keyframe = false;
+  write_frame_header(h, b);
+  EXPECT_EQ(b[17], 0);
+  EXPECT_FALSE(read_frame_header(b)->keyframe);
 }
 
 }  // namespace

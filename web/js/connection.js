@@ -16,7 +16,7 @@ const MAX_PENDING_SEQS = 2048;
 
 // Messages that do not change what the server shows carry no seq: an ack is
 // flow control, and hello's answer is the welcome, not a frame.
-const UNNUMBERED = new Set(['hello', 'ack']);
+const UNNUMBERED = new Set(['hello', 'ack', 'keyframe']);
 
 // The close reasons the server ends a connection with.
 export const END_CODES = new Set(['unauthorized', 'link_regenerated', 'full', 'too_large', 'stopping']);
@@ -54,6 +54,7 @@ export class Connection extends EventTarget {
     this.token_ = token;
     this.name_ = name;
     this.viewSize_ = viewSize; // () => {width, height}
+    this.formats = []; // the frame formats this page decodes, for hello (video.js)
     this.ws_ = null;
     this.joined_ = false;
     this.everJoined_ = false;
@@ -177,6 +178,7 @@ export class Connection extends EventTarget {
       name: this.name_, width, height,
     };
     if (this.resume_) hello.resume = this.resume_;
+    if (this.formats.length > 0) hello.formats = this.formats;
     this.send(hello);
   }
 

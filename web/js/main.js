@@ -23,6 +23,7 @@ import { Picker } from './picker.js';
 import { Requests } from './requests.js';
 import { SceneStore } from './scene.js';
 import { SharePanel, tokenOf } from './share.js';
+import { FORMAT_NAMES, videoFormats } from './video.js';
 import { Viewer } from './viewer.js';
 
 const $ = (id) => document.getElementById(id);
@@ -56,6 +57,10 @@ function createCore(params) {
     canvas,
     ack: (frame, generation) => {
       if (generation === conn.generation) conn.send({ type: 'ack', frame });
+    },
+    requestKeyframe: () => {
+      state.decodeErrors = viewer.decodeErrors;
+      conn.send({ type: 'keyframe' });
     },
   });
   state.view = viewer.viewSize;
@@ -218,6 +223,10 @@ function onServerMessage(p, m) {
     case 'error':
       onError(p, m);
       break;
+    case 'stream':
+      p.state.stream = m;
+      p.overlay.stream(m);
+      break;
     default:
       break;
   }
@@ -242,6 +251,8 @@ function wireViewer(p) {
     if (latency !== undefined) state.latencyMs = Math.round(latency);
     state.framesDrawn = viewer.framesDrawn;
     state.framesSkipped = viewer.framesSkipped;
+    state.decodeErrors = viewer.decodeErrors;
+    state.format = FORMAT_NAMES[header.format] || null;
     overlay.frameDrawn(header, latency);
     // A frame of another size moves every label.
     if (header.width !== drawnSize.width || header.height !== drawnSize.height) {
@@ -285,7 +296,12 @@ function main() {
   p.viewer.start();
   p.input.start();
   p.overlay.start();
-  p.conn.start();
+  // The hello says which frame formats this browser decodes.
+  videoFormats(p.params).then((formats) => {
+    p.conn.formats = formats;
+    p.state.formats = formats;
+    p.conn.start();
+  });
   p.canvas.focus();
 }
 

@@ -1,6 +1,9 @@
 // The small status overlay, for the page's lifetime: it keeps running
 // figures (frames per second, input-to-frame latency, bandwidth, the
-// server's render and encode times) and redraws its text a few times a second.
+// server's render and encode times, the codec) and redraws its text a few
+// times a second.
+
+import { FORMAT_NAMES } from './video.js';
 
 const WINDOW_MS = 1000;
 const REDRAW_MS = 250;
@@ -53,6 +56,8 @@ export class Overlay {
     this.renderMs = NaN;
     this.encodeMs = NaN;
     this.frameSize = '';
+    this.codec = '';
+    this.stream_ = null;
     this.connection_ = { state: 'connecting', retryAt: 0, error: null };
     this.errorAt_ = 0;
     this.errorText_ = '';
@@ -68,10 +73,22 @@ export class Overlay {
     this.renderMs = header.renderUs / 1000;
     this.encodeMs = header.encodeUs / 1000;
     this.frameSize = `${header.width}×${header.height}`;
+    this.codec = FORMAT_NAMES[header.format] || '–';
     if (latencyMs !== undefined) this.latencyMs = latencyMs;
   }
 
   bytesReceived(n) { this.bytes_.add(n); }
+
+  // The server's figures of this client's stream (a "stream" message).
+  stream(m) { this.stream_ = m; }
+
+  streamText_() {
+    const m = this.stream_;
+    if (!m) return '–';
+    const parts = [`RTT ${fmt(m.rtt_ms, 0, ' ms')}`, `window ${m.window}`];
+    if (Number.isFinite(m.bitrate_kbps)) parts.push(`${fmt(m.bitrate_kbps, 0, ' kbit/s')} target`);
+    return parts.join(' · ');
+  }
 
   connectionState(detail) {
     this.connection_ = detail;
@@ -114,6 +131,8 @@ export class Overlay {
       ['server', Number.isFinite(this.renderMs)
         ? `render ${fmt(this.renderMs, 1)} · encode ${fmt(this.encodeMs, 1)} ms` : '–'],
       ['view', this.frameSize || '–'],
+      ['codec', this.codec || '–'],
+      ['link', this.streamText_()],
       ['camera', cam
         ? `${cam.position.map((v) => fmt(v, 2)).join(', ')}`
         : '–'],

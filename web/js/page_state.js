@@ -3,6 +3,11 @@
 //   state         'connecting' | 'connected' | 'reconnecting' | 'error'
 //   framesDrawn   frames drawn on the canvas since the page loaded
 //   framesSkipped frames dropped unseen because a newer one had arrived
+//   formats       the frame formats the hello offered (['h264', 'jpeg'] with
+//                 WebCodecs, else ['jpeg']), null before it
+//   format        the format of the last frame drawn: 'h264', 'jpeg', 'png'
+//   decodeErrors  frames that did not decode (video: each asked for a keyframe)
+//   stream        the server's last "stream" message (window, RTT, rates), or null
 //   camera        {position: [x, y, z], yaw, pitch} of this client, or null
 //   lastError     the last {"type":"error"} message from the server, or null
 //   clientId      this connection's id ("c7"), role ("editor" | "viewer"),
@@ -43,6 +48,10 @@ export function createPageState(scene) {
     state: 'connecting',
     framesDrawn: 0,
     framesSkipped: 0,
+    formats: null,
+    format: null,
+    decodeErrors: 0,
+    stream: null,
     camera: null,
     lastError: null,
     clientId: null,

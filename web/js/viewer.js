@@ -2,6 +2,9 @@
 // parses RCF1 frames, decodes and draws the newest, acks every frame, and
 // keeps the server's view size in step with the canvas's size on the page
 // (the whole window in walk mode, what the panel leaves in constructor mode).
+// H.264 frames go to the video pipe (video.js), which decodes every one.
+
+import { FORMAT_H264, VideoPipe } from './video.js';
 
 export const HEADER_BYTES = 28;
 const MAGIC = 0x31464352; // "RCF1" read as a little-endian u32
@@ -24,6 +27,7 @@ export function parseHeader(buffer) {
     width: v.getUint16(12, true),
     height: v.getUint16(14, true),
     format: v.getUint8(16),
+    keyframe: (v.getUint8(17) & 1) === 1,
     renderUs: v.getUint32(20, true),
     encodeUs: v.getUint32(24, true),
   };
@@ -52,8 +56,9 @@ export function currentViewSize(canvas) {
 // Events: drawn [{header, receivedAt}] after a frame is on the canvas;
 //         resized [{width, height}] when the view size to ask for changed.
 export class Viewer extends EventTarget {
-  // ack(frameNumber, generation) acks one frame on the connection it came on.
-  constructor({ canvas, ack }) {
+  // ack(frameNumber, generation) acks one frame on the connection it came on;
+  // requestKeyframe() asks for a keyframe after a video decode error.
+  constructor({ canvas, ack, requestKeyframe }) {
     super();
     this.canvas_ = canvas;
     this.ctx_ = canvas.getContext('2d', { alpha: false });
@@ -70,7 +75,20 @@ export class Viewer extends EventTarget {
     this.lastHeader = null;
     this.viewSize_ = currentViewSize(canvas);
     this.resizeTimer_ = null;
+    this.video_ = new VideoPipe({
+      draw: (vf, item) => {
+        this.draw_(vf, vf.displayWidth, vf.displayHeight);
+        this.shown_(item);
+      },
+      done: (item) => this.ack_(item.header.frame, item.generation),
+      failed: () => {
+        this.decodeErrors += 1;
+        requestKeyframe?.();
+      },
+    });
   }
+
+  get videoErrors() { return this.video_.errors; }
 
   get viewSize() { return this.viewSize_; }
 
@@ -102,6 +120,10 @@ export class Viewer extends EventTarget {
       return;
     }
     const item = { header, buffer, generation, receivedAt: performance.now() };
+    if (header.format === FORMAT_H264) {
+      this.video_.push(item, new Uint8Array(buffer, HEADER_BYTES));
+      return;
+    }
     if (this.decoding_) {
       if (this.pending_) {
         this.framesSkipped += 1;
@@ -116,6 +138,7 @@ export class Viewer extends EventTarget {
   // Frames still waiting belong to a closed socket: drop them unacked.
   reset() {
     this.pending_ = null;
+    this.video_.reset();
   }
 
   async decode_(item) {
@@ -125,11 +148,9 @@ export class Viewer extends EventTarget {
       const type = FORMATS[header.format] || 'image/jpeg';
       const bytes = new Uint8Array(buffer);
       const bitmap = await createImageBitmap(new Blob([bytes.subarray(HEADER_BYTES)], { type }));
-      this.draw_(bitmap);
+      this.draw_(bitmap, bitmap.width, bitmap.height);
       bitmap.close();
-      this.framesDrawn += 1;
-      this.lastHeader = header;
-      this.dispatchEvent(new CustomEvent('drawn', { detail: item }));
+      this.shown_(item);
     } catch (e) {
       this.decodeErrors += 1;
       console.warn('roomcast: could not decode frame', header.frame, e);
@@ -141,12 +162,18 @@ export class Viewer extends EventTarget {
     if (next) this.decode_(next);
   }
 
-  draw_(bitmap) {
+  shown_(item) {
+    this.framesDrawn += 1;
+    this.lastHeader = item.header;
+    this.dispatchEvent(new CustomEvent('drawn', { detail: item }));
+  }
+
+  draw_(picture, width, height) {
     const c = this.canvas_;
-    if (c.width !== bitmap.width || c.height !== bitmap.height) {
-      c.width = bitmap.width;
-      c.height = bitmap.height;
+    if (c.width !== width || c.height !== height) {
+      c.width = width;
+      c.height = height;
     }
-    this.ctx_.drawImage(bitmap, 0, 0);
+    this.ctx_.drawImage(picture, 0, 0);
   }
 }

@@ -1,0 +1,45 @@
+#include "server/session/rate_control.hpp"
+
+#include <algorithm>
+
+namespace roomcast::server {
+namespace {
+
+// One step at most this often, so a burst of acks counts once.
+constexpr std::chrono::milliseconds step{200};
+// After a back-off the link is left alone this long before probing up.
+constexpr std::chrono::milliseconds hold{1000};
+// A queue: the smoothed RTT this much over the minimum (and 10 ms more).
+constexpr double queue_factor = 1.5;
+constexpr double queue_slack_seconds = 0.010;
+// Back off to this share of the delivery rate, or by this factor.
+constexpr double backoff_share = 0.85, backoff_factor = 0.8;
+// Probe up by this factor a step: about +27% a second.
+constexpr double probe_factor = 1.05;
+
+}  // namespace
+
+rate_control::rate_control(int max_kbps, int min_kbps)
+    : max_kbps_(std::max(max_kbps, min_kbps)), min_kbps_(min_kbps), kbps_(max_kbps_) {}
+
+void rate_control::set_max(int kbps) {
+  max_kbps_ = std::max(double(kbps), min_kbps_);
+  kbps_ = std::min(kbps_, max_kbps_);
+}
+
+void rate_control::update(double srtt, double min_rtt, double delivery_bytes_per_second,
+                          clock::time_point now) {
+  if (min_rtt <= 0 || now - last_step_ < step) return;
+  last_step_ = now;
+  const bool queueing = srtt > min_rtt * queue_factor + queue_slack_seconds;
+  if (queueing) {
+    const double delivered_kbps = delivery_bytes_per_second * 8 / 1000;
+    kbps_ = std::min(kbps_ * backoff_factor, std::max(delivered_kbps * backoff_share, min_kbps_));
+    last_backoff_ = now;
+  } else if (now - last_backoff_ >= hold) {
+    kbps_ *= probe_factor;
+  }
+  kbps_ = std::clamp(kbps_, min_kbps_, max_kbps_);
+}
+
+}  // namespace roomcast::server

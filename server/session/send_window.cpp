@@ -1,0 +1,72 @@
+#include "server/session/send_window.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace roomcast::server {
+namespace {
+
+// The minimum RTT is forgotten after this long, so a route that got slower
+// is seen; the highest delivery rate is the best of the last two periods of
+// this length, so one slow ack does not shrink the window and a link that
+// got slower is seen within a few seconds.
+constexpr std::chrono::seconds min_rtt_expiry{10};
+constexpr std::chrono::milliseconds rate_round{1000};
+
+double seconds(send_window::clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+}  // namespace
+
+send_window::send_window(std::uint32_t initial, std::uint32_t max_frames)
+    : max_frames_(std::max<std::uint32_t>(1, max_frames)),
+      window_(std::clamp<std::uint32_t>(initial, 1, max_frames_)) {}
+
+void send_window::sent(std::uint32_t frame, std::size_t bytes, clock::time_point now) {
+  if (delivered_time_ == clock::time_point{}) delivered_time_ = now;
+  // Only frames the window allowed are recorded: no more than max_frames.
+  if (flight_.size() >= max_frames_) flight_.pop_front();
+  flight_.push_back({frame, bytes, now, delivered_, delivered_time_});
+  const double b = double(bytes);
+  mean_frame_bytes_ = mean_frame_bytes_ == 0 ? b : mean_frame_bytes_ + (b - mean_frame_bytes_) / 8;
+}
+
+void send_window::acked(std::uint32_t frame, clock::time_point now) {
+  if (flight_.empty() || frame < flight_.front().frame) return;
+  std::optional<record> last;
+  while (!flight_.empty() && flight_.front().frame <= frame) {
+    delivered_ += flight_.front().bytes;
+    last = flight_.front();
+    flight_.pop_front();
+  }
+  if (!last || now < last->sent_at) return;
+  delivered_time_ = now;
+  const double rtt = std::max(1e-4, seconds(now - last->sent_at));
+  srtt_ = srtt_ == 0 ? rtt : srtt_ + (rtt - srtt_) / 8;
+  if (min_rtt_ == 0 || rtt <= min_rtt_ || now - min_rtt_at_ > min_rtt_expiry) {
+    min_rtt_ = rtt;
+    min_rtt_at_ = now;
+  }
+  const double interval = std::max(rtt, seconds(now - last->delivered_time_at_send));
+  const double rate = double(delivered_ - last->delivered_at_send) / interval;
+  if (now - rate_round_at_ > rate_round) {
+    // A new round: the best of this one and the last.
+    max_rate_ = std::max(rate_in_round_, rate);
+    rate_in_round_ = rate;
+    rate_round_at_ = now;
+  } else {
+    rate_in_round_ = std::max(rate_in_round_, rate);
+    max_rate_ = std::max(max_rate_, rate);
+  }
+  update_window();
+}
+
+void send_window::update_window() {
+  if (mean_frame_bytes_ <= 0 || min_rtt_ <= 0) return;
+  const double bdp_frames = max_rate_ * min_rtt_ / mean_frame_bytes_;
+  const double frames = std::ceil(bdp_frames) + 1;
+  window_ = std::uint32_t(std::clamp(frames, 1.0, double(max_frames_)));
+}
+
+}  // namespace roomcast::server

@@ -1,0 +1,63 @@
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <optional>
+
+namespace roomcast::server {
+
+// How many frames a client may have un-acknowledged: as many as the link's
+// bandwidth-delay product holds, measured from its acks, so the frame rate is
+// not capped by the round trip and no queue builds up in front of it.
+//
+// Each ack gives an RTT sample (send to ack of that frame) and a delivery
+// rate sample (bytes acked since the frame was sent, over that time, as BBR
+// measures it). The window is the minimum RTT times the recent highest rate,
+// in frames of the recent mean size, plus one, within 1..max_frames. What a
+// client says in its acks can only move the window inside those bounds: it
+// keeps a record per frame in flight, at most max_frames of them.
+class send_window {
+ public:
+  using clock = std::chrono::steady_clock;
+
+  // `initial` frames until the first ack has measured the link.
+  send_window(std::uint32_t initial, std::uint32_t max_frames);
+
+  // Frame `frame` (numbered from 1, one more each time) of `bytes` went out.
+  void sent(std::uint32_t frame, std::size_t bytes, clock::time_point now);
+  // The client acked every frame up to `frame`. Frames not in flight are ignored.
+  void acked(std::uint32_t frame, clock::time_point now);
+
+  std::uint32_t in_flight() const { return std::uint32_t(flight_.size()); }
+  std::uint32_t frames() const { return window_; }
+  bool full() const { return in_flight() >= window_; }
+
+  // The estimates, zero before the first ack.
+  double min_rtt_seconds() const { return min_rtt_; }
+  double smoothed_rtt_seconds() const { return srtt_; }
+  double delivery_rate_bytes_per_second() const { return max_rate_; }
+
+ private:
+  struct record {
+    std::uint32_t frame;
+    std::size_t bytes;
+    clock::time_point sent_at;
+    std::uint64_t delivered_at_send;  // bytes acked in all when this one went out
+    clock::time_point delivered_time_at_send;
+  };
+  void update_window();
+
+  std::uint32_t max_frames_;
+  std::uint32_t window_;
+  std::deque<record> flight_;
+  std::uint64_t delivered_ = 0;
+  clock::time_point delivered_time_{};
+  double min_rtt_ = 0, srtt_ = 0;
+  clock::time_point min_rtt_at_{};
+  double max_rate_ = 0, rate_in_round_ = 0;
+  clock::time_point rate_round_at_{};
+  double mean_frame_bytes_ = 0;
+};
+
+}  // namespace roomcast::server

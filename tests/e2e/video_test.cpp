@@ -1,0 +1,217 @@
+#include <gtest/gtest.h>
+
+#include <boost/json.hpp>
+
+#include "renderer/image_io.hpp"
+#include "renderer/video_codec.hpp"
+#include "tests/e2e/server_test_support.hpp"
+
+// The video stream seen by a real client: the format the hello asks for, the
+// keyframes, and JPEG for a client that does not ask.
+namespace roomcast::server {
+namespace {
+
+namespace json = boost::json;
+using namespace std::chrono_literals;
+using test::test_server;
+using test::tiny_site;
+using test::ws_client;
+
+const std::vector<std::string> video_formats{"h264", "jpeg"};
+
+std::span<const std::uint8_t> bytes_of(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+// Decodes one frame of the stream; the picture's size, or none when it gave none.
+std::optional<std::pair<int, int>> decode(render::video_decoder& d, const ws_client::frame& f) {
+  render::yuv_picture out;
+  auto got = d.decode(bytes_of(f.image), out);
+  if (!got || !*got) return std::nullopt;
+  return std::pair{out.width, out.height};
+}
+
+// Holds KeyW for a moment so the camera moves and a new frame is rendered.
+void nudge(ws_client& c) {
+  c.send(R"({"type":"key","code":"KeyW","down":true})");
+  std::this_thread::sleep_for(50ms);
+  c.send(R"({"type":"key","code":"KeyW","down":false})");
+}
+
+// The next frame after acking `previous`, having moved the camera.
+std::optional<ws_client::frame> next_after(ws_client& c, const ws_client::frame& previous) {
+  c.ack(previous.header.frame);
+  nudge(c);
+  return c.next_frame();
+}
+
+// Acks frames until none comes for a while (the camera has stopped); the last.
+std::optional<ws_client::frame> drain(ws_client& c, ws_client::frame last) {
+  while (auto f = c.next_frame(400ms)) {
+    c.ack(f->header.frame);
+    last = std::move(*f);
+  }
+  return last;
+}
+
+TEST(Video, AClientThatTakesH264GetsAKeyframeFirstThenDeltaFrames) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+  auto first = c.next_frame();
+  ASSERT_TRUE(first);
+  EXPECT_EQ(first->header.format, frame_format::h264);
+  EXPECT_TRUE(first->header.keyframe);
+  EXPECT_EQ(first->header.width, 64);
+  auto decoder = render::make_video_decoder(render::video_codec::h264);
+  ASSERT_TRUE(decoder);
+  EXPECT_EQ(decode(**decoder, *first), (std::pair{64, 48}));
+  auto second = next_after(c, *first);
+  ASSERT_TRUE(second);
+  EXPECT_EQ(second->header.format, frame_format::h264);
+  EXPECT_FALSE(second->header.keyframe);
+  EXPECT_EQ(decode(**decoder, *second), (std::pair{64, 48}));
+}
+
+TEST(Video, AKeyframeRequestGetsAKeyframeThatDecodesOnItsOwn) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+  auto f = c.next_frame();
+  ASSERT_TRUE(f);
+  f = next_after(c, *f);
+  ASSERT_TRUE(f);
+  ASSERT_FALSE(f->header.keyframe);
+  c.ack(f->header.frame);
+  ASSERT_TRUE(drain(c, *f));
+  // The camera is still: the request alone brings a frame.
+  c.send(R"({"type":"keyframe"})");
+  auto key = c.next_frame();
+  ASSERT_TRUE(key);
+  EXPECT_TRUE(key->header.keyframe);
+  auto fresh = render::make_video_decoder(render::video_codec::h264);
+  ASSERT_TRUE(fresh);
+  EXPECT_EQ(decode(**fresh, *key), (std::pair{64, 48}));
+}
+
+TEST(Video, ANewViewSizeStartsWithAKeyframeAndAnOddSizeLosesAColumn) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+  auto f = c.next_frame();
+  ASSERT_TRUE(f);
+  c.ack(f->header.frame);
+  c.send(R"({"type":"view","width":81,"height":61})");
+  auto resized = c.next_frame();
+  ASSERT_TRUE(resized);
+  EXPECT_TRUE(resized->header.keyframe);
+  EXPECT_EQ(resized->header.width, 80);
+  EXPECT_EQ(resized->header.height, 60);
+  auto fresh = render::make_video_decoder(render::video_codec::h264);
+  ASSERT_TRUE(fresh);
+  EXPECT_EQ(decode(**fresh, *resized), (std::pair{80, 60}));
+}
+
+TEST(Video, ClientsThatDoNotAskGetJpegAndMayNotSwitchToH264) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client plain(srv.port());
+  ASSERT_TRUE(plain.join(srv.editor_token()));
+  auto f = plain.next_frame();
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->header.format, frame_format::jpeg);
+  EXPECT_FALSE(f->header.keyframe);
+  plain.send(R"({"type":"view","format":"h264","seq":4})");
+  auto err = plain.next_of_type("error");
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->at("code").as_string(), "invalid_argument");
+  // A keyframe request from a JPEG client changes nothing.
+  plain.ack(f->header.frame);
+  plain.send(R"({"type":"keyframe"})");
+  EXPECT_FALSE(plain.next_frame(500ms));
+
+  ws_client jpeg_only(srv.port());
+  ASSERT_TRUE(jpeg_only.join(srv.editor_token(), 64, 48, "lobby", {"jpeg", "av1"}));
+  auto j = jpeg_only.next_frame();
+  ASSERT_TRUE(j);
+  EXPECT_EQ(j->header.format, frame_format::jpeg);
+}
+
+TEST(Video, AVideoClientMaySwitchToJpegAndBackToAKeyframe) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+  auto f = c.next_frame();
+  ASSERT_TRUE(f);
+  c.ack(f->header.frame);
+  c.send(R"({"type":"view","format":"jpeg"})");
+  f = c.next_frame();
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->header.format, frame_format::jpeg);
+  EXPECT_TRUE(render::decode_jpeg(bytes_of(f->image)));
+  c.ack(f->header.frame);
+  c.send(R"({"type":"view","format":"h264"})");
+  f = c.next_frame();
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->header.format, frame_format::h264);
+  EXPECT_TRUE(f->header.keyframe);
+}
+
+TEST(Video, AStreamMessageReportsTheWindowTheRoundTripAndTheBitrate) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+  // Turning keeps frames coming; each is acked as it arrives.
+  c.send(R"({"type":"keys","down":["KeyL"]})");
+  std::optional<json::object> report;
+  const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+  while (!report && std::chrono::steady_clock::now() < deadline) {
+    auto m = c.next();
+    if (!m) break;
+    if (m->binary) {
+      if (auto h = read_frame_header(bytes_of(m->data))) c.ack(h->frame);
+      continue;
+    }
+    json::value v = json::parse(m->data);
+    if (v.as_object().at("type").as_string() == "stream") report = v.as_object();
+  }
+  ASSERT_TRUE(report);
+  EXPECT_EQ(report->at("format").as_string(), "h264");
+  const auto window = report->at("window").to_number<int>();
+  EXPECT_GE(window, 1);
+  EXPECT_LE(window, 16);
+  EXPECT_GE(report->at("rtt_ms").to_number<double>(), 0.0);
+  EXPECT_GE(report->at("min_rtt_ms").to_number<double>(), 0.0);
+  // 64x48 needs no more than the floor.
+  EXPECT_EQ(report->at("bitrate_kbps").to_number<int>(), 300);
+}
+
+TEST(Video, NoVideoServerSendsJpegToEveryone) {
+  tiny_site site;
+  test_server srv(site, [](server_options& o) { o.video = false; });
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+  auto f = c.next_frame();
+  ASSERT_TRUE(f);
+  EXPECT_EQ(f->header.format, frame_format::jpeg);
+}
+
+TEST(Video, BadFormatsAreRefused) {
+  tiny_site site;
+  test_server srv(site);
+  ws_client c(srv.port());
+  c.send(R"({"type":"hello","protocol":1,"session":"lobby","token":")" + srv.editor_token() +
+         R"(","formats":"h264"})");
+  auto err = c.next_of_type("error");
+  ASSERT_TRUE(err);
+  EXPECT_EQ(err->at("code").as_string(), "invalid_argument");
+  EXPECT_NE(std::string(err->at("message").as_string()).find("hello.formats"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace roomcast::server

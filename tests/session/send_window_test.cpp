@@ -1,0 +1,113 @@
+#include "server/session/send_window.hpp"
+
+#include <gtest/gtest.h>
+
+namespace roomcast::server {
+namespace {
+
+using namespace std::chrono_literals;
+using clock = send_window::clock;
+
+// A link of `rtt` and `bytes_per_second`: frames of `frame_bytes` sent as
+// fast as the window allows for `duration`, each acked when it has crossed.
+struct link_sim {
+  clock::duration rtt;
+  double bytes_per_second;
+  std::size_t frame_bytes;
+
+  void run(send_window& w, clock::time_point& now, clock::duration duration, std::uint32_t& frame) {
+    struct flying {
+      std::uint32_t frame;
+      clock::time_point arrives;
+    };
+    std::deque<flying> flight;
+    clock::time_point link_free = now;
+    const auto serialise = std::chrono::duration_cast<clock::duration>(
+        std::chrono::duration<double>(double(frame_bytes) / bytes_per_second));
+    const auto end = now + duration;
+    while (now < end) {
+      while (!w.full()) {
+        w.sent(++frame, frame_bytes, now);
+        link_free = std::max(link_free, now) + serialise;
+        flight.push_back({frame, link_free + rtt});
+      }
+      now = flight.front().arrives;
+      w.acked(flight.front().frame, now);
+      flight.pop_front();
+    }
+    for (const flying& f : flight) w.acked(f.frame, f.arrives);
+  }
+};
+
+TEST(SendWindow, StartsAtItsInitialSizeAndFillsUp) {
+  send_window w(2, 16);
+  EXPECT_EQ(w.frames(), 2u);
+  const auto t = clock::now();
+  w.sent(1, 1000, t);
+  EXPECT_FALSE(w.full());
+  w.sent(2, 1000, t);
+  EXPECT_TRUE(w.full());
+  w.acked(1, t + 10ms);
+  EXPECT_EQ(w.in_flight(), 1u);
+}
+
+TEST(SendWindow, GrowsToTheBandwidthDelayProductOfALongFastLink) {
+  // 100 ms round trip, 10 Mbit/s, 20 kB frames: 6.25 frames in the pipe.
+  send_window w(2, 16);
+  auto now = clock::now();
+  std::uint32_t frame = 0;
+  link_sim{100ms, 1.25e6, 20000}.run(w, now, 5s, frame);
+  EXPECT_NEAR(w.min_rtt_seconds(), 0.1, 0.02);
+  EXPECT_NEAR(w.delivery_rate_bytes_per_second(), 1.25e6, 0.25e6);
+  EXPECT_GE(w.frames(), 6u);
+  EXPECT_LE(w.frames(), 9u);
+}
+
+TEST(SendWindow, StaysSmallOnAShortLink) {
+  send_window w(2, 16);
+  auto now = clock::now();
+  std::uint32_t frame = 0;
+  link_sim{1ms, 1.25e6, 20000}.run(w, now, 2s, frame);
+  EXPECT_LE(w.frames(), 2u);
+  EXPECT_GE(w.frames(), 1u);
+}
+
+TEST(SendWindow, AClientThatAcksAtOnceOrAcksUnsentFramesGetsAtMostTheMaximum) {
+  send_window w(2, 8);
+  auto t = clock::now();
+  std::uint32_t frame = 0;
+  for (int i = 0; i < 1000; ++i) {
+    while (!w.full()) w.sent(++frame, 100000, t);
+    // Acks every frame ever sent and more, the moment they go out.
+    w.acked(frame + 1000, t);
+    t += 1us;
+  }
+  EXPECT_LE(w.frames(), 8u);
+  EXPECT_EQ(w.in_flight(), 0u);
+}
+
+TEST(SendWindow, AClientThatNeverAcksHoldsAtMostTheWindow) {
+  send_window w(2, 8);
+  const auto t = clock::now();
+  std::uint32_t frame = 0;
+  for (int i = 0; i < 100 && !w.full(); ++i) w.sent(++frame, 1000, t);
+  EXPECT_EQ(w.in_flight(), 2u);
+  EXPECT_TRUE(w.full());
+  // Acks of frames already acked or from before are ignored.
+  w.acked(0, t + 1s);
+  EXPECT_EQ(w.in_flight(), 2u);
+}
+
+TEST(SendWindow, ShrinksWhenTheLinkGetsSlower) {
+  send_window w(2, 16);
+  auto now = clock::now();
+  std::uint32_t frame = 0;
+  link_sim{100ms, 2.5e6, 20000}.run(w, now, 4s, frame);
+  const std::uint32_t fast = w.frames();
+  link_sim{100ms, 0.3e6, 20000}.run(w, now, 4s, frame);
+  EXPECT_LT(w.frames(), fast);
+  EXPECT_LE(w.frames(), 4u);
+}
+
+}  // namespace
+}  // namespace roomcast::server
