@@ -6,7 +6,7 @@
 // flow control pushes back, nothing is lost). Like `tc tbf` plus a delay,
 // without needing a network namespace.
 //
-//   build/release/bench/roomcast-link --listen 9000 --target 127.0.0.1:8080 \
+//   build/release/bench/roomcast-link --listen 9000 --target 127.0.0.1:8080
 //       --delay 50 --rate 10 [--up-rate 10] [--buffer-kb 256]
 
 #include <algorithm>

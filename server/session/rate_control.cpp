@@ -14,8 +14,9 @@ constexpr double queue_factor = 1.5;
 constexpr double queue_slack_seconds = 0.010;
 // Back off to this share of the delivery rate, or by this factor.
 constexpr double backoff_share = 0.85, backoff_factor = 0.8;
-// Probe up by this factor a step: about +27% a second.
-constexpr double probe_factor = 1.05;
+// Probe up by this factor a step: about x1.5 a second, so the floor comes
+// back to 4 Mbit/s in well under ten seconds.
+constexpr double probe_factor = 1.08;
 
 }  // namespace
 

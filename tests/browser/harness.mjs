@@ -8,6 +8,7 @@ import os from 'node:os';
 import path from 'node:path';
 import { setTimeout as sleep } from 'node:timers/promises';
 import { fileURLToPath } from 'node:url';
+import { after, before } from 'node:test';
 import { chromium } from 'playwright-core';
 
 const here = path.dirname(fileURLToPath(import.meta.url));
@@ -97,6 +98,24 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
       fs.rmSync(stateDir, { recursive: true, force: true });
     },
   };
+}
+
+// A test file's server on a copy of the levels whose sprites stand still,
+// and its browser: before and after hooks that set and clear the returned
+// object's levels, server and browser.
+export function stillServerAndBrowser(extraArgs = []) {
+  const ctx = {};
+  before(async () => {
+    ctx.levels = copyLevels({ still: true });
+    ctx.server = await startServer(extraArgs, { levels: ctx.levels.dir });
+    ctx.browser = await launchBrowser();
+  });
+  after(async () => {
+    await ctx.browser?.close();
+    await ctx.server?.stop();
+    ctx.levels?.remove();
+  });
+  return ctx;
 }
 
 export function launchBrowser() {

@@ -4,32 +4,18 @@
 // picture recovers.
 
 import assert from 'node:assert/strict';
-import { after, before, test } from 'node:test';
+import { test } from 'node:test';
 import {
-  canvasProbe, copyLevels, launchBrowser, pageState, recordSentMessages, sleep, startServer, waitFor,
+  canvasProbe, pageState, recordSentMessages, sleep, stillServerAndBrowser, waitFor,
 } from './harness.mjs';
 
-let levels;
-let server;
-let browser;
-
-before(async () => {
-  // Still sprites: two pages at the spawn see the same picture.
-  levels = copyLevels({ still: true });
-  server = await startServer([], { levels: levels.dir });
-  browser = await launchBrowser();
-});
-
-after(async () => {
-  await browser?.close();
-  await server?.stop();
-  levels?.remove();
-});
+// Still sprites: two pages at the spawn see the same picture.
+const site = stillServerAndBrowser();
 
 const VIEWPORT = { width: 640, height: 360 };
 
 async function openPage(url, { noVideoDecoder = false } = {}) {
-  const context = await browser.newContext({ viewport: VIEWPORT });
+  const context = await site.browser.newContext({ viewport: VIEWPORT });
   if (noVideoDecoder) await context.addInitScript(() => { delete window.VideoDecoder; });
   const page = await context.newPage();
   const errors = [];
@@ -93,8 +79,8 @@ function ssim(a, b) {
 
 test('the page decodes the video stream and shows what a JPEG frame of the same camera shows',
   { timeout: 120000 }, async () => {
-    const video = await openPage(server.viewer);
-    const jpeg = await openPage(`${server.viewer}&format=jpeg`);
+    const video = await openPage(site.server.viewer);
+    const jpeg = await openPage(`${site.server.viewer}&format=jpeg`);
     try {
       const v = await shownFrame(video.page, 'h264');
       assert.deepEqual(v.formats, ['h264', 'jpeg']);
@@ -117,7 +103,7 @@ test('the page decodes the video stream and shows what a JPEG frame of the same 
   });
 
 test('without VideoDecoder the page asks for JPEG and shows it', { timeout: 120000 }, async () => {
-  const { context, page, errors } = await openPage(server.viewer, { noVideoDecoder: true });
+  const { context, page, errors } = await openPage(site.server.viewer, { noVideoDecoder: true });
   try {
     const s = await shownFrame(page, 'jpeg');
     assert.deepEqual(s.formats, ['jpeg']);
@@ -129,7 +115,7 @@ test('without VideoDecoder the page asks for JPEG and shows it', { timeout: 1200
 
 test('a video frame that does not decode brings a keyframe request and the picture recovers',
   { timeout: 120000 }, async () => {
-    const context = await browser.newContext({ viewport: VIEWPORT });
+    const context = await site.browser.newContext({ viewport: VIEWPORT });
     const page = await context.newPage();
     const sent = recordSentMessages(page);
     const log = [];
@@ -152,7 +138,7 @@ test('a video frame that does not decode brings a keyframe request and the pictu
       });
     });
     try {
-      await page.goto(server.editor);
+      await page.goto(site.server.editor);
       await shownFrame(page, 'h264');
       // Walk, so delta frames come.
       await page.keyboard.down('KeyW');

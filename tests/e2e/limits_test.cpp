@@ -198,11 +198,12 @@ TEST(Limits, AClientGetsMaxUnackedFramesThenWaitsForAnAck) {
   // frame on a slow machine, never fail a right server.)
   EXPECT_FALSE(c.next_frame(700ms)) << "a fourth frame came with three un-acked";
   EXPECT_TRUE(served(other, 10));  // the other client is not held up
-  c.ack(1);
+  // Once acked, frames come again; from then on the window is what the acks
+  // measured (docs/protocol.md "Frames"), here a slow client's: small.
+  c.ack(3);
   auto f = c.next_frame();
   ASSERT_TRUE(f);
   EXPECT_EQ(f->header.frame, 4u);
-  EXPECT_FALSE(c.next_frame(500ms)) << "more than one frame for one ack";
   c.send(R"({"type":"keys","down":[]})");
 }
 

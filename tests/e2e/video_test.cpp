@@ -31,6 +31,27 @@ std::optional<std::pair<int, int>> decode(render::video_decoder& d, const ws_cli
   return std::pair{out.width, out.height};
 }
 
+// The picture a keyframe gives a decoder that saw nothing before it.
+std::optional<std::pair<int, int>> decode_alone(const ws_client::frame& f) {
+  auto fresh = render::make_video_decoder(render::video_codec::h264);
+  if (!fresh) return std::nullopt;
+  return decode(**fresh, f);
+}
+
+// A server and a client of it; join_video joins with the video formats at
+// 64x48 and gives the first frame.
+class Video : public ::testing::Test {
+ protected:
+  std::optional<ws_client::frame> join_video() {
+    if (!c.join(srv.editor_token(), 64, 48, "lobby", video_formats)) return std::nullopt;
+    return c.next_frame();
+  }
+
+  tiny_site site;
+  test_server srv{site};
+  ws_client c{srv.port()};
+};
+
 // Holds KeyW for a moment so the camera moves and a new frame is rendered.
 void nudge(ws_client& c) {
   c.send(R"({"type":"key","code":"KeyW","down":true})");
@@ -54,12 +75,8 @@ std::optional<ws_client::frame> drain(ws_client& c, ws_client::frame last) {
   return last;
 }
 
-TEST(Video, AClientThatTakesH264GetsAKeyframeFirstThenDeltaFrames) {
-  tiny_site site;
-  test_server srv(site);
-  ws_client c(srv.port());
-  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
-  auto first = c.next_frame();
+TEST_F(Video, AClientThatTakesH264GetsAKeyframeFirstThenDeltaFrames) {
+  auto first = join_video();
   ASSERT_TRUE(first);
   EXPECT_EQ(first->header.format, frame_format::h264);
   EXPECT_TRUE(first->header.keyframe);
@@ -74,12 +91,8 @@ TEST(Video, AClientThatTakesH264GetsAKeyframeFirstThenDeltaFrames) {
   EXPECT_EQ(decode(**decoder, *second), (std::pair{64, 48}));
 }
 
-TEST(Video, AKeyframeRequestGetsAKeyframeThatDecodesOnItsOwn) {
-  tiny_site site;
-  test_server srv(site);
-  ws_client c(srv.port());
-  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
-  auto f = c.next_frame();
+TEST_F(Video, AKeyframeRequestGetsAKeyframeThatDecodesOnItsOwn) {
+  auto f = join_video();
   ASSERT_TRUE(f);
   f = next_after(c, *f);
   ASSERT_TRUE(f);
@@ -91,17 +104,11 @@ TEST(Video, AKeyframeRequestGetsAKeyframeThatDecodesOnItsOwn) {
   auto key = c.next_frame();
   ASSERT_TRUE(key);
   EXPECT_TRUE(key->header.keyframe);
-  auto fresh = render::make_video_decoder(render::video_codec::h264);
-  ASSERT_TRUE(fresh);
-  EXPECT_EQ(decode(**fresh, *key), (std::pair{64, 48}));
+  EXPECT_EQ(decode_alone(*key), (std::pair{64, 48}));
 }
 
-TEST(Video, ANewViewSizeStartsWithAKeyframeAndAnOddSizeLosesAColumn) {
-  tiny_site site;
-  test_server srv(site);
-  ws_client c(srv.port());
-  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
-  auto f = c.next_frame();
+TEST_F(Video, ANewViewSizeStartsWithAKeyframeAndAnOddSizeLosesAColumn) {
+  auto f = join_video();
   ASSERT_TRUE(f);
   c.ack(f->header.frame);
   c.send(R"({"type":"view","width":81,"height":61})");
@@ -110,14 +117,10 @@ TEST(Video, ANewViewSizeStartsWithAKeyframeAndAnOddSizeLosesAColumn) {
   EXPECT_TRUE(resized->header.keyframe);
   EXPECT_EQ(resized->header.width, 80);
   EXPECT_EQ(resized->header.height, 60);
-  auto fresh = render::make_video_decoder(render::video_codec::h264);
-  ASSERT_TRUE(fresh);
-  EXPECT_EQ(decode(**fresh, *resized), (std::pair{80, 60}));
+  EXPECT_EQ(decode_alone(*resized), (std::pair{80, 60}));
 }
 
-TEST(Video, ClientsThatDoNotAskGetJpegAndMayNotSwitchToH264) {
-  tiny_site site;
-  test_server srv(site);
+TEST_F(Video, ClientsThatDoNotAskGetJpegAndMayNotSwitchToH264) {
   ws_client plain(srv.port());
   ASSERT_TRUE(plain.join(srv.editor_token()));
   auto f = plain.next_frame();
@@ -140,12 +143,8 @@ TEST(Video, ClientsThatDoNotAskGetJpegAndMayNotSwitchToH264) {
   EXPECT_EQ(j->header.format, frame_format::jpeg);
 }
 
-TEST(Video, AVideoClientMaySwitchToJpegAndBackToAKeyframe) {
-  tiny_site site;
-  test_server srv(site);
-  ws_client c(srv.port());
-  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
-  auto f = c.next_frame();
+TEST_F(Video, AVideoClientMaySwitchToJpegAndBackToAKeyframe) {
+  auto f = join_video();
   ASSERT_TRUE(f);
   c.ack(f->header.frame);
   c.send(R"({"type":"view","format":"jpeg"})");
@@ -161,11 +160,8 @@ TEST(Video, AVideoClientMaySwitchToJpegAndBackToAKeyframe) {
   EXPECT_TRUE(f->header.keyframe);
 }
 
-TEST(Video, AStreamMessageReportsTheWindowTheRoundTripAndTheBitrate) {
-  tiny_site site;
-  test_server srv(site);
-  ws_client c(srv.port());
-  ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+TEST_F(Video, AStreamMessageReportsTheWindowTheRoundTripAndTheBitrate) {
+  ASSERT_TRUE(join_video());
   // Turning keeps frames coming; each is acked as it arrives.
   c.send(R"({"type":"keys","down":["KeyL"]})");
   std::optional<json::object> report;
@@ -191,7 +187,7 @@ TEST(Video, AStreamMessageReportsTheWindowTheRoundTripAndTheBitrate) {
   EXPECT_EQ(report->at("bitrate_kbps").to_number<int>(), 300);
 }
 
-TEST(Video, NoVideoServerSendsJpegToEveryone) {
+TEST(NoVideo, TheServerSendsJpegToEveryone) {
   tiny_site site;
   test_server srv(site, [](server_options& o) { o.video = false; });
   ws_client c(srv.port());
@@ -201,10 +197,7 @@ TEST(Video, NoVideoServerSendsJpegToEveryone) {
   EXPECT_EQ(f->header.format, frame_format::jpeg);
 }
 
-TEST(Video, BadFormatsAreRefused) {
-  tiny_site site;
-  test_server srv(site);
-  ws_client c(srv.port());
+TEST_F(Video, BadFormatsAreRefused) {
   c.send(R"({"type":"hello","protocol":1,"session":"lobby","token":")" + srv.editor_token() +
          R"(","formats":"h264"})");
   auto err = c.next_of_type("error");

@@ -114,7 +114,8 @@ TEST(Protocol, View) {
   EXPECT_EQ(error_of(R"({"type":"view","quality":0})").message, "view.quality: must be an integer in 1..100");
   EXPECT_EQ(error_of(R"({"type":"view","max_fps":121})").message,
             "view.max_fps: must be an integer in 1..120");
-  EXPECT_EQ(error_of(R"({"type":"view","format":"gif"})").message, R"(view.format: must be "jpeg" or "png")");
+  EXPECT_EQ(error_of(R"({"type":"view","format":"gif"})").message,
+            R"(view.format: must be "jpeg", "png" or "h264")");
   EXPECT_EQ(error_of(R"({"type":"view","width":1e400})").kind, error_kind::invalid_argument);
   EXPECT_EQ(error_of(R"({"type":"view","width":18446744073709551615})").kind, error_kind::invalid_argument);
 }

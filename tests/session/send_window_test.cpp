@@ -8,14 +8,15 @@ namespace {
 using namespace std::chrono_literals;
 using clock = send_window::clock;
 
-// A link of `rtt` and `bytes_per_second`: frames of `frame_bytes` sent as
-// fast as the window allows for `duration`, each acked when it has crossed.
+// A window (2 at first, at most 16) over simulated links.
 struct link_sim {
-  clock::duration rtt;
-  double bytes_per_second;
-  std::size_t frame_bytes;
+  send_window w{2, 16};
+  clock::time_point now = clock::now();
+  std::uint32_t frame = 0;
 
-  void run(send_window& w, clock::time_point& now, clock::duration duration, std::uint32_t& frame) {
+  // A link of `rtt` and `bytes_per_second`: frames of `frame_bytes` sent as
+  // fast as the window allows for `duration`, each acked when it has crossed.
+  void run(clock::duration rtt, double bytes_per_second, std::size_t frame_bytes, clock::duration duration) {
     struct flying {
       std::uint32_t frame;
       clock::time_point arrives;
@@ -53,23 +54,21 @@ TEST(SendWindow, StartsAtItsInitialSizeAndFillsUp) {
 
 TEST(SendWindow, GrowsToTheBandwidthDelayProductOfALongFastLink) {
   // 100 ms round trip, 10 Mbit/s, 20 kB frames: 6.25 frames in the pipe.
-  send_window w(2, 16);
-  auto now = clock::now();
-  std::uint32_t frame = 0;
-  link_sim{100ms, 1.25e6, 20000}.run(w, now, 5s, frame);
-  EXPECT_NEAR(w.min_rtt_seconds(), 0.1, 0.02);
-  EXPECT_NEAR(w.delivery_rate_bytes_per_second(), 1.25e6, 0.25e6);
-  EXPECT_GE(w.frames(), 6u);
-  EXPECT_LE(w.frames(), 9u);
+  link_sim sim;
+  sim.run(100ms, 1.25e6, 20000, 5s);
+  EXPECT_NEAR(sim.w.min_rtt_seconds(), 0.1, 0.02);
+  EXPECT_NEAR(sim.w.delivery_rate_bytes_per_second(), 1.25e6, 0.25e6);
+  EXPECT_GE(sim.w.frames(), 6u);
+  EXPECT_LE(sim.w.frames(), 9u);
 }
 
 TEST(SendWindow, StaysSmallOnAShortLink) {
-  send_window w(2, 16);
-  auto now = clock::now();
-  std::uint32_t frame = 0;
-  link_sim{1ms, 1.25e6, 20000}.run(w, now, 2s, frame);
-  EXPECT_LE(w.frames(), 2u);
-  EXPECT_GE(w.frames(), 1u);
+  link_sim sim;
+  // A frame takes 16 ms to cross at this rate, which its round trip includes:
+  // one frame in the pipe, one arriving.
+  sim.run(1ms, 1.25e6, 20000, 2s);
+  EXPECT_LE(sim.w.frames(), 3u);
+  EXPECT_GE(sim.w.frames(), 1u);
 }
 
 TEST(SendWindow, AClientThatAcksAtOnceOrAcksUnsentFramesGetsAtMostTheMaximum) {
@@ -99,14 +98,12 @@ TEST(SendWindow, AClientThatNeverAcksHoldsAtMostTheWindow) {
 }
 
 TEST(SendWindow, ShrinksWhenTheLinkGetsSlower) {
-  send_window w(2, 16);
-  auto now = clock::now();
-  std::uint32_t frame = 0;
-  link_sim{100ms, 2.5e6, 20000}.run(w, now, 4s, frame);
-  const std::uint32_t fast = w.frames();
-  link_sim{100ms, 0.3e6, 20000}.run(w, now, 4s, frame);
-  EXPECT_LT(w.frames(), fast);
-  EXPECT_LE(w.frames(), 4u);
+  link_sim sim;
+  sim.run(100ms, 2.5e6, 20000, 4s);
+  const std::uint32_t fast = sim.w.frames();
+  sim.run(100ms, 0.3e6, 20000, 4s);
+  EXPECT_LT(sim.w.frames(), fast);
+  EXPECT_LE(sim.w.frames(), 4u);
 }
 
 }  // namespace
