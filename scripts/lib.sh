@@ -11,6 +11,7 @@ BUILD_PACKAGES=(
   libglm-dev libtbb-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libssl-dev
+  libopenh264-dev libvpx-dev libyuv-dev
 )
 
 # Programs the TLS tests run: openssl makes their certificates, nginx stands
