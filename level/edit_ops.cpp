@@ -81,8 +81,8 @@ struct object_kind {
   std::span<const std::string_view> updatable() const { return fields.subspan(fixed); }
 };
 
-constexpr std::array<std::string_view, 7> model_fields{"asset", "position", "rotation",     "scale",
-                                                       "color", "pivot",    "backface_cull"};
+constexpr std::array<std::string_view, 8> model_fields{"asset", "position", "rotation",      "scale",
+                                                       "color", "pivot",    "backface_cull", "collide"};
 constexpr std::array<std::string_view, 8> sprite_fields{"texture", "position", "size",      "target",
                                                         "speed",   "loop",     "billboard", "yaw"};
 constexpr std::array<std::string_view, 3> light_fields{"position", "power", "color"};

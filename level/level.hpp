@@ -37,6 +37,7 @@ struct model_doc {
   rgb color{200, 200, 200};
   std::string pivot = "base";  // "base", "center" or "origin"
   bool backface_cull = false;
+  bool collide = true;  // walkers collide with its triangles (false: decor one walks through)
   bool operator==(const model_doc&) const = default;
 };
 

@@ -263,15 +263,18 @@ const json::array* read_list(checker& c, const json::value& v, const std::string
 }
 
 bool read_model(checker& c, const json::object& o, const std::string& path, model_doc& m) {
-  c.warn_unknown_fields(o, path,
-                        {"id", "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull"});
+  c.warn_unknown_fields(
+      o, path,
+      {"id", "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull", "collide"});
   const object_fields f(c, o, path);
   return f.optional("id", read_id, m.id) &&
          f.required("asset", "a non-empty path string", read_path, m.asset) &&
          f.optional("position", read_vec3, coordinate_rule, m.position) &&
          f.optional("rotation", read_vec3, coordinate_rule, m.rotation) &&
          f.optional("scale", read_scale, m.scale) && f.optional("color", read_color, m.color) &&
-         f.optional("pivot", read_pivot, m.pivot) && f.optional("backface_cull", read_bool, m.backface_cull);
+         f.optional("pivot", read_pivot, m.pivot) &&
+         f.optional("backface_cull", read_bool, m.backface_cull) &&
+         f.optional("collide", read_bool, m.collide);
 }
 
 bool read_sprite(checker& c, const json::object& o, const std::string& path, sprite_doc& s) {

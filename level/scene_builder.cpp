@@ -38,6 +38,7 @@ render::model_instance model_instance_of(const model_doc& m, std::shared_ptr<con
   inst.color = to_color(m.color);
   inst.pivot = to_pivot(m.pivot);
   inst.backface_cull = m.backface_cull;
+  inst.collide = m.collide;
   return inst;
 }
 

@@ -33,6 +33,9 @@ struct model_instance {
   glm::vec3 color{200.0f / 255.0f};  // base colour, multiplied by each material's Kd
   pivot_mode pivot = pivot_mode::base;
   bool backface_cull = false;
+  // Not drawn: whether walkers collide with it (the level's "collide"), kept
+  // here so the collision world follows the same scene snapshots.
+  bool collide = true;
   std::uint32_t id = 0;  // written to the id buffer (picking); 0 means none
 };
 

@@ -21,5 +21,5 @@ add_library(roomcast_session STATIC
 )
 roomcast_include_root(roomcast_session server/session)
 target_link_libraries(roomcast_session
-  PUBLIC roomcast_level Boost::headers Boost::json Threads::Threads
+  PUBLIC roomcast_level roomcast_collision Boost::headers Boost::json Threads::Threads
   PRIVATE spdlog::spdlog)

@@ -34,6 +34,16 @@ double radians(double deg) {
 
 }  // namespace
 
+const char* to_string(move_mode m) {
+  return m == move_mode::fly ? "fly" : "walk";
+}
+
+std::optional<move_mode> parse_move_mode(std::string_view s) {
+  if (s == "walk") return move_mode::walk;
+  if (s == "fly") return move_mode::fly;
+  return std::nullopt;
+}
+
 std::optional<move_key> key_from_code(std::string_view code) {
   for (const auto& [name, key] : key_codes)
     if (name == code) return key;
@@ -54,39 +64,55 @@ bool moves(key_set keys) {
   return without_run.any();
 }
 
+namespace {
+
+// What held keys ask for: speeds along and across the yaw and up (m/s), and
+// turn rates (degrees/s).
+struct key_motion {
+  double forward = 0, strafe = 0, vertical = 0, yaw_rate = 0, pitch_rate = 0;
+};
+
+key_motion motion_of(key_set keys) {
+  key_motion m;
+  const double speed = walk_speed * (held(keys, move_key::run) ? run_factor : 1.0);
+  m.forward = axis(keys, move_key::forward, move_key::back);
+  m.strafe = axis(keys, move_key::right, move_key::left);
+  if (m.forward != 0 && m.strafe != 0) {
+    // Diagonally no faster than straight on.
+    m.forward *= std::numbers::sqrt2 / 2;
+    m.strafe *= std::numbers::sqrt2 / 2;
+  }
+  m.forward *= speed;
+  m.strafe *= speed;
+  m.vertical = speed * axis(keys, move_key::up, move_key::down);
+  m.yaw_rate = turn_speed * axis(keys, move_key::turn_left, move_key::turn_right);
+  m.pitch_rate = turn_speed * axis(keys, move_key::look_up, move_key::look_down);
+  return m;
+}
+
+}  // namespace
+
 level::camera_doc integrate_camera(level::camera_doc cam, key_set keys, double dt) {
   if (!(dt > 0) || !moves(keys)) return cam;
-  const double speed = walk_speed * (held(keys, move_key::run) ? run_factor : 1.0);
-  double forward = axis(keys, move_key::forward, move_key::back);
-  double strafe = axis(keys, move_key::right, move_key::left);
-  if (forward != 0 && strafe != 0) {
-    // Diagonally no faster than straight on.
-    forward *= std::numbers::sqrt2 / 2;
-    strafe *= std::numbers::sqrt2 / 2;
-  }
-  forward *= speed;
-  strafe *= speed;
-  const double yaw_rate = turn_speed * axis(keys, move_key::turn_left, move_key::turn_right);
-  const double pitch_rate = turn_speed * axis(keys, move_key::look_up, move_key::look_down);
-
+  const key_motion m = motion_of(keys);
   // World velocity at yaw t: forward * (-sin t, -cos t) + strafe * (cos t, -sin t)
   // in (x, z). Its integral over the turn is exact, in closed form.
   const double y0 = radians(cam.yaw);
-  const double y1 = radians(cam.yaw + yaw_rate * dt);
+  const double y1 = radians(cam.yaw + m.yaw_rate * dt);
   double int_sin, int_cos;  // integrals of sin(yaw) and cos(yaw) over dt
-  if (yaw_rate == 0) {
+  if (m.yaw_rate == 0) {
     int_sin = std::sin(y0) * dt;
     int_cos = std::cos(y0) * dt;
   } else {
-    const double w = radians(yaw_rate);
+    const double w = radians(m.yaw_rate);
     int_sin = (std::cos(y0) - std::cos(y1)) / w;
     int_cos = (std::sin(y1) - std::sin(y0)) / w;
   }
-  cam.position[0] += -forward * int_sin + strafe * int_cos;
-  cam.position[2] += -forward * int_cos - strafe * int_sin;
-  cam.position[1] += speed * axis(keys, move_key::up, move_key::down) * dt;
-  cam.yaw += yaw_rate * dt;
-  cam.pitch += pitch_rate * dt;
+  cam.position[0] += -m.forward * int_sin + m.strafe * int_cos;
+  cam.position[2] += -m.forward * int_cos - m.strafe * int_sin;
+  cam.position[1] += m.vertical * dt;
+  cam.yaw += m.yaw_rate * dt;
+  cam.pitch += m.pitch_rate * dt;
   return normalized(cam);
 }
 
@@ -110,10 +136,72 @@ bool camera_rig::advance(clock::time_point now) {
   const level::camera_doc before = cam_;
   const clock::time_point release = last_key_ + held_keys_timeout;
   const clock::time_point until = std::min(now, std::max(release, last_));
-  cam_ = integrate_camera(cam_, held_, std::chrono::duration<double>(until - last_).count());
+  const double held_for = std::chrono::duration<double>(until - last_).count();
+  if (walking()) {
+    walk(held_, held_for);
+    // Falling on after the keys were let go.
+    walk({}, std::chrono::duration<double>(now - until).count());
+  } else {
+    cam_ = integrate_camera(cam_, held_, held_for);
+  }
   if (now >= release) held_.reset();
   last_ = now;
   return cam_ != before;
+}
+
+void camera_rig::walk(key_set keys, double dt) {
+  // A strand held up longer than this does not make the walker leap: the
+  // rest of the time is dropped.
+  constexpr double max_walk = 0.5;
+  dt = std::min(dt, max_walk);
+  const key_motion m = motion_of(keys);
+  const bool jump = held(keys, move_key::up);
+  while (dt > 1e-9 && (moves(keys) || !walker_.grounded)) {
+    const double h = std::min(dt, collision::max_substep);
+    dt -= h;
+    cam_.yaw += m.yaw_rate * h;
+    cam_.pitch += m.pitch_rate * h;
+    cam_ = normalized(cam_);
+    const double y = radians(cam_.yaw);
+    const glm::dvec2 v(-m.forward * std::sin(y) + m.strafe * std::cos(y),
+                       -m.forward * std::cos(y) - m.strafe * std::sin(y));
+    walker_ = collision::walk_step(*world_, walker_, {v, jump}, h);
+  }
+  cam_.position = {walker_.feet.x, walker_.feet.y + eye_height, walker_.feet.z};
+}
+
+void camera_rig::place_walker() {
+  const glm::dvec3 eye(cam_.position[0], cam_.position[1], cam_.position[2]);
+  const glm::dvec3 feet = eye - glm::dvec3(0, eye_height, 0);
+  // No room within reach: the camera stays, and walking pushes it out from there.
+  walker_.feet = collision::free_spot(*world_, feet).value_or(feet);
+  walker_.vertical_speed = 0;
+  walker_.grounded = false;
+  cam_.position = {walker_.feet.x, walker_.feet.y + eye_height, walker_.feet.z};
+}
+
+void camera_rig::attach(std::shared_ptr<const collision::world> world, clock::time_point now) {
+  advance(now);
+  const bool had = world_ != nullptr;
+  world_ = std::move(world);
+  if (!had && walking()) place_walker();
+}
+
+bool camera_rig::settle(clock::time_point now) {
+  advance(now);
+  if (!walking()) return false;
+  const level::camera_doc before = cam_;
+  walker_.grounded = false;
+  const glm::dvec3 eye(cam_.position[0], cam_.position[1], cam_.position[2]);
+  if (collision::overlap_depth(*world_, eye - glm::dvec3(0, eye_height, 0)) > 0.001) place_walker();
+  return cam_ != before;
+}
+
+void camera_rig::set_mode(move_mode m, clock::time_point now) {
+  advance(now);
+  if (m == mode_) return;
+  mode_ = m;
+  if (walking()) place_walker();
 }
 
 void camera_rig::key(std::string_view code, bool down, clock::time_point now) {
@@ -142,6 +230,7 @@ void camera_rig::teleport(const std::optional<level::vec3>& position, std::optio
   if (yaw) cam_.yaw = *yaw;
   if (pitch) cam_.pitch = *pitch;
   cam_ = normalized(cam_);
+  if (walking() && position) place_walker();
 }
 
 }  // namespace roomcast::server

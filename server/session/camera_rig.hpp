@@ -7,6 +7,8 @@
 #include <string_view>
 #include <vector>
 
+#include "collision/collision_world.hpp"
+#include "collision/walker.hpp"
 #include "level/level.hpp"
 #include "renderer/scene.hpp"
 
@@ -39,6 +41,15 @@ inline constexpr double turn_speed = 90.0;  // degrees/s, the look keys
 // client refreshes the set every 250 ms, so a lost key-up cannot keep a camera flying.
 inline constexpr std::chrono::milliseconds held_keys_timeout{1000};
 
+// Walking: the eye is this high over the feet of the capsule (radius 0.25 m,
+// height 1.8 m) that collides with the level (docs/protocol.md "Walking and flying").
+inline constexpr double eye_height = 1.7;
+
+// Walking, the default, collides, falls and climbs; flying is the free camera.
+enum class move_mode { walk, fly };
+const char* to_string(move_mode m);
+std::optional<move_mode> parse_move_mode(std::string_view s);
+
 // Pitch clamped to [-89, 89], yaw wrapped into [-180, 180).
 level::camera_doc normalized(level::camera_doc cam);
 
@@ -53,7 +64,10 @@ bool moves(key_set held);
 render::camera to_render_camera(const level::camera_doc& cam);
 
 // One client's camera and held keys, integrated over real time: the camera is
-// advanced by the elapsed time whenever it is read. Lives on the client's strand.
+// advanced by the elapsed time whenever it is read. Flying, or without a
+// collision world, it moves freely (integrate_camera); walking, the camera is
+// the eye of a walker (collision/walker.hpp) stepped through the world.
+// Lives on the client's strand.
 class camera_rig {
  public:
   using clock = std::chrono::steady_clock;
@@ -66,14 +80,35 @@ class camera_rig {
   void key(std::string_view code, bool down, clock::time_point now);
   void keys(const std::vector<std::string>& down, clock::time_point now);
   void look(double dyaw, double dpitch);
+  // Walking, the camera lands on the free spot nearest the target.
   void teleport(const std::optional<level::vec3>& position, std::optional<double> yaw,
                 std::optional<double> pitch);
 
+  // The session's collision world (it changes with the scene). With none the
+  // camera moves freely.
+  void attach(std::shared_ptr<const collision::world> world, clock::time_point now);
+  // The scene changed under the camera: walking, out of anything now in its
+  // way, and it looks again for the ground. Returns whether the camera moved.
+  bool settle(clock::time_point now);
+  // Turning fly off puts the camera on the nearest free spot.
+  void set_mode(move_mode m, clock::time_point now);
+  move_mode mode() const { return mode_; }
+
   const level::camera_doc& camera() const { return cam_; }
-  bool moving() const { return moves(held_); }
+  // Whether the camera moves on by itself: keys are held, or a walker is in the air.
+  bool moving() const { return moves(held_) || (walking() && !walker_.grounded); }
 
  private:
+  bool walking() const { return mode_ == move_mode::walk && world_ != nullptr; }
+  // The walker's camera over `dt` seconds with `keys` held, in substeps.
+  void walk(key_set keys, double dt);
+  // Walking: the camera's place made free (nearest free spot) and the walker put there.
+  void place_walker();
+
   level::camera_doc cam_;
+  move_mode mode_ = move_mode::walk;
+  std::shared_ptr<const collision::world> world_;
+  collision::walker walker_;
   key_set held_;
   clock::time_point last_;      // the camera is integrated up to here
   clock::time_point last_key_;  // the last key or keys message

@@ -87,7 +87,7 @@ void client_session::handle(client_message&& m) {
   command& c = m.cmd;
   const bool input = std::holds_alternative<key_cmd>(c) || std::holds_alternative<keys_cmd>(c) ||
                      std::holds_alternative<look_cmd>(c) || std::holds_alternative<set_camera_cmd>(c) ||
-                     std::holds_alternative<view_cmd>(c);
+                     std::holds_alternative<view_cmd>(c) || std::holds_alternative<mode_cmd>(c);
   if (auto* h = std::get_if<hello_cmd>(&c)) {
     return do_hello(std::move(*h), m.seq);
   } else if (auto* k = std::get_if<key_cmd>(&c)) {
@@ -100,6 +100,10 @@ void client_session::handle(client_message&& m) {
   } else if (auto* sc = std::get_if<set_camera_cmd>(&c)) {
     rig_.advance(now);
     rig_.teleport(sc->position, sc->yaw, sc->pitch);
+  } else if (auto* md = std::get_if<mode_cmd>(&c)) {
+    const move_mode was = rig_.mode();
+    rig_.set_mode(md->fly ? move_mode::fly : move_mode::walk, now);
+    if (rig_.mode() != was) camera_changed();
   } else if (auto* v = std::get_if<view_cmd>(&c)) {
     if (auto over = over_view_limit("view", v->width, v->height))
       return reply_error(error_kind::invalid_argument, *over, m.seq);
@@ -161,8 +165,12 @@ void client_session::on_joined(level_session::joined j) {
   joined_ = true;
   client_id_ = std::move(j.client_id);
   link_.send_text(std::move(j.welcome));
-  rig_ = camera_rig(j.camera, clock::now());
+  const auto now = clock::now();
+  rig_ = camera_rig(j.camera, now);
+  rig_.set_mode(j.flying ? move_mode::fly : move_mode::walk, now);
   scene_ = std::move(j.scene);
+  rig_.attach(scene_->collision, now);
+  if (rig_.camera() != j.camera) camera_changed();
   dirty_ = true;
   std::vector<client_message> early = std::move(early_);
   early_.clear();
@@ -175,11 +183,17 @@ void client_session::on_scene(std::shared_ptr<const scene_snapshot> scene) {
   // A new level (load_level): start at its spawn.
   const bool new_level = scene_ && scene->level_generation != scene_->level_generation;
   scene_ = std::move(scene);
+  const auto now = clock::now();
+  rig_.attach(scene_->collision, now);
   if (new_level) {
     const level::camera_doc& spawn = scene_->spawn;
     rig_.teleport(spawn.position, spawn.yaw, spawn.pitch);
     camera_changed();
+  } else if (scene_->collision && scene_->collision->revision() != settled_revision_ && rig_.settle(now)) {
+    // A model moved, scaled or added onto this camera pushed it out.
+    camera_changed();
   }
+  if (scene_->collision) settled_revision_ = scene_->collision->revision();
   dirty_ = true;
   maybe_render();
 }
@@ -220,7 +234,7 @@ std::optional<std::string> client_session::over_view_limit(std::string_view type
 
 void client_session::camera_changed() {
   dirty_ = true;
-  session_->update_camera(client_id_, rig_.camera());
+  session_->update_camera(client_id_, rig_.camera(), rig_.mode() == move_mode::fly);
 }
 
 client_session::clock::duration client_session::frame_period() const {

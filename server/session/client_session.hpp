@@ -96,6 +96,7 @@ class client_session {
   view_settings view_;
   std::shared_ptr<const scene_snapshot> scene_;
   std::uint32_t last_input_seq_ = 0;
+  std::uint64_t settled_revision_ = 0;  // of the collision world the camera last settled in
 
   // Frames: at most one rendering and one waiting (pending_) per client.
   bool dirty_ = false;

@@ -45,6 +45,7 @@ level_session::level_session(asio::io_context& ioc, std::string name, level::ses
       presence_pace_(strand_, presence_period),
       avatar_pace_(strand_, avatar_period) {
   log_warnings(opened.warnings);
+  if (auto w = scene_.spawn_warning()) log_warnings({*w});
   ids_.observe(level_);
   summary_.level = level_.name;
   stats_.sessions.fetch_add(1);
@@ -118,7 +119,7 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
     spdlog::info("session {}: {} {} as {} ({} participants)", self->name_, p.id,
                  arrived.resumed ? "resumed" : "joined", to_string(p.role), self->participants_.size());
     self->publish_scene();  // its avatar, and its selection if it resumed one
-    done(joined{p.id, std::move(text), self->scene_.current(), p.camera, {}});
+    done(joined{p.id, std::move(text), self->scene_.current(), p.camera, {}, p.flying});
     self->broadcast_presence();
   });
 }
@@ -136,6 +137,7 @@ std::string level_session::welcome(const participant& p, bool resumed,
   w["op_seq"] = op_seq_;
   w["participants"] = participants_.to_json();
   w["camera"] = camera_to_json(p.camera);
+  w["mode"] = p.flying ? "fly" : "walk";
   w["resume"] = p.resume_token;
   w["resumed"] = resumed;
   w["changes"] = history_.changes_json();
@@ -155,11 +157,12 @@ void level_session::leave(std::string client_id) {
   });
 }
 
-void level_session::update_camera(std::string client_id, level::camera_doc camera) {
-  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), camera] {
+void level_session::update_camera(std::string client_id, level::camera_doc camera, bool flying) {
+  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), camera, flying] {
     participant* p = self->participants_.find(client_id);
-    if (!p || p->camera == camera) return;
+    if (!p || (p->camera == camera && p->flying == flying)) return;
     p->camera = camera;
+    p->flying = flying;
     self->schedule_presence();
     self->schedule_avatars();
   });

@@ -55,6 +55,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::shared_ptr<const scene_snapshot> scene;
     level::camera_doc camera;  // the spawn, or where a resumed participant was
     std::string refused;       // set instead of the rest when the session is full
+    bool flying = false;       // the mode a resumed participant had
   };
   // What GET /api/sessions shows; safe to read from any thread.
   struct summary {
@@ -101,7 +102,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // then everyone, the newcomer included, gets a presence message.
   void join(participant_info who, std::optional<std::uint32_t> re, std::function<void(joined)> done);
   void leave(std::string client_id);
-  void update_camera(std::string client_id, level::camera_doc camera);
+  void update_camera(std::string client_id, level::camera_doc camera, bool flying);
   // An unknown id is answered with not_found and changes nothing.
   void select(std::string client_id, std::optional<std::string> id, std::optional<std::uint32_t> re);
   // An edit message (docs/protocol.md "Editing"), undo and redo included. An

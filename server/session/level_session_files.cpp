@@ -74,6 +74,7 @@ void level_session::replace_level(participant& p, const std::string& name, level
   participants_.start_afresh(level_.spawn);
   tracks_.clear();
   install_scene(std::move(next.scene), level::level_doc{});
+  if (auto w = scene_.spawn_warning()) log_warnings({*w});
   update_summary();
   spdlog::info("session {}: {} loaded level {} ({} models, {} sprites, {} lights)", name_, p.id, name,
                level_.models.size(), level_.sprites.size(), level_.lights.size());

@@ -133,6 +133,7 @@ json::array participants::to_json() const {
     e["role"] = to_string(p.role);
     e["color"] = p.color;
     e["camera"] = camera_to_json(p.camera);
+    e["mode"] = p.flying ? "fly" : "walk";
     if (p.selection)
       e["selection"] = *p.selection;
     else

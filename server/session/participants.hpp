@@ -31,6 +31,7 @@ struct participant {
   std::string id, name, color;
   participant_role role = participant_role::viewer;
   level::camera_doc camera;
+  bool flying = false;  // walking, the default, or flying (docs/protocol.md "Walking and flying")
   std::optional<std::string> selection;
   std::weak_ptr<session_client> client;
   level::undo_stacks steps;
@@ -99,7 +100,7 @@ class participants {
   void send_all(const std::shared_ptr<const std::string>& text, bool replaceable) const;
   void send_editors(const std::shared_ptr<const std::string>& text) const;
 
-  // [{"id","name","role","color","camera","selection"}], as presence and welcome list them.
+  // [{"id","name","role","color","camera","mode","selection"}], as presence and welcome list them.
   boost::json::array to_json() const;
   std::string presence_message() const;
 

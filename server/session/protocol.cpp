@@ -185,6 +185,13 @@ parsed parse_set_camera(field_reader& r) {
   return c;
 }
 
+parsed parse_mode(field_reader& r) {
+  const auto mode = r.string("mode", 8, true, false);
+  if (r.failed() || (mode != "walk" && mode != "fly"))
+    return std::string("mode.mode: must be \"walk\" or \"fly\"");
+  return mode_cmd{*mode == "fly"};
+}
+
 parsed parse_view(field_reader& r) {
   view_cmd v;
   v.width = to_int(r.integer("width", min_view_width, max_view_width, false));
@@ -248,6 +255,7 @@ constexpr message_parser parsers[] = {
     {"keys", parse_keys},
     {"look", parse_look},
     {"set_camera", parse_set_camera},
+    {"mode", parse_mode},
     {"view", parse_view},
     {"ack", parse_ack},
     {"select", parse_select},

@@ -63,6 +63,10 @@ struct set_camera_cmd {
   std::optional<level::vec3> position;
   std::optional<double> yaw, pitch;
 };
+// Walking or flying (docs/protocol.md "Walking and flying").
+struct mode_cmd {
+  bool fly = false;
+};
 struct view_cmd {
   std::optional<int> width, height, quality, max_fps;
   std::optional<frame_format> format;
@@ -85,7 +89,7 @@ struct edit_cmd {
 };
 
 using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
-                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd>;
+                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, mode_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;

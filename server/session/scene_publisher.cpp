@@ -1,6 +1,8 @@
 #include "server/session/scene_publisher.hpp"
 
+#include "collision/walker.hpp"
 #include "level/scene_builder.hpp"
+#include "server/session/camera_rig.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -24,8 +26,19 @@ std::shared_ptr<scene_snapshot> make_snapshot(render::scene scene, const level::
 
 }  // namespace
 
-scene_publisher::scene_publisher(render::scene scene, const level::level_doc& level)
-    : current_(make_snapshot(std::move(scene), level, 0)) {}
+scene_publisher::scene_publisher(render::scene scene, const level::level_doc& level) {
+  collision_->sync(scene);
+  auto first = make_snapshot(std::move(scene), level, 0);
+  first->collision = collision_;
+  current_ = std::move(first);
+}
+
+std::optional<std::string> scene_publisher::spawn_warning() const {
+  const level::vec3& p = current_->spawn.position;
+  const glm::dvec3 feet(p[0], p[1] - eye_height, p[2]);
+  if (collision::overlap_depth(*collision_, feet) <= 0.001) return std::nullopt;
+  return "the spawn is inside geometry: walkers start on the nearest free spot";
+}
 
 void scene_publisher::publish(const participants& who, const std::vector<sprite_track>& tracks) {
   auto next = std::make_shared<scene_snapshot>(*current_);
@@ -36,8 +49,10 @@ void scene_publisher::publish(const participants& who, const std::vector<sprite_
 void scene_publisher::publish(render::scene scene, const level::level_doc& level,
                               std::uint64_t level_generation, const participants& who,
                               const std::vector<sprite_track>& tracks) {
+  collision_->sync(scene);
   auto next = make_snapshot(std::move(scene), level, current_->version);
   next->level_generation = level_generation;
+  next->collision = collision_;
   send(std::move(next), who, tracks);
 }
 

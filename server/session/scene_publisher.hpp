@@ -2,6 +2,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "level/level.hpp"
@@ -15,7 +17,8 @@ namespace roomcast::server {
 // The scene a session's frames render, and the one way a change reaches
 // them: every publication is a new immutable snapshot, one version on, with
 // everyone's selection and avatar and the sprites where their tracks are,
-// handed to every live client. Used on the session's strand only.
+// handed to every live client. A new scene also updates the session's
+// collision world before anyone hears of it. Used on the session's strand only.
 class scene_publisher {
  public:
   // Version 1 of `scene`, whose objects are `level`'s; not sent (nobody has
@@ -23,6 +26,8 @@ class scene_publisher {
   scene_publisher(render::scene scene, const level::level_doc& level);
 
   const std::shared_ptr<const scene_snapshot>& current() const { return current_; }
+  // Why a walker cannot stand at the current level's spawn, or none.
+  std::optional<std::string> spawn_warning() const;
 
   // The same scene, with what moved (cameras, selections, sprites).
   void publish(const participants& who, const std::vector<sprite_track>& tracks);
@@ -36,6 +41,8 @@ class scene_publisher {
             const std::vector<sprite_track>& tracks);
 
   std::shared_ptr<const scene_snapshot> current_;
+  // One per session; each new scene syncs it (only the models that changed).
+  std::shared_ptr<collision::world> collision_ = std::make_shared<collision::world>();
 };
 
 // The selections as frames outline them: each participant's selected model

@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "collision/collision_world.hpp"
 #include "level/level.hpp"
 #include "renderer/outline.hpp"
 #include "renderer/scene.hpp"
@@ -37,6 +38,9 @@ struct scene_snapshot {
   // everyone's camera goes to the new level's spawn.
   std::uint64_t level_generation = 0;
   level::camera_doc spawn;
+  // The session's collision world, in line with `scene` when this snapshot
+  // was made (one world for the session, updated in place: see scene_publisher).
+  std::shared_ptr<const collision::world> collision;
 };
 
 }  // namespace roomcast::server

@@ -24,6 +24,7 @@ const SCHEMAS = {
     { key: 'pivot', label: 'pivot', type: ChoiceField, choices: ['base', 'center', 'origin'],
       hint: 'which point of the model sits at its position' },
     { key: 'backface_cull', label: 'backface cull', type: CheckField },
+    { key: 'collide', label: 'collide', type: CheckField },
   ],
   light: [
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },

@@ -13,6 +13,7 @@ import { Input, MOVEMENT_KEYS } from './input.js';
 import { NameLabels } from './labels.js';
 import { LatencyMeter } from './latency.js';
 import { ModeSwitch } from './mode.js';
+import { Movement } from './movement.js';
 import { NamePrompt, browserStorage, readName, rememberName } from './name.js';
 import { Notices } from './notice.js';
 import { Overlay, describeError } from './overlay.js';
@@ -78,6 +79,7 @@ function createPanels(core) {
   });
   const picker = new Picker({ requests, canvas });
   const mode = new ModeSwitch({ button: $('mode'), panel: $('panel'), hint: $('hint'), notices });
+  const movement = new Movement({ button: $('movement'), send: (m) => conn.send(m) });
   const people = new PeoplePanel({ toggle: $('people-toggle'), card: $('people'), list: $('people-list') });
   const labels = new NameLabels({ root: $('labels'), canvas });
   const share = new SharePanel({
@@ -92,7 +94,7 @@ function createPanels(core) {
   const following = new Following({
     state, people, banner: $('following'), input, notices, send: (m) => conn.send(m),
   });
-  return { requests, mode, people, labels, share, namePrompt, editor, following };
+  return { requests, mode, movement, people, labels, share, namePrompt, editor, following };
 }
 
 function drawLabels(p) {
@@ -163,6 +165,7 @@ function onWelcome(p, { message, reconnected, resumed }) {
   p.latency.reset();
   if (reconnected) state.reconnects += 1;
   p.ownCamera.welcome(message, { reconnected, resumed });
+  p.movement.take(message.mode);
   if (input.held.length > 0) input.sendHeld();
   state.view = viewer.viewSize; // hello carried it
   editor.welcome(message);
@@ -184,7 +187,9 @@ function onPresence(p, participants) {
   p.editor.presence(participants);
   p.people.update(participants, state.clientId);
   p.following.presence(participants);
-  p.ownCamera.presence(participants.find((x) => x && x.id === state.clientId));
+  const me = participants.find((x) => x && x.id === state.clientId);
+  p.ownCamera.presence(me);
+  if (me) p.movement.take(me.mode);
   drawLabels(p);
 }
 
@@ -257,6 +262,11 @@ function wireViewer(p) {
 }
 
 function wireMode(p) {
+  p.state.movement = p.movement.movement;
+  p.movement.addEventListener('change', (e) => {
+    p.state.movement = e.detail.movement;
+    p.mode.setMovement(e.detail.movement);
+  });
   p.mode.addEventListener('change', (e) => {
     p.state.mode = e.detail.mode;
     p.input.setMode(e.detail.mode);

@@ -4,8 +4,10 @@
 
 import { isFormField } from './input.js';
 
+// The walking hint's key for Space depends on walking or flying (movement.js).
+const UP_DOWN = { walk: 'Space: jump · F: fly', fly: 'Space / C: up, down · F: walk' };
 const HINTS = {
-  walk: 'click: mouse look (Esc frees it) · WASD: move · Space / C: up, down · ' +
+  walk: 'click: mouse look (Esc frees it) · WASD: move · {updown} · ' +
     'arrows or IJKL: turn · Shift: run',
   construct: 'click: select · right-drag: look · WASD: move · Del: delete · ' +
     'Ctrl+Z / Ctrl+Shift+Z: undo, redo · Esc: deselect · Tab: walk',
@@ -23,6 +25,7 @@ export class ModeSwitch extends EventTarget {
     this.hint_ = hint;
     this.notices_ = notices;
     this.mode = 'walk';
+    this.movement_ = 'walk';
     this.role_ = null;
     button.addEventListener('click', () => this.toggle());
     window.addEventListener('keydown', (e) => this.onKey_(e));
@@ -33,6 +36,12 @@ export class ModeSwitch extends EventTarget {
   setRole(role) {
     this.role_ = role;
     if (role !== 'editor' && this.mode !== 'walk') this.set('walk');
+    this.render_();
+  }
+
+  // 'walk' or 'fly': the key hints follow it.
+  setMovement(movement) {
+    this.movement_ = movement;
     this.render_();
   }
 
@@ -63,7 +72,7 @@ export class ModeSwitch extends EventTarget {
     const building = this.mode === 'construct';
     document.body.classList.toggle('constructing', building);
     this.panel_.hidden = !building;
-    this.hint_.textContent = HINTS[this.mode] + (this.role_ === 'editor' && !building ? ' · Tab: build' : '');
+    this.hint_.textContent = HINTS[this.mode].replace('{updown}', UP_DOWN[this.movement_]) + (this.role_ === 'editor' && !building ? ' · Tab: build' : '');
     if (this.role_ === 'viewer') {
       b.disabled = true;
       b.textContent = 'View only';

@@ -117,6 +117,7 @@ export class Overlay {
       ['camera', cam
         ? `${cam.position.map((v) => fmt(v, 2)).join(', ')}`
         : '–'],
+      ['moving', st.movement || 'walk'],
       ['facing', cam ? `yaw ${fmt(cam.yaw, 0)}° · pitch ${fmt(cam.pitch, 0)}°` : '–'],
       ['session', st.session ? `${st.session} as ${st.role || '…'} (${st.participants} here)` : '–'],
     ];
