@@ -140,6 +140,7 @@ TEST(LevelParse, ProtocolExampleHasTheListedValues) {
   EXPECT_EQ(m.color, (rgb{0xc8, 0xc8, 0xc8}));
   EXPECT_EQ(m.pivot, "origin");
   EXPECT_FALSE(m.backface_cull);
+  EXPECT_TRUE(m.collide);  // the default
   ASSERT_EQ(l.sprites.size(), 1u);
   const sprite_doc& s = l.sprites[0];
   EXPECT_EQ(s.id, "s1");
@@ -274,6 +275,7 @@ TEST(LevelParse, NamesTheBadField) {
       {m + R"("pivot":"top"}]})", "models[0].pivot: expected \"base\", \"center\" or \"origin\""},
       {m + R"("pivot":1}]})", "models[0].pivot: expected \"base\", \"center\" or \"origin\""},
       {m + R"("backface_cull":1}]})", "models[0].backface_cull: expected true or false"},
+      {m + R"("collide":"no"}]})", "models[0].collide: expected true or false"},
       {m + R"("id":5}]})", "models[0].id: expected a non-empty string"},
       {m + R"("id":""}]})", "models[0].id: expected a non-empty string"},
       {R"({"models":[{"position":[0,0,0]}]})", "models[0].asset: missing; expected a non-empty path string"},
@@ -505,7 +507,7 @@ TEST(LevelSerialize, WritesFixedKeyOrderOneObjectPerLine) {
     {"id": "l1", "position": [0, 2.5, 0], "power": 6, "color": "#ffffff"}
   ],
   "models": [
-    {"id": "m1", "asset": "assets/room.obj", "position": [0, 0, 0], "rotation": [0, 90, 0], "scale": [1, 1, 1], "color": "#c8c8c8", "pivot": "origin", "backface_cull": false}
+    {"id": "m1", "asset": "assets/room.obj", "position": [0, 0, 0], "rotation": [0, 90, 0], "scale": [1, 1, 1], "color": "#c8c8c8", "pivot": "origin", "backface_cull": false, "collide": true}
   ],
   "sprites": []
 }

@@ -52,7 +52,7 @@ TEST(LevelWriter, ObjectsHaveEveryFieldInOrderAndNoIdWhenTheyHaveNone) {
   std::vector<std::string> keys;
   for (const auto& e : model) keys.emplace_back(e.key());
   EXPECT_EQ(keys, (std::vector<std::string>{"id", "asset", "position", "rotation", "scale", "color", "pivot",
-                                            "backface_cull"}));
+                                            "backface_cull", "collide"}));
   EXPECT_EQ(model.at("color"), "#0a141e");
   model_doc unnamed = level.models[0];
   unnamed.id.clear();
