@@ -635,6 +635,29 @@ def plinth(m, mat):
     return 0.98
 
 
+def make_stairs():
+    """Walking has somewhere to climb: five 0.17 m steps, 0.3 m deep and
+    1.2 m wide, up to a raised floor 1.1 m deep, 1.6 m wide and 1.02 m high
+    (the sixth riser), which leaves 1.98 m under the 3 m ceiling.  Solid
+    blocks from the floor up, rising toward +x (placed turned, toward -x).
+    The raised floor stands against the west wall; the steps face the walk."""
+    m = Mesh("stairs", "five 0.17 m steps up to a raised floor 1.02 m high")
+    m.define("tread", (0.62, 0.50, 0.38))
+    for i in range(5):
+        top = 0.17 * (i + 1)
+        rounded_box(m, "tread", (-1.15 + 0.3 * i, top / 2, 0), (0.15, top / 2, 0.6), 0)
+    rounded_box(m, "tread", (0.75, 0.51, 0), (0.55, 0.51, 0.8), 0)
+    return m
+
+
+def make_podium():
+    """A 0.6 m block: a step too high to climb (the walker's limit is 0.35 m)."""
+    m = Mesh("podium", "a 1 m square block 0.6 m high, too high to step onto")
+    m.define("stone", (0.70, 0.68, 0.64))
+    rounded_box(m, "stone", (0, 0.3, 0), (0.5, 0.3, 0.5), 0)
+    return m
+
+
 def make_orb():
     m = Mesh("orb", "a sphere on a collar on a square plinth; 1.60 m")
     m.define("marble", (0.88, 0.87, 0.83))
@@ -848,6 +871,7 @@ ASSET_MAKERS = [
     ("house", make_house), ("column", make_column), ("crate", make_crate), ("barrel", make_barrel),
     ("table", make_table), ("chair", make_chair), ("orb", make_orb), ("ring", make_ring),
     ("lamp", make_lamp), ("pendant", make_pendant),
+    ("stairs", make_stairs), ("podium", make_podium),
 ]
 
 TEXTURES = [("ghost", ghost_png, (48, 64)), ("robot", robot_png, (48, 64)),
@@ -896,6 +920,10 @@ PLACEMENTS = [
     ("barrel", (0.8, 0, -6.3), 0, 0.8, "#ffffff", None),
     ("crate", (6.25, 0, -1.0), 35, 0.6, "#ffffff", None),
     ("pendant", (3.5, PENDANT_Y, -3.5), 0, 1, "#ffe8cc", None),
+] + [
+    # store: stairs up to a raised floor by the south wall, a block too high to step onto
+    ("stairs", (1.45, 0, 5.8), 180, 1, "#ffffff", None),
+    ("podium", (5.0, 0, 2.5), 0, 1, "#ffffff", None),
 ]
 
 LIGHTS = [

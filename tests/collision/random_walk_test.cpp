@@ -89,6 +89,43 @@ TEST(random_walk, stays_out_of_the_walls_and_inside_the_default_level) {
   random_walks(lw.w, lw.spawn_feet, {{-8, -0.02, -7}, {7, 3.2, 8}}, sequences());
 }
 
+// The scripted walks of the default level's store: up the stairs to the
+// raised floor, off its edge, and against the 0.6 m block.
+struct default_level : ::testing::Test {
+  const std::filesystem::path levels = test::source_dir() / "levels";
+  level_world lw{levels, read_level(levels / "default.json")};
+
+  walker walk(walker s, glm::dvec2 velocity, double seconds) {
+    for (double t = 0; t < seconds; t += max_substep) s = walk_step(lw.w, s, {velocity, false}, max_substep);
+    return s;
+  }
+};
+
+TEST_F(default_level, the_stairs_are_climbed_and_stepping_off_falls_as_gravity_says) {
+  // The steps rise toward -x from x = 2.75 to the raised floor (x 0.15..1.25, 1.02 m high).
+  walker s = walk({{3.3, 0, 5.8}, 0, false}, {-1.5, 0}, 3.0);
+  ASSERT_TRUE(s.grounded);
+  EXPECT_NEAR(s.feet.y, 1.02, 0.02);
+  EXPECT_LT(s.feet.x, 1.3);
+  // North off its edge (z = 5.0): count from the last step on it to the landing.
+  double airborne = 0;
+  for (double t = 0; t < 3 && !(airborne > 0 && s.grounded); t += max_substep) {
+    s = walk_step(lw.w, s, {{0, -1.5}, false}, max_substep);
+    if (!s.grounded) airborne += max_substep;
+  }
+  ASSERT_TRUE(s.grounded);
+  EXPECT_NEAR(s.feet.y, 0, 0.02);
+  const double expected = std::sqrt(2 * 1.02 / 9.81);
+  EXPECT_NEAR(airborne, expected, 0.1 * expected);
+}
+
+TEST_F(default_level, the_block_is_too_high_to_step_onto) {
+  // The 0.6 m block stands at x 4.5..5.5, z 2..3.
+  walker s = walk({{5.0, 0, 4.0}, 0, false}, {0, -1.5}, 2.0);
+  EXPECT_NEAR(s.feet.y, 0, 0.02);
+  EXPECT_GT(s.feet.z, 3.0);
+}
+
 TEST(random_walk, stays_out_of_the_public_models) {
   // The Cornell box (0.55 units a side) at 1/100: a 5.5 m room open at the
   // front, with its two blocks. Walkers may leave by the open side (and
