@@ -50,6 +50,14 @@ struct walled_site {
   std::filesystem::path web() const { return dir.path() / "web"; }
 };
 
+// The walled site's server with Ann joined as an editor.
+struct walled_session : ::testing::Test {
+  walled_site site;
+  test_server srv{site.levels(), site.web()};
+  peer a{srv.port()};
+  std::string id = a.join(srv.editor_token(), "Ann");
+};
+
 // `who`'s entry in the newest presence `p` has seen once things settled.
 json::object settled_presence(peer& p, const std::string& who) {
   p.settled_frame(700ms);
@@ -76,11 +84,9 @@ void hold(peer& p, const json::array& keys, std::chrono::milliseconds for_time) 
   p.send(json::object{{"type", "keys"}, {"down", json::array{}}});
 }
 
-TEST(Walking, AWallStopsAWalkerAndAFlyerPassesIt) {
-  walled_site site;
-  test_server srv(site.levels(), site.web());
-  peer a(srv.port());
-  const std::string id = a.join(srv.editor_token(), "Ann");
+using Walking = walled_session;
+
+TEST_F(Walking, AWallStopsAWalkerAndAFlyerPassesIt) {
   ASSERT_FALSE(id.empty());
   EXPECT_EQ(text(a.welcome, "mode"), "walk");
 
@@ -117,11 +123,7 @@ TEST(Walking, AWallStopsAWalkerAndAFlyerPassesIt) {
   EXPECT_EQ(text(back.welcome, "mode"), "fly");
 }
 
-TEST(Walking, AModelPutOntoAWalkerPushesThemOutAndCollideFalseIsWalkedThrough) {
-  walled_site site;
-  test_server srv(site.levels(), site.web());
-  peer a(srv.port());
-  const std::string id = a.join(srv.editor_token(), "Ann");
+TEST_F(Walking, AModelPutOntoAWalkerPushesThemOutAndCollideFalseIsWalkedThrough) {
   ASSERT_FALSE(id.empty());
   settled_presence(a, id);
 
