@@ -253,8 +253,10 @@ test('a model moved in one browser moves in the other\'s inspector and picture',
   await enterConstructor(a.page);
   await enterConstructor(b.page);
   // Both joined at the spawn point, each inside the other's avatar: A steps
-  // back, behind B's view, so B sees the hall.
+  // back, behind B's view, so B sees the hall. The spawn is 1 m from the
+  // south wall, so A flies (F) to go through it.
   await a.page.locator('#view').focus();
+  await a.page.keyboard.press('KeyF');
   await a.page.keyboard.down('KeyS');
   await waitFor(async () => distance((await pageState(a.page)).camera.position, (await pageState(b.page)).camera.position) > 1,
     { timeoutMs: 10000, what: 'A to step back' });
