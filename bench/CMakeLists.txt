@@ -43,3 +43,9 @@ if(ROOMCAST_BUILD_TESTS)
            --server-log ${CMAKE_CURRENT_BINARY_DIR}/soak-test.log)
   set_tests_properties(bench.latency bench.latency_edit bench.soak PROPERTIES TIMEOUT 60 LABELS bench)
 endif()
+
+# roomcast-bench-collision: the collision world's build, update and per-walker
+# tick costs on the default level and on levels of over a million triangles.
+add_executable(roomcast-bench-collision collision_bench.cpp)
+target_link_libraries(roomcast-bench-collision PRIVATE roomcast_level roomcast_collision)
+target_compile_definitions(roomcast-bench-collision PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
