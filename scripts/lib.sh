@@ -10,6 +10,8 @@ BUILD_PACKAGES=(
   libtinyobjloader-dev libpng-dev libturbojpeg0-dev
   libglm-dev libtbb-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # collision/: walking's collision world
+  libbullet-dev
 )
 
 # What scripts/fuzz needs besides: clang and its libFuzzer and sanitizer runtimes.
