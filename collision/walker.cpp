@@ -105,7 +105,10 @@ glm::dvec3 fall(const world& w, walker& s, glm::dvec3 c, double dt, const walk_r
   s.vertical_speed -= r.gravity * dt;
   const double dy = (v0 + s.vertical_speed) / 2 * dt;
   if (dy < 0 && !w.ray(c, c + down * r.fall_reach)) {
-    s.vertical_speed = 0;  // nothing below: hover
+    // Nothing below: hover, standing on the air, so that a walker over the
+    // void is not stepped (and woken) every frame for nothing.
+    s.vertical_speed = 0;
+    s.grounded = true;
     return c;
   }
   if (dy == 0) return c;

@@ -120,6 +120,10 @@ TEST_F(walking, jumps_and_lands) {
 TEST_F(walking, hovers_where_nothing_is_below) {
   walker s = walk({{20, 5, 20}}, {0, 0}, 1.0);
   EXPECT_NEAR(s.feet.y, 5, 1e-9);
+  EXPECT_TRUE(s.grounded) << "a hovering walker rests";
+  s = walk(s, {1, 0}, 1.0);
+  EXPECT_NEAR(s.feet.y, 5, 1e-9);
+  EXPECT_NEAR(s.feet.x, 21, 0.02);
 }
 
 TEST_F(walking, a_spot_inside_a_wall_becomes_the_nearest_free_one) {

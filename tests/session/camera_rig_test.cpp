@@ -1,5 +1,7 @@
 #include "server/session/camera_rig.hpp"
 
+#include "tests/collision/box_scene.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -137,6 +139,47 @@ TEST(CameraRig, LookAndTeleport) {
   rig.teleport(std::nullopt, std::nullopt, 5.0);
   expect_near(rig.camera().position, {1, 2, 3});
   EXPECT_DOUBLE_EQ(rig.camera().pitch, 5);
+}
+
+}  // namespace
+}  // namespace roomcast::server
+
+namespace roomcast::server {
+namespace {
+
+// A floor and a 0.2 m wall across z = -1.2..-1, as a session's collision world.
+std::shared_ptr<collision::world> walled_world() {
+  auto w = std::make_shared<collision::world>();
+  render::scene s;
+  s.models.push_back(
+      test::placed(test::box_mesh({{{-5, -0.2f, -5}, {5, 0, 5}}, {{-5, 0, -1.2f}, {5, 3, -1}}})));
+  w->sync(s);
+  return w;
+}
+
+TEST(CameraRig, WalkingStopsAtTheWallAndFlyingPassesIt) {
+  const auto t0 = camera_rig::clock::now();
+  level::camera_doc start;
+  start.position = {0, eye_height, 2};
+  camera_rig rig(start, t0);
+  rig.attach(walled_world(), t0);
+  EXPECT_EQ(rig.mode(), move_mode::walk);
+  rig.keys({"KeyW", "ShiftLeft"}, t0);
+  for (int i = 1; i <= 10; ++i) rig.advance(t0 + i * 100ms);  // 1 s at 6 m/s
+  EXPECT_NEAR(rig.camera().position[2], -1 + 0.25, 0.02);
+  EXPECT_NEAR(rig.camera().position[1], eye_height, 0.02);
+
+  rig.set_mode(move_mode::fly, t0 + 1s);
+  rig.keys({"KeyW", "ShiftLeft"}, t0 + 1s);
+  rig.advance(t0 + 1500ms);
+  EXPECT_LT(rig.camera().position[2], -1.5);
+
+  // Flying off inside the wall: out to the nearest free spot.
+  rig.keys({}, t0 + 1500ms);
+  rig.teleport(level::vec3{0, eye_height, -1.1}, std::nullopt, std::nullopt);
+  rig.set_mode(move_mode::walk, t0 + 1600ms);
+  const double z = rig.camera().position[2];
+  EXPECT_TRUE(z >= -1 + 0.24 || z <= -1.2 - 0.24) << z;
 }
 
 }  // namespace
