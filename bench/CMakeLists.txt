@@ -59,3 +59,9 @@ target_compile_definitions(roomcast-bench-encode PRIVATE ROOMCAST_SOURCE_DIR="${
 # for measuring the stream over a slower, longer link. See README.md.
 add_executable(roomcast-link link_proxy.cpp)
 target_link_libraries(roomcast-link PRIVATE roomcast_bench_support)
+
+# roomcast-bench-collision: the collision world's build, update and per-walker
+# tick costs on the default level and on levels of over a million triangles.
+add_executable(roomcast-bench-collision collision_bench.cpp)
+target_link_libraries(roomcast-bench-collision PRIVATE roomcast_level roomcast_collision)
+target_compile_definitions(roomcast-bench-collision PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

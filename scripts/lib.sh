@@ -12,6 +12,8 @@ BUILD_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libssl-dev
   libopenh264-dev libvpx-dev libyuv-dev
+  # collision/: walking's collision world
+  libbullet-dev
 )
 
 # Programs the TLS tests run: openssl makes their certificates, nginx stands
