@@ -65,6 +65,22 @@ result<std::shared_ptr<const render::image>> asset_store::texture(const std::fil
                    });
 }
 
+result<std::shared_ptr<const render::texture>> asset_store::model_texture(const std::filesystem::path& file) {
+  const render::image_limits limits{obj_limits_.max_texture_file_bytes, obj_limits_.max_texture_pixels};
+  return load_once(model_textures_, file,
+                   [&](const std::filesystem::path& key,
+                       std::vector<std::string>&) -> result<std::shared_ptr<const render::texture>> {
+                     auto loaded = render::read_image(key, limits);
+                     if (!loaded && !obj_limits_.max_texture_pixels_name.empty() &&
+                         loaded.message().find("more than the limit") != std::string::npos)
+                       return error{loaded.message() + " (" + obj_limits_.max_texture_pixels_name + ")"};
+                     if (!loaded) return loaded.err();
+                     if (loaded->width <= 0 || loaded->height <= 0)
+                       return error{key.string() + ": the image is empty"};
+                     return std::make_shared<const render::texture>(render::make_texture(*loaded));
+                   });
+}
+
 template <class Asset, class Get>
 asset_store::named_asset<Asset> asset_store::named(const std::filesystem::path& level_dir,
                                                    std::string_view name, Get get) {
@@ -83,6 +99,11 @@ asset_store::named_asset<render::mesh> asset_store::level_mesh(const std::filesy
 asset_store::named_asset<render::image> asset_store::level_texture(const std::filesystem::path& level_dir,
                                                                    std::string_view name) {
   return named<render::image>(level_dir, name, &asset_store::texture);
+}
+
+asset_store::named_asset<render::texture> asset_store::level_model_texture(
+    const std::filesystem::path& level_dir, std::string_view name) {
+  return named<render::texture>(level_dir, name, &asset_store::model_texture);
 }
 
 // The loaders name files by the paths they were given, which are absolute:

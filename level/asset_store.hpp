@@ -13,6 +13,7 @@
 #include "renderer/image_io.hpp"
 #include "renderer/mesh.hpp"
 #include "renderer/obj_loader.hpp"
+#include "renderer/texture.hpp"
 
 namespace roomcast::level {
 
@@ -31,6 +32,9 @@ class asset_store {
   // Errors and warnings name files relative to the root.
   result<std::shared_ptr<const render::mesh>> mesh(const std::filesystem::path& file);
   result<std::shared_ptr<const render::image>> texture(const std::filesystem::path& file);
+  // An image made a model texture (PNG or JPEG, with its mip chain), with the
+  // OBJ limits' texture sizes: a model's `texture` override.
+  result<std::shared_ptr<const render::texture>> model_texture(const std::filesystem::path& file);
 
   // A mesh or texture as a level document names it: `name` is written
   // relative to `level_dir` (under the root), is resolved with
@@ -45,6 +49,8 @@ class asset_store {
   };
   named_asset<render::mesh> level_mesh(const std::filesystem::path& level_dir, std::string_view name);
   named_asset<render::image> level_texture(const std::filesystem::path& level_dir, std::string_view name);
+  named_asset<render::texture> level_model_texture(const std::filesystem::path& level_dir,
+                                                   std::string_view name);
 
   // The loaders' warnings since the last call, each naming its file.
   std::vector<std::string> take_warnings();
@@ -66,6 +72,7 @@ class asset_store {
   std::mutex mutex_;
   std::map<std::filesystem::path, std::shared_ptr<const render::mesh>> meshes_;
   std::map<std::filesystem::path, std::shared_ptr<const render::image>> textures_;
+  std::map<std::filesystem::path, std::shared_ptr<const render::texture>> model_textures_;
   std::vector<std::string> warnings_;
 };
 

@@ -50,8 +50,22 @@ std::optional<edit_failure> check_asset(const asset_store::named_asset<Asset>& n
                       std::string(field) + ": " + named.message};
 }
 
+std::optional<edit_failure> check_model_texture(const model_doc& d, const edit_context& ctx) {
+  if (d.texture.empty()) return std::nullopt;
+  return check_asset(ctx.assets.level_model_texture(ctx.level_dir, d.texture), "texture");
+}
 std::optional<edit_failure> check_model_files(const model_doc& d, const edit_context& ctx) {
-  return check_asset(ctx.assets.level_mesh(ctx.level_dir, d.asset), "asset");
+  if (auto failure = check_asset(ctx.assets.level_mesh(ctx.level_dir, d.asset), "asset")) return failure;
+  return check_model_texture(d, ctx);
+}
+// An update may change only the texture override of the files a model names.
+std::optional<edit_failure> check_model_update(const model_doc& old, const model_doc& d,
+                                               const edit_context& ctx) {
+  return old.texture == d.texture ? std::nullopt : check_model_texture(d, ctx);
+}
+template <class Doc>
+std::optional<edit_failure> check_no_update(const Doc&, const Doc&, const edit_context&) {
+  return std::nullopt;
 }
 std::optional<edit_failure> check_sprite_files(const sprite_doc& d, const edit_context& ctx) {
   return check_asset(ctx.assets.level_texture(ctx.level_dir, d.texture), "texture");
@@ -77,23 +91,48 @@ struct object_kind {
   result<Doc> (*read)(const json::object&);
   json::object (*write)(const Doc&);
   std::optional<edit_failure> (*check_files)(const Doc&, const edit_context&);
+  // What an update must check of the files it changes (old, new).
+  std::optional<edit_failure> (*check_update)(const Doc&, const Doc&, const edit_context&);
+  // The field an update clears with null (a sprite's target, a model's
+  // texture); empty: none.
+  std::string_view clearable;
 
   std::span<const std::string_view> updatable() const { return fields.subspan(fixed); }
 };
 
-constexpr std::array<std::string_view, 7> model_fields{"asset", "position", "rotation",     "scale",
-                                                       "color", "pivot",    "backface_cull"};
+constexpr std::array<std::string_view, 8> model_fields{"asset", "position", "rotation",      "scale",
+                                                       "color", "pivot",    "backface_cull", "texture"};
 constexpr std::array<std::string_view, 8> sprite_fields{"texture", "position", "size",      "target",
                                                         "speed",   "loop",     "billboard", "yaw"};
 constexpr std::array<std::string_view, 3> light_fields{"position", "power", "color"};
 
-const object_kind<model_doc> model_kind{"model", 'm', &level_doc::models, max_models,    model_fields,
-                                        1,       1,   read_model_object,  model_to_json, check_model_files};
-const object_kind<sprite_doc> sprite_kind{
-    "sprite", 's', &level_doc::sprites, max_sprites,    sprite_fields,
-    2,        1,   read_sprite_object,  sprite_to_json, check_sprite_files};
-const object_kind<light_doc> light_kind{"light", 'l', &level_doc::lights, max_lights,    light_fields,
-                                        1,       0,   read_light_object,  light_to_json, check_no_files};
+const object_kind<model_doc> model_kind{
+    "model",           'm',           &level_doc::models, max_models,         model_fields, 1, 1,
+    read_model_object, model_to_json, check_model_files,  check_model_update, "texture"};
+const object_kind<sprite_doc> sprite_kind{"sprite",
+                                          's',
+                                          &level_doc::sprites,
+                                          max_sprites,
+                                          sprite_fields,
+                                          2,
+                                          1,
+                                          read_sprite_object,
+                                          sprite_to_json,
+                                          check_sprite_files,
+                                          check_no_update<sprite_doc>,
+                                          "target"};
+const object_kind<light_doc> light_kind{"light",
+                                        'l',
+                                        &level_doc::lights,
+                                        max_lights,
+                                        light_fields,
+                                        1,
+                                        0,
+                                        read_light_object,
+                                        light_to_json,
+                                        check_no_files,
+                                        check_no_update<light_doc>,
+                                        {}};
 
 bool id_in_use(const level_doc& level, std::string_view id) {
   const auto same = [&](const auto& d) { return d.id == id; };
@@ -175,21 +214,29 @@ std::string update_verb(const json::object& op) {
 // Update and remove change the object at `index`, the one the op's "id" names.
 template <class Doc>
 edit_result update_op(const object_kind<Doc>& kind, const level_doc& level, const json::object& op,
-                      std::size_t index) {
+                      std::size_t index, const edit_context& ctx) {
   const Doc& old = (level.*kind.list)[index];
   json::object fields = overlay(kind.write(old), op, kind.updatable());
-  if (const json::value* target = op.if_contains("target");
-      target && target->is_null() && fields.contains("target"))
-    fields.erase("target");  // null stops a sprite; a missing target means standing
+  // Null clears the field (it stops a sprite, takes a model's texture off).
+  if (const json::value* v = kind.clearable.empty() ? nullptr : op.if_contains(kind.clearable);
+      v && v->is_null())
+    fields.erase(kind.clearable);
   auto d = kind.read(fields);
   if (!d) return invalid(d.message());
   d->id = old.id;
+  if (auto failure = kind.check_update(old, *d, ctx)) return *failure;
 
   applied_edit out = edit_of(level, old.id, update_verb(op));
   (out.level.*kind.list)[index] = *d;
   const std::string name = std::string("update_") + kind.noun;
   out.op = with_op(name, kind.write(*d));
   out.inverse = with_op(name, kind.write(old));
+  // A clearable field is written only when set: where one side has it and
+  // the other not, the other says null, so that the op and its undo clear it.
+  if (!kind.clearable.empty() && out.op.contains(kind.clearable) != out.inverse.contains(kind.clearable)) {
+    json::object& lacking = out.op.contains(kind.clearable) ? out.inverse : out.op;
+    lacking[kind.clearable] = nullptr;
+  }
   return out;
 }
 
@@ -219,7 +266,7 @@ std::optional<edit_result> object_op(const object_kind<Doc>& kind, std::string_v
   auto found = find_target(kind, level, op);
   if (auto* f = std::get_if<edit_failure>(&found)) return *f;
   const std::size_t index = std::get<std::size_t>(found);
-  return verb == "update" ? update_op(kind, level, op, index) : remove_op(kind, level, index);
+  return verb == "update" ? update_op(kind, level, op, index, ctx) : remove_op(kind, level, index);
 }
 
 edit_result set_sun_op(const level_doc& level, const json::object& op, bool trusted) {

@@ -23,7 +23,8 @@ namespace roomcast::level {
 // its siblings), so an edit can never make a document a file could not hold.
 // Unknown fields of an op are ignored, as parse_client_message ignores them;
 // a null field counts as absent, except update_sprite's "target": null, which
-// stops the sprite.
+// stops the sprite, and update_model's "texture": null, which takes the
+// model's texture override off.
 
 enum class edit_error { invalid_argument, not_found, asset_error };
 

@@ -37,6 +37,10 @@ struct model_doc {
   rgb color{200, 200, 200};
   std::string pivot = "base";  // "base", "center" or "origin"
   bool backface_cull = false;
+  // An image (.png, .jpg) as written, relative to the level file's folder,
+  // drawn on every triangle of the model with `vt` in place of its
+  // materials' own textures; empty: none.
+  std::string texture;
   bool operator==(const model_doc&) const = default;
 };
 

@@ -116,6 +116,8 @@ result<parsed_level> read_level_file(const fs::path& file, const fs::path& root,
   const level_doc& level = parsed->level;
   for (std::size_t i = 0; i < level.models.size(); ++i) {
     if (auto e = check("models[" + std::to_string(i) + "].asset", level.models[i].asset)) return *e;
+    if (level.models[i].texture.empty()) continue;
+    if (auto e = check("models[" + std::to_string(i) + "].texture", level.models[i].texture)) return *e;
   }
   for (std::size_t i = 0; i < level.sprites.size(); ++i) {
     if (auto e = check("sprites[" + std::to_string(i) + "].texture", level.sprites[i].texture)) return *e;
@@ -167,7 +169,10 @@ void rebase_asset_paths(level_doc& level, const fs::path& from_dir, const fs::pa
   const auto rebase = [&](std::string& path) {
     path = (from / path).lexically_normal().lexically_relative(to).generic_string();
   };
-  for (model_doc& m : level.models) rebase(m.asset);
+  for (model_doc& m : level.models) {
+    rebase(m.asset);
+    if (!m.texture.empty()) rebase(m.texture);
+  }
   for (sprite_doc& s : level.sprites) rebase(s.texture);
 }
 

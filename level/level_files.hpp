@@ -36,7 +36,7 @@ struct level_location {
 };
 result<level_location> resolve_level(const std::filesystem::path& root, std::string_view name);
 
-// Rewrites every model asset and sprite texture of `level`, written relative
+// Rewrites every model asset, model texture and sprite texture of `level`, written relative
 // to from_dir, as the same file relative to to_dir. Lexical: both folders lie
 // under one root and the paths were checked with resolve_under_root.
 void rebase_asset_paths(level_doc& level, const std::filesystem::path& from_dir,
@@ -44,7 +44,7 @@ void rebase_asset_paths(level_doc& level, const std::filesystem::path& from_dir,
 
 // Reads and parses a level file that must be under root (a relative `file` is
 // taken relative to root) and at most max_bytes long, then checks every model
-// asset and sprite texture with resolve_under_root against the file's folder.
+// asset, model texture and sprite texture with resolve_under_root against the file's folder.
 // Paths in the document stay as written. Messages name the file relative to
 // root: "sub/a.json: models[3].asset: \"../../x\" leaves the levels folder".
 // Whether asset files exist is not checked here.

@@ -10,6 +10,7 @@
 #include <boost/json.hpp>
 
 #include "level/exact_json.hpp"
+#include "level/names.hpp"
 
 namespace roomcast::level {
 
@@ -205,6 +206,15 @@ bool read_path(checker& c, const json::value& v, const std::string& path, std::s
   return true;
 }
 
+// A path to an image asset: what asset_kind_of calls a texture.
+bool read_image_path(checker& c, const json::value& v, const std::string& path, std::string& out) {
+  const json::string* s = v.if_string();
+  if (!s || asset_kind_of(std::string_view(s->data(), s->size())) != asset_kind::texture)
+    return c.fail(path, "expected a path to a .png, .jpg or .jpeg image");
+  out.assign(s->data(), s->size());
+  return true;
+}
+
 bool read_pivot(checker& c, const json::value& v, const std::string& path, std::string& out) {
   const json::string* s = v.if_string();
   if (!s || (*s != "base" && *s != "center" && *s != "origin"))
@@ -263,15 +273,18 @@ const json::array* read_list(checker& c, const json::value& v, const std::string
 }
 
 bool read_model(checker& c, const json::object& o, const std::string& path, model_doc& m) {
-  c.warn_unknown_fields(o, path,
-                        {"id", "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull"});
+  c.warn_unknown_fields(
+      o, path,
+      {"id", "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull", "texture"});
   const object_fields f(c, o, path);
   return f.optional("id", read_id, m.id) &&
          f.required("asset", "a non-empty path string", read_path, m.asset) &&
          f.optional("position", read_vec3, coordinate_rule, m.position) &&
          f.optional("rotation", read_vec3, coordinate_rule, m.rotation) &&
          f.optional("scale", read_scale, m.scale) && f.optional("color", read_color, m.color) &&
-         f.optional("pivot", read_pivot, m.pivot) && f.optional("backface_cull", read_bool, m.backface_cull);
+         f.optional("pivot", read_pivot, m.pivot) &&
+         f.optional("backface_cull", read_bool, m.backface_cull) &&
+         f.optional("texture", read_image_path, m.texture);
 }
 
 bool read_sprite(checker& c, const json::object& o, const std::string& path, sprite_doc& s) {

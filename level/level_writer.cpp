@@ -103,6 +103,7 @@ json::object model_to_json(const model_doc& m) {
   o["color"] = to_hex(m.color);
   o["pivot"] = m.pivot;
   o["backface_cull"] = m.backface_cull;
+  if (!m.texture.empty()) o["texture"] = m.texture;
   return o;
 }
 

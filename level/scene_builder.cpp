@@ -71,6 +71,23 @@ std::optional<error> add_instances(const std::vector<Doc>& docs, const std::stri
   return std::nullopt;
 }
 
+// Each model's `texture` override, loaded (once per image, shared) into its
+// instance. One that cannot be had is a warning and the model keeps its own
+// textures: a level opens even when an image has gone missing.
+void add_texture_overrides(const std::vector<model_doc>& docs, const std::filesystem::path& level_dir,
+                           asset_store& assets, std::vector<render::model_instance>& models,
+                           std::vector<std::string>& warnings) {
+  for (std::size_t i = 0; i < docs.size(); ++i) {
+    if (docs[i].texture.empty()) continue;
+    auto named = assets.level_model_texture(level_dir, docs[i].texture);
+    if (named.asset)
+      models[i].texture_override = std::move(named.asset);
+    else
+      warnings.push_back("models[" + std::to_string(i) + "].texture: " + named.message +
+                         "; drawn with the model's own textures");
+  }
+}
+
 }  // namespace
 
 result<built_scene> build_scene(const level_doc& level, const std::filesystem::path& level_dir,
@@ -84,6 +101,7 @@ result<built_scene> build_scene(const level_doc& level, const std::filesystem::p
   if (auto e = add_instances(level.sprites, "sprites", "texture", sprite_id_bit, texture_of,
                              sprite_instance_of, s.sprites))
     return *e;
+  add_texture_overrides(level.models, level_dir, assets, s.models, out.warnings);
   for (const light_doc& l : level.lights)
     s.lights.push_back({to_vec3(l.position), float(l.power), to_color(l.color)});
   if (level.sun)
@@ -93,7 +111,8 @@ result<built_scene> build_scene(const level_doc& level, const std::filesystem::p
   s.fov = float(level.fov);
   s.background = to_color(level.background);
   out.spawn = {to_vec3(level.spawn.position), float(level.spawn.yaw), float(level.spawn.pitch)};
-  out.warnings = assets.take_warnings();
+  auto loader_warnings = assets.take_warnings();
+  out.warnings.insert(out.warnings.begin(), loader_warnings.begin(), loader_warnings.end());
   return out;
 }
 
@@ -118,6 +137,8 @@ std::uint64_t scene_texture_bytes(const render::scene& scene) {
     if (!m.mesh) continue;
     for (const auto& t : m.mesh->material_textures)
       if (t && seen.insert(t.get()).second) bytes += t->bytes();
+    if (m.texture_override && seen.insert(m.texture_override.get()).second)
+      bytes += m.texture_override->bytes();
   }
   return bytes;
 }

@@ -39,6 +39,10 @@ struct mesh {
 
   // Three vertex indices per triangle, in file order.
   std::vector<std::uint32_t> indices;
+  // Per triangle, when `uvs` is kept: 1 when each of its corners has a `vt`
+  // (what a model's texture override is drawn on). Empty: every triangle
+  // counts as having them.
+  std::vector<std::uint8_t> triangle_has_uv;
   // Per triangle: an index into `materials`.
   std::vector<std::uint32_t> triangle_material;
   // Each material's diffuse colour (MTL Kd); materials[0] is (1,1,1), used by
@@ -55,6 +59,8 @@ struct mesh {
   std::size_t triangle_count() const { return indices.size() / 3; }
   // Whether any material has a texture.
   bool textured() const;
+  // Whether triangle `t` has texture coordinates of its own.
+  bool has_uv(std::uint32_t t) const { return triangle_has_uv.empty() || triangle_has_uv[t] != 0; }
   // The memory of the distinct textures the mesh holds.
   std::size_t texture_bytes() const;
   std::size_t vertex_count() const { return positions.size(); }

@@ -491,6 +491,7 @@ void add_vertices(const tinyobj::attrib_t& at, const std::vector<triangle>& tris
       m.indices.push_back(it->second);
     }
     m.triangle_material.push_back(t.material);
+    if (with_uvs) m.triangle_has_uv.push_back(t.t[0] >= 0 && t.t[1] >= 0 && t.t[2] >= 0 ? 1 : 0);
   }
 }
 

@@ -164,7 +164,9 @@ template <bool Textured>
   t.id = id;
   ++c.drawn;
   if constexpr (Textured) {
-    if (const texture* tex = m.material_textures[material].get()) {
+    const texture* tex = m.material_textures[material].get();
+    if (w.model->texture_override && m.has_uv(triangle)) tex = w.model->texture_override.get();
+    if (tex) {
       mapped_triangle mt;
       mt.shade = t;
       for (int k = 0; k < 3; ++k) {
@@ -238,9 +240,10 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
   c.mapped.clear();
   c.bins.clear();
   c.drawn = 0;
-  // A mesh with a texture always has its (u, v), one per vertex.
+  // A mesh with a texture always has its (u, v), one per vertex; one
+  // without any draws an override untextured.
   const mesh& m = *w.model->mesh;
-  if (m.textured() && m.uvs.size() == m.positions.size())
+  if ((m.textured() || w.model->texture_override) && m.uvs.size() == m.positions.size())
     setup_triangles<true>(c, w, hot, cold, vp);
   else
     setup_triangles<false>(c, w, hot, cold, vp);

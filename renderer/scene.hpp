@@ -33,6 +33,9 @@ struct model_instance {
   glm::vec3 color{200.0f / 255.0f};  // base colour, multiplied by each material's Kd
   pivot_mode pivot = pivot_mode::base;
   bool backface_cull = false;
+  // Drawn instead of the materials' textures on every triangle with texture
+  // coordinates (mesh::has_uv); null: the mesh's own textures.
+  std::shared_ptr<const render::texture> texture_override;
   std::uint32_t id = 0;  // written to the id buffer (picking); 0 means none
 };
 

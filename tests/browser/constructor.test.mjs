@@ -1,8 +1,8 @@
 // Constructor mode through the real server: the panel adds a light and the
 // view gets brighter, Ctrl+Z takes it away; a click in the view selects; a
 // refused value is explained beside its field; a model moved in one
-// browser's inspector moves in another's, fields and picture; uploads; a
-// viewer cannot build.
+// browser's inspector moves in another's, fields and picture; a model's
+// texture override; uploads; a viewer cannot build.
 
 import assert from 'node:assert/strict';
 import path from 'node:path';
@@ -201,6 +201,32 @@ test('a sprite\'s target is set by a click in the view', { timeout: 90000 }, asy
   await waitFor(async () => (await pageState(page)).scene.sprites.find((x) => x.id === 's1').target === null,
     { timeoutMs: 10000, what: 's1 to stand still again' });
   assert.equal(await fieldBox(page, 'target', 0).inputValue(), '');
+  assert.deepEqual(consoleErrors, []);
+  await context.close();
+});
+
+test('a model\'s inspector shows its textures and sets and clears its texture override', { timeout: 90000 }, async () => {
+  const { context, page, consoleErrors, sent } = await openPage(server.editor);
+  await enterConstructor(page);
+  await waitFor(() => page.locator('#asset-textures option').count().then((n) => n > 0),
+    { timeoutMs: 10000, what: 'the asset listing' });
+  await selectInOutliner(page, 'm3');
+  assert.match(await page.locator('#inspector .inspector-textures').textContent(), /none of its own/);
+  const select = field(page, 'texture').locator('select');
+  assert.equal(await select.inputValue(), '', 'no override to begin with');
+  const options = await select.locator('option').allTextContents();
+  assert.ok(options.includes('assets/banner.png'), `the listing's images are offered: ${options}`);
+
+  const textureOf = async () => (await pageState(page)).scene.models.find((m) => m.id === 'm3').texture;
+  await select.selectOption('assets/banner.png');
+  await waitFor(async () => (await textureOf()) === 'assets/banner.png',
+    { timeoutMs: 10000, what: 'the override applied' });
+  await select.selectOption('');
+  await waitFor(async () => (await textureOf()) === null, { timeoutMs: 10000, what: 'the override taken off' });
+  const edits = sent.map((x) => x.message).filter((m) => m.type === 'edit' && 'texture' in m);
+  assert.deepEqual(edits.map((m) => [m.op, m.id, m.texture]),
+    [['update_model', 'm3', 'assets/banner.png'], ['update_model', 'm3', null]]);
+  assert.equal(await select.inputValue(), '');
   assert.deepEqual(consoleErrors, []);
   await context.close();
 });

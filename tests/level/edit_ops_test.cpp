@@ -301,6 +301,54 @@ TEST_F(EditOps, UpdateSpriteTargetNullStopsIt) {
   EXPECT_TRUE(ok(R"({"op":"update_sprite","id":"s1","speed":4})").level.sprites[0].target);
 }
 
+TEST_F(EditOps, UpdateModelTextureSetsItAndItsInverseTakesItOff) {
+  const level_doc before = level_;
+  const applied_edit set = ok(R"({"op":"update_model","id":"m1","texture":"dot.png"})");
+  EXPECT_EQ(set.level.models[0].texture, "dot.png");
+  EXPECT_EQ(set.op.at("texture"), "dot.png");
+  EXPECT_TRUE(set.inverse.at("texture").is_null());
+  EXPECT_EQ(set.verb, "changed");
+
+  // The inverse, applied to the document after, gives back the one before.
+  level_ = set.level;
+  const applied_edit undo = ok(json::serialize(set.inverse));
+  EXPECT_EQ(undo.level, before);
+  EXPECT_TRUE(undo.op.at("texture").is_null());
+  EXPECT_EQ(undo.inverse.at("texture"), "dot.png");
+
+  // A move keeps the texture and says nothing of it to clear.
+  const applied_edit moved = ok(R"({"op":"update_model","id":"m1","position":[1,0,0]})");
+  EXPECT_EQ(moved.level.models[0].texture, "dot.png");
+  EXPECT_EQ(moved.op.at("texture"), "dot.png");
+}
+
+TEST_F(EditOps, ModelTextureThatCannotBeHadIsRefused) {
+  dir_.write("not_an_image.png", "this is no PNG");
+  struct bad_case {
+    const char* op;
+    edit_error code;
+    const char* starts;
+  };
+  const bad_case cases[] = {
+      {R"({"op":"update_model","id":"m1","texture":3})", edit_error::invalid_argument,
+       "texture: expected a path to a .png, .jpg or .jpeg image"},
+      {R"({"op":"update_model","id":"m1","texture":"cube.obj"})", edit_error::invalid_argument,
+       "texture: expected a path"},
+      {R"({"op":"update_model","id":"m1","texture":"../x.png"})", edit_error::invalid_argument,
+       "texture: \"../x.png\" leaves the levels folder"},
+      {R"({"op":"update_model","id":"m1","texture":"gone.png"})", edit_error::asset_error, "texture: "},
+      {R"({"op":"update_model","id":"m1","texture":"not_an_image.png"})", edit_error::asset_error,
+       "texture: "},
+      {R"({"op":"add_model","asset":"cube.obj","texture":"gone.jpg"})", edit_error::asset_error, "texture: "},
+  };
+  for (const bad_case& c : cases) {
+    const edit_failure f = refused(json::parse(c.op).as_object());
+    EXPECT_EQ(f.code, c.code) << c.op << ": " << f.message;
+    EXPECT_EQ(f.message.rfind(c.starts, 0), 0u) << c.op << ": " << f.message;
+  }
+  EXPECT_TRUE(level_.models[0].texture.empty());
+}
+
 TEST_F(EditOps, UnknownFieldsAreIgnored) {
   const applied_edit a =
       ok(R"({"type":"edit","seq":4,"op":"add_light","position":[0,1,0],"bogus":1,"id":"l9"})");

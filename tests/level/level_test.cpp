@@ -73,6 +73,7 @@ level_doc rich_level() {
   b.asset = "sub dir/bunny.obj";
   b.position = {19.398150076821906, 60.647264433458076, 1e-7};
   b.pivot = "center";
+  b.texture = "sub dir/fur.jpg";
   l.models = {a, b};
   sprite_doc s;
   s.id = "s1";
@@ -273,6 +274,9 @@ TEST(LevelParse, NamesTheBadField) {
       {m + R"("color":255}]})", "models[0].color: expected \"#rrggbb\""},
       {m + R"("pivot":"top"}]})", "models[0].pivot: expected \"base\", \"center\" or \"origin\""},
       {m + R"("pivot":1}]})", "models[0].pivot: expected \"base\", \"center\" or \"origin\""},
+      {m + R"("texture":7}]})", "models[0].texture: expected a path to a .png, .jpg or .jpeg image"},
+      {m + R"("texture":""}]})", "models[0].texture: expected a path to a .png, .jpg or .jpeg image"},
+      {m + R"("texture":"b.obj"}]})", "models[0].texture: expected a path to a .png, .jpg or .jpeg image"},
       {m + R"("backface_cull":1}]})", "models[0].backface_cull: expected true or false"},
       {m + R"("id":5}]})", "models[0].id: expected a non-empty string"},
       {m + R"("id":""}]})", "models[0].id: expected a non-empty string"},
@@ -690,6 +694,14 @@ TEST(LevelFile, RefusesAnAssetThatClimbsOut) {
   EXPECT_EQ(a.message(),
             "sub/abs.json: sprites[0].texture: \"/etc/x.png\" is an absolute path; paths are relative to the "
             "level");
+}
+
+TEST(LevelFile, RefusesAModelTextureThatClimbsOut) {
+  level_tree t;
+  t.dir.write("levels/bad.json", R"({"models":[{"asset":"assets/a.obj","texture":"../x.png"}]})");
+  auto r = read_level_file(t.root / "bad.json", t.root);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.message(), "bad.json: models[0].texture: \"../x.png\" leaves the levels folder");
 }
 
 TEST(LevelFile, RefusesAFileOutsideTheRoot) {

@@ -174,6 +174,43 @@ TEST(SceneBuilder, ColoursPositionsAndSettingsAreConverted) {
   EXPECT_FLOAT_EQ(spawn.pitch, -10.0f);
 }
 
+TEST(SceneBuilder, ModelTextureOverrideIsDecodedOnceAndShared) {
+  temp_dir dir;
+  dir.write("quad.obj", quad_obj);
+  write_png(dir.path() / "t.png");
+  opened_and_built b(dir.path(), dir.write("level.json", R"({"models":[{"asset":"quad.obj","texture":"t.png"},
+    {"asset":"quad.obj"},{"asset":"quad.obj","texture":"./t.png"}]})"));
+  ASSERT_TRUE(b.built.ok()) << b.built.message();
+  const auto& models = b.built->scene.models;
+  ASSERT_NE(models[0].texture_override, nullptr);
+  EXPECT_EQ(models[0].texture_override->width(), 2);
+  EXPECT_EQ(models[0].texture_override->height(), 3);
+  EXPECT_EQ(models[1].texture_override, nullptr);
+  EXPECT_EQ(models[2].texture_override, models[0].texture_override);
+  // Counted once in the level's texture memory.
+  EXPECT_EQ(scene_texture_bytes(b.built->scene), models[0].texture_override->bytes());
+  EXPECT_TRUE(b.built->warnings.empty());
+}
+
+TEST(SceneBuilder, ModelTextureThatCannotBeHadIsAWarning) {
+  temp_dir dir;
+  dir.write("quad.obj", quad_obj);
+  dir.write("broken.png", "no PNG at all");
+  opened_and_built b(dir.path(),
+                     dir.write("level.json", R"({"models":[{"asset":"quad.obj","texture":"gone.png"},
+    {"asset":"quad.obj","texture":"broken.png"}]})"));
+  ASSERT_TRUE(b.built.ok()) << b.built.message();
+  EXPECT_EQ(b.built->scene.models[0].texture_override, nullptr);
+  EXPECT_EQ(b.built->scene.models[1].texture_override, nullptr);
+  const auto& w = b.built->warnings;
+  ASSERT_EQ(w.size(), 2u);
+  EXPECT_EQ(w[0].rfind("models[0].texture: ", 0), 0u) << w[0];
+  EXPECT_TRUE(contains(w[0], "gone.png")) << w[0];
+  EXPECT_EQ(w[1].rfind("models[1].texture: ", 0), 0u) << w[1];
+  EXPECT_TRUE(contains(w[1], "broken.png")) << w[1];
+  EXPECT_FALSE(contains(w[0] + w[1], dir.path().string())) << w[0] << w[1];
+}
+
 TEST(SceneBuilder, LevelWithoutSunHasNone) {
   temp_dir dir;
   dir.write("quad.obj", quad_obj);

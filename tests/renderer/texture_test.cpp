@@ -165,24 +165,40 @@ TEST(TextureLoading, TextureOptionsAreIgnoredWithAWarning) {
 
 // Renders the square of square_obj(uv_max) with `tex` filling most of a
 // 64 x 64 frame: ambient light 1, so each pixel is texel x colour.
-image draw_square(const image& tex, float uv_max, glm::vec3 color = glm::vec3(1.0f)) {
-  temp_dir dir;
-  dir.write("t.png", png_of(tex));
-  dir.write("m.mtl", "newmtl t\nKd 1 1 1\nmap_Kd t.png\n");
-  const auto r = load_obj(dir.write("model.obj", square_obj(uv_max)));
-  EXPECT_TRUE(r.ok()) << r.message();
+// `model` drawn so, with `override` as its instance's texture override.
+image draw_model(std::shared_ptr<const mesh> model, glm::vec3 color = glm::vec3(1.0f),
+                 std::shared_ptr<const texture> override = nullptr) {
   scene s;
   s.ambient = 1.0f;
   model_instance m;
-  m.mesh = r->mesh;
+  m.mesh = std::move(model);
   m.pivot = pivot_mode::origin;
   m.color = color;
+  m.texture_override = std::move(override);
   s.models.push_back(m);
   s.fov = 90.0f;
   render_context ctx(1);
   image frame(64, 64);
   render_frame(s, camera{{0, 0, 0}, 0, 0}, {&frame, nullptr}, ctx);
   return frame;
+}
+
+// The square of square_obj(uv_max) textured with `tex` by its MTL.
+std::shared_ptr<const mesh> textured_square(const image& tex, float uv_max) {
+  temp_dir dir;
+  dir.write("t.png", png_of(tex));
+  dir.write("m.mtl", "newmtl t\nKd 1 1 1\nmap_Kd t.png\n");
+  const auto r = load_obj(dir.write("model.obj", square_obj(uv_max)));
+  EXPECT_TRUE(r.ok()) << r.message();
+  return r.ok() ? r->mesh : nullptr;
+}
+
+image draw_square(const image& tex, float uv_max, glm::vec3 color = glm::vec3(1.0f)) {
+  return draw_model(textured_square(tex, uv_max), color);
+}
+
+std::array<int, 3> solid(int r, int g, int b) {
+  return {r, g, b};
 }
 
 TEST(TextureSampling, VZeroIsTheImagesBottomAndTheTexelModulatesTheColour) {
@@ -217,6 +233,37 @@ TEST(TextureSampling, MinificationAveragesThroughTheMipChain) {
   });
   const image f = draw_square(tex, 2.0f);
   for (int x = 20; x < 44; x += 3) EXPECT_NEAR(rgb_at(f, x, 30)[0], 128, 2) << "x " << x;
+}
+
+TEST(TextureOverride, ReplacesTheMaterialsTexture) {
+  const image red = make_image(4, 4, [](int, int) { return solid(255, 0, 0); });
+  const image stripes =
+      make_image(8, 8, [](int x, int) { return x < 4 ? solid(0, 255, 0) : solid(0, 0, 255); });
+  const auto square = textured_square(red, 1.0f);
+  ASSERT_NE(square, nullptr);
+  EXPECT_EQ(rgb_at(draw_model(square), 16, 32), solid(255, 0, 0));
+  const auto over = std::make_shared<const texture>(make_texture(stripes));
+  const image f = draw_model(square, glm::vec3(1.0f), over);
+  EXPECT_EQ(rgb_at(f, 16, 32), solid(0, 255, 0));
+  EXPECT_EQ(rgb_at(f, 48, 32), solid(0, 0, 255));
+}
+
+TEST(TextureOverride, TexturesAnUntexturedModelOnlyWhereItHasVt) {
+  // The square's lower-right triangle has vt, its upper-left one none; no MTL.
+  const auto r = load_obj_from_string(
+      "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\n"
+      "f 1/1/1 2/2/1 3/3/1\nf 1//1 3//1 4//1\n",
+      "half.obj", {});
+  ASSERT_TRUE(r.ok()) << r.message();
+  EXPECT_FALSE(r->mesh->textured());
+  const image blue = make_image(4, 4, [](int, int) { return solid(0, 0, 255); });
+  const auto over = std::make_shared<const texture>(make_texture(blue));
+  const glm::vec3 grey(0.5f);
+  const image plain = draw_model(r->mesh, grey);
+  const image f = draw_model(r->mesh, grey, over);
+  EXPECT_EQ(rgb_at(plain, 48, 48), solid(128, 128, 128));
+  EXPECT_EQ(rgb_at(f, 48, 48), solid(0, 0, 128));      // lower right: texel x colour
+  EXPECT_EQ(rgb_at(f, 16, 16), solid(128, 128, 128));  // upper left: no vt, untouched
 }
 
 // The textured test models, placed as the default level's rooms would:

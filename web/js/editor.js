@@ -55,6 +55,7 @@ export class Editor {
         cameraPosition: () => this.cameraPosition_(),
         addSun: () => this.edit({ op: 'set_sun', ...DEFAULT_SUN }, 'sun.add'),
       },
+      assets: () => this.library_.assets,
     });
     this.library_ = new Library({
       token,

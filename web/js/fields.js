@@ -350,6 +350,29 @@ export class ChoiceField extends Field {
   show_(v) { this.select_.value = v; }
 }
 
+// One of a list of paths, or none (null): a model's texture override. The
+// list is what it was when the field was made; a value not in it (a file
+// listed since, or gone) is offered too, so that the field can show it.
+export class OptionalChoiceField extends Field {
+  constructor(opts) {
+    super(opts);
+    this.select_ = el('select', { 'aria-label': opts.label });
+    this.select_.append(el('option', { value: '', textContent: 'none' }));
+    for (const choice of opts.choices) this.select_.append(el('option', { value: choice, textContent: choice }));
+    this.inputs.append(this.select_);
+    this.select_.addEventListener('change', () => this.changed_(this.select_.value || null, { final: true }));
+  }
+
+  get busy() { return false; }
+
+  show_(v) {
+    const value = v ?? '';
+    if (![...this.select_.options].some((o) => o.value === value))
+      this.select_.append(el('option', { value, textContent: value }));
+    this.select_.value = value;
+  }
+}
+
 // A value the inspector shows but cannot change (an asset path).
 export class ReadOnlyField extends Field {
   constructor(opts) {

@@ -5,7 +5,7 @@
 // Under the title it says who changed the object last, and how long ago.
 
 import {
-  CheckField, ChoiceField, ColorField, NumberField, ReadOnlyField, VectorField, el,
+  CheckField, ChoiceField, ColorField, NumberField, OptionalChoiceField, ReadOnlyField, VectorField, el,
 } from './fields.js';
 import { kindOf } from './scene.js';
 
@@ -24,6 +24,8 @@ const SCHEMAS = {
     { key: 'pivot', label: 'pivot', type: ChoiceField, choices: ['base', 'center', 'origin'],
       hint: 'which point of the model sits at its position' },
     { key: 'backface_cull', label: 'backface cull', type: CheckField },
+    { key: 'texture', label: 'texture', type: OptionalChoiceField, choicesFrom: 'textures',
+      hint: "an image drawn on every triangle with texture coordinates, instead of its materials' own" },
   ],
   light: [
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
@@ -63,9 +65,11 @@ export function updateOp(id, key, value) {
 
 export class Inspector {
   // actions: {edit(op, origin), remove(id), armTarget(id), cameraPosition(),
-  // addSun()} from the constructor panel; changes: the page's ChangeLog.
-  constructor({ root, scene, requests, feedback, changes, actions }) {
+  // addSun()} from the constructor panel; changes: the page's ChangeLog;
+  // assets(): the asset listing ({models, textures, textured}) as last read.
+  constructor({ root, scene, requests, feedback, changes, actions, assets }) {
     this.root_ = root;
+    this.assets_ = assets || (() => ({ models: [], textures: [], textured: [] }));
     this.changes_ = changes;
     this.changed_ = null; // the "moved by Ann, 5 s ago" line of the shown object
     this.scene_ = scene;
@@ -134,6 +138,7 @@ export class Inspector {
       const origin = this.origin_(spec.key);
       const field = new spec.type({
         ...spec,
+        ...(spec.choicesFrom ? { choices: this.assets_()[spec.choicesFrom] || [] } : {}),
         send: (value) => this.actions_.edit(updateOp(id, spec.key, value), origin),
         report: (text) => this.feedback_.set(origin, text),
       });
@@ -142,6 +147,7 @@ export class Inspector {
       this.fields_.push(field);
       form.append(field.el);
       if (kind === 'sprite' && spec.key === 'target') form.append(this.targetButtons_(id));
+      if (kind === 'model' && spec.key === 'asset') form.append(this.ownTextures_(object));
     }
     this.root_.replaceChildren(title, this.changed_, form, this.buttons_(id, kind));
   }
@@ -168,6 +174,13 @@ export class Inspector {
     // A field with an error keeps what the user typed, so they can fix it.
     if (f.busy || this.requests_.pendingCount(origin) > 0 || this.feedback_.get(origin)) f.learn(object[f.key]);
     else f.set(object[f.key]);
+  }
+
+  // What the model's OBJ brings of textures, as the asset listing says.
+  ownTextures_(model) {
+    const textured = (this.assets_().textured || []).includes(model.asset);
+    return el('p', { class: 'inspector-textures', dataset: { textured: String(textured) },
+      textContent: textured ? 'Textures: from its material library (map_Kd)' : 'Textures: none of its own' });
   }
 
   targetButtons_(id) {

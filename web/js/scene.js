@@ -36,7 +36,7 @@ export function normalizeScene(scene) {
     const scale = typeof m.scale === 'number' ? [m.scale, m.scale, m.scale] : m.scale;
     Object.assign(m, {
       rotation: m.rotation || [0, 0, 0], scale: scale || [1, 1, 1], color: m.color || '#c8c8c8',
-      pivot: m.pivot || 'base', backface_cull: Boolean(m.backface_cull),
+      pivot: m.pivot || 'base', backface_cull: Boolean(m.backface_cull), texture: m.texture || null,
     });
   }
   for (const l of out.lights) {
