@@ -104,6 +104,7 @@ json::object model_to_json(const model_doc& m) {
   o["pivot"] = m.pivot;
   o["backface_cull"] = m.backface_cull;
   o["collide"] = m.collide;
+  if (!m.texture.empty()) o["texture"] = m.texture;
   return o;
 }
 

@@ -36,6 +36,9 @@ struct model_instance {
   // Not drawn: whether walkers collide with it (the level's "collide"), kept
   // here so the collision world follows the same scene snapshots.
   bool collide = true;
+  // Drawn instead of the materials' textures on every triangle with texture
+  // coordinates (mesh::has_uv); null: the mesh's own textures.
+  std::shared_ptr<const render::texture> texture_override;
   std::uint32_t id = 0;  // written to the id buffer (picking); 0 means none
 };
 
