@@ -94,8 +94,7 @@ struct edit_cmd {
 };
 
 using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
-                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd,
-                             mode_cmd>;
+                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;
