@@ -86,7 +86,11 @@ test('the page decodes the video stream and shows what a JPEG frame of the same 
       assert.deepEqual(v.formats, ['h264', 'jpeg']);
       const j = await shownFrame(jpeg.page, 'jpeg');
       assert.deepEqual(j.formats, ['jpeg']);
-      assert.deepEqual(v.camera, j.camera, 'both pages look from the spawn');
+      // Both look from the spawn; a walker stands on the floor, so its eye
+      // height may differ from the spawn's by float rounding.
+      assert.deepEqual({ ...v.camera, position: null }, { ...j.camera, position: null });
+      v.camera.position.forEach((x, i) =>
+        assert.ok(Math.abs(x - j.camera.position[i]) < 1e-3, 'both pages look from the spawn'));
       // Let the first frames settle (presence may bring one more each).
       await sleep(1000);
       const a = await canvasLuma(video.page);
