@@ -37,16 +37,17 @@ clip_vertex lerp(const clip_vertex& inside, const clip_vertex& outside, float t)
 
 std::uint32_t outcode(const glm::vec4& p, const clip_bounds& b) {
   std::uint32_t c = 0;
-  if (p.w < b.near_w) c |= plane_near;
+  // The near and guard tests fail for a coordinate that is not a number.
+  if (!(p.w >= b.near_w)) c |= plane_near;
   if (p.w > b.far_w) c |= plane_far;
   if (p.x < -p.w) c |= plane_left;
   if (p.x > p.w) c |= plane_right;
   if (p.y < -p.w) c |= plane_bottom;
   if (p.y > p.w) c |= plane_top;
-  if (p.x < -b.guard_x * p.w) c |= guard_left;
-  if (p.x > b.guard_x * p.w) c |= guard_right;
-  if (p.y < -b.guard_y * p.w) c |= guard_bottom;
-  if (p.y > b.guard_y * p.w) c |= guard_top;
+  if (!(p.x >= -b.guard_x * p.w)) c |= guard_left;
+  if (!(p.x <= b.guard_x * p.w)) c |= guard_right;
+  if (!(p.y >= -b.guard_y * p.w)) c |= guard_bottom;
+  if (!(p.y <= b.guard_y * p.w)) c |= guard_top;
   return c;
 }
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <iterator>
 #include <utility>
@@ -88,10 +89,11 @@ struct tile_bins {
   }
 };
 
-// A clip-space point's snapped window position in this viewport.
-inline void snap(const glm::vec4& clip, const viewport& vp, std::int32_t& sx, std::int32_t& sy,
+// A clipped point's snapped window position in this viewport; false for one
+// that has none (see snap_clipped).
+inline bool snap(const glm::vec4& clip, const viewport& vp, std::int32_t& sx, std::int32_t& sy,
                  float& inv_w) {
-  snap_vertex(clip, vp.snap_x, vp.snap_y, sx, sy, inv_w);
+  return snap_clipped(clip, vp.snap_x, vp.snap_y, sx, sy, inv_w);
 }
 
 // Whether any pixel centre of the screen can lie in the snapped bounds; if
@@ -153,9 +155,15 @@ void clip_and_emit(const clip_vertex (&in)[3], std::uint32_t planes, const viewp
   else
     std::copy(std::begin(in), std::end(in), poly);
   if (n < 3) return;
+  // A vertex far beyond float range (an OBJ coordinate near 1e38) leaves an
+  // infinite or undefined point here: there is nothing to place.
+  for (int k = 0; k < n; ++k)
+    if (!std::isfinite(poly[k].pos.x) || !std::isfinite(poly[k].pos.y) || !std::isfinite(poly[k].pos.w))
+      return;
   std::int32_t px[max_clipped_vertices], py[max_clipped_vertices];
   float piw[max_clipped_vertices];
-  for (int k = 0; k < n; ++k) snap(poly[k].pos, vp, px[k], py[k], piw[k]);
+  for (int k = 0; k < n; ++k)
+    if (!snap(poly[k].pos, vp, px[k], py[k], piw[k])) return;
   for (int k = 1; k + 1 < n; ++k) {
     const std::int32_t x[3] = {px[0], px[k], px[k + 1]};
     const std::int32_t y[3] = {py[0], py[k], py[k + 1]};

@@ -95,16 +95,19 @@ void eight(const vertex_job& j, std::size_t first, int count) {
 
   const clip_bounds& b = j.bounds;
   const v8i one = v8i{} + 1;
-  v8i code = (cw < b.near_w) & (one << 0);
+  // The near and guard tests are written so that a coordinate that is not a
+  // number fails them: such a vertex goes to the clipper, which drops what it
+  // cannot place.
+  v8i code = ~(cw >= b.near_w) & (one << 0);
   code |= (cw > b.far_w) & (one << 1);
   code |= (cx < -cw) & (one << 2);
   code |= (cx > cw) & (one << 3);
   code |= (cy < -cw) & (one << 4);
   code |= (cy > cw) & (one << 5);
-  code |= (cx < -b.guard_x * cw) & (one << 8);
-  code |= (cx > b.guard_x * cw) & (one << 9);
-  code |= (cy < -b.guard_y * cw) & (one << 10);
-  code |= (cy > b.guard_y * cw) & (one << 11);
+  code |= ~(cx >= -b.guard_x * cw) & (one << 8);
+  code |= ~(cx <= b.guard_x * cw) & (one << 9);
+  code |= ~(cy >= -b.guard_y * cw) & (one << 10);
+  code |= ~(cy <= b.guard_y * cw) & (one << 11);
 
   // Snapping, for the vertices that need no clipping; the others get theirs
   // after clipping, and a division by a w near zero is never used.

@@ -46,15 +46,31 @@ inline float round_subpixel(float v) {
   return (v + magic) - magic;
 }
 
-// Window position of a clip-space point, snapped to the sub-pixel grid; y = 0
+// Window position of a clip-space point in sub-pixels, before rounding; y = 0
 // is the top row. The vertex kernels do the very same operations per lane, so
 // a vertex snapped here (after clipping) lands where they put it.
-inline void snap_vertex(const glm::vec4& clip, float snap_x, float snap_y, std::int32_t& sx, std::int32_t& sy,
-                        float& inv_w) {
+inline void window_position(const glm::vec4& clip, float snap_x, float snap_y, float& fx, float& fy,
+                            float& inv_w) {
   const float iw = 1.0f / clip.w;
-  sx = std::int32_t(round_subpixel(clip.x * iw * snap_x + snap_x));
-  sy = std::int32_t(round_subpixel(snap_y - clip.y * iw * snap_y));
+  fx = clip.x * iw * snap_x + snap_x;
+  fy = snap_y - clip.y * iw * snap_y;
   inv_w = iw;
+}
+
+// The window position of a point the clipper made, snapped to the sub-pixel
+// grid; false, and nothing snapped, when it is not in front of the eye or not
+// within the range snapping is exact for. Clipped points lie in the guard band, well inside that range,
+// unless coordinates near the float limit (an OBJ vertex at 1e30) lost all
+// precision on the way: such a polygon has no place on the screen.
+inline bool snap_clipped(const glm::vec4& clip, float snap_x, float snap_y, std::int32_t& sx,
+                         std::int32_t& sy, float& inv_w) {
+  constexpr float limit = 4194304.0f;  // 2^22, see round_subpixel
+  float fx, fy;
+  window_position(clip, snap_x, snap_y, fx, fy, inv_w);
+  if (!(clip.w > 0.0f && fx > -limit && fx < limit && fy > -limit && fy < limit)) return false;
+  sx = std::int32_t(round_subpixel(fx));
+  sy = std::int32_t(round_subpixel(fy));
+  return true;
 }
 
 // Transforms, lights and snaps vertices [begin, end) of the job, with the
