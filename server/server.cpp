@@ -56,22 +56,16 @@ level_session::persistence open_store(const server_options& o, const level_sessi
 
 }  // namespace
 
-// A session on a level file (or a bare OBJ) under the levels folder, with a
-// new folder in the state folder when there is one.
+// A session on a level file (or a bare OBJ) found under the levels folder,
+// with a new folder in the state folder when there is one.
 // On failure `code` says which kind: too_large for a level over
 // --max-level-triangles, invalid_argument for the rest.
 result<std::shared_ptr<level_session>> server::load_session(const std::string& session,
-                                                            const std::string& level, token_pair tokens,
-                                                            error_kind& code) {
+                                                            const level::level_location& where,
+                                                            token_pair tokens, error_kind& code) {
   code = error_kind::invalid_argument;
   level::asset_store& assets = *assets_;
-  auto found = level::find_level(assets.root(), level);
-  if (auto* f = std::get_if<level::open_failure>(&found)) {
-    if (f->code == level::open_error::not_found) code = error_kind::not_found;
-    return error{f->message};
-  }
-  const auto* where = &std::get<level::level_location>(found);
-  auto opened = level::open_session_level(where->file, assets, options_.max_level_triangles);
+  auto opened = level::open_session_level(where.file, assets, options_.max_level_triangles);
   if (auto* f = std::get_if<level::open_failure>(&opened)) {
     if (f->code == level::open_error::too_large) code = error_kind::too_large;
     return error{f->message};
@@ -81,9 +75,9 @@ result<std::shared_ptr<level_session>> server::load_session(const std::string& s
                next.level.sprites.size(), next.level.lights.size());
   std::optional<fs::path> level_file;
   std::optional<std::string> relative;
-  if (!where->bare_obj) {
-    level_file = where->file;
-    relative = where->file.lexically_relative(assets.root()).generic_string();
+  if (!where.bare_obj) {
+    level_file = where.file;
+    relative = where.file.lexically_relative(assets.root()).generic_string();
   }
   const level::level_doc first = next.level;
   auto s = std::make_shared<level_session>(ioc_, session, std::move(next), state_.stats, assets, level_file,
@@ -249,8 +243,11 @@ result<bool> server::open_first_session() {
           options_.session, level, options_.state_dir.string(), options_.level);
     return true;
   }
+  auto found = level::find_level(assets_->root(), options_.level);
+  if (auto* f = std::get_if<level::open_failure>(&found)) return error{"--level: " + f->message};
   error_kind code{};
-  auto session = load_session(options_.session, options_.level, token_pair(options_.editor_token), code);
+  auto session = load_session(options_.session, std::get<level::level_location>(found),
+                              token_pair(options_.editor_token), code);
   if (!session) return error{"--level: " + session.message()};
   (*session)->set_max_participants(options_.max_clients_per_session);
   first_session_ = *session;
@@ -448,7 +445,7 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
     chosen = base.substr(0, level::max_session_name_bytes - suffix.size()) + suffix;
   }
   error_kind code{};
-  auto session = load_session(chosen, level, token_pair{}, code);
+  auto session = load_session(chosen, where, token_pair{}, code);
   if (!session)
     return session_refusal{code == error_kind::too_large ? 422 : 400, code, "level: " + session.message()};
   if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};

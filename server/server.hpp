@@ -19,6 +19,7 @@
 #include "common/result.hpp"
 #include "level/asset_store.hpp"
 #include "level/asset_upload.hpp"
+#include "level/level_files.hpp"
 #include "server/session/protocol.hpp"
 #include "server/session/server_state.hpp"
 
@@ -125,8 +126,9 @@ class server {
   void poll_stopped();
   std::variant<std::shared_ptr<level_session>, session_refusal> create_session(
       std::string level, std::optional<std::string> name);
-  result<std::shared_ptr<level_session>> load_session(const std::string& session, const std::string& level,
-                                                      token_pair tokens, error_kind& code);
+  result<std::shared_ptr<level_session>> load_session(const std::string& session,
+                                                      const level::level_location& where, token_pair tokens,
+                                                      error_kind& code);
   result<std::shared_ptr<level_session>> recover_session(const std::filesystem::path& dir);
   void recover_sessions();
 

@@ -12,10 +12,14 @@ level::rgb color_of(const participant& p) {
   return level::parse_hex_color(p.color).value_or(level::rgb{255, 160, 0});
 }
 
-// A snapshot of `scene` naming `level`'s objects, one version after `version`.
+// A snapshot of `scene` naming `level`'s objects, one version after
+// `version`, with `collision` brought up to date with its models.
 std::shared_ptr<scene_snapshot> make_snapshot(render::scene scene, const level::level_doc& level,
-                                              std::uint64_t version) {
+                                              std::uint64_t version,
+                                              const std::shared_ptr<collision::world>& collision) {
+  collision->sync(scene);
   auto s = std::make_shared<scene_snapshot>();
+  s->collision = collision;
   s->scene = std::move(scene);
   s->version = version + 1;
   s->spawn = level.spawn;
@@ -27,10 +31,7 @@ std::shared_ptr<scene_snapshot> make_snapshot(render::scene scene, const level::
 }  // namespace
 
 scene_publisher::scene_publisher(render::scene scene, const level::level_doc& level) {
-  collision_->sync(scene);
-  auto first = make_snapshot(std::move(scene), level, 0);
-  first->collision = collision_;
-  current_ = std::move(first);
+  current_ = make_snapshot(std::move(scene), level, 0, collision_);
 }
 
 std::optional<std::string> scene_publisher::spawn_warning() const {
@@ -49,10 +50,8 @@ void scene_publisher::publish(const participants& who, const std::vector<sprite_
 void scene_publisher::publish(render::scene scene, const level::level_doc& level,
                               std::uint64_t level_generation, const participants& who,
                               const std::vector<sprite_track>& tracks) {
-  collision_->sync(scene);
-  auto next = make_snapshot(std::move(scene), level, current_->version);
+  auto next = make_snapshot(std::move(scene), level, current_->version, collision_);
   next->level_generation = level_generation;
-  next->collision = collision_;
   send(std::move(next), who, tracks);
 }
 
