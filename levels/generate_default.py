@@ -118,12 +118,18 @@ class Mesh:
         self.comment = comment
         self.v, self.vmap = [], {}
         self.vn, self.nmap = [], {}
+        self.vt, self.tmap = [], {}
         self.groups, self.order = {}, []
         self.mat = None
         self.materials = {}  # name -> (r, g, b)
+        self.maps = {}  # name -> (texture file, uv(point) -> (u, v)) for textured materials
 
-    def define(self, name, kd):
+    def define(self, name, kd, texture=None, uv=None):
+        """A material; a textured one names its image (map_Kd, beside the
+        MTL) and the (u, v) of a point (metres) on its faces."""
         self.materials[name] = kd
+        if texture:
+            self.maps[name] = (texture, uv)
 
     def use(self, mat):
         assert mat in self.materials, mat
@@ -195,10 +201,20 @@ class Mesh:
                 return
         self._emit(items)
 
+    def _t(self, uv):
+        key = (fmt_n(uv[0]), fmt_n(uv[1]))
+        i = self.tmap.get(key)
+        if i is None:
+            self.vt.append(key)
+            i = len(self.vt)
+            self.tmap[key] = i
+        return i
+
     def _emit(self, items):
         if length(newell([it[1] for it in items])) < 1e-12:
             return
-        face = [(self._v(k), self._n(n)) for k, p, n in items]
+        textured = self.maps.get(self.mat)
+        face = [(self._v(k), self._t(textured[1](p)) if textured else None, self._n(n)) for k, p, n in items]
         self.groups[self.mat].append(face)
 
     def triangles(self):
@@ -210,10 +226,11 @@ class Mesh:
                "mtllib %s.mtl" % self.name, "o %s" % self.name]
         out += ["v %s %s %s" % k for k in self.v]
         out += ["vn %s %s %s" % k for k in self.vn]
+        out += ["vt %s %s" % k for k in self.vt]
         for m in self.order:
             out.append("usemtl %s" % m)
             for f in self.groups[m]:
-                out.append("f " + " ".join("%d//%d" % vi for vi in f))
+                out.append("f " + " ".join("%d/%s/%d" % (v, "" if t is None else t, n) for v, t, n in f))
         return "\n".join(out) + "\n"
 
     def mtl_text(self):
@@ -221,6 +238,8 @@ class Mesh:
         for m in self.order:
             kd = self.materials[m]
             out += ["", "newmtl %s" % m, "Kd %s %s %s" % tuple("%.3f" % c for c in kd)]
+            if m in self.maps:
+                out.append("map_Kd %s" % self.maps[m][0])
         return "\n".join(out) + "\n"
 
 
@@ -449,10 +468,21 @@ def floor_material(r, x, z):
 
 def make_house():
     m = Mesh("house", "the building: four rooms, doorways, walls 0.2 m thick")
+    # Floors in 1 m tiles, walls above the dado plastered: (u, v) in metres.
+    floor_uv = lambda p: (p[0], -p[2])
+    wall_uv = lambda p: (p[0] + p[2], p[1])
     for r in ROOMS:
         n = r["name"]
-        for k in ("floor_a", "floor_b", "wall", "dado", "ceiling"):
+        for k in ("floor_a", "floor_b"):
+            m.define("%s_%s" % (n, k), r[k], "tile.png", floor_uv)
+        if TEXTURED_WALLS:
+            m.define("%s_wall" % n, r["wall"], "plaster.png", wall_uv)
+        for k in ("dado", "ceiling") if TEXTURED_WALLS else ("wall", "dado", "ceiling"):
             m.define("%s_%s" % (n, k), r[k])
+    px0, px1 = [c / 100 for c in PAINTING["x"]]
+    py0, py1 = [c / 100 for c in PAINTING["y"]]
+    m.define("painting", (1.0, 1.0, 1.0), "painting.png",
+             lambda p: ((p[0] - px0) / (px1 - px0), (p[1] - py0) / (py1 - py0)))
     m.define("door_frame", (0.42, 0.29, 0.18))
     m.define("threshold", (0.52, 0.50, 0.47))
     m.define("exterior", (0.62, 0.60, 0.56))
@@ -465,6 +495,12 @@ def make_house():
         x0, x1 = r["x"]
         z0, z1 = r["z"]
         wall_mat = lambda u, v, n=n: "%s_%s" % (n, "dado" if v < DADO else "wall")
+
+        def north_wall_mat(u, v, n=n, wall_mat=wall_mat):
+            if (n == PAINTING["room"] and PAINTING["x"][0] < u < PAINTING["x"][1] and
+                    PAINTING["y"][0] < v < PAINTING["y"][1]):
+                return "painting"
+            return wall_mat(u, v)
         grid_face(m, Y, 0, X, (x0, x1), Z, (z0, z1), (0, 1, 0), lambda u, v, r=r: floor_material(r, u, v))
         grid_face(m, Y, HEIGHT, X, (x0, x1), Z, (z0, z1), (0, -1, 0), lambda u, v, n=n: n + "_ceiling")
 
@@ -474,7 +510,7 @@ def make_house():
 
         grid_face(m, X, x0, Z, (z0, z1), Y, (0, HEIGHT), (1, 0, 0), wall_mat, holes("x", x0 - HT))
         grid_face(m, X, x1, Z, (z0, z1), Y, (0, HEIGHT), (-1, 0, 0), wall_mat, holes("x", x1 + HT))
-        grid_face(m, Z, z0, X, (x0, x1), Y, (0, HEIGHT), (0, 0, 1), wall_mat, holes("z", z0 - HT))
+        grid_face(m, Z, z0, X, (x0, x1), Y, (0, HEIGHT), (0, 0, 1), north_wall_mat, holes("z", z0 - HT))
         grid_face(m, Z, z1, X, (x0, x1), Y, (0, HEIGHT), (0, 0, -1), wall_mat, holes("z", z1 + HT))
 
     frame = lambda u, v: "door_frame"
@@ -712,13 +748,14 @@ def make_pendant():
 
 
 def png_bytes(w, h, rows):
-    """rows: h lists of w (r, g, b, a) tuples."""
+    """rows: h lists of w (r, g, b, a) tuples, or of (r, g, b) for an opaque RGB image."""
     raw = b"".join(b"\x00" + bytes(c for px in row for c in px) for row in rows)
+    colour_type = 6 if len(rows[0][0]) == 4 else 2
 
     def chunk(tag, data):
         return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
 
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 6, 0, 0, 0)) +
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, colour_type, 0, 0, 0)) +
             chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
 
 
@@ -861,6 +898,90 @@ def banner_png():
     c.fill(ellipse(1.5, 2.5, 1.6, 2.2), (200, 160, 60))
     c.fill(ellipse(38.5, 2.5, 1.6, 2.2), (200, 160, 60))
     return c.png()
+
+
+# ---------------------------------------------------------------------------
+# Model textures (opaque RGB, map_Kd of house.mtl): small, so that most of
+# what a camera in a room sees is magnified (one mip level, the cheap case)
+# ---------------------------------------------------------------------------
+
+
+def noise(seed, w, h, cell):
+    """Smooth value noise in [0, 1) on a w x h grid that wraps (so the
+    texture repeats without a seam), from a lattice of `cell` texels."""
+    rnd = [[((x * 73856093) ^ (y * 19349663) ^ (seed * 83492791)) % 1000 / 1000.0
+            for x in range(w // cell)] for y in range(h // cell)]
+    nx, ny = w // cell, h // cell
+
+    def at(x, y):
+        fx, fy = x / cell, y / cell
+        x0, y0 = int(fx), int(fy)
+        tx, ty = fx - x0, fy - y0
+        tx, ty = tx * tx * (3 - 2 * tx), ty * ty * (3 - 2 * ty)
+        a = rnd[y0 % ny][x0 % nx] + (rnd[y0 % ny][(x0 + 1) % nx] - rnd[y0 % ny][x0 % nx]) * tx
+        b = rnd[(y0 + 1) % ny][x0 % nx] + (rnd[(y0 + 1) % ny][(x0 + 1) % nx] - rnd[(y0 + 1) % ny][x0 % nx]) * tx
+        return a + (b - a) * ty
+    return at
+
+
+def rgb_png(w, h, colour):
+    """An opaque image: colour(x, y) gives each pixel's (r, g, b) in 0..1."""
+    rows = [[tuple(max(0, min(255, int(round(255 * c)))) for c in colour(x, y)) for x in range(w)]
+            for y in range(h)]
+    return png_bytes(w, h, rows)
+
+
+def tile_png():
+    """A 1 m floor tile, 32 x 32: mottled stone with a grout line round it."""
+    n1, n2 = noise(1, 32, 32, 8), noise(2, 32, 32, 4)
+
+    def colour(x, y):
+        if x == 0 or y == 0:
+            return (0.55, 0.53, 0.50)
+        t = 0.86 + 0.10 * n1(x, y) + 0.04 * n2(x, y)
+        return (t, t * 0.98, t * 0.95)
+    return rgb_png(32, 32, colour)
+
+
+def plaster_png():
+    """1 m of plastered wall, 32 x 32: a faint mottle."""
+    n1, n2 = noise(3, 32, 32, 16), noise(4, 32, 32, 4)
+    return rgb_png(32, 32, lambda x, y: (0.90 + 0.06 * n1(x, y) + 0.04 * n2(x, y),) * 3)
+
+
+def painting_png():
+    """A 1.5 x 1 m landscape in a gilt frame, 96 x 64."""
+    w, h = 96, 64
+    hills = noise(5, 96, 64, 16)
+
+    def colour(x, y):
+        if x < 4 or y < 4 or x >= w - 4 or y >= h - 4:
+            edge = min(x, y, w - 1 - x, h - 1 - y)
+            return (0.62 + 0.08 * edge, 0.46 + 0.07 * edge, 0.16 + 0.03 * edge)
+        ridge = 36 + 10 * math.sin(x / 11.0) + 6 * hills(x, 20)
+        if y < ridge:                       # sky, lighter toward the horizon
+            t = y / ridge
+            sky = (0.42 + 0.40 * t, 0.60 + 0.28 * t, 0.86 + 0.08 * t)
+            if (x - 70) ** 2 + (y - 16) ** 2 < 36:
+                return (1.0, 0.90, 0.60)    # the sun
+            return sky
+        t = (y - ridge) / (h - ridge)
+        g = 0.7 * hills(x, y) + 0.3
+        return (0.20 + 0.15 * g, 0.42 + 0.20 * g - 0.1 * t, 0.16 + 0.08 * g)
+    return rgb_png(w, h, colour)
+
+
+# Plastered walls cost too much of the render budget (docs/performance.md
+# "Textured models"): they are left plain.
+TEXTURED_WALLS = False
+
+MODEL_TEXTURES = [("tile", tile_png, (32, 32)), ("painting", painting_png, (96, 64))]
+if TEXTURED_WALLS:
+    MODEL_TEXTURES.append(("plaster", plaster_png, (32, 32)))
+
+# The painting, on the hall's north wall (z = 0.1, facing the spawn), in
+# cells of the shared grid (cm): x from -250 to -100, y from 150 to 250.
+PAINTING = dict(x=(-250, -100), y=(150, 250), room="hall")
 
 
 # ---------------------------------------------------------------------------
@@ -1007,7 +1128,7 @@ def readme_text(tri, uses):
 
 `default.json` is roomcast's default level. **Everything in this folder is
 written by `generate_default.py`** (Python 3 standard library only): the level
-file, every OBJ/MTL under `assets/`, every sprite PNG and this README. All of
+file, every OBJ/MTL under `assets/`, every sprite and model texture PNG and this README. All of
 it is the project's own, made procedurally; nothing is copied from elsewhere.
 Don't edit the outputs by hand; change the script and regenerate:
 
@@ -1042,7 +1163,13 @@ to 8.1), joined by four doorways so one can walk round in a loop:
   (checkered or planks, two materials), wall, dado (lower 1 m of the walls)
   and ceiling colours; door reveals are wood, thresholds stone. The inside is
   cut into a shared grid of at most 0.5 m cells (no T-junctions) because the
-  lighting is per vertex. Placed with `pivot: "origin"`.
+  lighting is per vertex. Placed with `pivot: "origin"`. The floors are
+  textured (`map_Kd`, `vt` in metres): every room's floor materials tint the
+  same 1 m stone tile, `assets/tile.png` (32x32), so the pattern stays; the
+  hall's north wall has a painting, `assets/painting.png` (96x64), on a
+  1.5 x 1 m patch of its grid (x -2.5..-1, y 1.5..2.5). Walls are left plain:
+  textured walls cost too much of the 8 ms frame budget
+  (docs/performance.md, "Textured models").
 - Decor, each sitting on y = 0 and centred on the Y axis (default pivot
   `base`), with explicit `vn` normals: `column` (2.98 m, just under the
   ceiling), `crate` (1 m, bevelled frame, braces), `barrel`, `table`,
@@ -1088,7 +1215,7 @@ def generate():
         write(os.path.join(ASSETS, name + ".obj"), m.obj_text())
         write(os.path.join(ASSETS, name + ".mtl"), m.mtl_text())
         tri[name] = m.triangles()
-    for name, maker, _ in TEXTURES:
+    for name, maker, _ in TEXTURES + MODEL_TEXTURES:
         write(os.path.join(ASSETS, name + ".png"), maker())
     doc = level_document()
     write(LEVEL_FILE, json.dumps(doc, indent=2) + "\n")
@@ -1383,6 +1510,15 @@ def check():
         if len(raw) != stride * h or not alphas <= {0, 255} or not 0 < opaque < w * h:
             bad("%s.png: expected an opaque figure on a transparent background" % name)
         print("texture %-7s %dx%d RGBA, %d%% opaque" % (name, w, h, 100 * opaque // (w * h)))
+    for name, _, (w, h) in MODEL_TEXTURES:
+        data = open(os.path.join(ASSETS, name + ".png"), "rb").read()
+        if struct.unpack(">II", data[16:24]) != (w, h) or data[24:26] != b"\x08\x02":
+            bad("%s.png is not a %dx%d RGB PNG" % (name, w, h))
+        print("texture %-8s %dx%d RGB (model texture)" % (name, w, h))
+    with open(os.path.join(ASSETS, "house.mtl"), encoding="utf-8") as f:
+        named = {line.split()[1] for line in f if line.startswith("map_Kd ")}
+    if named != {n + ".png" for n, _, _ in MODEL_TEXTURES}:
+        bad("house.mtl's map_Kd images %s are not the model textures" % sorted(named))
     for mo in doc["models"]:
         name = os.path.splitext(os.path.basename(mo["asset"]))[0]
         total += tris_of[name]

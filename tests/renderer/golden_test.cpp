@@ -398,5 +398,24 @@ TEST(GoldenThresholds, RejectSamplingWithoutMipmaps) {
                             "no mipmaps");
 }
 
+// The same for the default level's textures: its painting upside down, and
+// its floor tiles clamped instead of repeated.
+TEST(GoldenThresholds, RejectTheDefaultLevelsPaintingFlipped) {
+  expect_wrong_render_fails(
+      "level_painting",
+      [](scene& s) {
+        change_textured_meshes(s, [](mesh& m) {
+          for (auto& uv : m.uvs) uv.y = 1.0f - uv.y;
+        });
+      },
+      "v flipped");
+}
+
+TEST(GoldenThresholds, RejectTheDefaultLevelsFloorClamped) {
+  expect_wrong_render_fails("level_floor",
+                            change_textures([](texture& t) { t.wrap = texture::wrap_mode::clamp_to_edge; }),
+                            "coordinates clamped to the edge");
+}
+
 }  // namespace
 }  // namespace roomcast::render
