@@ -46,22 +46,36 @@ bool any_statement(const std::string& text, std::string_view keyword, Fn fn) {
 
 }  // namespace
 
-bool obj_has_textures(const fs::path& obj, const fs::path& root) {
+std::vector<std::string> obj_texture_images(const fs::path& obj, const fs::path& root) {
   std::ifstream in(obj, std::ios::binary);
   std::string head(textured_scan_bytes, '\0');
   in.read(head.data(), std::streamsize(head.size()));
   head.resize(std::size_t(in.gcount()));
-  return any_statement(head, "mtllib", [&](const std::string& names) {
+  std::vector<std::string> out;
+  const fs::path folder = obj.parent_path();
+  any_statement(head, "mtllib", [&](const std::string& names) {
     std::istringstream each(names);
     std::string name;
     while (each >> name) {
-      const fs::path mtl = obj.parent_path() / fs::path(name).relative_path();
+      const fs::path mtl = folder / fs::path(name).relative_path();
       if (!common::resolves_within(root, mtl)) continue;
       auto text = common::read_bounded(mtl, max_scanned_mtl_bytes);
-      if (text && any_statement(*text, "map_Kd", [](const std::string&) { return true; })) return true;
+      if (!text) continue;
+      any_statement(*text, "map_Kd", [&](const std::string& rest) {
+        std::istringstream words(rest);
+        std::string word, last;
+        while (words >> word) last = word;
+        if (last.empty()) return false;
+        const fs::path image = folder / fs::path(last).relative_path();
+        if (!common::resolves_within(root, image)) return false;
+        std::string relative = image.lexically_normal().lexically_relative(root).generic_string();
+        if (std::find(out.begin(), out.end(), relative) == out.end()) out.push_back(std::move(relative));
+        return false;
+      });
     }
     return false;
   });
+  return out;
 }
 
 std::vector<level_entry> list_levels(const fs::path& root) {
@@ -104,8 +118,12 @@ asset_listing list_assets(const fs::path& root) {
   }
   std::sort(out.models.begin(), out.models.end());
   std::sort(out.textures.begin(), out.textures.end());
-  for (const std::string& m : out.models)
-    if (obj_has_textures(root / m, root)) out.textured_models.push_back(m);
+  for (const std::string& m : out.models) {
+    auto images = obj_texture_images(root / m, root);
+    if (images.empty()) continue;
+    out.textured_models.push_back(m);
+    out.texture_images.emplace(m, std::move(images));
+  }
   return out;
 }
 

@@ -3,6 +3,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -23,15 +24,23 @@ struct asset_listing {
   // The models whose material library gives a material a texture (map_Kd),
   // sorted: what the page marks as textured.
   std::vector<std::string> textured_models;
+  // Per textured model, the images its library names (obj_texture_images).
+  std::map<std::string, std::vector<std::string>> texture_images;
 };
 
-// Whether the OBJ names, in one of its first lines (the first
-// textured_scan_bytes), a material library beside it that gives a material
-// a texture. Cheap enough for every listing: it reads at most those bytes of
-// the OBJ and each library of at most max_scanned_mtl_bytes.
+// The images that the material libraries the OBJ names, in one of its first
+// lines (the first textured_scan_bytes), give its materials as textures
+// (map_Kd, the file name at the end of the line, as the loader takes it):
+// relative to root with '/', in the order the libraries name them, each
+// once. Libraries and images that lie outside root are left out (the loader
+// reads neither); an image is listed whether or not it exists, since a
+// missing one is what the user needs to see. Cheap enough for every
+// listing: it reads at most those bytes of the OBJ and each library of at
+// most max_scanned_mtl_bytes.
 inline constexpr std::size_t textured_scan_bytes = 64 * 1024;
 inline constexpr std::uint64_t max_scanned_mtl_bytes = 1 << 20;
-bool obj_has_textures(const std::filesystem::path& obj, const std::filesystem::path& root);
+std::vector<std::string> obj_texture_images(const std::filesystem::path& obj,
+                                            const std::filesystem::path& root);
 
 // Bounds on the walk, so a huge or deep folder cannot stall an I/O thread.
 inline constexpr int max_listing_depth = 8;

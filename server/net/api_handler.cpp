@@ -148,10 +148,14 @@ http::message_generator assets_response(const request& req, const api_context& a
   json::array models(listing.models.begin(), listing.models.end());
   json::array textures(listing.textures.begin(), listing.textures.end());
   json::array textured(listing.textured_models.begin(), listing.textured_models.end());
+  json::object images;
+  for (const auto& [model, names] : listing.texture_images)
+    images[model] = json::array(names.begin(), names.end());
   return json_response(req, http::status::ok,
                        json::object{{"models", std::move(models)},
                                     {"textures", std::move(textures)},
-                                    {"textured", std::move(textured)}},
+                                    {"textured", std::move(textured)},
+                                    {"texture_images", std::move(images)}},
                        req.keep_alive());
 }
 

@@ -126,12 +126,17 @@ TEST(Api, AssetsListsModelsAndTexturesRecursively) {
   const auto r = http_request(srv.port(), "/api/assets");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(json::parse(r.body), json::parse(R"({"models":["assets/house.obj","assets/inside.obj","cube.obj"],
-                                                 "textures":["assets/ghost.png"],"textured":[]})"));
+                                                 "textures":["assets/ghost.png"],"textured":[],
+                                                 "texture_images":{}})"));
 }
 
-TEST(Api, AssetListMarksTheModelsWithTextures) {
+TEST(Api, AssetListMarksTheModelsWithTexturesAndNamesTheirImages) {
   tiny_site site;
-  site.dir.write("levels/assets/crate.mtl", "newmtl wood\nKd 1 1 1\nmap_Kd crate.jpg\n");
+  // Two materials on one image, one with texture options (the file name is
+  // the line's end), one image in a subfolder, one outside the levels folder.
+  site.dir.write("levels/assets/crate.mtl",
+                 "newmtl wood\nKd 1 1 1\nmap_Kd crate.jpg\nnewmtl lid\nmap_Kd -s 2 2 1 crate.jpg\n"
+                 "newmtl side\nmap_Kd maps/side.png\nnewmtl stolen\nmap_Kd ../../secret.png\n");
   site.dir.write("levels/assets/crate.obj", std::string("mtllib crate.mtl\nusemtl wood\n") + triangle_obj);
   site.dir.write("levels/assets/plain.mtl", "newmtl grey\nKd 0.5 0.5 0.5\n");
   site.dir.write("levels/assets/plain.obj", std::string("mtllib plain.mtl\nusemtl grey\n") + triangle_obj);
@@ -141,6 +146,8 @@ TEST(Api, AssetListMarksTheModelsWithTextures) {
   test_server srv(site);
   const auto listed = json::parse(http_request(srv.port(), "/api/assets").body);
   EXPECT_EQ(listed.as_object().at("textured"), json::parse(R"(["assets/crate.obj"])"));
+  EXPECT_EQ(listed.as_object().at("texture_images"),
+            json::parse(R"({"assets/crate.obj":["assets/crate.jpg","assets/maps/side.png"]})"));
 }
 
 TEST(Api, UnknownRoutesAndMethodsAreJsonErrors) {

@@ -40,13 +40,16 @@ export async function listLevels() {
   return Array.isArray(body?.levels) ? body.levels : [];
 }
 
-// {models: [path], textures: [path]}.
+// {models: [path], textures: [path], textured: [model path],
+//  textureImages: {model path: [image path]}}.
 export async function listAssets() {
   const body = await getJson('/api/assets');
+  const images = body?.texture_images;
   return {
     models: Array.isArray(body?.models) ? body.models : [],
     textures: Array.isArray(body?.textures) ? body.textures : [],
     textured: Array.isArray(body?.textured) ? body.textured : [],
+    textureImages: images && typeof images === 'object' && !Array.isArray(images) ? images : {},
   };
 }
 

@@ -67,10 +67,10 @@ export function updateOp(id, key, value) {
 export class Inspector {
   // actions: {edit(op, origin), remove(id), armTarget(id), cameraPosition(),
   // addSun()} from the constructor panel; changes: the page's ChangeLog;
-  // assets(): the asset listing ({models, textures, textured}) as last read.
+  // assets(): the asset listing ({models, textures, textured, textureImages}) as last read.
   constructor({ root, scene, requests, feedback, changes, actions, assets }) {
     this.root_ = root;
-    this.assets_ = assets || (() => ({ models: [], textures: [], textured: [] }));
+    this.assets_ = assets || (() => ({ models: [], textures: [], textured: [], textureImages: {} }));
     this.changes_ = changes;
     this.changed_ = null; // the "moved by Ann, 5 s ago" line of the shown object
     this.scene_ = scene;
@@ -177,11 +177,15 @@ export class Inspector {
     else f.set(object[f.key]);
   }
 
-  // What the model's OBJ brings of textures, as the asset listing says.
+  // What the model's OBJ brings of textures, as the asset listing says: the
+  // images its material library names (map_Kd).
   ownTextures_(model) {
-    const textured = (this.assets_().textured || []).includes(model.asset);
+    const assets = this.assets_();
+    const textured = (assets.textured || []).includes(model.asset);
+    const images = (assets.textureImages || {})[model.asset];
+    const names = Array.isArray(images) && images.length ? `: ${images.join(', ')}` : '';
     return el('p', { class: 'inspector-textures', dataset: { textured: String(textured) },
-      textContent: textured ? 'Textures: from its material library (map_Kd)' : 'Textures: none of its own' });
+      textContent: textured ? `Textures from its material library (map_Kd)${names}` : 'Textures: none of its own' });
   }
 
   targetButtons_(id) {

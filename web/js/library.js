@@ -16,7 +16,7 @@ export class Library {
     this.token_ = token;
     this.changed_ = changed || (() => {});
     this.uploading_ = false;
-    this.assets = { models: [], textures: [], textured: [] };
+    this.assets = { models: [], textures: [], textured: [], textureImages: {} };
     elements.addModel.addEventListener('click', () => add('model', elements.models.value));
     elements.addSprite.addEventListener('click', () => add('sprite', elements.textures.value));
     elements.addLight.addEventListener('click', () => addLight());
