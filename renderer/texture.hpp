@@ -13,14 +13,10 @@ namespace roomcast::render {
 // and shared, immutable, by every model and frame that uses it.
 struct texture {
   // One level: width x height texels from `offset` in `texels`, bottom row
-  // first, so that row t is texture coordinate v = (t + 0.5) / height. Each
-  // row is followed by a copy of its first texel (the stride is width + 1):
-  // the two texels a bilinear lookup takes from a row, x and x + 1 repeated,
-  // are then always side by side, one 64-bit load.
+  // first, so that row t is texture coordinate v = (t + 0.5) / height.
   struct level {
     int width = 0, height = 0;
     std::int32_t offset = 0;
-    int stride() const { return width + 1; }
   };
   // levels[0] is the image; each next one halves it (2x2 box average, sizes
   // rounded down, at least 1) down to 1x1.
@@ -30,7 +26,6 @@ struct texture {
   // any level.
   std::vector<std::uint32_t> texels;
 
-  // Texel (x, y) of level l: texels_of(l)[y * levels[l].stride() + x].
   const std::uint32_t* texels_of(std::size_t l) const { return texels.data() + levels[l].offset; }
   // The rules wrap both coordinates (repeat). Clamping to the edge exists
   // only so that tests can show the golden thresholds catch a renderer that

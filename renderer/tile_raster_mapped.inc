@@ -9,24 +9,20 @@ namespace {
 // A texture's levels as the sampler reads them.
 struct mip_view {
   const std::int32_t* texels;
-  // Per level (at most 32: sizes below 2^31 halve to 1 in fewer): where it
-  // starts in `texels`, its size and its row stride (texture::level).
-  std::int32_t offset[32], width[32], height[32], stride[32];
+  std::int32_t offset[32];  // where each level starts in `texels`
   int count;
+  std::int32_t width0, height0;
   bool clamp;  // clamp to the edge instead of repeating (tests only, see texture::wrap)
 };
 
 mip_view view_of(const texture& tex) {
   mip_view m;
   m.texels = reinterpret_cast<const std::int32_t*>(tex.texels.data());
+  // Sizes below 2^31 halve to 1 in at most 32 levels.
   m.count = int(std::min<std::size_t>(tex.levels.size(), 32));
-  for (int l = 0; l < m.count; ++l) {
-    const texture::level& level = tex.levels[std::size_t(l)];
-    m.offset[l] = level.offset;
-    m.width[l] = level.width;
-    m.height[l] = level.height;
-    m.stride[l] = level.stride();
-  }
+  for (int l = 0; l < m.count; ++l) m.offset[l] = tex.levels[std::size_t(l)].offset;
+  m.width0 = tex.width();
+  m.height0 = tex.height();
   m.clamp = tex.wrap == texture::wrap_mode::clamp_to_edge;
   return m;
 }
@@ -40,31 +36,6 @@ inline v8i gather(const std::int32_t* base, v8i index) {
 #else
   v8i out;
   for (int i = 0; i < 8; ++i) out[i] = base[index[i]];
-  return out;
-#endif
-}
-
-// base[index] and base[index + 1] per lane: with AVX2 two gathers of four
-// 64-bit values (half the elements of two 32-bit gathers, which is what a
-// gather's time goes with), else lane by lane.
-struct texel_pair {
-  v8i first, second;
-};
-
-inline texel_pair gather_pairs(const std::int32_t* base, v8i index) {
-#if defined(__AVX2__)
-  const __m256i i = __builtin_bit_cast(__m256i, index);
-  const auto* b = reinterpret_cast<const long long*>(base);
-  const v8i lo = __builtin_bit_cast(v8i, _mm256_i32gather_epi64(b, _mm256_castsi256_si128(i), 4));
-  const v8i hi = __builtin_bit_cast(v8i, _mm256_i32gather_epi64(b, _mm256_extracti128_si256(i, 1), 4));
-  return {__builtin_shufflevector(lo, hi, 0, 2, 4, 6, 8, 10, 12, 14),
-          __builtin_shufflevector(lo, hi, 1, 3, 5, 7, 9, 11, 13, 15)};
-#else
-  texel_pair out;
-  for (int k = 0; k < 8; ++k) {
-    out.first[k] = base[index[k]];
-    out.second[k] = base[index[k] + 1];
-  }
   return out;
 #endif
 }
@@ -91,36 +62,26 @@ inline v8f tame(v8f x) {
   return x > limit ? splat(limit) : x;
 }
 
-// A coordinate wrapped (or clamped) into [0, 1], as every level samples it.
-// Always inlined: a 32-byte vector may not be returned from a real call in
-// the portable kernels (no AVX there).
-[[gnu::always_inline]] inline v8f wrap(v8f c, bool clamp) {
-  if (clamp) {
-    c = c < 0.0f ? splat(0.0f) : c;
-    return c > 1.0f ? splat(1.0f) : c;
-  }
-  return c - to_float(floor_int(c));
-}
-
-// One axis of a bilinear lookup in a level of n texels at a wrapped
-// coordinate c: the first texel's index (in [0, n - 1]) and the weight of the
-// second, per lane. The second is the next one, repeated (a row's copy of its
-// first texel follows its last), so only rows need their index wrapped: i1.
-// Clamped to the edge, a lookup beyond the first or last texel centre takes
-// that texel with weight 0 for the next, which is the same value.
+// One axis of a bilinear lookup in a level of n texels: the two texel indices
+// and the weight of the second, per lane, wrapped (or clamped) into range.
 struct axis {
   v8i i0, i1;
   v8f a;
 };
 
 inline axis axis_of(v8f c, v8i n, bool clamp) {
+  if (clamp) {
+    c = c < 0.0f ? splat(0.0f) : c;
+    c = c > 1.0f ? splat(1.0f) : c;
+  } else {
+    c = c - to_float(floor_int(c));  // in [0, 1]
+  }
   const v8f x = c * to_float(n) - 0.5f;  // texel centres at i + 0.5
   axis r;
   r.i0 = floor_int(x);  // in [-1, n - 1]
   r.a = x - to_float(r.i0);
   r.i1 = r.i0 + 1;  // in [0, n]
   if (clamp) {
-    r.a = (r.i0 < 0) | (r.i1 > n - 1) ? splat(0.0f) : r.a;
     r.i0 = r.i0 < 0 ? splat(0) : r.i0;
     r.i1 = r.i1 > n - 1 ? n - 1 : r.i1;
   } else {
@@ -135,27 +96,16 @@ struct rgb_lanes {
   v8f r, g, b;
 };
 
-// Level d per lane as a lookup reads it.
-struct level_lanes {
-  v8i start, width, height, stride;
-};
-
-// From the scalar tables when every lane is on one level (nearly always: the
-// level of detail changes slowly over the screen), else lane by lane.
-inline level_lanes level_of(const mip_view& m, v8i d) {
-  const std::int32_t d0 = d[0];
-  if (!any_lane(d != d0))
-    return {splat(m.offset[d0]), splat(m.width[d0]), splat(m.height[d0]), splat(m.stride[d0])};
-  return {gather(m.offset, d), gather(m.width, d), gather(m.height, d), gather(m.stride, d)};
-}
-
-// Bilinear sample of level d (per lane) at the wrapped coordinates (u, v).
+// Bilinear sample of level d (per lane) at (u, v).
 inline rgb_lanes sample_level(const mip_view& m, v8i d, v8f u, v8f v) {
-  const level_lanes l = level_of(m, d);
-  const axis x = axis_of(u, l.width, m.clamp), y = axis_of(v, l.height, m.clamp);
-  const v8i row0 = l.start + y.i0 * l.stride + x.i0, row1 = l.start + y.i1 * l.stride + x.i0;
-  const texel_pair near_pair = gather_pairs(m.texels, row0), far_pair = gather_pairs(m.texels, row1);
-  const v8i t00 = near_pair.first, t10 = near_pair.second, t01 = far_pair.first, t11 = far_pair.second;
+  v8i w = splat(m.width0) >> d, h = splat(m.height0) >> d;
+  w = w < 1 ? splat(1) : w;
+  h = h < 1 ? splat(1) : h;
+  const axis x = axis_of(u, w, m.clamp), y = axis_of(v, h, m.clamp);
+  const v8i start = gather(m.offset, d);
+  const v8i row0 = start + y.i0 * w, row1 = start + y.i1 * w;
+  const v8i t00 = gather(m.texels, row0 + x.i0), t10 = gather(m.texels, row0 + x.i1);
+  const v8i t01 = gather(m.texels, row1 + x.i0), t11 = gather(m.texels, row1 + x.i1);
   auto channel = [&](int shift) {
     auto f = [&](v8i t) { return to_float((t >> shift) & 0xff); };
     const v8f near_row = f(t00) + (f(t10) - f(t00)) * x.a;
@@ -173,8 +123,6 @@ inline rgb_lanes sample_trilinear(const mip_view& m, v8f lambda, v8f u, v8f v) {
   lod = lod < top ? lod : splat(top);
   const v8i d1 = floor_int(lod);
   const v8f f = lod - to_float(d1);
-  u = wrap(u, m.clamp);
-  v = wrap(v, m.clamp);
   const rgb_lanes c1 = sample_level(m, d1, u, v);
   // Where no lane blends the result is c1 exactly, so this changes no pixel.
   if (!any_lane(f > 0.0f)) return c1;

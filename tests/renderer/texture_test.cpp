@@ -80,17 +80,7 @@ TEST(Texture, MipChainHalvesWithSizesRoundedDownToOnePixel) {
   EXPECT_EQ(rgb_of(t.texels_of(0)[0]), (std::array<int, 3>{0, 200, 7}));
   // Level 1's first texel: the mean of x 0..1 of texture rows 0..1 (image rows 2 and 1).
   EXPECT_EQ(rgb_of(t.texels_of(1)[0]), (std::array<int, 3>{20, 150, 7}));
-  // Each row ends with a copy of its first texel: level 0's row 1 is the
-  // image's row 1, after the 5 + 1 texels of row 0.
-  const std::uint32_t* level0 = t.texels_of(0);
-  EXPECT_EQ(t.levels[0].stride(), 6);
-  EXPECT_EQ(rgb_of(level0[6]), (std::array<int, 3>{0, 100, 7}));
-  EXPECT_EQ(rgb_of(level0[6 + 4]), (std::array<int, 3>{160, 100, 7}));
-  for (const auto& l : t.levels)
-    for (int y = 0; y < l.height; ++y)
-      EXPECT_EQ(t.texels[std::size_t(l.offset + y * l.stride() + l.width)],
-                t.texels[std::size_t(l.offset + y * l.stride())]);
-  EXPECT_EQ(t.bytes(), (6u * 3u + 3u + 2u) * 4u);
+  EXPECT_EQ(t.bytes(), (15u + 2u + 1u) * 4u);
 }
 
 TEST(TextureLoading, MapKdAndVtAreKeptAndOneFileIsDecodedOnce) {
