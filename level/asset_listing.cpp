@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <system_error>
 
@@ -52,6 +53,7 @@ std::vector<std::string> obj_texture_images(const fs::path& obj, const fs::path&
   in.read(head.data(), std::streamsize(head.size()));
   head.resize(std::size_t(in.gcount()));
   std::vector<std::string> out;
+  std::set<std::string> seen;  // a library may name thousands of images
   const fs::path folder = obj.parent_path();
   any_statement(head, "mtllib", [&](const std::string& names) {
     std::istringstream each(names);
@@ -69,7 +71,7 @@ std::vector<std::string> obj_texture_images(const fs::path& obj, const fs::path&
         const fs::path image = folder / fs::path(last).relative_path();
         if (!common::resolves_within(root, image)) return false;
         std::string relative = image.lexically_normal().lexically_relative(root).generic_string();
-        if (std::find(out.begin(), out.end(), relative) == out.end()) out.push_back(std::move(relative));
+        if (seen.insert(relative).second) out.push_back(std::move(relative));
         return false;
       });
     }
