@@ -114,6 +114,34 @@ struct penetration : btCollisionWorld::ContactResultCallback {
   }
 };
 
+// The first triangle a ray meets, and whether the ray meets it from behind:
+// against its winding, in the mesh's own (unscaled) space, so that any
+// scale or turn of the model keeps the answer.
+struct first_face : btCollisionWorld::RayResultCallback {
+  btVector3 direction;
+  bool from_behind = false;
+  explicit first_face(const btVector3& d) : direction(d) {}
+  btScalar addSingleResult(btCollisionWorld::LocalRayResult& r, bool) override {
+    const auto* shape = static_cast<const mesh_shape*>(r.m_collisionObject->getUserPointer());
+    const btCollisionWorld::LocalShapeInfo* info = r.m_localShapeInfo;
+    if (!shape || !info) return m_closestHitFraction;
+    const render::mesh& m = *shape->mesh;
+    const std::size_t t =
+        std::size_t(info->m_shapePart) * triangles_per_part + std::size_t(info->m_triangleIndex);
+    if (3 * t + 2 >= m.indices.size()) return m_closestHitFraction;
+    const glm::dvec3 p0(m.positions[m.indices[3 * t]]);
+    const glm::dvec3 p1(m.positions[m.indices[3 * t + 1]]);
+    const glm::dvec3 p2(m.positions[m.indices[3 * t + 2]]);
+    const btCollisionObject& o = *r.m_collisionObject;
+    const btVector3 local =
+        (o.getWorldTransform().getBasis().transpose() * direction) / o.getCollisionShape()->getLocalScaling();
+    from_behind = glm::dot(glm::cross(p1 - p0, p2 - p0), to_glm(local)) > 0;
+    m_closestHitFraction = r.m_hitFraction;
+    m_collisionObject = r.m_collisionObject;
+    return r.m_hitFraction;
+  }
+};
+
 }  // namespace
 
 struct world::impl {
@@ -160,6 +188,7 @@ struct world::impl {
     b.object->setCollisionShape(b.shape.get());
     b.object->setWorldTransform(btTransform(basis, bt(glm::dvec3(mm[3]))));
     b.object->setCollisionFlags(btCollisionObject::CF_STATIC_OBJECT);
+    b.object->setUserPointer(b.mesh.get());
     bullet.addCollisionObject(b.object.get());
     return b;
   }
@@ -229,6 +258,17 @@ overlap world::overlap_at(const glm::dvec3& center) const {
   penetration p(&probe);
   impl_->bullet.contactTest(&probe, p);
   return {p.depth, p.most + p.least};
+}
+
+bool world::inside_solid(const glm::dvec3& point) const {
+  const std::lock_guard lock(mutex_);
+  for (const glm::dvec3 dir : {glm::dvec3(0, 1, 0), glm::dvec3(1, 0, 0), glm::dvec3(-1, 0, 0),
+                               glm::dvec3(0, 0, 1), glm::dvec3(0, 0, -1)}) {
+    first_face hit(bt(dir));
+    impl_->bullet.rayTest(bt(point), bt(point + dir * solid_reach), hit);
+    if (!hit.hasHit() || !hit.from_behind) return false;
+  }
+  return true;
 }
 
 std::size_t world::bodies() const {

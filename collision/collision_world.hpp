@@ -60,6 +60,14 @@ class world {
   std::optional<sweep_hit> ray(const glm::dvec3& from, const glm::dvec3& to) const;
   // The capsule's overlap with the geometry at centre `center`.
   overlap overlap_at(const glm::dvec3& center) const;
+  // Whether `point` is inside a closed solid: looking up and both ways along
+  // x and z, the first triangle seen within solid_reach is seen from behind
+  // (meshes are taken to be wound outward, so the air sees their front).
+  // Down is not asked: a solid's bottom and the floor under it are often one
+  // plane. A room whose mesh is wound inward looks solid from inside, but
+  // only up to about solid_reach across: beyond it a direction is open.
+  static constexpr double solid_reach = 10;  // m
+  bool inside_solid(const glm::dvec3& point) const;
 
   // Counts the syncs that changed something: a walker settles again when it moves on.
   std::uint64_t revision() const { return revision_.load(); }

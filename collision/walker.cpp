@@ -149,13 +149,35 @@ double overlap_depth(const world& w, const glm::dvec3& feet) {
   return w.overlap_at(center_of(w, feet)).depth;
 }
 
+bool clear_of_triangles(const world& w, const glm::dvec3& feet) {
+  return w.overlap_at(center_of(w, feet)).depth <= 0.001;
+}
+
+bool shut_in(const world& w, const glm::dvec3& feet) {
+  return w.inside_solid(center_of(w, feet));
+}
+
+bool fits(const world& w, const glm::dvec3& feet) {
+  return clear_of_triangles(w, feet) && !shut_in(w, feet);
+}
+
 std::optional<glm::dvec3> free_spot(const world& w, const glm::dvec3& feet) {
-  constexpr double free_depth = 0.001;
-  const glm::dvec3 c = center_of(w, feet);
-  if (w.overlap_at(c).depth <= free_depth) return feet;
+  if (fits(w, feet)) return feet;
+  // Elsewhere a spot must also have ground below, so that no one is put
+  // under a floor or out over the void. The first spot tried that is clear
+  // of the triangles stands in when none near will do (in a room whose mesh
+  // is wound inward everything looks shut in).
+  std::optional<glm::dvec3> clear;
+  if (clear_of_triangles(w, feet)) clear = feet;
+  const auto try_spot = [&](const glm::dvec3& f) {
+    if (!clear_of_triangles(w, f)) return false;
+    if (!clear) clear = f;
+    const glm::dvec3 c = center_of(w, f);
+    return !shut_in(w, f) && w.ray(c, c - glm::dvec3(0, walk_rules{}.fall_reach, 0));
+  };
   const glm::dvec3 lift(0, w.shape().half_height(), 0);
-  const glm::dvec3 out = recover(w, c, 16);
-  if (w.overlap_at(out).depth <= free_depth && glm::length(out - c) < 1.0) return out - lift;
+  const glm::dvec3 out = recover(w, center_of(w, feet), 16) - lift;
+  if (glm::length(out - feet) < 1.0 && try_spot(out)) return out;
   // The grid's points nearest first, made once.
   static const std::vector<glm::dvec3> offsets = [] {
     constexpr int n = 12;
@@ -171,8 +193,8 @@ std::optional<glm::dvec3> free_spot(const world& w, const glm::dvec3& feet) {
     return v;
   }();
   for (const glm::dvec3& o : offsets)
-    if (w.overlap_at(c + o).depth <= free_depth) return c + o - lift;
-  return std::nullopt;
+    if (try_spot(feet + o)) return feet + o;
+  return clear;
 }
 
 }  // namespace roomcast::collision

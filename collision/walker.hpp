@@ -47,9 +47,19 @@ walker walk_step(const world& w, walker s, const walk_intent& in, double dt, con
 // How deep the capsule standing on `feet` overlaps the geometry (0: free).
 double overlap_depth(const world& w, const glm::dvec3& feet);
 
+// Whether the capsule standing on `feet` overlaps no triangle by more than 1 mm.
+bool clear_of_triangles(const world& w, const glm::dvec3& feet);
+// Whether it is shut inside a closed solid (world::inside_solid at its centre).
+bool shut_in(const world& w, const glm::dvec3& feet);
+// Whether it is in the open: clear of the triangles and not shut in.
+bool fits(const world& w, const glm::dvec3& feet);
+
 // The free place for the capsule nearest to `feet`: `feet` itself when the
-// capsule fits there, else out along the contacts, else the nearest free
-// point of a 0.25 m grid within 3 m. None when there is no room that near.
+// capsule fits there, else, of the spots where it fits with ground within
+// walk_rules::fall_reach below, the one out along the contacts or else the
+// nearest of a 0.25 m grid within 3 m. When none near will do (in a small
+// closed room wound inward, everything looks shut in), the first spot tried
+// that is clear of the triangles; none when there is no room at all.
 std::optional<glm::dvec3> free_spot(const world& w, const glm::dvec3& feet);
 
 }  // namespace roomcast::collision

@@ -175,6 +175,7 @@ void camera_rig::place_walker() {
   const glm::dvec3 feet = eye - glm::dvec3(0, eye_height, 0);
   // No room within reach: the camera stays, and walking pushes it out from there.
   walker_.feet = collision::free_spot(*world_, feet).value_or(feet);
+  shut_in_ = collision::shut_in(*world_, walker_.feet);
   walker_.vertical_speed = 0;
   walker_.grounded = false;
   cam_.position = {walker_.feet.x, walker_.feet.y + eye_height, walker_.feet.z};
@@ -193,7 +194,14 @@ bool camera_rig::settle(clock::time_point now) {
   const level::camera_doc before = cam_;
   walker_.grounded = false;
   const glm::dvec3 eye(cam_.position[0], cam_.position[1], cam_.position[2]);
-  if (collision::overlap_depth(*world_, eye - glm::dvec3(0, eye_height, 0)) > 0.001) place_walker();
+  const glm::dvec3 feet = eye - glm::dvec3(0, eye_height, 0);
+  // Shut in where it was not before: a solid put round the walker. Where it
+  // already was (a room wound inward), staying is all there is.
+  const bool shut_in = collision::shut_in(*world_, feet);
+  if (!collision::clear_of_triangles(*world_, feet) || (shut_in && !shut_in_))
+    place_walker();
+  else
+    shut_in_ = shut_in;
   return cam_ != before;
 }
 

@@ -109,6 +109,8 @@ class camera_rig {
   move_mode mode_ = move_mode::walk;
   std::shared_ptr<const collision::world> world_;
   collision::walker walker_;
+  // The walker's spot was inside a closed solid when last placed or settled.
+  bool shut_in_ = false;
   key_set held_;
   clock::time_point last_;      // the camera is integrated up to here
   clock::time_point last_key_;  // the last key or keys message

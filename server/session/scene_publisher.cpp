@@ -36,7 +36,7 @@ scene_publisher::scene_publisher(render::scene scene, const level::level_doc& le
 std::optional<std::string> scene_publisher::spawn_warning() const {
   const level::vec3& p = current_->spawn.position;
   const glm::dvec3 feet(p[0], p[1] - eye_height, p[2]);
-  if (collision::overlap_depth(*collision_, feet) <= 0.001) return std::nullopt;
+  if (collision::fits(*collision_, feet)) return std::nullopt;
   return "the spawn is inside geometry: walkers start on the nearest free spot";
 }
 

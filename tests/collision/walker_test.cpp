@@ -135,6 +135,61 @@ TEST_F(walking, a_spot_inside_a_wall_becomes_the_nearest_free_one) {
   EXPECT_LT(glm::length(*spot - inside), 0.6);
 }
 
+TEST(collision_world, a_spot_shut_inside_a_solid_is_not_free) {
+  world w;
+  render::scene s;
+  s.models.push_back(test::placed(test::box_mesh({{{-10, -0.2f, -10}, {10, 0, 10}}})));
+  // A closed 4 m block on the floor: a unit cube scaled and turned.
+  auto block = test::placed(test::box_mesh({{{-0.5f, 0, -0.5f}, {0.5f, 1, 0.5f}}}), {}, glm::vec3(4));
+  block.rotation = {0, 30, 0};
+  block.pivot = render::pivot_mode::base;
+  s.models.push_back(block);
+  w.sync(s);
+  const glm::dvec3 inside(0.5, 1, 0.5);  // feet; the capsule's centre 0.9 m higher
+  EXPECT_LE(overlap_depth(w, inside), 0.001) << "no face is near: only the solid test can tell";
+  EXPECT_TRUE(w.inside_solid(inside + glm::dvec3(0, 0.9, 0)));
+  EXPECT_FALSE(fits(w, inside));
+  EXPECT_FALSE(w.inside_solid({5, 1, 5})) << "the air between the block and the floor's edge";
+  EXPECT_FALSE(w.inside_solid({0, 6, 0})) << "over the block: nothing above";
+  const auto spot = free_spot(w, inside);
+  ASSERT_TRUE(spot);
+  EXPECT_TRUE(fits(w, *spot));
+  EXPECT_LT(glm::length(*spot - inside), 3.01);
+  EXPECT_GT(glm::length(*spot - inside), 1.5) << "out past the block's faces";
+}
+
+// A closed 4 x 3.5 x 4 m box wound outward, used as a room, over a slab 5 cm
+// below its floor, in the void: from inside both look solid, and within the
+// free-spot search's 3 m there is no ground out of them.
+render::scene room_wound_inward() {
+  render::scene s;
+  s.models.push_back(test::placed(test::box_mesh({{{-2, 0, -2}, {2, 3.5f, 2}}})));
+  s.models.push_back(test::placed(test::box_mesh({{{-2, -3, -2}, {2, -0.05f, 2}}})));
+  return s;
+}
+
+TEST(collision_world, in_a_room_wound_inward_a_spot_clear_of_the_faces_will_do) {
+  world w;
+  w.sync(room_wound_inward());
+  const glm::dvec3 feet(0, 0, 0);
+  EXPECT_TRUE(shut_in(w, feet));
+  EXPECT_FALSE(fits(w, feet));
+  const auto spot = free_spot(w, feet);
+  ASSERT_TRUE(spot);
+  EXPECT_EQ(*spot, feet);
+  // Inside a wall of it: out to a spot clear of the faces.
+  const auto out = free_spot(w, {1.9, 0, 0});
+  ASSERT_TRUE(out);
+  EXPECT_TRUE(clear_of_triangles(w, *out));
+  EXPECT_LT(glm::length(*out - glm::dvec3(1.9, 0, 0)), 1.0);
+  // A bigger room wound inward is open beyond the solid test's reach.
+  world big;
+  render::scene s;
+  s.models.push_back(test::placed(test::box_mesh({{{-15, 0, -15}, {15, 4, 15}}})));
+  big.sync(s);
+  EXPECT_TRUE(fits(big, feet));
+}
+
 TEST(collision_world, sync_remakes_only_what_changed) {
   world w;
   render::scene s = room_scene();

@@ -182,5 +182,45 @@ TEST(CameraRig, WalkingStopsAtTheWallAndFlyingPassesIt) {
   EXPECT_TRUE(z >= -1 + 0.24 || z <= -1.2 - 0.24) << z;
 }
 
+TEST(CameraRig, ABlockPutRoundAWalkerPutsThemOutside) {
+  const auto t0 = camera_rig::clock::now();
+  auto w = std::make_shared<collision::world>();
+  render::scene s;
+  s.models.push_back(test::placed(test::box_mesh({{{-5, -0.2f, -5}, {5, 0, 5}}})));
+  w->sync(s);
+  level::camera_doc start;
+  start.position = {0, eye_height, 0};
+  camera_rig rig(start, t0);
+  rig.attach(w, t0);
+  rig.advance(t0 + 100ms);
+  // A closed 4 m block round the walker: no face within the capsule's reach.
+  s.models.push_back(test::placed(test::box_mesh({{{-2, 0, -2}, {2, 4, 2}}})));
+  w->sync(s);
+  EXPECT_TRUE(rig.settle(t0 + 200ms));
+  const level::vec3& p = rig.camera().position;
+  EXPECT_GE(std::max(std::abs(p[0]), std::abs(p[2])), 2 + 0.25 - 0.01) << p[0] << " " << p[2];
+}
+
+TEST(CameraRig, InARoomWoundInwardAnEditElsewhereLeavesTheWalkerBe) {
+  // A closed box wound outward as the room, over a slab, in the void: inside
+  // both counts as shut in, and within reach there is no ground out of them.
+  const auto t0 = camera_rig::clock::now();
+  auto w = std::make_shared<collision::world>();
+  render::scene s;
+  s.models.push_back(test::placed(test::box_mesh({{{-2, 0, -2}, {2, 3.5f, 2}}})));
+  s.models.push_back(test::placed(test::box_mesh({{{-2, -3, -2}, {2, -0.05f, 2}}})));
+  w->sync(s);
+  level::camera_doc start;
+  start.position = {0, eye_height, 0};
+  camera_rig rig(start, t0);
+  rig.attach(w, t0);
+  rig.advance(t0 + 100ms);
+  expect_near(rig.camera().position, {0, eye_height, 0}, 1e-6);
+  s.models.push_back(test::placed(test::box_mesh({{{-1.9f, 0, -1.9f}, {-1.5f, 0.5f, -1.5f}}})));
+  w->sync(s);
+  EXPECT_FALSE(rig.settle(t0 + 200ms));
+  expect_near(rig.camera().position, {0, eye_height, 0}, 1e-6);
+}
+
 }  // namespace
 }  // namespace roomcast::server
