@@ -194,6 +194,10 @@ test('holding W for 7 s from the spawn stays inside the house', { timeout: 12000
   const settled = await pageState(page);
   await page.screenshot({ path: path.join(artifactDir, 'roomcast-walls-after-w.png') });
   assert.ok(inside(settled.camera.position), `still inside after 7 s of W: ${settled.camera.position}`);
+  // Straight on toward -z, through the doorway into the gallery and up to
+  // what stands before its north wall (z = -6.9): still facing that way.
+  assert.ok(settled.camera.position[2] < 0, `walked through to the gallery: ${settled.camera.position}`);
+  assert.ok(Math.abs(settled.camera.yaw - start.camera.yaw) < 1e-6, 'facing the way it walked');
   assert.ok(end.framesDrawn > start.framesDrawn, 'frames kept coming');
   const picture = await canvasProbe(page);
   assert.ok(!picture.uniform, 'the frame shows the house, not the empty background');
