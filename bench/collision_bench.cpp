@@ -3,8 +3,9 @@
 // models placed 20 times over, and one ground mesh of 1M triangles): the
 // collision world's build time, the cost of one walker's tick (one 1/60 s
 // walk step, walking and turning through the level) as median and p99, and
-// the cost of the sync after an edit moves one model. See docs/performance.md
-// "Walking".
+// the cost of the sync after an edit moves one model. A tick is timed in the
+// thread's CPU time, so that other processes taking the core do not count;
+// the builds and syncs in wall time. See docs/performance.md "Walking".
 //
 //   roomcast-bench-collision [ticks]     (default 20000)
 
@@ -13,6 +14,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -30,6 +32,13 @@ using clock_type = std::chrono::steady_clock;
 
 double ms_since(clock_type::time_point t0) {
   return std::chrono::duration<double, std::milli>(clock_type::now() - t0).count();
+}
+
+// The CPU time this thread has used, in microseconds.
+double thread_cpu_us() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) * 1e6 + double(t.tv_nsec) / 1e3;
 }
 
 render::scene default_scene(level::asset_store& assets) {
@@ -82,9 +91,9 @@ figures walk_ticks(const collision::world& w, glm::dvec3 feet, int ticks) {
   for (int t = 0; t < ticks; ++t) {
     heading += std::numbers::pi / 3 * collision::max_substep;
     const glm::dvec2 v(3 * std::sin(heading), -3 * std::cos(heading));
-    const auto t0 = clock_type::now();
+    const double t0 = thread_cpu_us();
     s = collision::walk_step(w, s, {v, t % 300 == 0}, collision::max_substep);
-    us.push_back(ms_since(t0) * 1000);
+    us.push_back(thread_cpu_us() - t0);
   }
   std::sort(us.begin(), us.end());
   return {us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]};

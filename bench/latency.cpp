@@ -309,7 +309,9 @@ void print_intro(const options& o, const run_config& cfg, const std::string& wha
 
 int run_input_scenario(const options& o, const run_config& cfg, const std::vector<run_plan>& plan,
                        server_process* server) {
-  print_intro(o, cfg, "input " + o.input + ", gap 0.." + std::to_string(o.gap_ms) + " ms");
+  print_intro(o, cfg,
+              "input " + o.input + ", gap 0.." + std::to_string(o.gap_ms) + " ms" +
+                  (cfg.mode.empty() ? std::string() : ", mode " + cfg.mode));
   const auto results = run_all(plan, cfg, o, server, input_output);
   print_notes(results, input_output);
   write_csv(results, o, input_output);
@@ -351,6 +353,10 @@ void add_run_options(CLI::App& app, options& o) {
                  "input message: key (KeyJ/KeyL held alternately), keys, or look (default key)");
   app.add_option("--gap", o.gap_ms, "max random pause in ms before the next input (default 50)")
       ->check(CLI::Range(0, 10000));
+  app.add_option("--mode", o.cfg.mode,
+                 "--scenario input: every client walks (collides with the level) or flies (the free "
+                 "camera) (default: the server's, walk)")
+      ->check(CLI::IsMember({"walk", "fly"}));
   app.add_option("--timeout-ms", o.timeout_ms,
                  "an input unanswered this long counts as a timeout (default 2000)")
       ->check(CLI::Range(50, 60000));

@@ -95,7 +95,8 @@ void latency_client::start_edits() {
 }
 
 void latency_client::on_welcome(const json::object& welcome, clock_type::time_point) {
-  if (edits_) on_edit_welcome(welcome);
+  if (edits_) return on_edit_welcome(welcome);
+  if (!cfg_.mode.empty()) send(json::serialize(json::object{{"type", "mode"}, {"mode", cfg_.mode}}));
 }
 
 void latency_client::on_message(const std::string& type, const json::object& o, std::string_view text,

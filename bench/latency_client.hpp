@@ -31,6 +31,9 @@ struct run_config : client_config {
   scenario_kind scenario = scenario_kind::input;
   std::chrono::milliseconds edit_gap{33};
   std::string model;  // the model the editor moves; empty: chosen from the scene
+  // --scenario input: the move mode each client asks for after its welcome
+  // ("walk" or "fly"); empty: the server's default (walk).
+  std::string mode;
 };
 
 // What every client of one run shares; touched only on the run's one thread.
