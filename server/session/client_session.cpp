@@ -164,6 +164,7 @@ void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
   // Video when the client decodes it and the server sends it; else JPEG.
   takes_h264_ = h.takes_h264 && state_.video;
   if (takes_h264_) view_.format = frame_format::h264;
+  header_camera_ = h.frame_header >= 2;
   role_ = *role;
   joining_ = true;
   session_ = std::move(session);
@@ -292,7 +293,8 @@ void client_session::start_render(clock::time_point now) {
   rendering_ = true;
   last_render_ = now;
   frame_view v{to_render_camera(rig_.camera()), view_};
-  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {}, nullptr, false, 0};
+  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {},
+                nullptr,          false,    0,      header_camera_};
   if (is_video(v.view)) {
     // H.264 pictures have an even width and height: an odd view loses a column or row.
     v.view.width &= ~1;
@@ -341,8 +343,7 @@ std::shared_ptr<std::vector<std::uint8_t>> client_session::take_frame() {
   if (!pending_ || behind()) return nullptr;
   ++frames_sent_;
   window_.sent(frames_sent_, pending_->size(), clock::now());
-  set_frame_number(std::span<std::uint8_t, frame_header_size>(pending_->data(), frame_header_size),
-                   frames_sent_);
+  set_frame_number(*pending_, frames_sent_);
   sent_view_ = pending_view_;
   frame_in_write_ = true;
   return std::exchange(pending_, nullptr);
@@ -414,7 +415,8 @@ void client_session::do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq
                        seq);
   if (picking_) return reply_error(error_kind::rate_limited, "pick: one pick at a time", seq);
   picking_ = true;
-  frame_job job{scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}, {}, nullptr, false, 0};
+  frame_job job{
+      scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}, {}, nullptr, false, 0, false};
   state_.renderer->submit(std::move(job), [self = link_.self(), this, strand = strand_, snap = scene_,
                                            seq](frame_result r) mutable {
     asio::post(strand, [self = std::move(self), this, snap = std::move(snap), r = std::move(r), seq] {

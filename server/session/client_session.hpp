@@ -129,6 +129,7 @@ class client_session {
   // The video stream: whether the client takes it (hello.formats), its
   // encoder, and whether the next frame must be a keyframe.
   bool takes_h264_ = false;
+  bool header_camera_ = false;  // hello.frame_header 2: frames carry their camera
   std::shared_ptr<video_stream> video_;
   bool keyframe_wanted_ = true;
 

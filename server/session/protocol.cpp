@@ -145,6 +145,9 @@ parsed parse_hello(field_reader& r) {
   h.width = to_int(r.integer("width", min_view_width, max_view_width, false));
   h.height = to_int(r.integer("height", min_view_height, max_view_height, false));
   h.resume = r.string("resume", max_token_bytes, false, true).value_or("");
+  // A later client may read a header version this server does not write: it
+  // gets the newest one here, which says its own size.
+  h.frame_header = int(r.integer("frame_header", 1, 255, false).value_or(1));
   if (r.failed()) return r.error();
   // Formats this server does not know are passed over, so a client may list
   // more than one server understands.

@@ -51,6 +51,7 @@ struct hello_cmd {
   std::optional<int> width, height;
   std::string resume;       // from an earlier welcome: come back as that participant
   bool takes_h264 = false;  // hello.formats lists "h264": the client decodes the video stream
+  int frame_header = 1;     // the newest frame header version the client reads
 };
 struct key_cmd {
   std::string code;

@@ -97,9 +97,12 @@ frame_result render_pool::run_job(const frame_job& job, worker& w) {
   h.render_us = micros(t1 - t0);
   h.encode_us = micros(t2 - t1);
   h.keyframe = *encoded;
-  auto message = std::make_shared<std::vector<std::uint8_t>>(frame_header_size + w.encoded.size());
-  write_frame_header(h, std::span<std::uint8_t, frame_header_size>(message->data(), frame_header_size));
-  std::copy(w.encoded.begin(), w.encoded.end(), message->begin() + frame_header_size);
+  if (job.header_camera)
+    h.camera = frame_camera{job.camera.position, job.camera.yaw, job.camera.pitch, job.scene->fov};
+  const std::size_t header = header_bytes(h);
+  auto message = std::make_shared<std::vector<std::uint8_t>>(header + w.encoded.size());
+  write_frame_header(h, *message);
+  std::copy(w.encoded.begin(), w.encoded.end(), message->begin() + std::ptrdiff_t(header));
   result.message = std::move(message);
   return result;
 }

@@ -44,6 +44,8 @@ struct frame_job {
   std::shared_ptr<video_stream> video;
   bool keyframe = false;
   int bitrate_kbps = 0;
+  // The header carries the camera (version 2) for a client whose hello asked for it.
+  bool header_camera = false;
 };
 
 struct frame_result {

@@ -142,7 +142,7 @@ class peer {
       auto h = server::read_frame_header({bytes, m->data.size()});
       if (h) {
         ws_.ack(h->frame);
-        last_frame_ = m->data.substr(server::frame_header_size);
+        last_frame_ = m->data.substr(server::header_bytes(*h));
       }
       return json::object{};
     }

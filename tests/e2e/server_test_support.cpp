@@ -138,7 +138,7 @@ std::optional<ws_client::frame> ws_client::next_frame(std::chrono::milliseconds 
     const auto* bytes = reinterpret_cast<const std::uint8_t*>(m->data.data());
     auto h = server::read_frame_header({bytes, m->data.size()});
     if (!h) throw std::runtime_error("a binary message without a valid frame header");
-    return frame{*h, m->data.substr(server::frame_header_size)};
+    return frame{*h, m->data.substr(server::header_bytes(*h))};
   }
 }
 

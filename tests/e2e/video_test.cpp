@@ -187,6 +187,48 @@ TEST_F(Video, AStreamMessageReportsTheWindowTheRoundTripAndTheBitrate) {
   EXPECT_EQ(report->at("bitrate_kbps").to_number<int>(), 300);
 }
 
+// hello.frame_header 2: every frame, JPEG or H.264, says the camera it was
+// rendered from; a client that does not ask gets the 28-byte header.
+TEST_F(Video, FramesCarryTheirCameraForAClientThatAsks) {
+  for (const bool video : {false, true}) {
+    ws_client w(srv.port());
+    json::object hello{
+        {"type", "hello"}, {"protocol", 1}, {"session", "lobby"}, {"token", srv.editor_token()},
+        {"width", 64},     {"height", 48},  {"frame_header", 2}};
+    if (video) hello["formats"] = json::array{"h264", "jpeg"};
+    w.send(json::serialize(hello));
+    auto welcome = w.next_of_type("welcome");
+    ASSERT_TRUE(welcome);
+    auto f = w.next_frame();
+    ASSERT_TRUE(f);
+    EXPECT_EQ(f->header.format, video ? frame_format::h264 : frame_format::jpeg);
+    ASSERT_TRUE(f->header.camera);
+    const auto& cam = welcome->at("camera").as_object();
+    EXPECT_NEAR(f->header.camera->yaw, cam.at("yaw").to_number<double>(), 1e-3);
+    EXPECT_NEAR(f->header.camera->pitch, cam.at("pitch").to_number<double>(), 1e-3);
+    EXPECT_EQ(f->header.camera->fov, 60.0f);
+    if (!video) {
+      EXPECT_TRUE(render::decode_jpeg(bytes_of(f->image)));
+    }
+    // The frame after a turn says the camera that turn gave.
+    w.send(R"({"type":"set_camera","yaw":30,"pitch":-10,"seq":5})");
+    for (int i = 0; i < 100 && f && f->header.seq < 5; ++i) {
+      w.ack(f->header.frame);
+      f = w.next_frame();
+    }
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(f->header.camera);
+    EXPECT_EQ(f->header.seq, 5u);
+    EXPECT_NEAR(f->header.camera->yaw, 30.0, 1e-3);
+    EXPECT_NEAR(f->header.camera->pitch, -10.0, 1e-3);
+  }
+  ws_client plain(srv.port());
+  ASSERT_TRUE(plain.join(srv.editor_token()));
+  auto p = plain.next_frame();
+  ASSERT_TRUE(p);
+  EXPECT_FALSE(p->header.camera);
+}
+
 TEST(NoVideo, TheServerSendsJpegToEveryone) {
   tiny_site site;
   test_server srv(site, [](server_options& o) { o.video = false; });

@@ -45,6 +45,10 @@ TEST(Protocol, Hello) {
   const auto minimal = command_of<hello_cmd>(R"({"type":"hello","protocol":1,"session":"s"})");
   EXPECT_EQ(minimal.token, "");
   EXPECT_FALSE(minimal.width);
+  EXPECT_EQ(minimal.frame_header, 1);
+  EXPECT_EQ(
+      command_of<hello_cmd>(R"({"type":"hello","protocol":1,"session":"s","frame_header":2})").frame_header,
+      2);
 }
 
 TEST(Protocol, HelloErrors) {
@@ -59,6 +63,10 @@ TEST(Protocol, HelloErrors) {
   EXPECT_EQ(error_of(R"({"type":"hello","protocol":1,"session":"s","name":")" + std::string(65, 'n') + "\"}")
                 .message,
             "hello.name: must be a string of at most 64 bytes");
+  EXPECT_EQ(error_of(R"({"type":"hello","protocol":1,"session":"s","frame_header":0})").message,
+            "hello.frame_header: must be an integer in 1..255");
+  EXPECT_EQ(error_of(R"({"type":"hello","protocol":1,"session":"s","frame_header":"2"})").kind,
+            error_kind::invalid_argument);
 }
 
 TEST(Protocol, KeyAndKeys) {
