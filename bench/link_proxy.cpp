@@ -139,9 +139,9 @@ int run(int argc, char** argv) {
   int listen = 0, delay_ms = 0, buffer_kb = 256;
   double rate = 0, up_rate = -1;
   std::string target = "127.0.0.1:8080";
-  app.add_option("--listen", listen, "port to listen on (127.0.0.1)")
+  app.add_option("--listen", listen, "port to listen on (127.0.0.1); 0 picks a free one, printed")
       ->required()
-      ->check(CLI::Range(1, 65535));
+      ->check(CLI::Range(0, 65535));
   app.add_option("--target", target, "host:port of the server");
   app.add_option("--delay", delay_ms, "one-way delay in ms, each direction")->check(CLI::Range(0, 10000));
   app.add_option("--rate", rate, "server-to-client Mbit/s (0: no limit)")->check(CLI::Range(0.0, 100000.0));
@@ -163,8 +163,8 @@ int run(int argc, char** argv) {
   if (up_rate >= 0) up.bytes_per_second = up_rate * 1e6 / 8;
   tcp::acceptor acceptor(ioc, tcp::endpoint(asio::ip::make_address("127.0.0.1"), std::uint16_t(listen)));
   accept(acceptor, to, down, up);
-  std::printf("roomcast-link: 127.0.0.1:%d -> %s, %d ms each way, %.1f Mbit/s down\n", listen, target.c_str(),
-              delay_ms, rate);
+  std::printf("roomcast-link: 127.0.0.1:%d -> %s, %d ms each way, %.1f Mbit/s down\n",
+              int(acceptor.local_endpoint().port()), target.c_str(), delay_ms, rate);
   std::fflush(stdout);
   ioc.run();
   return 0;

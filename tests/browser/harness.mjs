@@ -100,6 +100,57 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
   };
 }
 
+// The project's link emulator (bench/link_proxy.cpp), built beside the
+// server: ROOMCAST_LINK, else build/.../bench/roomcast-link next to
+// ROOMCAST_BIN's build.
+export const linkBin = process.env.ROOMCAST_LINK
+  ? path.resolve(process.env.ROOMCAST_LINK)
+  : path.join(path.dirname(serverBin), '..', 'bench', 'roomcast-link');
+
+// Starts roomcast-link on a free port in front of `target` (host:port),
+// adding `delayMs` of one-way delay each way and `mbps` (0: no limit); resolves
+// to {port, stop()} once it listens.
+export async function startLink(target, { delayMs = 0, mbps = 0 } = {}) {
+  if (!fs.existsSync(linkBin)) {
+    throw new Error(`no link emulator at ${linkBin}: build the benchmarks, or set ROOMCAST_LINK`);
+  }
+  const child = spawn(linkBin, ['--listen', '0', '--target', target, '--delay', String(delayMs),
+    '--rate', String(mbps)], { stdio: ['ignore', 'pipe', 'pipe'] });
+  const killOnExit = () => child.kill('SIGKILL');
+  process.on('exit', killOnExit);
+  let out = '';
+  const port = await new Promise((resolve, reject) => {
+    const timer = setTimeout(() => fail(new Error('roomcast-link printed no port in time')), STARTUP_MS);
+    function fail(err) {
+      clearTimeout(timer);
+      child.kill('SIGKILL');
+      reject(new Error(`${err.message}\n${out}`));
+    }
+    child.on('error', fail);
+    child.on('exit', (code, signal) => fail(new Error(`roomcast-link exited (${code ?? signal})`)));
+    const take = (d) => {
+      out = (out + d).slice(-4096);
+      const m = /roomcast-link: 127\.0\.0\.1:(\d+)/.exec(out);
+      if (!m) return;
+      clearTimeout(timer);
+      child.removeAllListeners('exit');
+      resolve(Number(m[1]));
+    };
+    child.stdout.on('data', take);
+    child.stderr.on('data', (d) => { out = (out + d).slice(-4096); });
+  });
+  return {
+    port,
+    async stop() {
+      process.off('exit', killOnExit);
+      if (child.exitCode !== null || child.signalCode !== null) return;
+      const gone = new Promise((r) => child.once('exit', r));
+      child.kill('SIGTERM');
+      await gone;
+    },
+  };
+}
+
 // A test file's server on a copy of the levels whose sprites stand still,
 // and its browser: before and after hooks that set and clear the returned
 // object's levels, server and browser.

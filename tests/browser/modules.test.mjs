@@ -1,7 +1,9 @@
 // The page's modules that need no browser, run in Node: the scene copy
 // following applied ops, the upload order, placement ahead of the camera,
 // the seq-to-control bookkeeping (resends after a resume included), the
-// throttle, names, who changed what, labels' projection, following, links.
+// throttle, names, who changed what, labels' projection, following, links,
+// the frame header, and turning ahead of the frames (the warp's homography,
+// the camera estimate and its turn rate against the server's).
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
@@ -16,6 +18,13 @@ import { Throttle, formatNumber } from '../../web/js/fields.js';
 import { pointAhead } from '../../web/js/picker.js';
 import { Requests } from '../../web/js/requests.js';
 import { SceneStore, kindOf } from '../../web/js/scene.js';
+import { readTurnAhead } from '../../web/js/turn_ahead.js';
+import { parseHeader } from '../../web/js/viewer.js';
+import {
+  PITCH_LIMIT, TURN_DEG_PER_S, TurnEstimate, angleDelta, applyWarp, turnRates, warpMatrix,
+} from '../../web/js/warp.js';
+import fs from 'node:fs';
+import { repoRoot } from './harness.mjs';
 
 const welcomeScene = () => ({
   models: [
@@ -314,4 +323,141 @@ test('a regenerate_link is answered by the links message that carries its re', a
   assert.equal(requests.handle({ type: 'links', editor: '/?a', viewer: '/?b' }), false, 'a broadcast copy has no re');
   assert.equal(requests.handle({ type: 'links', re: 7, editor: '/?a', viewer: '/?c' }), true);
   assert.equal((await p).viewer, '/?c');
+});
+
+// A frame header as the server writes it (docs/protocol.md "Frames").
+function frameBytes({ size = 0, camera = null, image = [0xff, 0xd8] } = {}) {
+  const head = size || 28;
+  const buf = new ArrayBuffer(Math.max(head, camera ? 52 : 28) + image.length);
+  const v = new DataView(buf);
+  [0x52, 0x43, 0x46, 0x31].forEach((b, i) => v.setUint8(i, b));
+  v.setUint32(4, 7, true);
+  v.setUint32(8, 3, true);
+  v.setUint16(12, 640, true);
+  v.setUint16(14, 360, true);
+  v.setUint8(16, 1);
+  v.setUint16(18, size, true);
+  if (camera) {
+    [...camera.position, camera.yaw, camera.pitch, camera.fov].forEach((x, i) => v.setFloat32(28 + 4 * i, x, true));
+  }
+  new Uint8Array(buf, head).set(image);
+  return buf;
+}
+
+test('a version-2 frame header gives the camera and where the image starts; version 1 has none', () => {
+  const camera = { position: [1.5, 1.75, -2], yaw: -30, pitch: 12.5, fov: 60 };
+  const h = parseHeader(frameBytes({ size: 52, camera }));
+  assert.equal(h.size, 52);
+  assert.deepEqual(h.camera, camera);
+  assert.equal(h.frame, 7);
+  assert.equal(h.width, 640);
+  const old = parseHeader(frameBytes());
+  assert.equal(old.size, 28);
+  assert.equal(old.camera, null);
+  // A later, longer header is read for what this page knows of it.
+  assert.deepEqual(parseHeader(frameBytes({ size: 60, camera })).camera, camera);
+  assert.equal(parseHeader(frameBytes({ size: 40, camera })), null, 'no version is 40 bytes');
+  assert.equal(parseHeader(frameBytes({ size: 52, camera }).slice(0, 50)), null, 'shorter than it says');
+  assert.equal(parseHeader(frameBytes({ size: 52, camera: { ...camera, yaw: NaN } })).camera, null,
+    'a camera that is no camera is not used');
+});
+
+test('the warp maps each ray of the current view onto the same ray of the frame (exact for turning)', () => {
+  const size = { width: 1280, height: 720, fov: 60 };
+  const ndc = (p) => ({ x: (p.x / size.width) * 2 - 1, y: 1 - (p.y / size.height) * 2 });
+  const cases = [
+    [{ yaw: 0, pitch: 0 }, { yaw: 20, pitch: 0 }],
+    [{ yaw: 170, pitch: -10 }, { yaw: -175, pitch: 15 }],
+    [{ yaw: -40, pitch: 60 }, { yaw: -55, pitch: 45 }],
+  ];
+  const position = [0.5, 1.7, 2];
+  let checked = 0;
+  for (const [from, to] of cases) {
+    const h = warpMatrix(from, to, size.fov, size.width / size.height);
+    // World points in front of both cameras, projected by labels.js.
+    for (const dir of [[-0.2, 0.05, -1], [0.3, -0.1, -1], [0.05, 0.2, -1], [-0.4, -0.3, -1]]) {
+      const r = rotationOf(to);
+      const d = [0, 1, 2].map((i) => r[i][0] * dir[0] + r[i][1] * dir[1] + r[i][2] * dir[2]);
+      const point = position.map((v, i) => v + 5 * d[i]);
+      const inFrame = projectToView({ position, ...from }, point, size);
+      const inView = projectToView({ position, ...to }, point, size);
+      if (!inFrame || !inView) continue;
+      const got = applyWarp(h, ndc(inView).x, ndc(inView).y);
+      assert.ok(got, 'a point in front of both cameras');
+      assert.ok(Math.abs(got.x - ndc(inFrame).x) < 1e-9 && Math.abs(got.y - ndc(inFrame).y) < 1e-9,
+        `${JSON.stringify({ from, to, point })}: ${JSON.stringify(got)} vs ${JSON.stringify(ndc(inFrame))}`);
+      checked += 1;
+    }
+  }
+  assert.ok(checked >= 10, `${checked} points checked`);
+  // The same camera: the identity. Turning left: what was ahead moves right.
+  const same = warpMatrix({ yaw: 12, pitch: 5 }, { yaw: 12, pitch: 5 }, 60, 16 / 9);
+  const p = applyWarp(same, 0.3, -0.4);
+  assert.ok(Math.abs(p.x - 0.3) < 1e-12 && Math.abs(p.y + 0.4) < 1e-12);
+  const left = warpMatrix({ yaw: 0, pitch: 0 }, { yaw: 10, pitch: 0 }, 60, 16 / 9);
+  assert.ok(applyWarp(left, 0, 0).x < 0, 'the view\'s centre shows what was left of the frame\'s');
+  // Half a turn: the frame holds nothing of the view's centre.
+  assert.equal(applyWarp(warpMatrix({ yaw: 0, pitch: 0 }, { yaw: 180, pitch: 0 }, 60, 1), 0, 0), null);
+});
+
+// Camera to world for the test's points, from the protocol's forward, right
+// and up (as labels.js has them), independent of warp.js.
+function rotationOf({ yaw, pitch }) {
+  const y = (yaw * Math.PI) / 180;
+  const p = (pitch * Math.PI) / 180;
+  const right = [Math.cos(y), 0, -Math.sin(y)];
+  const up = [Math.sin(y) * Math.sin(p), Math.cos(p), Math.cos(y) * Math.sin(p)];
+  const back = [Math.sin(y) * Math.cos(p), -Math.sin(p), Math.cos(y) * Math.cos(p)];
+  return [0, 1, 2].map((i) => [right[i], up[i], back[i]]);
+}
+
+test('the page turns at the server\'s rate: turn_speed in camera_rig.hpp', () => {
+  const header = fs.readFileSync(`${repoRoot}/server/session/camera_rig.hpp`, 'utf8');
+  const m = /constexpr double turn_speed = ([0-9.]+);/.exec(header);
+  assert.ok(m, 'camera_rig.hpp declares turn_speed');
+  assert.equal(TURN_DEG_PER_S, Number(m[1]));
+  const rig = fs.readFileSync(`${repoRoot}/server/session/camera_rig.cpp`, 'utf8');
+  assert.match(rig, new RegExp(`std::clamp\\(cam\\.pitch, -${PITCH_LIMIT}\\.0, ${PITCH_LIMIT}\\.0\\)`));
+  assert.deepEqual(turnRates(['ArrowLeft', 'KeyW']), { yaw: 90, pitch: 0 });
+  assert.deepEqual(turnRates(['KeyJ', 'ArrowLeft', 'KeyK']), { yaw: 90, pitch: -90 }, 'two keys, one rate');
+  assert.deepEqual(turnRates(['KeyJ', 'KeyL', 'ArrowUp']), { yaw: 0, pitch: 90 }, 'opposite keys cancel');
+});
+
+test('the camera estimate runs ahead of the frames while turning and takes theirs once caught up', () => {
+  const e = new TurnEstimate();
+  e.advance(0);
+  assert.equal(e.known, false);
+  e.frame({ yaw: 170, pitch: 0 }, 0);
+  e.held(['ArrowLeft'], 100, 5);
+  e.advance(300);
+  assert.ok(Math.abs(angleDelta(e.yaw, -172)) < 1e-9, `wrapped past 180: ${e.yaw}`);
+  // A frame from before the key, or while it is held, does not pull it back.
+  e.frame({ yaw: 171, pitch: 0 }, 5);
+  assert.ok(Math.abs(angleDelta(e.yaw, -172)) < 1e-9);
+  e.held([], 400, 6);
+  e.advance(1000);
+  assert.ok(Math.abs(angleDelta(e.yaw, -163)) < 1e-9, 'stopped with the key');
+  e.frame({ yaw: -164, pitch: 0 }, 5);
+  assert.ok(Math.abs(angleDelta(e.yaw, -163)) < 1e-9, 'the key-up not applied yet');
+  e.frame({ yaw: -163.2, pitch: 0 }, 6);
+  assert.equal(e.yaw, -163.2, 'caught up: the server\'s camera');
+  // Mouse look turns at once; pitch stops at the limit.
+  e.look(1, 200);
+  assert.equal(e.pitch, PITCH_LIMIT);
+  e.frame({ yaw: -163.2, pitch: 0 }, 6);
+  assert.equal(e.pitch, PITCH_LIMIT, 'the look is not sent yet');
+  e.sent(7);
+  e.frame({ yaw: -162.2, pitch: 89 }, 7);
+  assert.equal(e.yaw, -162.2);
+  e.reset();
+  assert.equal(e.known, false);
+});
+
+test('turning ahead is on unless the browser remembers it off', () => {
+  const store = (v) => ({ getItem: () => v });
+  assert.equal(readTurnAhead(null), true);
+  assert.equal(readTurnAhead(store(null)), true);
+  assert.equal(readTurnAhead(store('on')), true);
+  assert.equal(readTurnAhead(store('off')), false);
+  assert.equal(readTurnAhead({ getItem: () => { throw new Error('denied'); } }), true);
 });

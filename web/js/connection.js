@@ -175,7 +175,7 @@ export class Connection extends EventTarget {
     const { width, height } = this.viewSize_();
     const hello = {
       type: 'hello', protocol: 1, session: this.session_, token: this.token_,
-      name: this.name_, width, height,
+      name: this.name_, width, height, frame_header: 2,
     };
     if (this.resume_) hello.resume = this.resume_;
     if (this.formats.length > 0) hello.formats = this.formats;

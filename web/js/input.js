@@ -25,7 +25,11 @@ export function isFormField(target) {
 }
 
 // Events: steer [] the user moved or looked (a movement key went down, the
-// mouse turned the view): they are driving their camera themselves.
+// mouse turned the view): they are driving their camera themselves;
+// held [{held, at, seq}] the held set changed at `at` (performance.now()),
+// sent as input `seq`; look [{dyaw, dpitch}] the mouse turned the view by
+// so many degrees, to be sent on the next animation frame; looked [{seq}]
+// the looks so far went out as input `seq`.
 export class Input extends EventTarget {
   // send(message) sends one message; canvas is the element that takes the
   // pointer lock.
@@ -98,7 +102,11 @@ export class Input extends EventTarget {
   // while the page cannot see the key going up.
   releaseAll() {
     this.held_.clear();
-    this.send_({ type: 'keys', down: [] });
+    this.changed_(performance.now(), this.send_({ type: 'keys', down: [] }));
+  }
+
+  changed_(at, seq) {
+    this.dispatchEvent(new CustomEvent('held', { detail: { held: [...this.held_], at, seq } }));
   }
 
   onKeyDown_(e) {
@@ -109,7 +117,7 @@ export class Input extends EventTarget {
     if (e.repeat || this.held_.has(e.code)) return;
     this.held_.add(e.code);
     this.dispatchEvent(new CustomEvent('steer'));
-    this.send_({ type: 'key', code: e.code, down: true });
+    this.changed_(e.timeStamp, this.send_({ type: 'key', code: e.code, down: true }));
   }
 
   onKeyUp_(e) {
@@ -118,13 +126,16 @@ export class Input extends EventTarget {
     // (Space on a button) keep their meaning.
     if (!isFormField(e.target)) e.preventDefault();
     if (!this.held_.delete(e.code)) return;
-    this.send_({ type: 'key', code: e.code, down: false });
+    this.changed_(e.timeStamp, this.send_({ type: 'key', code: e.code, down: false }));
   }
 
   onMouseMove_(e) {
     if (document.pointerLockElement !== this.canvas_ && !this.dragLook_) return;
     this.lookX_ += e.movementX;
     this.lookY_ += e.movementY;
+    this.dispatchEvent(new CustomEvent('look', {
+      detail: { dyaw: -e.movementX * LOOK_DEG_PER_PX, dpitch: -e.movementY * LOOK_DEG_PER_PX },
+    }));
     // One look message per animation frame at most, however fast the mouse
     // reports.
     if (!this.lookQueued_) {
@@ -144,10 +155,11 @@ export class Input extends EventTarget {
     // Positive yaw turns left and positive pitch looks up, so a mouse moving
     // right (dx > 0) or down (dy > 0) gives negative angles.
     const round = (v) => Math.round(v * 1000) / 1000;
-    this.send_({
+    const seq = this.send_({
       type: 'look',
       dyaw: round(-dx * LOOK_DEG_PER_PX),
       dpitch: round(-dy * LOOK_DEG_PER_PX),
     });
+    this.dispatchEvent(new CustomEvent('looked', { detail: { seq } }));
   }
 }

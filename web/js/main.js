@@ -24,8 +24,10 @@ import { Picker } from './picker.js';
 import { Requests } from './requests.js';
 import { SceneStore } from './scene.js';
 import { SharePanel, tokenOf } from './share.js';
+import { TurnAhead } from './turn_ahead.js';
 import { FORMAT_NAMES, videoFormats } from './video.js';
 import { Viewer } from './viewer.js';
+import { WarpView } from './warp_view.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -65,11 +67,15 @@ function createCore(params) {
     },
   });
   state.view = viewer.viewSize;
+  const input = new Input({ send: (m) => conn.send(m), canvas });
+  const turnAhead = new TurnAhead({
+    view: new WarpView({ canvas: $('warp'), source: canvas }), input, state, button: $('turn-ahead'), storage,
+    background: () => scene.data.background,
+  });
   return {
-    params, scene, state, canvas, storage, who, link, conn, viewer,
+    params, scene, state, canvas, storage, who, link, conn, viewer, input, turnAhead,
     overlay: new Overlay({ root: $('overlay'), state, socketUrl: socketUrl() }),
     notices: new Notices($('notices')),
-    input: new Input({ send: (m) => conn.send(m), canvas }),
     latency: new LatencyMeter((seq) => conn.takeSendTime(seq)),
     ownCamera: new OwnCamera({ state, send: (m) => conn.send(m) }),
     ended: new EndedCard($('ended')),
@@ -78,11 +84,12 @@ function createCore(params) {
 
 // The panels and constructor mode, on top of the core.
 function createPanels(core) {
-  const { state, scene, conn, canvas, notices, input, link } = core;
+  const { state, scene, conn, canvas, notices, input, link, turnAhead } = core;
   const requests = new Requests({
     send: (m) => conn.send(m), resend: (m) => conn.resend(m), clientId: () => state.clientId,
   });
-  const picker = new Picker({ requests, canvas });
+  // A click on a turned-ahead view picks what it shows, in the frame's own pixels.
+  const picker = new Picker({ requests, canvas, framePoint: (u, v) => turnAhead.framePoint(u, v) });
   const mode = new ModeSwitch({ button: $('mode'), panel: $('panel'), hint: $('hint'), notices });
   const movement = new Movement({ button: $('movement'), send: (m) => conn.send(m) });
   const people = new PeoplePanel({ toggle: $('people-toggle'), card: $('people'), list: $('people-list') });
@@ -145,6 +152,7 @@ function onConnectionState(p, detail) {
   state.state = detail.state;
   if (detail.state !== 'connected') {
     viewer.reset();
+    p.turnAhead.reset();
     requests.suspend();
   }
   overlay.connectionState(detail);
@@ -252,6 +260,7 @@ function wireViewer(p) {
   let drawnSize = { width: 0, height: 0 };
   viewer.addEventListener('drawn', (e) => {
     const { header } = e.detail;
+    p.turnAhead.frameDrawn(header);
     const latency = p.latency.measure(header.seq);
     if (latency !== undefined) state.latencyMs = Math.round(latency);
     state.framesDrawn = viewer.framesDrawn;
@@ -305,6 +314,7 @@ function main() {
   wireHint(p.canvas);
   p.viewer.start();
   p.input.start();
+  p.turnAhead.start();
   p.overlay.start();
   // The hello says which frame formats this browser decodes.
   videoFormats(p.params).then((formats) => {

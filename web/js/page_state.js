@@ -8,6 +8,11 @@
 //   format        the format of the last frame drawn: 'h264', 'jpeg', 'png'
 //   decodeErrors  frames that did not decode (video: each asked for a keyframe)
 //   stream        the server's last "stream" message (window, RTT, rates), or null
+//   turnAhead     {available, enabled, shown, warpsDrawn, keyToWarpMs}: turning
+//                 ahead of the frames (turn_ahead.js): whether WebGL gives it,
+//                 the switch, whether a re-projected picture is on the view
+//                 now, how many were drawn, and the time from the last turn
+//                 key's keydown to the first display frame that drew one
 //   camera        {position: [x, y, z], yaw, pitch} of this client, or null
 //   lastError     the last {"type":"error"} message from the server, or null
 //   clientId      this connection's id ("c7"), role ("editor" | "viewer"),

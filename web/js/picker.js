@@ -18,10 +18,14 @@ export function pointAhead(camera) {
 
 export class Picker {
   // requests: the page's Requests; canvas: the element showing the frames
-  // (its backing store has the last frame's size).
-  constructor({ requests, canvas }) {
+  // (its backing store has the last frame's size); framePoint(u, v): where a
+  // point of the view as shown (0..1 from the top left) is in that frame,
+  // null where the frame does not show it (the view may be turned ahead of
+  // the frame, turn_ahead.js).
+  constructor({ requests, canvas, framePoint = (u, v) => ({ u, v }) }) {
     this.requests_ = requests;
     this.canvas_ = canvas;
+    this.framePoint_ = framePoint;
     this.queue_ = Promise.resolve();
   }
 
@@ -30,8 +34,10 @@ export class Picker {
     const c = this.canvas_;
     const r = c.getBoundingClientRect();
     if (!c.width || !c.height || r.width <= 0 || r.height <= 0) return null;
-    const x = Math.floor(((event.clientX - r.left) / r.width) * c.width);
-    const y = Math.floor(((event.clientY - r.top) / r.height) * c.height);
+    const p = this.framePoint_((event.clientX - r.left) / r.width, (event.clientY - r.top) / r.height);
+    if (!p) return null;
+    const x = Math.floor(p.u * c.width);
+    const y = Math.floor(p.v * c.height);
     return { x: Math.min(c.width - 1, Math.max(0, x)), y: Math.min(c.height - 1, Math.max(0, y)) };
   }
 

@@ -6,7 +6,10 @@
 
 import { FORMAT_H264, VideoPipe } from './video.js';
 
+// Version 1 of the header; version 2 (asked for in hello.frame_header) says
+// its own size in bytes 18..19 and adds the camera (docs/protocol.md "Frames").
 export const HEADER_BYTES = 28;
+export const CAMERA_HEADER_BYTES = 52;
 const MAGIC = 0x31464352; // "RCF1" read as a little-endian u32
 const FORMATS = { 1: 'image/jpeg', 2: 'image/png' };
 
@@ -17,11 +20,25 @@ const PROTOCOL_MAX = { width: 3840, height: 2160 };
 const RESIZE_DEBOUNCE_MS = 200;
 
 // The header of one frame, or null when the bytes are not an RCF1 frame.
+// `size` is where the image starts; `camera` ({position, yaw, pitch, fov})
+// is the camera the frame was rendered from, null in a version-1 header. A
+// later version's longer header is read for what this page knows of it.
 export function parseHeader(buffer) {
   if (buffer.byteLength < HEADER_BYTES) return null;
   const v = new DataView(buffer);
   if (v.getUint32(0, true) !== MAGIC) return null;
+  const size = v.getUint16(18, true) || HEADER_BYTES;
+  if (size !== HEADER_BYTES && (size < CAMERA_HEADER_BYTES || size > buffer.byteLength)) return null;
+  const f32 = (at) => v.getFloat32(at, true);
+  let camera = size >= CAMERA_HEADER_BYTES
+    ? { position: [f32(28), f32(32), f32(36)], yaw: f32(40), pitch: f32(44), fov: f32(48) }
+    : null;
+  // A camera that is no camera is not used (the frame is shown unwarped).
+  if (camera && !([...camera.position, camera.yaw, camera.pitch, camera.fov].every(Number.isFinite)
+    && camera.fov > 0 && camera.fov < 180)) camera = null;
   return {
+    size,
+    camera,
     frame: v.getUint32(4, true),
     seq: v.getUint32(8, true),
     width: v.getUint16(12, true),
@@ -121,7 +138,7 @@ export class Viewer extends EventTarget {
     }
     const item = { header, buffer, generation, receivedAt: performance.now() };
     if (header.format === FORMAT_H264) {
-      this.video_.push(item, new Uint8Array(buffer, HEADER_BYTES));
+      this.video_.push(item, new Uint8Array(buffer, header.size));
       return;
     }
     if (this.decoding_) {
@@ -147,7 +164,7 @@ export class Viewer extends EventTarget {
     try {
       const type = FORMATS[header.format] || 'image/jpeg';
       const bytes = new Uint8Array(buffer);
-      const bitmap = await createImageBitmap(new Blob([bytes.subarray(HEADER_BYTES)], { type }));
+      const bitmap = await createImageBitmap(new Blob([bytes.subarray(header.size)], { type }));
       this.draw_(bitmap, bitmap.width, bitmap.height);
       bitmap.close();
       this.shown_(item);
