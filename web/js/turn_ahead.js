@@ -10,14 +10,17 @@
 // browser without a GPU), so the first warp of a turn must not wait for it:
 // while nothing turns, the newest frame is copied when the page is idle (at
 // most every IDLE_UPLOAD_MS), and a turn starts from the copy there is,
-// re-projected from that copy's own camera; the frames that come while it
-// turns are copied as they come.
+// re-projected from that copy's own camera; while it turns, the newest frame
+// is copied at most every TURN_UPLOAD_MS (each copy is re-projected from its
+// own camera, so an older one is still turned right; only what moves in it
+// is a little behind).
 
 import { TurnEstimate, applyWarp, isTurnKey, sameDirection, warpMatrix } from './warp.js';
 import { rgbOf } from './warp_view.js';
 
 export const STORAGE_KEY = 'roomcast.turnAhead';
 const IDLE_UPLOAD_MS = 200;
+const TURN_UPLOAD_MS = 100;
 
 // Whether turning ahead is on: on unless the browser remembers it off.
 export function readTurnAhead(storage) {
@@ -91,7 +94,9 @@ export class TurnAhead {
     this.frame_ = header.camera ? { camera: header.camera, width: header.width, height: header.height } : null;
     this.inTexture_ = false;
     if (this.frame_) this.estimate_.frame(this.frame_.camera, header.seq);
-    this.update_(performance.now());
+    // A frame that caught up takes the warp off at once; warping it waits for
+    // the next display frame, so its ack does not wait for the copy.
+    if (!this.frame_ || sameDirection(this.frame_.camera, this.estimate_)) this.update_(performance.now());
     if (!this.view_.shown) this.uploadWhenIdle_();
   }
 
@@ -151,8 +156,9 @@ export class TurnAhead {
       if (!est.turning) this.keyAt_ = null;
       return;
     }
-    // A turn starts from the copy there is; then each new frame is copied.
-    if (!this.inTexture_ && (this.view_.shown || !this.view_.picture)) this.upload_();
+    // A turn starts from the copy there is; then new frames are copied.
+    const due = this.view_.shown && now - this.lastUpload_ >= TURN_UPLOAD_MS;
+    if (!this.inTexture_ && (due || !this.view_.picture)) this.upload_();
     const pic = this.view_.picture;
     if (!pic) return;
     const d = this.drawn_;

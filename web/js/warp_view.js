@@ -110,6 +110,11 @@ export class WarpView {
     this.warp_ = gl.getUniformLocation(p, 'warp');
     this.background_ = gl.getUniformLocation(p, 'background');
     this.gl_ = gl;
+    // A renderer without a GPU shades and composites every pixel on the
+    // CPU: it draws the warp at half the size (the browser scales it up).
+    const info = gl.getExtension('WEBGL_debug_renderer_info');
+    const renderer = info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER);
+    this.scale_ = /swiftshader|llvmpipe|software/i.test(String(renderer)) ? 0.5 : 1;
     // A first draw, unseen, so the first turn does not wait for the driver
     // to build its pipeline (tens of milliseconds in software).
     gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA, 1, 1, 0, gl.RGBA, gl.UNSIGNED_BYTE, new Uint8Array(4));
@@ -131,22 +136,23 @@ export class WarpView {
   // The drawing buffer at the view's size; a new size costs a new buffer,
   // better paid here than on the first display frame of a turn.
   fit_() {
-    const src = this.source_;
-    if (this.canvas_.width !== src.width || this.canvas_.height !== src.height) {
-      this.canvas_.width = src.width;
-      this.canvas_.height = src.height;
+    const w = Math.max(1, Math.round(this.source_.width * this.scale_));
+    const h = Math.max(1, Math.round(this.source_.height * this.scale_));
+    if (this.canvas_.width !== w || this.canvas_.height !== h) {
+      this.canvas_.width = w;
+      this.canvas_.height = h;
     }
   }
 
   // Shows the texture's frame through h (warp.js warpMatrix, rows) over a
-  // background colour (r, g, b in 0..1), at the view canvas's size. False
-  // when it cannot.
+  // background colour (r, g, b in 0..1), at the view canvas's size (half
+  // of it without a GPU). False when it cannot.
   draw(h, background) {
     const gl = this.gl_;
     const src = this.source_;
     if (!gl || !this.picture_ || !src.width || !src.height) return false;
     this.fit_();
-    gl.viewport(0, 0, src.width, src.height);
+    gl.viewport(0, 0, this.canvas_.width, this.canvas_.height);
     // uniformMatrix3fv takes columns.
     gl.uniformMatrix3fv(this.warp_, false, [0, 1, 2].flatMap((j) => [h[0][j], h[1][j], h[2][j]]));
     gl.uniform3fv(this.background_, background);
