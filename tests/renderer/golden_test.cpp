@@ -376,15 +376,15 @@ void expect_wrong_render_fails(const std::string& name, const scene_change& chan
       << name << " with " << what << " passes: " << describe(*d, textured_bounds);
 }
 
+// A wrong render: every textured mesh's v upside down.
+void flip_v(scene& s) {
+  change_textured_meshes(s, [](mesh& m) {
+    for (auto& uv : m.uvs) uv.y = 1.0f - uv.y;
+  });
+}
+
 TEST(GoldenThresholds, RejectAFlippedV) {
-  expect_wrong_render_fails(
-      "spot_textured",
-      [](scene& s) {
-        change_textured_meshes(s, [](mesh& m) {
-          for (auto& uv : m.uvs) uv.y = 1.0f - uv.y;
-        });
-      },
-      "v flipped");
+  expect_wrong_render_fails("spot_textured", flip_v, "v flipped");
 }
 
 TEST(GoldenThresholds, RejectClampingInsteadOfRepeating) {
@@ -401,14 +401,7 @@ TEST(GoldenThresholds, RejectSamplingWithoutMipmaps) {
 // The same for the default level's textures: its painting upside down, and
 // its floor tiles clamped instead of repeated.
 TEST(GoldenThresholds, RejectTheDefaultLevelsPaintingFlipped) {
-  expect_wrong_render_fails(
-      "level_painting",
-      [](scene& s) {
-        change_textured_meshes(s, [](mesh& m) {
-          for (auto& uv : m.uvs) uv.y = 1.0f - uv.y;
-        });
-      },
-      "v flipped");
+  expect_wrong_render_fails("level_painting", flip_v, "v flipped");
 }
 
 TEST(GoldenThresholds, RejectTheDefaultLevelsFloorClamped) {

@@ -182,17 +182,23 @@ TEST(CameraRig, WalkingStopsAtTheWallAndFlyingPassesIt) {
   EXPECT_TRUE(z >= -1 + 0.24 || z <= -1.2 - 0.24) << z;
 }
 
+// A walker standing at the origin of world `w`, 0.1 s after `t0`.
+camera_rig walker_at_origin(const std::shared_ptr<collision::world>& w, camera_rig::clock::time_point t0) {
+  level::camera_doc start;
+  start.position = {0, eye_height, 0};
+  camera_rig rig(start, t0);
+  rig.attach(w, t0);
+  rig.advance(t0 + 100ms);
+  return rig;
+}
+
 TEST(CameraRig, ABlockPutRoundAWalkerPutsThemOutside) {
   const auto t0 = camera_rig::clock::now();
   auto w = std::make_shared<collision::world>();
   render::scene s;
   s.models.push_back(test::placed(test::box_mesh({{{-5, -0.2f, -5}, {5, 0, 5}}})));
   w->sync(s);
-  level::camera_doc start;
-  start.position = {0, eye_height, 0};
-  camera_rig rig(start, t0);
-  rig.attach(w, t0);
-  rig.advance(t0 + 100ms);
+  camera_rig rig = walker_at_origin(w, t0);
   // A closed 4 m block round the walker: no face within the capsule's reach.
   s.models.push_back(test::placed(test::box_mesh({{{-2, 0, -2}, {2, 4, 2}}})));
   w->sync(s);
@@ -210,11 +216,7 @@ TEST(CameraRig, InARoomWoundInwardAnEditElsewhereLeavesTheWalkerBe) {
   s.models.push_back(test::placed(test::box_mesh({{{-2, 0, -2}, {2, 3.5f, 2}}})));
   s.models.push_back(test::placed(test::box_mesh({{{-2, -3, -2}, {2, -0.05f, 2}}})));
   w->sync(s);
-  level::camera_doc start;
-  start.position = {0, eye_height, 0};
-  camera_rig rig(start, t0);
-  rig.attach(w, t0);
-  rig.advance(t0 + 100ms);
+  camera_rig rig = walker_at_origin(w, t0);
   expect_near(rig.camera().position, {0, eye_height, 0}, 1e-6);
   s.models.push_back(test::placed(test::box_mesh({{{-1.9f, 0, -1.9f}, {-1.5f, 0.5f, -1.5f}}})));
   w->sync(s);
