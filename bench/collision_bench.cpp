@@ -22,8 +22,8 @@
 
 #include "collision/collision_world.hpp"
 #include "collision/walker.hpp"
+#include "collision_levels.hpp"
 #include "level/asset_store.hpp"
-#include "level/scene_builder.hpp"
 
 namespace {
 
@@ -39,43 +39,6 @@ double thread_cpu_us() {
   timespec t{};
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return double(t.tv_sec) * 1e6 + double(t.tv_nsec) / 1e3;
-}
-
-render::scene default_scene(level::asset_store& assets) {
-  const auto levels = std::filesystem::path(ROOMCAST_SOURCE_DIR) / "levels";
-  auto opened = level::open_level(levels / "default.json", assets);
-  if (!opened) throw std::runtime_error(opened.message());
-  auto built = level::build_scene(opened->level, opened->level_dir, assets);
-  if (!built) throw std::runtime_error(built.message());
-  return std::move(built->scene);
-}
-
-// A ground of n x n cells, two triangles each, gently rolling, 0.05 m cells.
-render::scene ground_scene(int n) {
-  auto m = std::make_shared<render::mesh>();
-  for (int j = 0; j <= n; ++j)
-    for (int i = 0; i <= n; ++i) {
-      const float x = 0.05f * float(i - n / 2), z = 0.05f * float(j - n / 2);
-      const glm::vec3 p(x, 0.05f * std::sin(x) * std::cos(z), z);
-      m->positions.push_back(p);
-      m->normals.push_back(glm::vec3(0, 1, 0));
-      m->bounds.add(p);
-    }
-  const auto at = [&](int i, int j) { return std::uint32_t(j * (n + 1) + i); };
-  for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) {
-      for (std::uint32_t k :
-           {at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i + 1, j)})
-        m->indices.push_back(k);
-      m->triangle_material.push_back(0);
-      m->triangle_material.push_back(0);
-    }
-  render::scene s;
-  render::model_instance inst;
-  inst.mesh = m;
-  inst.pivot = render::pivot_mode::origin;
-  s.models.push_back(inst);
-  return s;
 }
 
 struct figures {
@@ -122,7 +85,7 @@ void report(const char* name, const render::scene& scene, glm::dvec3 feet, int t
 int main(int argc, char** argv) {
   const int ticks = argc > 1 ? std::max(100, std::atoi(argv[1])) : 20000;
   level::asset_store assets(std::filesystem::path(ROOMCAST_SOURCE_DIR) / "levels");
-  const render::scene house = default_scene(assets);
+  const render::scene house = bench::default_scene(assets);
   const glm::dvec3 spawn(-4, 0, 7);
   report("default level", house, spawn, ticks);
   // The house 20 times, 20 m apart: the same meshes, 20 times the instances.
@@ -133,6 +96,6 @@ int main(int argc, char** argv) {
       many.models.push_back(m);
     }
   report("default x20", many, spawn, ticks);
-  report("1M-triangle ground", ground_scene(708), {0, 0.1, 0}, ticks);
+  report("1M-triangle ground", bench::ground_scene(708), {0, 0.1, 0}, ticks);
   return 0;
 }
