@@ -971,9 +971,10 @@ def painting_png():
     return rgb_png(w, h, colour)
 
 
-# Plastered walls cost too much of the render budget (docs/performance.md
-# "Textured models"): they are left plain.
-TEXTURED_WALLS = False
+# Plaster above the dado; False leaves the walls plain, the first thing to
+# drop if the level goes over its render budget (docs/performance.md
+# "Textured models").
+TEXTURED_WALLS = True
 
 MODEL_TEXTURES = [("tile", tile_png, (32, 32)), ("painting", painting_png, (96, 64))]
 if TEXTURED_WALLS:

@@ -210,11 +210,12 @@ test('a model\'s inspector shows its textures and sets and clears its texture ov
   await enterConstructor(page);
   await waitFor(() => page.locator('#asset-textures option').count().then((n) => n > 0),
     { timeoutMs: 10000, what: 'the asset listing' });
-  // The house's material library textures its floors and a painting: the
-  // inspector names both images (from GET /api/assets' texture_images).
+  // The house's material library textures its floors, walls and a painting:
+  // the inspector names the three images (from GET /api/assets' texture_images).
   await selectInOutliner(page, 'm1');
   const house = await page.locator('#inspector .inspector-textures').textContent();
   assert.match(house, /assets\/tile\.png/);
+  assert.match(house, /assets\/plaster\.png/);
   assert.match(house, /assets\/painting\.png/);
   await selectInOutliner(page, 'm3');
   assert.match(await page.locator('#inspector .inspector-textures').textContent(), /none of its own/);
