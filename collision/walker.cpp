@@ -150,7 +150,7 @@ double overlap_depth(const world& w, const glm::dvec3& feet) {
 }
 
 bool clear_of_triangles(const world& w, const glm::dvec3& feet) {
-  return w.overlap_at(center_of(w, feet)).depth <= 0.001;
+  return overlap_depth(w, feet) <= 0.001;
 }
 
 bool shut_in(const world& w, const glm::dvec3& feet) {
@@ -162,13 +162,15 @@ bool fits(const world& w, const glm::dvec3& feet) {
 }
 
 std::optional<glm::dvec3> free_spot(const world& w, const glm::dvec3& feet) {
-  if (fits(w, feet)) return feet;
   // Elsewhere a spot must also have ground below, so that no one is put
   // under a floor or out over the void. The first spot tried that is clear
   // of the triangles stands in when none near will do (in a room whose mesh
   // is wound inward everything looks shut in).
   std::optional<glm::dvec3> clear;
-  if (clear_of_triangles(w, feet)) clear = feet;
+  if (clear_of_triangles(w, feet)) {
+    if (!shut_in(w, feet)) return feet;
+    clear = feet;
+  }
   const auto try_spot = [&](const glm::dvec3& f) {
     if (!clear_of_triangles(w, f)) return false;
     if (!clear) clear = f;
