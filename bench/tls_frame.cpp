@@ -22,8 +22,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// JPEG q75 of the default level's 1280x720 frame (docs/performance.md), and
-// a busier 720p frame at a higher quality.
+// An H.264 frame of the walk at 4 Mbit/s and 60 fps (the video stream's
+// average, docs/performance.md), the JPEG q75 of the default level's
+// 1280x720 frame, and a busier 720p frame at a higher quality.
+constexpr std::int64_t walk_720p_h264 = 8300;
 constexpr std::int64_t default_720p_jpeg = 60741;
 constexpr std::int64_t busy_720p_jpeg = 256 * 1024;
 
@@ -133,7 +135,8 @@ void BM_PlainCopyFrame(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * state.range(0));
 }
 
-#define FRAME_SIZES Arg(default_720p_jpeg)->Arg(busy_720p_jpeg)->Unit(benchmark::kMicrosecond)
+#define FRAME_SIZES \
+  Arg(walk_720p_h264)->Arg(default_720p_jpeg)->Arg(busy_720p_jpeg)->Unit(benchmark::kMicrosecond)
 BENCHMARK(BM_PlainCopyFrame)->FRAME_SIZES;
 BENCHMARK(BM_TlsEncryptFrame_13_AES128GCM)->FRAME_SIZES;
 BENCHMARK(BM_TlsEncryptFrame_13_AES256GCM)->FRAME_SIZES;
