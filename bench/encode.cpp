@@ -4,7 +4,9 @@
 // with OpenH264 and with libvpx VP8 at a target bitrate, one thread each, and
 // with TurboJPEG at the server's quality; decodes every frame back and
 // compares it with the source. Prints one markdown row per encoder: encode ms
-// p50/p99, kB per frame, Mbit/s at 60 fps, mean and minimum SSIM, mean PSNR.
+// p50/p99 (wall clock), the encoding thread's CPU ms p50 (what a loaded
+// machine does not inflate much: time the thread waited for a core is not
+// in it), kB per frame, Mbit/s at 60 fps, mean and minimum SSIM, mean PSNR.
 //
 //   build/release/bench/roomcast-bench-encode [--frames 300] [--size 1280x720]
 //       [--kbps 4000] [--vp8-cpu-used 12] [--level levels/default.json]
@@ -12,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -34,12 +37,13 @@ using bench::clock_type;
 
 struct tally {
   std::string name;
-  std::vector<double> ms, bytes, ssim, psnr;
+  std::vector<double> ms, cpu_ms, bytes, ssim, psnr;
   int keyframes = 0;
 };
 
 void print_row(tally& t, double fps) {
   std::sort(t.ms.begin(), t.ms.end());
+  std::sort(t.cpu_ms.begin(), t.cpu_ms.end());
   double bytes = 0, ssim = 0, psnr = 0, min_ssim = 1;
   for (std::size_t i = 0; i < t.bytes.size(); ++i) {
     bytes += t.bytes[i];
@@ -48,13 +52,20 @@ void print_row(tally& t, double fps) {
     min_ssim = std::min(min_ssim, t.ssim[i]);
   }
   const double n = double(t.bytes.size());
-  std::printf("| %s | %.2f | %.2f | %.1f | %.2f | %.4f | %.4f | %.1f | %d |\n", t.name.c_str(),
-              bench::percentile(t.ms, 0.5), bench::percentile(t.ms, 0.99), bytes / n / 1000.0,
-              bytes / n * 8.0 * fps / 1e6, ssim / n, min_ssim, psnr / n, t.keyframes);
+  std::printf("| %s | %.2f | %.2f | %.2f | %.1f | %.2f | %.4f | %.4f | %.1f | %d |\n", t.name.c_str(),
+              bench::percentile(t.ms, 0.5), bench::percentile(t.ms, 0.99), bench::percentile(t.cpu_ms, 0.5),
+              bytes / n / 1000.0, bytes / n * 8.0 * fps / 1e6, ssim / n, min_ssim, psnr / n, t.keyframes);
 }
 
 double ms_since(clock_type::time_point t0) {
   return std::chrono::duration<double, std::milli>(clock_type::now() - t0).count();
+}
+
+// The calling thread's CPU time so far, in ms.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) * 1e3 + double(ts.tv_nsec) / 1e6;
 }
 
 struct video_run {
@@ -79,7 +90,9 @@ video_run make_run(render::video_codec codec, const render::video_settings& s) {
 
 void encode_video(video_run& r, const render::yuv_picture& source, bool first) {
   const auto t0 = clock_type::now();
+  const double cpu0 = thread_cpu_ms();
   auto key = r.enc->encode(source, first, r.bits);
+  r.t.cpu_ms.push_back(thread_cpu_ms() - cpu0);
   r.t.ms.push_back(ms_since(t0));
   if (!key) throw bench::failure{key.message()};
   r.t.keyframes += *key ? 1 : 0;
@@ -118,7 +131,7 @@ int run(int argc, char** argv) {
   render::video_settings s{w, h, kbps, fps, cpu_used};
   video_run h264 = make_run(render::video_codec::h264, s);
   video_run vp8 = make_run(render::video_codec::vp8, s);
-  tally jpeg{"jpeg q" + std::to_string(quality), {}, {}, {}, {}, 0};
+  tally jpeg{"jpeg q" + std::to_string(quality), {}, {}, {}, {}, {}, 0};
   render::jpeg_encoder jpeg_enc;
   std::vector<std::uint8_t> jpeg_bits;
   render::yuv_picture jpeg_back;
@@ -132,7 +145,9 @@ int run(int argc, char** argv) {
     encode_video(h264, source, i == 0);
     encode_video(vp8, source, i == 0);
     const auto t0 = clock_type::now();
+    const double cpu0 = thread_cpu_ms();
     if (auto ok = jpeg_enc.encode(frame, quality, jpeg_bits); !ok) throw bench::failure{ok.message()};
+    jpeg.cpu_ms.push_back(thread_cpu_ms() - cpu0);
     jpeg.ms.push_back(ms_since(t0));
     jpeg.bytes.push_back(double(jpeg_bits.size()));
     auto decoded = render::decode_jpeg(jpeg_bits);
@@ -144,8 +159,8 @@ int run(int argc, char** argv) {
   std::printf("%d frames at %dx%d along the walk, video at %d kbit/s, VP8 cpu-used %d\n\n", frames, w, h,
               kbps, cpu_used);
   std::printf(
-      "| encoder | encode ms p50 | p99 | kB/frame | Mbit/s at 60 fps | SSIM mean | SSIM min | PSNR dB | "
-      "keyframes |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+      "| encoder | encode ms p50 | p99 | CPU ms p50 | kB/frame | Mbit/s at 60 fps | SSIM mean | SSIM min | "
+      "PSNR dB | keyframes |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
   print_row(h264.t, fps);
   print_row(vp8.t, fps);
   print_row(jpeg, fps);
