@@ -118,10 +118,14 @@ test('a light added at the camera brightens the view; Ctrl+Z takes it away', { t
   assert.equal(undone.scene.lights.length, lightsBefore);
   assert.ok(!undone.scene.lights.some((l) => l.id === light.id));
   assert.equal(undone.selection, null, 'the removed light is no longer selected');
+  // Back to the brightness before, within a quarter of what the light added:
+  // a lossy stream's frames of one view differ a little with its bitrate,
+  // which a loaded machine's rate control lowers and a still view raises.
+  const near = Math.max(1, (brighter - before) / 4);
   const dimmer = await waitFor(async () => {
     const b = await canvasBrightness(page);
-    return Math.abs(b - before) < 1 ? b : null;
-  }, { timeoutMs: 20000, what: `the view back to ${before.toFixed(1)} (was ${brighter.toFixed(1)})` });
+    return Math.abs(b - before) < near ? b : null;
+  }, { timeoutMs: 20000, what: `the view back to ${before.toFixed(1)} ± ${near.toFixed(1)} (was ${brighter.toFixed(1)})` });
   assert.ok(dimmer < brighter);
 
   // Ctrl+Shift+Z brings it back under its id; Ctrl+Y then has nothing left
