@@ -59,7 +59,8 @@ level_session::persistence open_store(const server_options& o, const level_sessi
 // A session on a level file (or a bare OBJ) found under the levels folder,
 // with a new folder in the state folder when there is one.
 // On failure `code` says which kind: too_large for a level over
-// --max-level-triangles, invalid_argument for the rest.
+// --max-level-triangles, asset_error for an asset it names that does not
+// load, invalid_argument for the rest.
 result<std::shared_ptr<level_session>> server::load_session(const std::string& session,
                                                             const level::level_location& where,
                                                             token_pair tokens, error_kind& code) {
@@ -68,6 +69,7 @@ result<std::shared_ptr<level_session>> server::load_session(const std::string& s
   auto opened = level::open_session_level(where.file, assets, options_.max_level_triangles);
   if (auto* f = std::get_if<level::open_failure>(&opened)) {
     if (f->code == level::open_error::too_large) code = error_kind::too_large;
+    if (f->code == level::open_error::asset_error) code = error_kind::asset_error;
     return error{f->message};
   }
   auto& next = std::get<level::session_level>(opened);
@@ -447,7 +449,8 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
   error_kind code{};
   auto session = load_session(chosen, where, token_pair{}, code);
   if (!session)
-    return session_refusal{code == error_kind::too_large ? 422 : 400, code, "level: " + session.message()};
+    return session_refusal{code == error_kind::invalid_argument ? 400 : 422, code,
+                           "level: " + session.message()};
   if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};
   (*session)->set_max_participants(options_.max_clients_per_session);
   state_.add_session(*session);

@@ -89,6 +89,15 @@ TEST(Sessions, TheAdminMakesAndListsSessionsAndNobodyElseMay) {
   EXPECT_EQ(
       http_call(srv.port(), "POST", "/api/sessions", R"({"level":"default","session":"a/b"})", admin).status,
       400);
+  // A level whose model does not load is the asset's fault, as for uploads.
+  site.dir.write("levels/broken.obj", "v 0 0 0\nf 1 2 3\n");
+  site.dir.write("levels/shaky.json", R"({"format":"roomcast-level","version":1,"name":"shaky",
+    "models":[{"id":"m1","asset":"broken.obj"}],"lights":[],"sprites":[],"ambient":0.3,
+    "spawn":{"position":[0,0.5,3],"yaw":0,"pitch":0}})");
+  const auto shaky = http_call(srv.port(), "POST", "/api/sessions", R"({"level":"shaky"})", admin);
+  EXPECT_EQ(shaky.status, 422) << shaky.body;
+  EXPECT_EQ(text(json::parse(shaky.body).at("error").as_object(), "code"), "asset_error") << shaky.body;
+  EXPECT_NE(shaky.body.find("broken.obj"), std::string::npos) << shaky.body;
 }
 
 TEST(Sessions, AFullSessionRefusesTheNextJoinerAndServesTheOthers) {
