@@ -71,7 +71,7 @@ test('after a dropped socket the page rejoins at its place', { timeout: 120000 }
   // A smaller view keeps the frames light: they pass through the route.
   const context = await browser.newContext({ viewport: { width: 640, height: 360 } });
   const routes = [];
-  await context.routeWebSocket(/\/ws$/, (ws) => {
+  await context.routeWebSocket(/\/ws(\?|$)/, (ws) => {
     const upstream = ws.connectToServer();
     const route = { ws, upstream, sent: [], received: [] };
     ws.onMessage((m) => {
@@ -150,7 +150,7 @@ test('after a dropped socket the page rejoins at its place', { timeout: 120000 }
 async function routedPage(viewport = { width: 640, height: 360 }) {
   const context = await browser.newContext({ viewport });
   const routes = [];
-  await context.routeWebSocket(/\/ws$/, (ws) => {
+  await context.routeWebSocket(/\/ws(\?|$)/, (ws) => {
     const upstream = ws.connectToServer();
     const route = { ws, upstream, sent: [], received: [], mode: 'pass' };
     ws.onMessage((m) => {

@@ -10,6 +10,7 @@ import { test } from 'node:test';
 import { setTimeout as sleep } from 'node:timers/promises';
 import { uploadOrder } from '../../web/js/api.js';
 import { ChangeLog, agoText, verbOf } from '../../web/js/changes.js';
+import { socketUrl } from '../../web/js/connection.js';
 import { labelPlacement, projectToView } from '../../web/js/labels.js';
 import { cleanName, readName } from '../../web/js/name.js';
 import { Follower } from '../../web/js/people.js';
@@ -269,6 +270,13 @@ test('following sends their camera when it changes, and notices they left', () =
   assert.deepEqual(f.next([{ id: 'c1' }]), { gone: true });
   f.stop();
   assert.equal(f.next(them(2)), null);
+});
+
+test('the socket takes the page\'s scheme and host, and names the session for a proxy to route by', () => {
+  assert.equal(socketUrl({ protocol: 'http:', host: '127.0.0.1:8080' }, 'lobby'), 'ws://127.0.0.1:8080/ws?session=lobby');
+  assert.equal(socketUrl({ protocol: 'https:', host: 'levels.example.org' }, 'a b&c'),
+    'wss://levels.example.org/ws?session=a%20b%26c');
+  assert.equal(socketUrl({ protocol: 'https:', host: 'h:8443' }), 'wss://h:8443/ws');
 });
 
 test('links are made absolute, and their token read', () => {

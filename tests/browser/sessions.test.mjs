@@ -38,7 +38,7 @@ async function openPage(link, { viewport = { width: 900, height: 500 }, routed =
   if (permissions.length) await context.grantPermissions(permissions, { origin: new URL(server.base).origin });
   const routes = [];
   if (routed) {
-    await context.routeWebSocket(/\/ws$/, (ws) => {
+    await context.routeWebSocket(/\/ws(\?|$)/, (ws) => {
       const upstream = ws.connectToServer();
       ws.onMessage((m) => upstream.send(m));
       upstream.onMessage((m) => ws.send(m));

@@ -33,9 +33,14 @@ export function endOf(closeEvent, refusal) {
   return closeEvent.code === 1008 ? 'unauthorized' : null;
 }
 
-export function socketUrl(loc = window.location) {
+// The socket's address: the page's own host and scheme (wss:// over HTTPS),
+// and the session in the query, so that a proxy in front of several servers
+// can route by it (nginx's `hash $arg_session`); the server itself reads the
+// session from `hello`.
+export function socketUrl(loc = window.location, session = null) {
   const scheme = loc.protocol === 'https:' ? 'wss:' : 'ws:';
-  return `${scheme}//${loc.host}/ws`;
+  const query = session ? `?session=${encodeURIComponent(session)}` : '';
+  return `${scheme}//${loc.host}/ws${query}`;
 }
 
 // Events (all CustomEvent, details in brackets):

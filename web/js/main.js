@@ -49,9 +49,10 @@ function createCore(params) {
   state.name = who.name;
   // The token of this page's link; it changes when we regenerate our own link.
   const link = { token: params.get('token') || '' };
+  const session = params.get('session') || 'lobby';
   const conn = new Connection({
-    url: socketUrl(),
-    session: params.get('session') || 'lobby',
+    url: socketUrl(window.location, session),
+    session,
     token: link.token,
     name: who.name,
     viewSize: () => viewer.viewSize,
