@@ -6,6 +6,7 @@ add_library(roomcast_renderer STATIC
   material_textures.cpp
   mesh.cpp
   obj_loader.cpp
+  handles.cpp
   outline.cpp
   rasterizer.cpp
   sprite_setup.cpp

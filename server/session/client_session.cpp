@@ -32,6 +32,30 @@ std::shared_ptr<const render::scene> scene_of(const std::shared_ptr<const scene_
   return {snap, &snap->scene};  // shares the snapshot's ownership
 }
 
+json::array json_dvec3(const glm::dvec3& v) {
+  return json_vec3(level::vec3{v.x, v.y, v.z});
+}
+
+// What a pick found, as "picked" names it (docs/protocol.md "Picking"). A
+// handle carries its centre and axes, so the page drags along what was drawn.
+json::value picked_object(const pick_hit& hit, const scene_snapshot& scene, const render::handle_set& h) {
+  if (hit.handle) {
+    json::object out{
+        {"kind", "handle"},
+        {"handle", render::to_string(hit.handle->first)},
+        {"axis", render::to_string(hit.handle->second)},
+        {"centre", json_dvec3(h.centre)},
+        {"axes", json::array{json_dvec3(h.axes[0]), json_dvec3(h.axes[1]), json_dvec3(h.axes[2])}}};
+    return out;
+  }
+  const auto& ids = hit.light ? scene.light_ids : hit.sprite ? scene.sprite_ids : scene.model_ids;
+  if (hit.index >= ids.size()) return nullptr;
+  return json::object{{"kind", hit.light    ? "light"
+                               : hit.sprite ? "sprite"
+                                            : "model"},
+                      {"id", ids[hit.index]}};
+}
+
 }  // namespace
 
 client_session::client_session(asio::any_io_executor strand, client_link& link, server_state& state)
@@ -137,6 +161,11 @@ void client_session::handle(client_message&& m) {
     if (role_ == participant_role::viewer)
       return reply_error(error_kind::forbidden, "regenerate_link: viewers cannot change links", m.seq);
     return session_->regenerate_link(client_id_, g->role, m.seq);
+  } else if (auto* hc = std::get_if<handles_cmd>(&c)) {
+    if (role_ == participant_role::viewer)
+      return reply_error(error_kind::forbidden, "handles: viewers cannot edit", m.seq);
+    if (hc->kind != handles_) dirty_ = true;
+    handles_ = hc->kind;
   } else if (auto* e = std::get_if<edit_cmd>(&c)) {
     if (role_ == participant_role::viewer)
       return reply_error(error_kind::forbidden, "edit: viewers cannot edit", m.seq);
@@ -294,7 +323,7 @@ void client_session::start_render(clock::time_point now) {
   last_render_ = now;
   frame_view v{to_render_camera(rig_.camera()), view_};
   frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {},
-                nullptr,          false,    0,      header_camera_};
+                nullptr,          false,    0,      header_camera_,  {},           {}};
   if (is_video(v.view)) {
     // H.264 pictures have an even width and height: an odd view loses a column or row.
     v.view.width &= ~1;
@@ -316,6 +345,7 @@ void client_session::start_render(clock::time_point now) {
       continue;
     job.avatars.push_back({cam, a.color.r, a.color.g, a.color.b});
   }
+  add_overlay(job);
   state_.renderer->submit(std::move(job),
                           [self = link_.self(), this, strand = strand_, v](frame_result r) mutable {
                             asio::post(strand, [self = std::move(self), this, r = std::move(r), v]() mutable {
@@ -415,14 +445,45 @@ void client_session::do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq
                        seq);
   if (picking_) return reply_error(error_kind::rate_limited, "pick: one pick at a time", seq);
   picking_ = true;
-  frame_job job{
-      scene_of(scene_), sent_view_->camera, v, 0, std::pair{p.x, p.y}, {}, {}, nullptr, false, 0, false};
+  frame_job job{scene_of(scene_),
+                sent_view_->camera,
+                v,
+                0,
+                std::pair{p.x, p.y},
+                {},
+                {},
+                nullptr,
+                false,
+                0,
+                false,
+                {},
+                {}};
+  add_overlay(job);
   state_.renderer->submit(std::move(job), [self = link_.self(), this, strand = strand_, snap = scene_,
                                            seq](frame_result r) mutable {
     asio::post(strand, [self = std::move(self), this, snap = std::move(snap), r = std::move(r), seq] {
       on_picked(r, *snap, seq);
     });
   });
+}
+
+void client_session::add_overlay(frame_job& job) const {
+  if (handles_ == render::handle_kind::none || role_ == participant_role::viewer) return;
+  const render::scene& s = scene_->scene;
+  for (std::size_t i = 0; i < s.lights.size(); ++i) {
+    const glm::vec3 c = glm::clamp(s.lights[i].color, 0.0f, 1.0f) * 255.0f + 0.5f;
+    job.lights.push_back({glm::dvec3(s.lights[i].position), std::uint8_t(c.r), std::uint8_t(c.g),
+                          std::uint8_t(c.b), render::light_id_bit | std::uint32_t(i + 1)});
+  }
+  job.handles = handles_of(*scene_);
+}
+
+render::handle_set client_session::handles_of(const scene_snapshot& snap) const {
+  render::handle_set h;
+  if (handles_ == render::handle_kind::none || role_ == participant_role::viewer) return h;
+  for (const auto& sel : snap.selections)
+    if (sel.client_id == client_id_) h = handles_at(snap.scene, sel.mark.id, handles_);
+  return h;
 }
 
 void client_session::on_picked(const frame_result& r, const scene_snapshot& scene,
@@ -434,10 +495,7 @@ void client_session::on_picked(const frame_result& r, const scene_snapshot& scen
   out["object"] = nullptr;
   out["position"] = nullptr;
   if (r.picked) {
-    const auto& ids = r.picked->sprite ? scene.sprite_ids : scene.model_ids;
-    if (r.picked->index < ids.size())
-      out["object"] =
-          json::object{{"kind", r.picked->sprite ? "sprite" : "model"}, {"id", ids[r.picked->index]}};
+    out["object"] = picked_object(*r.picked, scene, handles_of(scene));
     if (const auto& pos = r.picked->position) out["position"] = json_vec3(*pos);
   }
   link_.send_text(shared_text(json::serialize(out)));

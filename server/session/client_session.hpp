@@ -65,6 +65,9 @@ class client_session {
   void on_joined(level_session::joined j);
   void do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq);
   void on_picked(const frame_result& r, const scene_snapshot& scene, std::optional<std::uint32_t> seq);
+  // With handles on: the lights' markers and the handles at this client's selection.
+  void add_overlay(frame_job& job) const;
+  render::handle_set handles_of(const scene_snapshot& snap) const;
   void reply_error(error_kind kind, std::string message, std::optional<std::uint32_t> seq);
   // Refuses with an error, then ends the connection for `code`.
   void end(end_code code, error_kind kind, std::string message, std::optional<std::uint32_t> seq);
@@ -130,6 +133,7 @@ class client_session {
   // encoder, and whether the next frame must be a keyframe.
   bool takes_h264_ = false;
   bool header_camera_ = false;  // hello.frame_header 2: frames carry their camera
+  render::handle_kind handles_ = render::handle_kind::none;  // the "handles" message
   std::shared_ptr<video_stream> video_;
   bool keyframe_wanted_ = true;
 

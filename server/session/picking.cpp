@@ -8,6 +8,7 @@
 #include <glm/matrix.hpp>
 #include <glm/trigonometric.hpp>
 
+#include "level/scene_builder.hpp"
 #include "renderer/transform.hpp"
 
 namespace roomcast::server {
@@ -82,11 +83,78 @@ double hit_sprite(const ray& r, const render::sprite_instance& sp, const render:
   return t > 0 ? t : std::numeric_limits<double>::infinity();
 }
 
+// Where the ray meets the plane through `at` with `normal`; none when parallel or behind.
+std::optional<glm::dvec3> on_plane(const ray& r, const glm::dvec3& at, const glm::dvec3& normal) {
+  const double denom = glm::dot(r.dir, normal);
+  if (std::fabs(denom) < 1e-12) return std::nullopt;
+  const double t = glm::dot(at - r.origin, normal) / denom;
+  if (t <= 0) return std::nullopt;
+  return r.origin + r.dir * t;
+}
+
+// The point of the line through `at` along `dir` nearest the ray.
+std::optional<glm::dvec3> on_line(const ray& r, const glm::dvec3& at, const glm::dvec3& dir) {
+  const glm::dvec3 w = at - r.origin;
+  const double b = glm::dot(r.dir, dir), denom = 1.0 - b * b;
+  if (denom < 1e-12) return std::nullopt;
+  const double s = (b * glm::dot(w, r.dir) - glm::dot(w, dir)) / denom;
+  return at + dir * s;
+}
+
+std::optional<glm::dvec3> on_handle(const ray& r, const render::handle_set& h, render::handle_axis axis) {
+  using render::handle_axis;
+  if (axis == handle_axis::xyz) return h.centre;
+  if (axis == handle_axis::xy) return on_plane(r, h.centre, glm::cross(h.axes[0], h.axes[1]));
+  if (axis == handle_axis::yz) return on_plane(r, h.centre, glm::cross(h.axes[1], h.axes[2]));
+  if (axis == handle_axis::xz) return on_plane(r, h.centre, glm::cross(h.axes[0], h.axes[2]));
+  const glm::dvec3 dir = h.axes[std::size_t(axis)];
+  return h.kind == render::handle_kind::rotate ? on_plane(r, h.centre, dir) : on_line(r, h.centre, dir);
+}
+
+std::optional<pick_hit> pick_overlay(const render::scene& s, const ray& r, std::uint32_t id,
+                                     const render::handle_set& handles) {
+  pick_hit hit;
+  std::optional<glm::dvec3> p;
+  if (const auto h = render::handle_of(id); h && h->first == handles.kind) {
+    hit.handle = h;
+    p = on_handle(r, handles, h->second);
+  } else if ((id & ~0xfffffffu) == render::light_id_bit && (id & 0xfffffffu) != 0 &&
+             (id & 0xfffffffu) <= s.lights.size()) {
+    hit.light = true;
+    hit.index = (id & 0xfffffffu) - 1;
+    p = glm::dvec3(s.lights[hit.index].position);
+  } else {
+    return std::nullopt;
+  }
+  if (p) hit.position = std::array<double, 3>{p->x, p->y, p->z};
+  return hit;
+}
+
 }  // namespace
 
+render::handle_set handles_at(const render::scene& s, std::uint32_t id, render::handle_kind kind) {
+  render::handle_set h;
+  const std::uint32_t index = (id & 0xfffffffu) - 1;
+  if ((id & 0xf0000000u) == level::sprite_id_bit && index < s.sprites.size()) {
+    h.kind = render::handle_kind::translate;
+    h.centre = glm::dvec3(s.sprites[index].position);
+  } else if ((id & 0xf0000000u) == render::light_id_bit && index < s.lights.size()) {
+    h.kind = render::handle_kind::translate;
+    h.centre = glm::dvec3(s.lights[index].position);
+  } else if ((id & 0xf0000000u) == 0 && index < s.models.size()) {
+    h.kind = kind;
+    h.centre = glm::dvec3(s.models[index].position);
+    h.axes = render::handle_axes(kind, glm::dvec3(s.models[index].rotation));
+  }
+  if (kind == render::handle_kind::none) h.kind = kind;
+  return h;
+}
+
 std::optional<pick_hit> pick(const render::scene& s, const render::camera& cam, int width, int height, int x,
-                             int y, std::uint32_t id) {
+                             int y, std::uint32_t id, const render::handle_set& handles) {
   if (id == 0 || width <= 0 || height <= 0) return std::nullopt;
+  if ((id & (render::handle_id_bit | render::light_id_bit)) && !(id & 0xc0000000u))
+    return pick_overlay(s, pixel_ray(s, cam, width, height, x, y), id, handles);
   pick_hit hit;
   double t = std::numeric_limits<double>::infinity();
   const ray r = pixel_ray(s, cam, width, height, x, y);

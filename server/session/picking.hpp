@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "renderer/handles.hpp"
 #include "renderer/scene.hpp"
 
 namespace roomcast::server {
@@ -12,16 +13,26 @@ namespace roomcast::server {
 // What a pixel of a frame shows.
 struct pick_hit {
   bool sprite = false;
-  std::size_t index = 0;  // into scene.models or scene.sprites
+  bool light = false;  // a light's marker
+  std::optional<std::pair<render::handle_kind, render::handle_axis>> handle;
+  std::size_t index = 0;  // into scene.models, scene.sprites or scene.lights
   // Where the ray through the pixel's centre first meets that object: the
   // nearest hit on the model's triangles or on the sprite's quad. None when
-  // the ray just misses it (an edge pixel).
+  // the ray just misses it (an edge pixel). On a light's marker: the light.
+  // On a handle: the point of its axis nearest the ray, or where the ray
+  // meets its plane (planes and rings), or its centre (the uniform box).
   std::optional<std::array<double, 3>> position;
 };
 
+// The handles of `kind` at the object whose frame id is `id` (a model's,
+// sprite's or light's): a model's axes follow its rotation (render::handle_axes);
+// sprites and lights only move, so they get translate. None for an unknown id.
+render::handle_set handles_at(const render::scene& s, std::uint32_t id, render::handle_kind kind);
+
 // The object whose picking id is `id` (the id buffer's value at (x, y) of a
-// width x height frame of `s` seen from `cam`); none for 0 or an unknown id.
+// width x height frame of `s` seen from `cam`, drawn with `handles`); none
+// for 0 or an unknown id.
 std::optional<pick_hit> pick(const render::scene& s, const render::camera& cam, int width, int height, int x,
-                             int y, std::uint32_t id);
+                             int y, std::uint32_t id, const render::handle_set& handles = {});
 
 }  // namespace roomcast::server

@@ -209,6 +209,14 @@ parsed parse_mode(field_reader& r) {
   return mode_cmd{*mode == "fly"};
 }
 
+parsed parse_handles(field_reader& r) {
+  const auto name = r.string("kind", 16, true, false);
+  const auto kind = name ? render::parse_handle_kind(*name) : std::nullopt;
+  if (r.failed() || !kind)
+    return std::string(R"(handles.kind: must be "translate", "rotate", "scale" or "none")");
+  return handles_cmd{*kind};
+}
+
 parsed parse_view(field_reader& r) {
   view_cmd v;
   v.width = to_int(r.integer("width", min_view_width, max_view_width, false));
@@ -275,6 +283,7 @@ constexpr message_parser parsers[] = {
     {"look", parse_look},
     {"set_camera", parse_set_camera},
     {"mode", parse_mode},
+    {"handles", parse_handles},
     {"view", parse_view},
     {"ack", parse_ack},
     {"select", parse_select},

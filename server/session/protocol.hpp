@@ -10,6 +10,7 @@
 #include <boost/json/object.hpp>
 
 #include "level/level.hpp"
+#include "renderer/handles.hpp"
 #include "server/session/tokens.hpp"
 
 namespace roomcast::server {
@@ -90,12 +91,17 @@ struct regenerate_link_cmd {
 };
 // After a decode error: make the next frame of the video stream a keyframe.
 struct keyframe_cmd {};
+// Which handles the client's frames show at its selection (docs/protocol.md "Handles").
+struct handles_cmd {
+  render::handle_kind kind = render::handle_kind::none;
+};
 struct edit_cmd {
   boost::json::object op;  // the whole message, checked by the level model
 };
 
-using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
-                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd>;
+using command =
+    std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd, select_cmd,
+                 pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd, handles_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;

@@ -77,7 +77,7 @@ frame_result render_pool::run_job(const frame_job& job, worker& w) {
     const render::image& color = w.color;
     if (x >= 0 && y >= 0 && x < color.width && y < color.height && w.ids.size() == color.pixel_count()) {
       const std::uint32_t id = w.ids[std::size_t(y) * std::size_t(color.width) + std::size_t(x)];
-      result.picked = pick(*job.scene, job.camera, color.width, color.height, x, y, id);
+      result.picked = pick(*job.scene, job.camera, color.width, color.height, x, y, id, job.handles);
     }
     return result;
   }
@@ -109,7 +109,8 @@ frame_result render_pool::run_job(const frame_job& job, worker& w) {
 
 void render_pool::draw(const frame_job& job, worker& w) {
   w.color.resize(job.view.width, job.view.height);
-  const bool marked = !job.pick && (!job.outlines.empty() || !job.avatars.empty());
+  const bool overlay = job.handles.kind != render::handle_kind::none || !job.lights.empty();
+  const bool marked = overlay || (!job.pick && (!job.outlines.empty() || !job.avatars.empty()));
   const render::scene* scene = job.scene.get();
   render::scene with_avatars;
   std::vector<render::outline_mark> outlines = job.outlines;
@@ -120,7 +121,11 @@ void render_pool::draw(const frame_job& job, worker& w) {
     scene = &with_avatars;
   }
   render::render_frame(*scene, job.camera, {&w.color, job.pick || marked ? &w.ids : nullptr}, w.context);
-  if (marked) render::draw_outlines(w.color, w.ids, outlines);
+  // Markers before outlines, so a selected light's marker is outlined too;
+  // handles last, over everything.
+  render::draw_light_markers(w.color, w.ids, job.camera, scene->fov, job.lights);
+  if (marked && !job.pick) render::draw_outlines(w.color, w.ids, outlines);
+  render::draw_handles(w.color, w.ids, job.camera, scene->fov, job.handles);
 }
 
 result<bool> render_pool::encode(const frame_job& job, worker& w) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "common/result.hpp"
+#include "renderer/handles.hpp"
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/outline.hpp"
@@ -46,6 +47,10 @@ struct frame_job {
   int bitrate_kbps = 0;
   // The header carries the camera (version 2) for a client whose hello asked for it.
   bool header_camera = false;
+  // Drawn over the scene, in frames and pick jobs alike, so a pick finds
+  // what the frame showed: the editor's handles and the lights' markers.
+  render::handle_set handles;
+  std::vector<render::light_marker> lights;
 };
 
 struct frame_result {

@@ -25,6 +25,7 @@ std::shared_ptr<scene_snapshot> make_snapshot(render::scene scene, const level::
   s->spawn = level.spawn;
   for (const level::model_doc& m : level.models) s->model_ids.push_back(m.id);
   for (const level::sprite_doc& sp : level.sprites) s->sprite_ids.push_back(sp.id);
+  for (const level::light_doc& l : level.lights) s->light_ids.push_back(l.id);
   return s;
 }
 
@@ -76,6 +77,8 @@ void mark_selections(scene_snapshot& s, const std::vector<participant>& who) {
       if (s.model_ids[i] == *p.selection) id = std::uint32_t(i + 1);
     for (std::size_t i = 0; i < s.sprite_ids.size() && !id; ++i)
       if (s.sprite_ids[i] == *p.selection) id = level::sprite_id_bit | std::uint32_t(i + 1);
+    for (std::size_t i = 0; i < s.light_ids.size() && !id; ++i)
+      if (s.light_ids[i] == *p.selection) id = render::light_id_bit | std::uint32_t(i + 1);
     if (!id) continue;
     const level::rgb c = color_of(p);
     s.selections.push_back({p.id, render::outline_mark{id, c.r, c.g, c.b}});

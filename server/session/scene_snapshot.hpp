@@ -6,6 +6,7 @@
 
 #include "collision/collision_world.hpp"
 #include "level/level.hpp"
+#include "renderer/handles.hpp"
 #include "renderer/outline.hpp"
 #include "renderer/scene.hpp"
 
@@ -16,12 +17,13 @@ namespace roomcast::server {
 struct scene_snapshot {
   render::scene scene;
   std::uint64_t version = 0;
-  // The level ids of scene.models[i] and scene.sprites[i], for picking.
+  // The level ids of scene.models[i], scene.sprites[i] and scene.lights[i], for picking.
   std::vector<std::string> model_ids;
   std::vector<std::string> sprite_ids;
+  std::vector<std::string> light_ids;
   // Participants' selections, to outline: the object's id in the frame's id
-  // buffer and the participant's colour. Lights are not drawn, so a selected
-  // light has no mark.
+  // buffer and the participant's colour. A light's id is its marker's
+  // (render::light_id_bit), drawn only in frames that show light markers.
   struct selection_mark {
     std::string client_id;
     render::outline_mark mark;

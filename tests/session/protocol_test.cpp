@@ -207,6 +207,10 @@ TEST(Protocol, EveryMessageTypeReachesItsParser) {
             participant_role::editor);
   EXPECT_EQ(command_of<edit_cmd>(R"({"type":"edit","op":"set_ambient","ambient":1})").op.at("op"),
             "set_ambient");
+  EXPECT_EQ(command_of<handles_cmd>(R"({"type":"handles","kind":"scale"})").kind, render::handle_kind::scale);
+  EXPECT_EQ(command_of<handles_cmd>(R"({"type":"handles","kind":"none"})").kind, render::handle_kind::none);
+  EXPECT_NE(error_of(R"({"type":"handles","kind":"shear"})").message.find("handles.kind"), std::string::npos);
+  EXPECT_NE(error_of(R"({"type":"handles"})").message.find("handles.kind"), std::string::npos);
 }
 
 TEST(Protocol, UnknownFieldsAndNullsAreIgnored) {
