@@ -10,6 +10,7 @@ import { Inspector } from './inspector.js';
 import { isFormField } from './input.js';
 import { Levels } from './levels.js';
 import { Library } from './library.js';
+import { HandleTool } from './handles.js';
 import { Outliner } from './outliner.js';
 import { kindOf } from './scene.js';
 
@@ -26,7 +27,8 @@ export class Editor {
   // SceneStore, Requests, Feedback and Picker; mode: the ModeSwitch; canvas:
   // the view; token(): the editor token of the link, as it is now;
   // nameOf(clientId): a participant's name from presence, or null.
-  constructor({ state, scene, requests, feedback, picker, mode, canvas, notices, token, nameOf }) {
+  // looking(): whether the right button turns the view; storage: localStorage or null.
+  constructor({ state, scene, requests, feedback, picker, mode, canvas, notices, token, nameOf, looking, storage }) {
     this.state_ = state;
     this.scene_ = scene;
     this.requests_ = requests;
@@ -110,6 +112,18 @@ export class Editor {
       if (!moved) canvas.focus({ preventScroll: true });
     });
     this.dropTarget_();
+    this.handles_ = new HandleTool({
+      canvas, picker, scene, storage, state, looking,
+      send: (m) => requests.send(m, 'handles'),
+      edit,
+      selection: () => this.selection_,
+      active: () => this.editor && mode.mode === 'construct',
+      elements: {
+        kinds: { translate: $('handle-translate'), rotate: $('handle-rotate'), scale: $('handle-scale') },
+        snap: $('snap'), grid: $('snap-grid'), angle: $('snap-angle'), scale: $('snap-scale'),
+        label: $('drag-value'),
+      },
+    });
 
     Object.defineProperty(state, 'selection', { enumerable: true, get: () => this.selection_ });
     Object.defineProperty(state, 'errors', { enumerable: true, get: () => feedback.toJSON() });
@@ -124,6 +138,12 @@ export class Editor {
     this.changes_.reset(message.changes);
     this.scene_.reset(message.scene, 'welcome');
     this.mode_.setRole(message.role);
+    this.handles_.sync(true);
+  }
+
+  // A frame on the view: its camera is the one a handle drag projects with.
+  frameDrawn(header) {
+    this.handles_.frameDrawn(header);
   }
 
   // One applied op, ours or anyone's.
@@ -243,6 +263,7 @@ export class Editor {
 
   onMode_(mode) {
     this.canvas_.focus({ preventScroll: true });
+    this.handles_.sync();
     if (mode !== 'construct') {
       this.disarm_();
       return;
@@ -265,6 +286,8 @@ export class Editor {
     if (this.mode_.mode !== 'construct' || e.button !== 0) return;
     const pixel = this.picker_.pixelAt(e);
     if (!pixel) return;
+    // A press on a handle was a drag, not a click on what lies under it.
+    if (await this.handles_.tookClick()) return;
     const armed = this.armed_;
     if (armed) {
       await this.setTarget_(armed, pixel);

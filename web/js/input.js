@@ -53,6 +53,8 @@ export class Input extends EventTarget {
   }
 
   get held() { return [...this.held_]; }
+  // Whether the right button turns the view (constructor mode).
+  get looking() { return this.dragLook_; }
 
   start() {
     window.addEventListener('keydown', (e) => this.onKeyDown_(e));
@@ -111,6 +113,9 @@ export class Input extends EventTarget {
 
   onKeyDown_(e) {
     if (!MOVEMENT_KEYS.has(e.code) || isFormField(e.target)) return;
+    // In constructor mode W picks the move handles (handles.js) and moves
+    // the camera only while the right button looks, as in other editors.
+    if (this.mode_ === 'construct' && e.code === 'KeyW' && !this.dragLook_) return;
     // Leave the browser's own shortcuts (Ctrl+W, Cmd+L...) alone.
     if (e.ctrlKey || e.metaKey || e.altKey) return;
     e.preventDefault();

@@ -101,7 +101,7 @@ function createPanels(core) {
   const namePrompt = new NamePrompt($('name-prompt'));
   const editor = new Editor({
     state, scene, requests, feedback: new Feedback(), picker, mode, canvas, notices, token: () => link.token,
-    nameOf: (id) => people.nameOf(id),
+    nameOf: (id) => people.nameOf(id), looking: () => input.looking, storage: core.storage,
   });
   const following = new Following({
     state, people, banner: $('following'), input, notices, send: (m) => conn.send(m),
@@ -261,6 +261,7 @@ function wireViewer(p) {
   viewer.addEventListener('drawn', (e) => {
     const { header } = e.detail;
     p.turnAhead.frameDrawn(header);
+    p.editor.frameDrawn(header);
     const latency = p.latency.measure(header.seq);
     if (latency !== undefined) state.latencyMs = Math.round(latency);
     state.framesDrawn = viewer.framesDrawn;

@@ -31,14 +31,22 @@ export class Picker {
 
   // The frame pixel under a mouse event, or null before the first frame.
   pixelAt(event) {
+    const p = this.framePointAt(event);
+    if (!p) return null;
+    const c = this.canvas_;
+    const x = Math.floor(p.x);
+    const y = Math.floor(p.y);
+    return { x: Math.min(c.width - 1, Math.max(0, x)), y: Math.min(c.height - 1, Math.max(0, y)) };
+  }
+
+  // The point of the frame under a mouse event, in pixels but not rounded
+  // (a drag follows the pointer finer than pixels), or null.
+  framePointAt(event) {
     const c = this.canvas_;
     const r = c.getBoundingClientRect();
     if (!c.width || !c.height || r.width <= 0 || r.height <= 0) return null;
     const p = this.framePoint_((event.clientX - r.left) / r.width, (event.clientY - r.top) / r.height);
-    if (!p) return null;
-    const x = Math.floor(p.u * c.width);
-    const y = Math.floor(p.v * c.height);
-    return { x: Math.min(c.width - 1, Math.max(0, x)), y: Math.min(c.height - 1, Math.max(0, y)) };
+    return p ? { x: p.u * c.width, y: p.v * c.height } : null;
   }
 
   centre() {

@@ -1,0 +1,201 @@
+// Dragging the handles through the real server: the X arrow moves x only, by
+// the distance under the pointer; a plane square moves its two axes; a ring
+// turns one angle; snapping gives exact multiples; one drag is one undo
+// step; a second browser sees the model move during the drag.
+
+import assert from 'node:assert/strict';
+import { after, before, test } from 'node:test';
+import {
+  canvasProbe, copyLevels, launchBrowser, pageState, pictureDifference, projectPoint, sleep, startServer,
+  waitFor,
+} from './harness.mjs';
+
+let levels;
+let server;
+let browser;
+
+before(async () => {
+  levels = copyLevels({ still: true });
+  server = await startServer([], { levels: levels.dir });
+  browser = await launchBrowser();
+});
+
+after(async () => {
+  await browser?.close();
+  await server?.stop();
+  levels?.remove();
+});
+
+async function openPage(link) {
+  const context = await browser.newContext({ viewport: { width: 1100, height: 620 } });
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+  await page.goto(link);
+  await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
+  return { context, page, errors };
+}
+
+async function stillPicture(page) {
+  let last = await canvasProbe(page);
+  return waitFor(async () => {
+    await sleep(300);
+    const now = await canvasProbe(page);
+    const still = now.width === last.width && pictureDifference(now, last) < 0.01;
+    last = now;
+    return still ? now : null;
+  }, { timeoutMs: 30000, what: 'the picture to hold still' });
+}
+
+async function enterConstructor(page) {
+  await page.locator('#view').focus();
+  await page.keyboard.press('Tab');
+  await waitFor(() => page.evaluate(() => {
+    const c = document.getElementById('view');
+    const v = window.roomcast.view;
+    return window.roomcast.mode === 'construct' && c.clientWidth < window.innerWidth &&
+      v.width === c.clientWidth && c.width === v.width && c.height === v.height;
+  }), { timeoutMs: 30000, what: 'constructor mode with frames the size of the canvas' });
+}
+
+const model = (state, id) => state.scene.models.find((m) => m.id === id);
+
+// The view as the handles are drawn in it: project a world point to page
+// coordinates, and the arrow length the server uses at the centre
+// (renderer/handles.cpp: 16% of the view's height).
+async function viewOf(page, centre) {
+  const s = await pageState(page);
+  const box = await page.locator('#view').boundingBox();
+  const size = { width: s.view.width, height: s.view.height, fov: s.scene.fov ?? 60 };
+  const cam = s.camera;
+  const yaw = (cam.yaw * Math.PI) / 180;
+  const pitch = (cam.pitch * Math.PI) / 180;
+  const forward = [-Math.sin(yaw) * Math.cos(pitch), Math.sin(pitch), -Math.cos(yaw) * Math.cos(pitch)];
+  const depth = forward.reduce((sum, f, i) => sum + f * (centre[i] - cam.position[i]), 0);
+  const length = 0.16 * 2 * depth * Math.tan((size.fov * Math.PI) / 360);
+  const at = (p) => {
+    const q = projectPoint(cam, p, size);
+    return { x: box.x + (q.x * box.width) / size.width, y: box.y + (q.y * box.height) / size.height };
+  };
+  return { at, length };
+}
+
+// Presses at world point `from`, moves through `path` (world points) and lets go.
+async function drag(page, view, from, path, { pauseMs = 0 } = {}) {
+  const a = view.at(from);
+  await page.mouse.move(a.x, a.y);
+  await page.mouse.down();
+  for (const p of path) {
+    const q = view.at(p);
+    await page.mouse.move(q.x, q.y, { steps: 4 });
+    if (pauseMs) await sleep(pauseMs);
+  }
+  await page.mouse.up();
+}
+
+// Waits for our drag's last update of `id` to be applied and the drag over.
+async function settled(page, id, changed) {
+  return waitFor(async () => {
+    const s = await pageState(page);
+    const m = model(s, id);
+    return !s.handles.dragging && m && changed(m) ? s : null;
+  }, { timeoutMs: 10000, what: `${id} changed by the drag` });
+}
+
+test('handles: axis, plane and ring drags, snapping, one undo step, seen live by another browser',
+  { timeout: 120000 }, async (t) => {
+    const a = await openPage(server.editor);
+    const b = await openPage(server.editor);
+    await enterConstructor(a.page);
+    // A model under the view's centre, selected.
+    await waitFor(() => a.page.locator('#asset-models').inputValue().then((v) => v !== ''),
+      { timeoutMs: 10000, what: 'the model list' });
+    await a.page.locator('#add-model').click();
+    const added = await waitFor(async () => {
+      const s = await pageState(a.page);
+      return s.lastApplied?.op?.op === 'add_model' && s.selection === s.lastApplied.op.id ? s : null;
+    }, { timeoutMs: 10000, what: 'a model added and selected' });
+    const id = added.selection;
+    await a.page.locator('#view').focus();
+    await stillPicture(a.page);
+
+    // The X arrow, dragged 1 m along x while the other browser watches.
+    let start = model(await pageState(a.page), id);
+    let view = await viewOf(a.page, start.position);
+    const [x, y, z] = start.position;
+    const L = view.length;
+    const seenByB = new Set();
+    const watch = setInterval(async () => {
+      const m = model(await pageState(b.page).catch(() => null) ?? { scene: { models: [] } }, id);
+      if (m) seenByB.add(m.position[0]);
+    }, 40);
+    const path = [1, 2, 3, 4, 5, 6, 7, 8].map((k) => [x + L / 3 + k / 8, y, z]);
+    await drag(a.page, view, [x + L / 3, y, z], path, { pauseMs: 60 });
+    clearInterval(watch);
+    let s = await settled(a.page, id, (m) => m.position[0] !== x);
+    let m = model(s, id);
+    t.diagnostic(`x arrow: ${x} -> ${m.position[0]}; the other browser saw ${seenByB.size} values of x`);
+    assert.ok(Math.abs(m.position[0] - x - 1) < 0.02, `x moved by ${m.position[0] - x}, not 1 m within 2%`);
+    assert.ok(Object.is(m.position[1], y) && Object.is(m.position[2], z), 'y and z are bit-identical');
+    assert.deepEqual(m.rotation, start.rotation);
+    const between = [...seenByB].filter((v) => v > x + 0.05 && v < m.position[0] - 0.05);
+    assert.ok(between.length >= 2, `the other browser saw the model on its way (${[...seenByB]})`);
+    await waitFor(async () => model(await pageState(b.page), id).position[0] === m.position[0],
+      { timeoutMs: 10000, what: 'the other browser to have the final x' });
+
+    // One drag is one undo step: Ctrl+Z puts it back exactly.
+    await a.page.keyboard.press('Control+z');
+    s = await settled(a.page, id, (mm) => mm.position[0] === x);
+    assert.deepEqual(model(s, id).position, start.position);
+    await stillPicture(a.page);
+    await sleep(1100); // past the server's merge window: the next drag is a step of its own
+
+    // The xz plane square: x and z change, y does not.
+    view = await viewOf(a.page, start.position);
+    const mid = 0.32 * L;
+    await drag(a.page, view, [x + mid, y, z + mid], [[x + mid + 0.5, y, z + mid + 0.3]]);
+    s = await settled(a.page, id, (mm) => mm.position[0] !== x);
+    m = model(s, id);
+    t.diagnostic(`xz square: ${start.position} -> ${m.position}`);
+    assert.ok(Math.abs(m.position[0] - x - 0.5) < 0.02 && Math.abs(m.position[2] - z - 0.3) < 0.02);
+    assert.ok(Object.is(m.position[1], y), 'y is bit-identical');
+    await stillPicture(a.page);
+
+    // Snap on: the X arrow lands on a multiple of the 0.25 m grid.
+    await a.page.locator('#snap').click();
+    await a.page.locator('#view').focus();
+    start = m;
+    view = await viewOf(a.page, start.position);
+    const [x2, y2, z2] = start.position;
+    await drag(a.page, view, [x2 + L / 3, y2, z2], [[x2 + L / 3 + 0.6, y2, z2]]);
+    s = await settled(a.page, id, (mm) => mm.position[0] !== x2);
+    m = model(s, id);
+    t.diagnostic(`snapped x: ${x2} -> ${m.position[0]}`);
+    assert.ok(Number.isInteger(m.position[0] / 0.25), `${m.position[0]} is a multiple of 0.25`);
+    assert.ok(Object.is(m.position[1], y2) && Object.is(m.position[2], z2));
+    await stillPicture(a.page);
+
+    // E: the rings. The y ring, dragged from -45 to -10 degrees about +y (a
+    // point of it no other ring passes), snapped to 15: one angle, a multiple.
+    await a.page.keyboard.press('KeyE');
+    await waitFor(async () => (await pageState(a.page)).handles.kind === 'rotate', { what: 'rotate handles' });
+    await stillPicture(a.page);
+    start = m;
+    view = await viewOf(a.page, start.position);
+    const ring = (deg) => {
+      const r = (deg * Math.PI) / 180;
+      return [start.position[0] + L * Math.cos(r), start.position[1], start.position[2] - L * Math.sin(r)];
+    };
+    await drag(a.page, view, ring(-45), [ring(-35), ring(-25), ring(-15), ring(-10)]);
+    s = await settled(a.page, id, (mm) => mm.rotation[1] !== start.rotation[1]);
+    m = model(s, id);
+    t.diagnostic(`y ring: ${start.rotation} -> ${m.rotation}`);
+    assert.equal(m.rotation[1], start.rotation[1] + 30, 'turned by 35 degrees, snapped to 30');
+    assert.ok(Object.is(m.rotation[0], start.rotation[0]) && Object.is(m.rotation[2], start.rotation[2]));
+    assert.deepEqual(m.position, start.position);
+
+    assert.deepEqual(a.errors, []);
+    assert.deepEqual(b.errors, []);
+    await a.context.close();
+    await b.context.close();
+  });
