@@ -15,6 +15,10 @@ import { cleanName, readName } from '../../web/js/name.js';
 import { Follower } from '../../web/js/people.js';
 import { absoluteLink, tokenOf } from '../../web/js/share.js';
 import { Throttle, formatNumber } from '../../web/js/fields.js';
+import {
+  alongLine, dragResult, frameRay, framePixel, ringStep, snapped,
+} from '../../web/js/handle_math.js';
+import { DEFAULT_SNAP, readSnap } from '../../web/js/handles.js';
 import { pointAhead } from '../../web/js/picker.js';
 import { Requests } from '../../web/js/requests.js';
 import { SceneStore, kindOf } from '../../web/js/scene.js';
@@ -460,4 +464,39 @@ test('turning ahead is on unless the browser remembers it off', () => {
   assert.equal(readTurnAhead(store('on')), true);
   assert.equal(readTurnAhead(store('off')), false);
   assert.equal(readTurnAhead({ getItem: () => { throw new Error('denied'); } }), true);
+});
+
+test('handle drags: the ray through a projected point meets its axis there; only dragged parts change', () => {
+  const cam = { position: [0.3, 1.7, 4], yaw: 20, pitch: -15, fov: 60 };
+  const size = [640, 360];
+  const centre = [0.5, 0.2, -1];
+  const axes = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+  const rayTo = (p) => {
+    const q = framePixel(cam, ...size, p);
+    return frameRay(cam, ...size, q.x, q.y);
+  };
+  assert.ok(Math.abs(alongLine(rayTo([1.3, 0.2, -1]), centre, axes[0]) - 0.8) < 1e-9);
+  const start = { position: [0.1, 0.2 + 1e-13, -0.7], rotation: [10, 20, 30], scale: [1, 2, 3] };
+  const x = { handle: 'translate', axis: 'x', centre, axes };
+  const moved = dragResult(x, start, rayTo([0.7, 0.2, -1]), rayTo([1.45, 0.2, -1]), null);
+  assert.ok(Math.abs(moved.position[0] - 0.85) < 1e-9);
+  assert.ok(Object.is(moved.position[1], start.position[1]) && Object.is(moved.position[2], start.position[2]));
+  assert.deepEqual(Object.keys(moved), ['position']);
+  const grid = dragResult(x, start, rayTo([0.7, 0.2, -1]), rayTo([1.45, 0.2, -1]), { grid: 0.25 });
+  assert.equal(grid.position[0], 0.75);
+  const ring = { handle: 'rotate', axis: 'y', centre, axes };
+  const at = (deg) => [centre[0] + Math.cos(deg * Math.PI / 180), centre[1], centre[2] - Math.sin(deg * Math.PI / 180)];
+  assert.ok(Math.abs(ringStep(ring, rayTo(at(-40)), rayTo(at(-10))) - 30) < 1e-6);
+  assert.deepEqual(dragResult(ring, start, null, null, { angle: 15 }, { swept: 31 }).rotation, [10, 45, 30]);
+  assert.equal(snapped(0.1 * 3, 0.1), 0.3);
+  assert.ok(Object.is(snapped(-7.4, 15), 0), 'no -0 on the wire');
+});
+
+test('snap settings: defaults without storage or with broken values, kept when valid', () => {
+  const throwing = { getItem() { throw new Error('denied'); } };
+  assert.deepEqual(readSnap(throwing), DEFAULT_SNAP);
+  assert.deepEqual(readSnap(null), DEFAULT_SNAP);
+  const saved = { getItem: () => JSON.stringify({ on: true, grid: 0.5, angle: -3, scale: 'x' }) };
+  assert.deepEqual(readSnap(saved), { on: true, grid: 0.5, angle: 15, scale: 0.1 });
+  assert.deepEqual(readSnap({ getItem: () => '{not json' }), DEFAULT_SNAP);
 });
