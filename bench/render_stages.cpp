@@ -5,6 +5,7 @@
 // encoding; and render + JPEG encode as the server does it.
 //
 //   build/release/bench/roomcast-bench-stages [--benchmark_filter=Frame]
+//   build/release/bench/roomcast-bench-stages --benchmark_filter=FrameWithHandles --benchmark_repetitions=5
 
 #include <benchmark/benchmark.h>
 
@@ -19,11 +20,14 @@
 #include <stdexcept>
 
 #include <turbojpeg.h>
+#include <glm/geometric.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
 #include "level/scene_builder.hpp"
+#include "renderer/handles.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/lighting.hpp"
+#include "renderer/outline.hpp"
 #include "renderer/rasterizer.hpp"
 #include "renderer/tile_raster.hpp"
 #include "renderer/transform.hpp"
@@ -295,6 +299,83 @@ BENCHMARK(BM_EncodeJpegOptions)
     ->Args({TJFLAG_FASTDCT, TJSAMP_422})
     ->Args({TJFLAG_FASTDCT, TJSAMP_444})
     ->Unit(benchmark::kMillisecond);
+
+// The model nearest the middle of the view, as a selection to draw handles at.
+std::size_t middle_model(const loaded& l) {
+  const glm::dvec3 eye(l.camera.position), forward = render::camera_forward(l.camera);
+  std::size_t best = 0;
+  double best_off = 1e300;
+  for (std::size_t i = 0; i < l.scene.models.size(); ++i) {
+    const glm::dvec3 d = glm::dvec3(l.scene.models[i].position) - eye;
+    const double depth = glm::dot(d, forward);
+    if (depth < 1.0) continue;
+    const double off = glm::length(d - forward * depth) / depth;
+    if (off < best_off) best_off = off, best = i;
+  }
+  return best;
+}
+
+struct handles_frame {
+  render::outline_mark outline;
+  render::handle_set handles;
+  std::vector<render::light_marker> lights;
+};
+
+handles_frame handles_for(const loaded& l, render::handle_kind kind) {
+  const std::size_t m = middle_model(l);
+  handles_frame f{{std::uint32_t(m + 1), 255, 160, 0}, {}, {}};
+  if (kind == render::handle_kind::none) return f;
+  f.handles.kind = kind;
+  f.handles.centre = glm::dvec3(l.scene.models[m].position);
+  f.handles.axes = render::handle_axes(kind, glm::dvec3(l.scene.models[m].rotation));
+  for (std::size_t i = 0; i < l.scene.lights.size(); ++i)
+    f.lights.push_back(
+        {glm::dvec3(l.scene.lights[i].position), 255, 240, 200, render::light_id_bit | std::uint32_t(i + 1)});
+  return f;
+}
+
+void draw_overlay(const loaded& l, const handles_frame& f, render::image& img,
+                  std::vector<std::uint32_t>& ids) {
+  render::draw_light_markers(img, ids, l.camera, l.scene.fov, f.lights);
+  render::draw_outlines(img, ids, {&f.outline, 1});
+  render::draw_handles(img, ids, l.camera, l.scene.fov, f.handles);
+}
+
+// A client's frame of the default level at 1280x720 with a selection: the id
+// buffer, the outline and, for range(0) > 0, the light markers and the
+// handles of that kind (1 translate, 2 rotate, 3 scale), as the render pool
+// draws them. range(0) 0 is the same frame without handles or markers.
+void BM_FrameWithHandles(benchmark::State& state) {
+  const loaded& l = level(source / "levels/default.json");
+  render::render_context ctx(1, bench_render_options());
+  render::image img(1280, 720);
+  std::vector<std::uint32_t> ids;
+  const handles_frame f = handles_for(l, render::handle_kind(state.range(0)));
+  for (auto _ : state) {
+    render::render_frame(l.scene, l.camera, {&img, &ids}, ctx);
+    draw_overlay(l, f, img, ids);
+    benchmark::DoNotOptimize(img.rgba.data());
+  }
+}
+BENCHMARK(BM_FrameWithHandles)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The markers and handles alone, over a frame rendered once: what they add
+// to a frame, measurable on a busy machine where whole frames vary by more.
+void BM_HandlesOverlay(benchmark::State& state) {
+  const loaded& l = level(source / "levels/default.json");
+  render::render_context ctx(1, bench_render_options());
+  render::image img(1280, 720);
+  std::vector<std::uint32_t> ids;
+  render::render_frame(l.scene, l.camera, {&img, &ids}, ctx);
+  // Not the outline: every frame with a selection has it, handles or not.
+  const handles_frame f = handles_for(l, render::handle_kind(state.range(0)));
+  for (auto _ : state) {
+    render::draw_light_markers(img, ids, l.camera, l.scene.fov, f.lights);
+    render::draw_handles(img, ids, l.camera, l.scene.fov, f.handles);
+    benchmark::DoNotOptimize(img.rgba.data());
+  }
+}
+BENCHMARK(BM_HandlesOverlay)->DenseRange(1, 3)->Unit(benchmark::kMicrosecond);
 
 // What the server does per frame: render the default level at 1280x720, then
 // encode it (JPEG q75) on the same thread.
