@@ -159,7 +159,9 @@ export class HandleTool {
     if (!pixel || !point || !id) return;
     this.canvas_.setPointerCapture(e.pointerId);
     const frame = this.frame_;
-    const drag = { id, frame, point, latest: point, up: false, pointerId: e.pointerId, handle: null };
+    const drag = {
+      id, frame, point, latest: point, up: false, pointerId: e.pointerId, handle: null, ctrl: e.ctrlKey,
+    };
     this.drag_ = drag;
     this.pressed_ = this.picker_.pick(pixel, 'handles').then((picked) => {
       const o = picked.object;

@@ -10,7 +10,8 @@ const HINTS = {
   walk: 'click: mouse look (Esc frees it) · WASD: move · {updown} · ' +
     'arrows or IJKL: turn · Shift: run',
   construct: 'click: select · drag a handle: edit · W/E/R: move, rotate, scale handles · ' +
-    'right-drag: look · WASD: move (W while right-dragging) · Del: delete · Ctrl+Z / Ctrl+Shift+Z: undo, redo · Esc: deselect · Tab: walk',
+    'right-drag: look · WASD: move (W while right-dragging) · Del: delete · ' +
+    'Ctrl+Z / Ctrl+Shift+Z: undo, redo · Esc: deselect · Tab: walk',
 };
 const VIEWER_REASON = 'This link only lets you watch: building needs an editor link.';
 
