@@ -488,6 +488,13 @@ test('handle drags: the ray through a projected point meets its axis there; only
   const at = (deg) => [centre[0] + Math.cos(deg * Math.PI / 180), centre[1], centre[2] - Math.sin(deg * Math.PI / 180)];
   assert.ok(Math.abs(ringStep(ring, rayTo(at(-40)), rayTo(at(-10))) - 30) < 1e-6);
   assert.deepEqual(dragResult(ring, start, null, null, { angle: 15 }, { swept: 31 }).rotation, [10, 45, 30]);
+  // Scale: the ratio of the distances along the axis; the centre box by the pointer's travel.
+  const sx = { handle: 'scale', axis: 'x', centre, axes };
+  const wider = dragResult(sx, start, rayTo([0.9, 0.2, -1]), rayTo([1.7, 0.2, -1]), null);
+  assert.ok(Math.abs(wider.scale[0] - 3) < 1e-9);
+  assert.deepEqual(wider.scale.slice(1), [2, 3]);
+  const all = { handle: 'scale', axis: 'xyz', centre, axes };
+  assert.deepEqual(dragResult(all, start, null, null, null, { pointer: { dx: 100, dy: -100 } }).scale, [2, 4, 6]);
   assert.equal(snapped(0.1 * 3, 0.1), 0.3);
   assert.ok(Object.is(snapped(-7.4, 15), 0), 'no -0 on the wire');
 });
