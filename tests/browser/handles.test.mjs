@@ -4,9 +4,10 @@
 // step; a second browser sees the model move during the drag.
 
 import assert from 'node:assert/strict';
+import path from 'node:path';
 import { after, before, test } from 'node:test';
 import {
-  canvasProbe, copyLevels, launchBrowser, pageState, pictureDifference, projectPoint, sleep, startServer,
+  artifactDir, canvasProbe, copyLevels, launchBrowser, pageState, pictureDifference, projectPoint, sleep, startServer,
   waitFor,
 } from './harness.mjs';
 
@@ -118,6 +119,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     const id = added.selection;
     await a.page.locator('#view').focus();
     await stillPicture(a.page);
+    await a.page.screenshot({ path: path.join(artifactDir, 'roomcast-handles-translate.png') });
 
     // The X arrow, dragged 1 m along x while the other browser watches.
     let start = model(await pageState(a.page), id);
@@ -129,8 +131,8 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
       const m = model(await pageState(b.page).catch(() => null) ?? { scene: { models: [] } }, id);
       if (m) seenByB.add(m.position[0]);
     }, 40);
-    const path = [1, 2, 3, 4, 5, 6, 7, 8].map((k) => [x + L / 3 + k / 8, y, z]);
-    await drag(a.page, view, [x + L / 3, y, z], path, { pauseMs: 60 });
+    const route = [1, 2, 3, 4, 5, 6, 7, 8].map((k) => [x + L / 3 + k / 8, y, z]);
+    await drag(a.page, view, [x + L / 3, y, z], route, { pauseMs: 60 });
     clearInterval(watch);
     let s = await settled(a.page, id, (m) => m.position[0] !== x);
     let m = model(s, id);
@@ -186,6 +188,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
       const r = (deg * Math.PI) / 180;
       return [start.position[0] + L * Math.cos(r), start.position[1], start.position[2] - L * Math.sin(r)];
     };
+    await a.page.screenshot({ path: path.join(artifactDir, 'roomcast-handles-rotate.png') });
     await drag(a.page, view, ring(-45), [ring(-35), ring(-25), ring(-15), ring(-10)]);
     s = await settled(a.page, id, (mm) => mm.rotation[1] !== start.rotation[1]);
     m = model(s, id);
