@@ -7,9 +7,45 @@ namespace {
 
 namespace json = boost::json;
 
-bool is_update(const applied_edit& a) {
-  const json::value* name = a.op.if_contains("op");
-  return name && name->is_string() && name->as_string().starts_with("update_");
+std::vector<std::string> targets_of(const applied_edit& a) {
+  std::vector<std::string> out;
+  for (const edit_change& c : a.changes)
+    if (std::find(out.begin(), out.end(), c.target) == out.end()) out.push_back(c.target);
+  return out;
+}
+
+bool has(const std::vector<std::string>& list, const std::string& t) {
+  return std::find(list.begin(), list.end(), t) != list.end();
+}
+
+// The same objects, in any order (targets_of lists each once).
+bool same_objects(const std::vector<std::string>& a, const std::vector<std::string>& b) {
+  return a.size() == b.size() &&
+         std::all_of(a.begin(), a.end(), [&](const std::string& t) { return has(b, t); });
+}
+
+// The ops of `op`: a batch's members, or itself.
+json::array members_of(const json::object& op) {
+  if (const json::value* ops = op.if_contains("ops"); ops && op.at("op") == "batch") return ops->as_array();
+  return json::array{op};
+}
+
+// `a`, an update joining `step` under a hold, may change objects the step
+// did not: their part of a's inverse (the state the hold found them in, as
+// nobody else could change them since) joins the step's inverse. A batch's
+// inverse lists its members' inverses last member first.
+void extend(history_step& step, const applied_edit& a) {
+  const bool all_known = std::all_of(a.changes.begin(), a.changes.end(),
+                                     [&](const edit_change& c) { return has(step.targets, c.target); });
+  if (all_known) return;
+  json::array inverses = members_of(a.inverse);
+  json::array ops = members_of(step.op);
+  const std::size_t n = a.changes.size();
+  for (std::size_t k = 0; k < inverses.size() && k < n; ++k)
+    if (!has(step.targets, a.changes[n - 1 - k].target)) ops.push_back(std::move(inverses[k]));
+  for (const edit_change& c : a.changes)
+    if (!has(step.targets, c.target)) step.targets.push_back(c.target);
+  step.op = json::object{{"op", "batch"}, {"ops", std::move(ops)}};
 }
 
 std::string describe(const std::string& target) {
@@ -24,25 +60,33 @@ edit_history::edit_history(now_function now, std::chrono::milliseconds merge_win
     : now_(std::move(now)), merge_window_(merge_window), max_steps_(std::max<std::size_t>(1, max_steps)) {}
 
 void edit_history::edited(undo_stacks& mine, const history_author& by, const applied_edit& a,
-                          std::uint64_t op_seq) {
+                          std::uint64_t op_seq, std::uint64_t hold) {
   const auto now = now_();
-  const bool merge = merges(mine, by, a, now);
+  const bool merge = merges(mine, by, a, now, hold);
   record_change(by, a, op_seq, now);
   mine.redo.clear();
   if (merge) {
-    mine.undo.back().op_seq = op_seq;
-    mine.undo.back().at = now;
+    history_step& top = mine.undo.back();
+    if (hold != 0) extend(top, a);
+    top.op_seq = op_seq;
+    top.at = now;
     return;
   }
-  mine.undo.push_back(history_step{op_seq, a.inverse, a.target, is_update(a), now});
+  mine.undo.push_back(history_step{op_seq, a.inverse, targets_of(a), a.updates_only, now, hold});
   if (mine.undo.size() > max_steps_) mine.undo.erase(mine.undo.begin());
 }
 
+// The top step's inverse restores what an update of the objects it changed
+// changes: then the update can join it (and under a hold, any update of the
+// hold's objects can, see extend()).
 bool edit_history::merges(const undo_stacks& mine, const history_author& by, const applied_edit& a,
-                          history_clock::time_point now) const {
-  if (!is_update(a) || mine.undo.empty()) return false;
+                          history_clock::time_point now, std::uint64_t hold) const {
+  if (!a.updates_only || mine.undo.empty()) return false;
   const history_step& top = mine.undo.back();
-  return top.mergeable && top.target == a.target && now - top.at < merge_window_ && !conflict(by, top, false);
+  // A step made under a hold takes the edits of that hold only, and all of them.
+  if (top.hold != hold) return false;
+  const bool joins = hold != 0 || (same_objects(top.targets, targets_of(a)) && now - top.at < merge_window_);
+  return top.mergeable && joins && !conflict(by, top, false);
 }
 
 std::variant<history_step, undo_refused> edit_history::take(undo_stacks& mine, const history_author& by,
@@ -61,30 +105,39 @@ std::variant<history_step, undo_refused> edit_history::take(undo_stacks& mine, c
 void edit_history::undone(undo_stacks& mine, const history_author& by, bool redo, const applied_edit& a,
                           std::uint64_t op_seq) {
   record_change(by, a, op_seq, now_());
-  (redo ? mine.undo : mine.redo).push_back(history_step{op_seq, a.inverse, a.target});
+  (redo ? mine.undo : mine.redo).push_back(history_step{op_seq, a.inverse, targets_of(a)});
 }
 
-// Anyone else's change to the object after the step wins; the latest such
-// change is the one named.
+// Anyone else's change to any object of the step after it wins.
 std::optional<std::string> edit_history::conflict(const history_author& by, const history_step& s,
                                                   bool redo) const {
-  const auto it = changes_.find(s.target);
+  for (const std::string& target : s.targets)
+    if (auto message = conflict_on(by, target, s.op_seq, redo)) return message;
+  return std::nullopt;
+}
+
+// The latest change by someone else to `target` after op `since`, named.
+std::optional<std::string> edit_history::conflict_on(const history_author& by, const std::string& target,
+                                                     std::uint64_t since, bool redo) const {
+  const auto it = changes_.find(target);
   if (it == changes_.end()) return std::nullopt;
   const change* last = nullptr;
   for (const change& c : it->second)
-    if (c.by != by.id && c.op_seq > s.op_seq && (!last || c.op_seq > last->op_seq)) last = &c;
+    if (c.by != by.id && c.op_seq > since && (!last || c.op_seq > last->op_seq)) last = &c;
   if (!last) return std::nullopt;
-  return describe(s.target) + " was " + last->verb + " by " + last->name + " (" + last->by + ") since; " +
+  return describe(target) + " was " + last->verb + " by " + last->name + " (" + last->by + ") since; " +
          (redo ? "redo" : "undo") + " refused";
 }
 
 void edit_history::record_change(const history_author& by, const applied_edit& a, std::uint64_t op_seq,
                                  history_clock::time_point now) {
-  auto& changes = changes_[a.target];
-  const auto mine =
-      std::find_if(changes.begin(), changes.end(), [&](const change& c) { return c.by == by.id; });
-  if (mine != changes.end()) changes.erase(mine);
-  changes.push_back(change{op_seq, by.id, by.name, a.verb, now});
+  for (const edit_change& made : a.changes) {
+    auto& changes = changes_[made.target];
+    const auto mine =
+        std::find_if(changes.begin(), changes.end(), [&](const change& c) { return c.by == by.id; });
+    if (mine != changes.end()) changes.erase(mine);
+    changes.push_back(change{op_seq, by.id, by.name, made.verb, now});
+  }
 }
 
 json::object edit_history::changes_json() const {

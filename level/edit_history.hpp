@@ -21,18 +21,20 @@ namespace roomcast::level {
 // a participant's last edit as a new op; someone else's later change to the
 // object wins, so such a step is refused. A run of updates of one object by
 // one editor less than the merge window apart (a field being dragged, a value
-// typed digit by digit) is one step to undo. No clock of its own: time comes
+// typed digit by digit) is one step to undo, and so are all the updates made
+// under one edit lock (a drag), however far apart. A batch op is one step. No clock of its own: time comes
 // from the function it is given, so tests can move it by hand.
 
 using history_clock = std::chrono::steady_clock;
 
 // One step a participant can undo (or redo).
 struct history_step {
-  std::uint64_t op_seq = 0;  // the op it takes back (of a merged run, the last one)
-  boost::json::object op;    // the op that takes it back
-  std::string target;        // the object it changed: an id, "sun" or "ambient"
-  bool mergeable = false;    // an update_* op with nothing undone since: later updates may join it
+  std::uint64_t op_seq = 0;          // the op it takes back (of a merged run, the last one)
+  boost::json::object op;            // the op that takes it back
+  std::vector<std::string> targets;  // what it changed: ids, "sun" or "ambient" (a batch: several)
+  bool mergeable = false;            // updates only, with nothing undone since: later updates may join it
   history_clock::time_point at{};
+  std::uint64_t hold = 0;  // the edit lock hold it was made under (0: none)
 };
 
 // One participant's steps; it travels with the participant (kept while one
@@ -69,12 +71,20 @@ class edit_history {
 
   // `by` made `a`, now op number op_seq: its inverse becomes a step to undo,
   // or joins the last one (which keeps the state before the run), and what
-  // was undone stays undone (a new edit starts a new branch).
-  void edited(undo_stacks& mine, const history_author& by, const applied_edit& a, std::uint64_t op_seq);
+  // was undone stays undone (a new edit starts a new branch). `hold` names
+  // the edit lock hold of `by` that covers everything `a` changed (0: none):
+  // updates within one hold join one step whatever the time between them.
+  void edited(undo_stacks& mine, const history_author& by, const applied_edit& a, std::uint64_t op_seq,
+              std::uint64_t hold = 0);
   // Takes the step an undo (or redo) would apply off its stack. A refused
   // step is dropped too, so the next undo reaches the edit before it. An
   // edit after an undo starts a new step.
   std::variant<history_step, undo_refused> take(undo_stacks& mine, const history_author& by, bool redo);
+  // A step taken that could not be applied for now (an object of it is
+  // locked) goes back on top of its stack.
+  void put_back(undo_stacks& mine, bool redo, history_step step) {
+    (redo ? mine.redo : mine.undo).push_back(std::move(step));
+  }
   // The step taken was applied as `a`, op number op_seq: its inverse goes on
   // the other stack.
   void undone(undo_stacks& mine, const history_author& by, bool redo, const applied_edit& a,
@@ -95,10 +105,12 @@ class edit_history {
   };
 
   bool merges(const undo_stacks& mine, const history_author& by, const applied_edit& a,
-              history_clock::time_point now) const;
+              history_clock::time_point now, std::uint64_t hold) const;
   std::optional<std::string> conflict(const history_author& by, const history_step& s, bool redo) const;
   void record_change(const history_author& by, const applied_edit& a, std::uint64_t op_seq,
                      history_clock::time_point now);
+  std::optional<std::string> conflict_on(const history_author& by, const std::string& target,
+                                         std::uint64_t since, bool redo) const;
 
   now_function now_;
   std::chrono::milliseconds merge_window_;

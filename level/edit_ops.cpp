@@ -161,8 +161,7 @@ std::variant<std::size_t, edit_failure> find_target(const object_kind<Doc>& kind
 applied_edit edit_of(const level_doc& level, std::string target, std::string verb) {
   applied_edit out;
   out.level = level;
-  out.target = std::move(target);
-  out.verb = std::move(verb);
+  out.changes.push_back({std::move(target), std::move(verb)});
   return out;
 }
 
@@ -227,6 +226,7 @@ edit_result update_op(const object_kind<Doc>& kind, const level_doc& level, cons
   if (auto failure = kind.check_update(old, *d, ctx)) return *failure;
 
   applied_edit out = edit_of(level, old.id, update_verb(op));
+  out.updates_only = true;
   (out.level.*kind.list)[index] = *d;
   const std::string name = std::string("update_") + kind.noun;
   out.op = with_op(name, kind.write(*d));
@@ -329,25 +329,114 @@ std::uint64_t& id_counters::counter(char letter) {
   return letter == 'm' ? model_ : letter == 'l' ? light_ : sprite_;
 }
 
-edit_result apply_edit(const level_doc& level, const json::object& op, id_counters& ids,
-                       const edit_context& ctx, bool trusted) {
-  const json::value* name_value = present(op, "op");
-  if (!name_value) return invalid("op: required");
-  const json::string* name_string = name_value->if_string();
-  if (!name_string) return invalid("op: expected a string");
-  const std::string_view name(name_string->data(), name_string->size());
-  // Work on a copy of the counters so that a refused op uses up no id.
-  id_counters next = ids;
-  std::optional<edit_result> r = object_op(model_kind, name, level, op, next, ctx, trusted);
-  if (!r) r = object_op(light_kind, name, level, op, next, ctx, trusted);
-  if (!r) r = object_op(sprite_kind, name, level, op, next, ctx, trusted);
+namespace {
+
+std::optional<std::string_view> op_name(const json::object& op) {
+  const json::value* v = present(op, "op");
+  if (!v || !v->is_string()) return std::nullopt;
+  return std::string_view(v->get_string().data(), v->get_string().size());
+}
+
+// Any op but a batch; `name` is its "op".
+edit_result apply_single(std::string_view name, const level_doc& level, const json::object& op,
+                         id_counters& ids, const edit_context& ctx, bool trusted) {
+  std::optional<edit_result> r = object_op(model_kind, name, level, op, ids, ctx, trusted);
+  if (!r) r = object_op(light_kind, name, level, op, ids, ctx, trusted);
+  if (!r) r = object_op(sprite_kind, name, level, op, ids, ctx, trusted);
   if (!r && name == "set_sun") r = set_sun_op(level, op, trusted);
   if (!r && name == "set_ambient") r = set_ambient_op(level, op);
   if (!r && (name == "load_level" || name == "save_level"))
     r = invalid("op: \"" + std::string(name) + "\" is not available yet");
   if (!r) r = invalid("op: unknown op \"" + std::string(name) + "\"");
-  if (std::holds_alternative<applied_edit>(*r)) ids = next;
   return std::move(*r);
+}
+
+// How a failing member is named: "ops[3] (update_model m7)".
+std::string member_label(std::size_t i, const json::object& member) {
+  std::string label = "ops[" + std::to_string(i) + "]";
+  const auto name = op_name(member);
+  if (!name) return label;
+  label += " (" + std::string(*name);
+  if (const json::value* id = present(member, "id"); id && id->is_string())
+    label += " " + std::string(id->get_string().data(), std::min<std::size_t>(id->get_string().size(), 64));
+  return label + ")";
+}
+
+// Why a member may not be in a batch, or nothing: the ops that are not
+// edits of the document (or are batches themselves) stay out.
+std::optional<edit_failure> check_member(const json::value& v) {
+  const json::object* member = v.if_object();
+  if (!member) return invalid("expected an object");
+  const auto name = op_name(*member);
+  if (!name) return invalid(present(*member, "op") ? "op: expected a string" : "op: required");
+  for (std::string_view no : {"batch", "undo", "redo", "load_level", "save_level"})
+    if (*name == no) return invalid("op: \"" + std::string(no) + "\" cannot be in a batch");
+  return std::nullopt;
+}
+
+// The members of a batch, or why they will not do.
+// The limit is for clients: an undo step made of a long hold may hold more.
+std::variant<const json::array*, edit_failure> batch_members(const json::object& op, bool trusted) {
+  const json::value* v = present(op, "ops");
+  if (!v) return invalid("ops: required");
+  const json::array* ops = v->if_array();
+  if (!ops) return invalid("ops: expected an array of ops");
+  if (ops->empty()) return invalid("ops: an empty batch changes nothing");
+  if (ops->size() > max_batch_ops && !trusted)
+    return invalid("ops: a batch holds at most " + std::to_string(max_batch_ops) + " ops, not " +
+                   std::to_string(ops->size()));
+  return ops;
+}
+
+// Each member applied to the document the one before it left; the first
+// refusal refuses the whole batch, named by its member.
+edit_result batch_op(const level_doc& level, const json::object& op, id_counters& ids,
+                     const edit_context& ctx, bool trusted) {
+  auto members = batch_members(op, trusted);
+  if (auto* f = std::get_if<edit_failure>(&members)) return *f;
+  const json::array& ops = *std::get<const json::array*>(members);
+  applied_edit out;
+  out.level = level;
+  out.updates_only = true;
+  json::array applied, inverses;
+  for (std::size_t i = 0; i < ops.size(); ++i) {
+    std::optional<edit_failure> bad = check_member(ops[i]);
+    edit_result r =
+        bad ? edit_result(*bad)
+            : apply_single(*op_name(ops[i].get_object()), out.level, ops[i].get_object(), ids, ctx, trusted);
+    if (auto* f = std::get_if<edit_failure>(&r)) {
+      const std::string label =
+          ops[i].is_object() ? member_label(i, ops[i].get_object()) : member_label(i, {});
+      return edit_failure{f->code, label + ": " + f->message};
+    }
+    auto& a = std::get<applied_edit>(r);
+    out.level = std::move(a.level);
+    out.updates_only = out.updates_only && a.updates_only;
+    out.changes.push_back(std::move(a.changes.front()));
+    applied.push_back(std::move(a.op));
+    inverses.push_back(std::move(a.inverse));
+  }
+  // Undone last member first, so each inverse meets the document its member left.
+  std::reverse(inverses.begin(), inverses.end());
+  out.op = {{"op", "batch"}, {"ops", std::move(applied)}};
+  out.inverse = {{"op", "batch"}, {"ops", std::move(inverses)}};
+  return out;
+}
+
+}  // namespace
+
+edit_result apply_edit(const level_doc& level, const json::object& op, id_counters& ids,
+                       const edit_context& ctx, bool trusted) {
+  const json::value* name_value = present(op, "op");
+  if (!name_value) return invalid("op: required");
+  const auto name = op_name(op);
+  if (!name) return invalid("op: expected a string");
+  // Work on a copy of the counters so that a refused op uses up no id.
+  id_counters next = ids;
+  edit_result r = *name == "batch" ? batch_op(level, op, next, ctx, trusted)
+                                   : apply_single(*name, level, op, next, ctx, trusted);
+  if (std::holds_alternative<applied_edit>(r)) ids = next;
+  return r;
 }
 
 }  // namespace roomcast::level

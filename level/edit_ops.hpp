@@ -54,13 +54,23 @@ struct edit_context {
   std::filesystem::path level_dir;  // paths in the document are relative to it
 };
 
+// One thing an op changed, and how.
+struct edit_change {
+  std::string target;  // an object's id, "sun" or "ambient"
+  std::string verb;    // for messages: "added", "moved", "changed", "removed"
+};
+
 struct applied_edit {
   boost::json::object op;       // as broadcast: the op, its id and every field of the result
   boost::json::object inverse;  // the op that takes `level` back to the document before
   level_doc level;              // the document after the op
-  std::string target;           // what it changed: an object's id, "sun" or "ambient"
-  std::string verb;             // how, for messages: "added", "moved", "changed", "removed"
+  // What it changed: one entry, or one per member of a batch, in order.
+  std::vector<edit_change> changes;
+  bool updates_only = false;  // every change an update_* (an edit that may join an undo step)
 };
+
+// The most members a batch op may hold.
+inline constexpr std::size_t max_batch_ops = 1000;
 
 using edit_result = std::variant<applied_edit, edit_failure>;
 
@@ -68,6 +78,7 @@ using edit_result = std::variant<applied_edit, edit_failure>;
 // nothing changes, `ids` included. `trusted` marks an inverse this module
 // made (undo and redo): only then may an add carry the "id" and "index" that
 // put a removed object back where it was, and set_sun carry "remove": true.
+// A "batch" op applies its "ops" in order, all or none (docs/protocol.md).
 edit_result apply_edit(const level_doc& level, const boost::json::object& op, id_counters& ids,
                        const edit_context& ctx, bool trusted = false);
 

@@ -83,6 +83,7 @@ result<std::shared_ptr<level_session>> server::load_session(const std::string& s
   auto s = std::make_shared<level_session>(ioc_, session, std::move(next), state_.stats, assets, level_file,
                                            std::move(tokens));
   s->set_max_level_triangles(options_.max_level_triangles);
+  s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
   if (!options_.state_dir.empty()) s->persist_to(open_store(options_, *s, 0, first, relative));
   return s;
@@ -137,6 +138,7 @@ result<std::shared_ptr<level_session>> server::recover_session(const fs::path& d
   auto s = std::make_shared<level_session>(ioc_, name, std::move(std::get<level::session_level>(opened)),
                                            state_.stats, *assets_, level_file, std::move(tokens));
   s->set_max_level_triangles(options_.max_level_triangles);
+  s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
   level_session::persistence p = open_store(options_, *s, r.op_seq, r.level, r.level_file);
   p.ids = ids;

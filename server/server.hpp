@@ -52,6 +52,8 @@ struct server_options {
   std::size_t snapshot_every = 1000;            // journal records between snapshots
   std::chrono::milliseconds journal_sync{200};  // most time a record waits to be flushed
   bool handle_signals = false;                  // stop on SIGINT and SIGTERM
+  // How long an edit lock lasts without an edit or a renewal by its holder.
+  std::chrono::milliseconds lock_idle{5000};
   // A client text message (docs/protocol.md: 64 KiB); a larger one closes with 1009.
   std::size_t max_message_bytes = 64 * 1024;
   // The largest view a client may ask for (hello, view), at most the protocol's (docs/protocol.md).

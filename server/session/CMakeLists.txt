@@ -4,6 +4,7 @@ add_library(roomcast_session STATIC
   avatar.cpp
   camera_rig.cpp
   client_session.cpp
+  edit_locks.cpp
   frame_header.cpp
   level_session.cpp
   level_session_edits.cpp

@@ -130,7 +130,7 @@ void client_session::handle(client_message&& m) {
   } else if (auto* a = std::get_if<ack_cmd>(&c)) {
     return on_ack(a->frame, m.seq);
   } else if (auto* s = std::get_if<select_cmd>(&c)) {
-    return session_->select(client_id_, std::move(s->id), m.seq);
+    return session_->select(client_id_, std::move(s->ids), m.seq);
   } else if (auto* p = std::get_if<pick_cmd>(&c)) {
     return do_pick(*p, m.seq);
   } else if (auto* g = std::get_if<regenerate_link_cmd>(&c)) {
@@ -141,6 +141,14 @@ void client_session::handle(client_message&& m) {
     if (role_ == participant_role::viewer)
       return reply_error(error_kind::forbidden, "edit: viewers cannot edit", m.seq);
     return session_->edit(client_id_, std::move(e->op), m.seq);
+  } else if (auto* l = std::get_if<lock_cmd>(&c)) {
+    if (role_ == participant_role::viewer)
+      return reply_error(error_kind::forbidden, "lock: viewers cannot edit", m.seq);
+    return session_->lock(client_id_, std::move(l->ids), m.seq);
+  } else if (auto* u = std::get_if<unlock_cmd>(&c)) {
+    if (role_ == participant_role::viewer)
+      return reply_error(error_kind::forbidden, "unlock: viewers cannot edit", m.seq);
+    return session_->unlock(client_id_, std::move(u->ids));
   }
   if (input && m.seq) last_input_seq_ = *m.seq;
   if (rig_.camera() != before) camera_changed();

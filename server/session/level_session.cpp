@@ -42,6 +42,7 @@ level_session::level_session(asio::io_context& ioc, std::string name, level::ses
       tracks_(tracks_of(level_)),
       sprite_timer_(strand_),
       sync_timer_(strand_),
+      lock_timer_(strand_),
       presence_pace_(strand_, presence_period),
       avatar_pace_(strand_, avatar_period) {
   log_warnings(opened.warnings);
@@ -94,6 +95,7 @@ void level_session::stop() {
     self->presence_pace_.cancel();
     self->avatar_pace_.cancel();
     self->sync_timer_.cancel();
+    self->lock_timer_.cancel();
     self->persistence_.at_stop(self->op_seq_, self->level_, self->level_file_);
     self->participants_.for_each_client(
         [](const participant&, session_client& c) { c.disconnect(end_code::stopping); });
@@ -168,18 +170,20 @@ void level_session::update_camera(std::string client_id, level::camera_doc camer
   });
 }
 
-void level_session::select(std::string client_id, std::optional<std::string> id,
+void level_session::select(std::string client_id, std::vector<std::string> ids,
                            std::optional<std::uint32_t> re) {
-  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), id = std::move(id), re] {
-    participant* p = self->participants_.find(client_id);
-    if (!p) return;
-    if (id && !self->has_object(*id))
-      return self->reply_error(*p, error_kind::not_found, "select.id: no object \"" + *id + "\"", re);
-    if (p->selection == id) return;
-    p->selection = id;
-    self->publish_scene();
-    self->schedule_presence();
-  });
+  asio::post(
+      strand_, [self = shared_from_this(), client_id = std::move(client_id), ids = std::move(ids), re] {
+        participant* p = self->participants_.find(client_id);
+        if (!p) return;
+        for (const std::string& id : ids)
+          if (!self->has_object(id))
+            return self->reply_error(*p, error_kind::not_found, "select: no object \"" + id + "\"", re);
+        if (selected(*p) == ids) return;
+        set_selection(*p, std::move(ids));
+        self->publish_scene();
+        self->schedule_presence();
+      });
 }
 
 void level_session::reply_error(const participant& p, error_kind kind, const std::string& message,

@@ -21,6 +21,7 @@
 #include "level/level.hpp"
 #include "level/session_level.hpp"
 #include "level/session_store.hpp"
+#include "server/session/edit_locks.hpp"
 #include "server/session/metrics.hpp"
 #include "server/session/paced_timer.hpp"
 #include "server/session/participants.hpp"
@@ -107,12 +108,19 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void join(participant_info who, std::optional<std::uint32_t> re, std::function<void(joined)> done);
   void leave(std::string client_id);
   void update_camera(std::string client_id, level::camera_doc camera, bool flying);
-  // An unknown id is answered with not_found and changes nothing.
-  void select(std::string client_id, std::optional<std::string> id, std::optional<std::uint32_t> re);
+  // Selects `ids` (none: nothing). An unknown id is answered with not_found
+  // and changes nothing.
+  void select(std::string client_id, std::vector<std::string> ids, std::optional<std::uint32_t> re);
   // An edit message (docs/protocol.md "Editing"), undo and redo included. An
   // accepted one is numbered and broadcast as "applied" to everyone, the
   // sender included; a refused one is answered to the sender alone.
   void edit(std::string client_id, boost::json::object op, std::optional<std::uint32_t> re);
+  // An editor takes edit locks on `ids` (all or none; one someone else
+  // holds is refused with `locked`), or releases them (none: all theirs).
+  void lock(std::string client_id, std::vector<std::string> ids, std::optional<std::uint32_t> re);
+  void unlock(std::string client_id, std::optional<std::vector<std::string>> ids);
+  // How long a lock lasts without an edit or a renewal; set before start().
+  void set_lock_idle(std::chrono::milliseconds idle) { locks_.set_idle(idle); }
   // An editor replaces the token of `role`: everyone else who joined with the
   // old one is told and disconnected; every editor gets the new links.
   void regenerate_link(std::string client_id, participant_role role, std::optional<std::uint32_t> re);
@@ -137,6 +145,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   bool journal(const participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void broadcast_applied(const participant& p, boost::json::object op, std::optional<std::uint32_t> re);
   void schedule_sync();
+  std::optional<std::string> lock_refusal(const participant& p, const level::applied_edit& a) const;
+  std::uint64_t lock_hold(participant& p, const level::applied_edit& a);
+  void schedule_lock_expiry();
 
   // Level files (level_session_files.cpp).
   void do_load_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
@@ -161,6 +172,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   session_tokens tokens_;
   participants participants_;
   level::edit_history history_;
+  edit_locks locks_;
   session_persistence persistence_;
   scene_publisher scene_;
   std::vector<sprite_track> tracks_;
@@ -182,6 +194,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::chrono::milliseconds sync_every_{200};
   boost::asio::steady_timer sync_timer_;
   bool sync_pending_ = false;
+
+  boost::asio::steady_timer lock_timer_;
+  bool lock_timer_armed_ = false;
 
   paced_timer presence_pace_;
   paced_timer avatar_pace_;

@@ -17,6 +17,12 @@ namespace {
 namespace json = boost::json;
 namespace asio = boost::asio;
 
+std::vector<std::string> targets_of(const level::applied_edit& a) {
+  std::vector<std::string> out;
+  for (const level::edit_change& c : a.changes) out.push_back(c.target);
+  return out;
+}
+
 error_kind to_kind(level::edit_error e) {
   switch (e) {
     case level::edit_error::not_found:
@@ -55,10 +61,14 @@ void level_session::edit(std::string client_id, json::object op, std::optional<s
 }
 
 void level_session::do_edit(participant& p, const json::object& op, std::optional<std::uint32_t> re) {
-  level::edit_result r = level::apply_edit(level_, op, ids_, {assets_, assets_.root()});
+  // A copy of the counters: an edit refused for a lock uses up no id.
+  level::id_counters ids = ids_;
+  level::edit_result r = level::apply_edit(level_, op, ids, {assets_, assets_.root()});
   if (auto* f = std::get_if<level::edit_failure>(&r)) return reply_error(p, to_kind(f->code), f->message, re);
   auto& a = std::get<level::applied_edit>(r);
-  if (const auto seq = commit(p, a, re)) history_.edited(p.steps, author(p), a, *seq);
+  if (auto held = lock_refusal(p, a)) return reply_error(p, error_kind::locked, *held, re);
+  ids_ = std::move(ids);
+  if (const auto seq = commit(p, a, re)) history_.edited(p.steps, author(p), a, *seq, lock_hold(p, a));
 }
 
 // Undo applies the inverse of the participant's last edit as a new op, so
@@ -69,13 +79,71 @@ void level_session::do_undo(participant& p, bool redo, std::optional<std::uint32
     const bool conflict = no->why == level::undo_refusal::conflict;
     return reply_error(p, conflict ? error_kind::conflict : error_kind::invalid_argument, no->message, re);
   }
-  const auto& step = std::get<level::history_step>(taken);
-  level::edit_result r = level::apply_edit(level_, step.op, ids_, {assets_, assets_.root()}, true);
+  auto& step = std::get<level::history_step>(taken);
+  const std::string what = redo ? "redo" : "undo";
+  level::id_counters ids = ids_;
+  level::edit_result r = level::apply_edit(level_, step.op, ids, {assets_, assets_.root()}, true);
   if (auto* f = std::get_if<level::edit_failure>(&r))
-    return reply_error(p, to_kind(f->code), std::string(redo ? "redo" : "undo") + " refused: " + f->message,
-                       re);
+    return reply_error(p, to_kind(f->code), what + " refused: " + f->message, re);
   auto& a = std::get<level::applied_edit>(r);
+  // A lock passes: the step stays, to be undone once it is released.
+  if (auto held = lock_refusal(p, a)) {
+    history_.put_back(p.steps, redo, std::move(step));
+    return reply_error(p, error_kind::locked, what + " refused: " + *held, re);
+  }
+  ids_ = std::move(ids);
   if (const auto seq = commit(p, a, re)) history_.undone(p.steps, author(p), redo, a, *seq);
+}
+
+// Why `a` may not be made by `p`: an object of it someone else holds.
+std::optional<std::string> level_session::lock_refusal(const participant& p,
+                                                       const level::applied_edit& a) const {
+  return edit_locks::refusal(participants_.list(), p.id, targets_of(a));
+}
+
+// The lock hold of p's that `a` was made under (its locks renewed), or 0.
+std::uint64_t level_session::lock_hold(participant& p, const level::applied_edit& a) {
+  return locks_.edited(p, targets_of(a));
+}
+
+void level_session::lock(std::string client_id, std::vector<std::string> ids,
+                         std::optional<std::uint32_t> re) {
+  asio::post(
+      strand_, [self = shared_from_this(), client_id = std::move(client_id), ids = std::move(ids), re] {
+        participant* p = self->participants_.find(client_id);
+        if (!p || self->stopped_) return;
+        for (const std::string& id : ids)
+          if (!self->has_object(id))
+            return self->reply_error(*p, error_kind::not_found, "lock.ids: no object \"" + id + "\"", re);
+        if (auto held = edit_locks::refusal(self->participants_.list(), p->id, ids))
+          return self->reply_error(*p, error_kind::locked, *held, re);
+        self->locks_.lock(*p, ids);
+        self->schedule_presence();
+        self->schedule_lock_expiry();
+      });
+}
+
+void level_session::unlock(std::string client_id, std::optional<std::vector<std::string>> ids) {
+  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), ids = std::move(ids)] {
+    participant* p = self->participants_.find(client_id);
+    if (p && edit_locks::unlock(*p, ids ? &*ids : nullptr)) self->schedule_presence();
+  });
+}
+
+// One timer for all locks, at the earliest a lock could fall idle; locks
+// renewed since are found alive then and the timer set again.
+void level_session::schedule_lock_expiry() {
+  if (lock_timer_armed_ || stopped_) return;
+  const auto next = locks_.next_expiry(participants_.list());
+  if (!next) return;
+  lock_timer_armed_ = true;
+  lock_timer_.expires_at(*next);
+  lock_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
+    self->lock_timer_armed_ = false;
+    if (ec || self->stopped_) return;
+    if (self->locks_.expire(self->participants_.list())) self->schedule_presence();
+    self->schedule_lock_expiry();
+  });
 }
 
 // Makes `a` the session's state: builds the scene (meshes come from the
@@ -102,7 +170,13 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
   level::level_doc before = std::move(level_);
   level_ = std::move(a.level);
   ++op_seq_;
-  if (a.verb == "removed" && participants_.deselect(a.target)) schedule_presence();
+  // A removed object is nobody's selection and nobody's lock any more.
+  bool deselected = false;
+  for (const level::edit_change& c : a.changes)
+    if (c.verb == "removed")
+      deselected = (participants_.deselect(c.target) | edit_locks::release(participants_.list(), c.target)) ||
+                   deselected;
+  if (deselected) schedule_presence();
   install_scene(std::move(built->scene), before);
   broadcast_applied(p, a.op, re);
   persistence_.after_op(op_seq_, level_, level_file_);

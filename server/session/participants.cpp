@@ -19,6 +19,20 @@ constexpr std::array<const char*, 12> palette{"#e6194b", "#3cb44b", "#4363d8", "
 
 }  // namespace
 
+std::vector<std::string> selected(const participant& p) {
+  std::vector<std::string> all;
+  if (p.selection) all.push_back(*p.selection);
+  all.insert(all.end(), p.also_selected.begin(), p.also_selected.end());
+  return all;
+}
+
+void set_selection(participant& p, std::vector<std::string> ids) {
+  p.selection.reset();
+  if (!ids.empty()) p.selection = std::move(ids.front());
+  p.also_selected.assign(std::make_move_iterator(ids.begin() + (ids.empty() ? 0 : 1)),
+                         std::make_move_iterator(ids.end()));
+}
+
 participants::arrival participants::join(participant_info who, const level::camera_doc& spawn,
                                          const std::function<bool(const std::string&)>& exists) {
   if (present_.size() >= max_) return {};
@@ -32,7 +46,9 @@ participants::arrival participants::join(participant_info who, const level::came
     p.name = who.name.empty() ? "Guest " + p.id.substr(1) : std::move(who.name);
   p.role = who.role;
   if (p.role == participant_role::viewer) p.steps.clear();
-  if (p.selection && !exists(*p.selection)) p.selection.reset();
+  std::vector<std::string> still = selected(p);
+  std::erase_if(still, [&](const std::string& id) { return !exists(id); });
+  set_selection(p, std::move(still));
   p.client = std::move(who.client);
   present_.push_back(std::move(p));
   return {&present_.back(), resumed};
@@ -69,6 +85,7 @@ bool participants::leave(const std::string& id) {
   const auto it =
       std::find_if(present_.begin(), present_.end(), [&](const participant& p) { return p.id == id; });
   if (it == present_.end()) return false;
+  it->locks.clear();  // nobody waits a resume window for an object
   away_.push_back({std::move(*it), now_() + resume_window});
   if (away_.size() > max_away) away_.erase(away_.begin());
   present_.erase(it);
@@ -92,18 +109,20 @@ std::vector<participant> participants::drop_role(participant_role role, const st
 
 bool participants::deselect(const std::string& id) {
   bool changed = false;
-  for (participant& p : present_)
-    if (p.selection == id) {
-      p.selection.reset();
-      changed = true;
-    }
+  for (participant& p : present_) {
+    std::vector<std::string> ids = selected(p);
+    if (std::erase(ids, id) == 0) continue;
+    set_selection(p, std::move(ids));
+    changed = true;
+  }
   return changed;
 }
 
 void participants::start_afresh(const level::camera_doc& spawn) {
   for (participant& p : present_) {
     p.steps.clear();
-    p.selection.reset();
+    set_selection(p, {});
+    p.locks.clear();
     p.camera = spawn;
   }
 }
@@ -138,6 +157,10 @@ json::array participants::to_json() const {
       e["selection"] = *p.selection;
     else
       e["selection"] = nullptr;
+    json::array& all = e["selections"].emplace_array();
+    for (const std::string& id : selected(p)) all.push_back(json::value(id));
+    json::array& locks = e["locks"].emplace_array();
+    for (const held_lock& l : p.locks) locks.push_back(json::value(l.object));
     list.push_back(std::move(e));
   }
   return list;

@@ -12,6 +12,7 @@
 
 #include "level/edit_history.hpp"
 #include "level/level.hpp"
+#include "server/session/edit_locks.hpp"
 #include "server/session/session_client.hpp"
 #include "server/session/tokens.hpp"
 
@@ -32,12 +33,19 @@ struct participant {
   participant_role role = participant_role::viewer;
   level::camera_doc camera;
   bool flying = false;  // walking, the default, or flying (docs/protocol.md "Walking and flying")
-  std::optional<std::string> selection;
+  std::optional<std::string> selection;    // the first selected object, or none
+  std::vector<std::string> also_selected;  // the rest of a multi-selection, in order
   std::weak_ptr<session_client> client;
   level::undo_stacks steps;
   std::string resume_token;
   std::optional<std::uint32_t> last_edit_seq;  // the highest edit seq handled
+  std::vector<held_lock> locks;                // the objects they hold (edit_locks), while connected
 };
+
+// Everything p has selected, `selection` first.
+std::vector<std::string> selected(const participant& p);
+// Selects `ids` (none: nothing), the first as `selection`.
+void set_selection(participant& p, std::vector<std::string> ids);
 
 // The one loop over live connections: f(participant, client) for each
 // participant of `list` whose connection is still there.
@@ -75,7 +83,8 @@ class participants {
   // to undo); a selection of an object that `exists` no longer is dropped.
   arrival join(participant_info who, const level::camera_doc& spawn,
                const std::function<bool(const std::string&)>& exists);
-  // Keeps the participant a while to resume; false for an unknown id.
+  // Keeps the participant a while to resume (their locks released at once);
+  // false for an unknown id.
   bool leave(const std::string& id);
   // Removes everyone of `role` but `keep`, and nobody of it may resume (their
   // link is dead); returns those removed, to be told.
@@ -83,7 +92,7 @@ class participants {
 
   // Nobody has `id` selected any more (it was removed); false when nobody had.
   bool deselect(const std::string& id);
-  // A new level: nothing to undo or selected, everyone at its spawn.
+  // A new level: nothing to undo, selected or locked, everyone at its spawn.
   void start_afresh(const level::camera_doc& spawn);
 
   participant* find(const std::string& id);
@@ -100,7 +109,8 @@ class participants {
   void send_all(const std::shared_ptr<const std::string>& text, bool replaceable) const;
   void send_editors(const std::shared_ptr<const std::string>& text) const;
 
-  // [{"id","name","role","color","camera","mode","selection"}], as presence and welcome list them.
+  // [{"id","name","role","color","camera","mode","selection","selections","locks"}], as presence and
+  // welcome list them.
   boost::json::array to_json() const;
   std::string presence_message() const;
 

@@ -235,12 +235,36 @@ parsed parse_ack(field_reader& r) {
   return ack_cmd{std::uint32_t(*f)};
 }
 
+// A list of object ids, each given once; the message's rule when it is not one.
+std::variant<std::vector<std::string>, std::string> parse_ids(const json::value* v, std::string_view field) {
+  const std::string rule = std::string(field) + ": must be an array of at most " +
+                           std::to_string(max_lock_ids) + " non-empty strings of at most " +
+                           std::to_string(max_id_bytes) + " bytes";
+  if (!v || !v->is_array() || v->get_array().size() > max_lock_ids) return rule;
+  std::vector<std::string> ids;
+  for (const json::value& e : v->get_array()) {
+    if (!e.is_string() || e.get_string().empty() || e.get_string().size() > max_id_bytes) return rule;
+    std::string id(e.get_string());
+    if (std::find(ids.begin(), ids.end(), id) == ids.end()) ids.push_back(std::move(id));
+  }
+  return ids;
+}
+
+// "ids" selects several objects; without it, "id" one (or, null, none).
 parsed parse_select(field_reader& r) {
   select_cmd s;
+  if (const json::value* v = r.find("ids")) {
+    auto ids = parse_ids(v, "select.ids");
+    if (auto* rule = std::get_if<std::string>(&ids)) return std::move(*rule);
+    s.ids = std::get<std::vector<std::string>>(std::move(ids));
+    if (!s.ids.empty()) s.id = s.ids.front();
+    return s;
+  }
   s.id = r.string("id", max_id_bytes, false, false);
   if (r.failed())
     return "select.id: must be null or a non-empty string of at most " + std::to_string(max_id_bytes) +
            " bytes";
+  if (s.id) s.ids.push_back(*s.id);
   return s;
 }
 
@@ -257,6 +281,20 @@ parsed parse_pick(field_reader& r) {
   p.y = to_int(r.integer("y", 0, max_view_height - 1, true)).value_or(0);
   if (r.failed()) return r.error();
   return p;
+}
+
+parsed parse_lock(field_reader& r) {
+  auto ids = parse_ids(r.find("ids"), "lock.ids");
+  if (auto* rule = std::get_if<std::string>(&ids)) return std::move(*rule);
+  return lock_cmd{std::get<std::vector<std::string>>(std::move(ids))};
+}
+
+parsed parse_unlock(field_reader& r) {
+  const json::value* v = r.find("ids");
+  if (!v) return unlock_cmd{};
+  auto ids = parse_ids(v, "unlock.ids");
+  if (auto* rule = std::get_if<std::string>(&ids)) return std::move(*rule);
+  return unlock_cmd{std::get<std::vector<std::string>>(std::move(ids))};
 }
 
 // The whole message, checked by the level model when the session applies it.
@@ -280,6 +318,8 @@ constexpr message_parser parsers[] = {
     {"select", parse_select},
     {"pick", parse_pick},
     {"edit", parse_edit},
+    {"lock", parse_lock},
+    {"unlock", parse_unlock},
     {"regenerate_link", parse_regenerate_link},
     {"keyframe", [](field_reader&) -> parsed { return keyframe_cmd{}; }},
 };
@@ -288,11 +328,11 @@ constexpr message_parser parsers[] = {
 
 std::string_view to_string(error_kind kind) {
   static constexpr std::string_view names[] = {
-      "bad_json",  "unknown_type",     "not_joined", "unauthorized", "forbidden",
-      "not_found", "invalid_argument", "too_large",  "rate_limited", "asset_error",
-      "conflict",  "internal",         "duplicate",  "full",         "read_only",
+      "bad_json",         "unknown_type", "not_joined",   "unauthorized", "forbidden", "not_found",
+      "invalid_argument", "too_large",    "rate_limited", "asset_error",  "conflict",  "internal",
+      "duplicate",        "full",         "read_only",    "locked",
   };
-  static_assert(std::size(names) == std::size_t(error_kind::read_only) + 1);
+  static_assert(std::size(names) == std::size_t(error_kind::locked) + 1);
   return names[std::size_t(kind)];
 }
 

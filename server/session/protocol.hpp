@@ -80,6 +80,16 @@ struct ack_cmd {
 };
 struct select_cmd {
   std::optional<std::string> id;  // none: clear the selection
+  std::vector<std::string> ids;   // everything to select ("ids", or "id" alone), id first
+};
+// Edit locks (docs/protocol.md "Edit locks"): the objects to take, or to
+// release (none: all the sender holds). At most max_lock_ids, no repeats.
+inline constexpr std::size_t max_lock_ids = 1000;
+struct lock_cmd {
+  std::vector<std::string> ids;
+};
+struct unlock_cmd {
+  std::optional<std::vector<std::string>> ids;
 };
 struct pick_cmd {
   int x = 0, y = 0;
@@ -94,8 +104,9 @@ struct edit_cmd {
   boost::json::object op;  // the whole message, checked by the level model
 };
 
-using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
-                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd>;
+using command =
+    std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd, select_cmd,
+                 pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd, lock_cmd, unlock_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;
@@ -118,6 +129,7 @@ enum class error_kind {
   duplicate,  // an edit whose seq was already handled (a retry after a reconnect)
   full,       // a session or the server holds as many as its limit allows
   read_only,  // editing is off: the session's state could not be written to disk
+  locked,     // another editor holds an edit lock on an object the message would change
 };
 std::string_view to_string(error_kind kind);
 

@@ -67,18 +67,29 @@ void scene_publisher::send(std::shared_ptr<scene_snapshot> next, const participa
   who.for_each_client([&](const participant&, session_client& c) { c.deliver_scene(current_); });
 }
 
+namespace {
+
+// The id in the frame's id buffer of the model or sprite `id`; 0 for a
+// light or an unknown id.
+std::uint32_t buffer_id(const scene_snapshot& s, const std::string& id) {
+  for (std::size_t i = 0; i < s.model_ids.size(); ++i)
+    if (s.model_ids[i] == id) return std::uint32_t(i + 1);
+  for (std::size_t i = 0; i < s.sprite_ids.size(); ++i)
+    if (s.sprite_ids[i] == id) return level::sprite_id_bit | std::uint32_t(i + 1);
+  return 0;
+}
+
+}  // namespace
+
+// A participant's first selection is marked first (the one a single
+// selection had before multi-selection).
 void mark_selections(scene_snapshot& s, const std::vector<participant>& who) {
   s.selections.clear();
   for (const participant& p : who) {
-    if (!p.selection) continue;
-    std::uint32_t id = 0;
-    for (std::size_t i = 0; i < s.model_ids.size() && !id; ++i)
-      if (s.model_ids[i] == *p.selection) id = std::uint32_t(i + 1);
-    for (std::size_t i = 0; i < s.sprite_ids.size() && !id; ++i)
-      if (s.sprite_ids[i] == *p.selection) id = level::sprite_id_bit | std::uint32_t(i + 1);
-    if (!id) continue;
     const level::rgb c = color_of(p);
-    s.selections.push_back({p.id, render::outline_mark{id, c.r, c.g, c.b}});
+    for (const std::string& object : selected(p))
+      if (const std::uint32_t id = buffer_id(s, object))
+        s.selections.push_back({p.id, render::outline_mark{id, c.r, c.g, c.b}});
   }
 }
 

@@ -23,9 +23,13 @@ class EditHistory : public ::testing::Test {
     applied_edit a;
     a.op = json::object{{"op", name}, {"id", target}};
     a.inverse = json::object{{"op", name}, {"id", target}, {"undoes", next_seq_}};
-    a.target = target;
-    a.verb = verb;
+    a.changes = {{target, verb}};
+    a.updates_only = std::string_view(name).starts_with("update_");
     return a;
+  }
+  // `by` made `a` under `hold` (0: none), as op number next_seq_.
+  void held(undo_stacks& mine, const history_author& by, applied_edit a, std::uint64_t hold) {
+    history_.edited(mine, by, a, next_seq_++, hold);
   }
   // `by` made `name` on `target`, as op number next_seq_.
   std::uint64_t edit(undo_stacks& mine, const history_author& by, const char* name, const std::string& target,
@@ -38,7 +42,7 @@ class EditHistory : public ::testing::Test {
     auto taken = history_.take(mine, by, redo);
     if (auto* no = std::get_if<undo_refused>(&taken)) return no->message;
     const history_step& s = std::get<history_step>(taken);
-    history_.undone(mine, by, redo, op("update_model", s.target), next_seq_++);
+    history_.undone(mine, by, redo, op("update_model", s.targets.front()), next_seq_++);
     return "";
   }
   static std::int64_t undoes(const history_step& s) { return s.op.at("undoes").to_number<std::int64_t>(); }
@@ -148,7 +152,7 @@ TEST_F(EditHistory, OldStepsFallOffBeyondTheLimit) {
   for (const char* target : {"m1", "m2", "m3"})
     small.edited(anns_, ann_, op("add_model", target), next_seq_++);
   ASSERT_EQ(anns_.undo.size(), 2u);
-  EXPECT_EQ(anns_.undo[0].target, "m2");
+  EXPECT_EQ(anns_.undo[0].targets, (std::vector<std::string>{"m2"}));
 }
 
 TEST_F(EditHistory, ChangesNameTheLastChangeOfEachObjectAndHowLongAgo) {
@@ -161,6 +165,68 @@ TEST_F(EditHistory, ChangesNameTheLastChangeOfEachObjectAndHowLongAgo) {
                 {"m1", json::object{{"by", "c2"}, {"name", "Bob"}, {"verb", "moved"}, {"ago_ms", 250}}}}));
   history_.forget_changes();
   EXPECT_TRUE(history_.changes_json().empty());
+}
+
+// A batch changing several objects, as apply_edit reports one: its inverse
+// lists the members' inverses last first.
+applied_edit batch_of(std::vector<std::string> targets, std::uint64_t seq) {
+  applied_edit a;
+  a.op = json::object{{"op", "batch"}};
+  json::array inverses;
+  for (auto t = targets.rbegin(); t != targets.rend(); ++t)
+    inverses.push_back(json::object{{"op", "update_model"}, {"id", *t}});
+  a.inverse = json::object{{"op", "batch"}, {"ops", std::move(inverses)}, {"undoes", seq}};
+  for (std::string& t : targets) a.changes.push_back({std::move(t), "moved"});
+  a.updates_only = true;
+  return a;
+}
+
+TEST_F(EditHistory, ABatchIsOneStepAndSomeoneElsesChangeToAnyMemberRefusesItsUndo) {
+  history_.edited(anns_, ann_, batch_of({"m1", "m2", "m3"}, next_seq_), next_seq_);
+  ++next_seq_;
+  ASSERT_EQ(anns_.undo.size(), 1u);
+  EXPECT_EQ(anns_.undo[0].targets, (std::vector<std::string>{"m1", "m2", "m3"}));
+  edit(bobs_, bob_, "update_model", "m3");
+  EXPECT_EQ(undo(anns_, ann_), "m3 was moved by Bob (c2) since; undo refused");
+}
+
+TEST_F(EditHistory, OnlyABatchOfTheSameObjectsJoinsABatchWithoutAHold) {
+  history_.edited(anns_, ann_, batch_of({"m1", "m2"}, 1), next_seq_++);
+  history_.edited(anns_, ann_, batch_of({"m1", "m2"}, 2), next_seq_++);
+  history_.edited(anns_, ann_, batch_of({"m1"}, 3), next_seq_++);
+  ASSERT_EQ(anns_.undo.size(), 2u);
+  EXPECT_EQ(undoes(anns_.undo[0]), 1);
+}
+
+TEST_F(EditHistory, UpdatesUnderOneHoldAreOneStepHoweverFarApart) {
+  held(anns_, ann_, batch_of({"m1", "m2"}, 1), 7);
+  wait(milliseconds(60'000));
+  held(anns_, ann_, op("update_model", "m2"), 7);
+  wait(milliseconds(60'000));
+  held(anns_, ann_, batch_of({"m2", "m1"}, 3), 7);
+  ASSERT_EQ(anns_.undo.size(), 1u);
+  EXPECT_EQ(undoes(anns_.undo[0]), 1);
+  EXPECT_EQ(anns_.undo[0].op.at("ops").as_array().size(), 2u);
+  // Another hold starts a new step; an edit without one does not join a held step.
+  held(anns_, ann_, op("update_model", "m1"), 8);
+  held(anns_, ann_, op("update_model", "m1"), 0);
+  EXPECT_EQ(anns_.undo.size(), 3u);
+}
+
+// Each object's inverse comes from the first edit of it in the hold.
+TEST_F(EditHistory, AnObjectFirstChangedLaterInAHoldJoinsItsStep) {
+  held(anns_, ann_, op("update_model", "m1"), 7);
+  held(anns_, ann_, batch_of({"m1", "l1", "m2"}, 2), 7);
+  held(anns_, ann_, op("update_light", "l1"), 7);
+  ASSERT_EQ(anns_.undo.size(), 1u);
+  const history_step& step = anns_.undo[0];
+  EXPECT_EQ(step.targets, (std::vector<std::string>{"m1", "l1", "m2"}));
+  const json::array& ops = step.op.at("ops").as_array();
+  ASSERT_EQ(ops.size(), 3u);
+  EXPECT_EQ(ops[0].at("undoes"), 1);  // m1's state before the hold
+  EXPECT_EQ(ops[1].at("id"), "m2");   // the batch's inverse lists m2 before l1
+  EXPECT_EQ(ops[2].at("id"), "l1");
+  EXPECT_FALSE(ops[2].as_object().contains("undoes"));
 }
 
 }  // namespace

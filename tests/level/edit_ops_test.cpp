@@ -106,7 +106,7 @@ TEST_F(EditOps, AddModelAssignsAFreshIdAndReportsEveryField) {
   EXPECT_EQ(a.level.models[2].id, "m3");
   EXPECT_EQ(a.level.models[2].scale, (vec3{2, 2, 2}));
   EXPECT_EQ(a.inverse, (json::object{{"op", "remove_model"}, {"id", "m3"}}));
-  EXPECT_EQ(a.target, "m3");
+  EXPECT_EQ(a.changes.front().target, "m3");
 }
 
 TEST_F(EditOps, EveryOpAppliesAndItsInverseRestoresTheDocumentExactly) {
@@ -288,8 +288,8 @@ TEST_F(EditOps, UpdateChangesOnlyTheGivenFields) {
   EXPECT_EQ(a.op.at("position"), (json::array{2, 0, 0}));  // the full new values
   EXPECT_EQ(a.op.at("rotation"), (json::array{0, 45, 0}));
   EXPECT_EQ(a.inverse.at("rotation"), (json::array{0, 0, 0}));
-  EXPECT_EQ(a.verb, "rotated");
-  EXPECT_EQ(ok(R"({"op":"update_model","id":"m2","position":[0,0,1]})").verb, "moved");
+  EXPECT_EQ(a.changes.front().verb, "rotated");
+  EXPECT_EQ(ok(R"({"op":"update_model","id":"m2","position":[0,0,1]})").changes.front().verb, "moved");
 }
 
 TEST_F(EditOps, UpdateSpriteTargetNullStopsIt) {
@@ -307,7 +307,7 @@ TEST_F(EditOps, UpdateModelTextureSetsItAndItsInverseTakesItOff) {
   EXPECT_EQ(set.level.models[0].texture, "dot.png");
   EXPECT_EQ(set.op.at("texture"), "dot.png");
   EXPECT_TRUE(set.inverse.at("texture").is_null());
-  EXPECT_EQ(set.verb, "changed");
+  EXPECT_EQ(set.changes.front().verb, "changed");
 
   // The inverse, applied to the document after, gives back the one before.
   level_ = set.level;
@@ -375,6 +375,111 @@ TEST_F(EditOps, SetSunWithoutASunStartsFromTheDefaults) {
   EXPECT_EQ(a.level.sun->direction, (vec3{0, -1, 0}));
   EXPECT_EQ(a.level.sun->power, 0.5);
   EXPECT_EQ(a.inverse, (json::object{{"op", "set_sun"}, {"remove", true}}));
+}
+
+// A batch of every kind of member, the removal of an object added in it included.
+TEST_F(EditOps, BatchAppliesItsMembersInOrderAndItsInverseRestoresAll) {
+  const applied_edit a = ok(R"({"op":"batch","ops":[
+      {"op":"add_model","asset":"cube.obj"},
+      {"op":"update_model","id":"m1","position":[1,2,3]},
+      {"op":"remove_model","id":"m2"},
+      {"op":"update_model","id":"m3","scale":2},
+      {"op":"add_light","position":[0,1,0]},
+      {"op":"remove_light","id":"l1"},
+      {"op":"set_sun","power":0.5},
+      {"op":"set_ambient","ambient":0.5},
+      {"op":"update_sprite","id":"s1","speed":3}]})");
+  const json::array& ops = a.op.at("ops").as_array();
+  ASSERT_EQ(ops.size(), 9u);
+  EXPECT_EQ(ops[0].at("id"), "m3");  // members as applied: ids and every field
+  EXPECT_EQ(ops[3].at("scale"), (json::array{2, 2, 2}));
+  ASSERT_EQ(a.level.models.size(), 2u);
+  EXPECT_EQ(a.level.models[0].position, (vec3{1, 2, 3}));
+  EXPECT_EQ(a.level.models[1].id, "m3");
+  EXPECT_EQ(a.changes.size(), 9u);
+  EXPECT_EQ(a.changes[2].target, "m2");
+  EXPECT_EQ(a.changes[2].verb, "removed");
+  EXPECT_FALSE(a.updates_only);
+
+  edit_result back = apply_edit(a.level, a.inverse, ids_, ctx_, true);
+  ASSERT_TRUE(std::holds_alternative<applied_edit>(back)) << std::get<edit_failure>(back).message;
+  EXPECT_EQ(std::get<applied_edit>(back).level, level_);
+  edit_result again = apply_edit(level_, std::get<applied_edit>(back).inverse, ids_, ctx_, true);
+  ASSERT_TRUE(std::holds_alternative<applied_edit>(again));
+  EXPECT_EQ(std::get<applied_edit>(again).level, a.level);
+  // The applied op, replayed as a journal replays it, gives the same document.
+  id_counters fresh;
+  fresh.observe(level_);
+  edit_result replayed = apply_edit(level_, a.op, fresh, ctx_, true);
+  ASSERT_TRUE(std::holds_alternative<applied_edit>(replayed));
+  EXPECT_EQ(std::get<applied_edit>(replayed).level, a.level);
+}
+
+TEST_F(EditOps, BatchOfUpdatesOnlyMayJoinAnUndoStep) {
+  EXPECT_TRUE(ok(R"({"op":"batch","ops":[{"op":"update_model","id":"m1","position":[1,0,0]},
+                                          {"op":"update_light","id":"l1","power":1}]})")
+                  .updates_only);
+}
+
+TEST_F(EditOps, BatchWithOneBadMemberChangesNothingAndNamesIt) {
+  const level_doc before = level_;
+  const edit_failure f = refused(json::parse(R"({"op":"batch","ops":[
+      {"op":"add_model","asset":"cube.obj"},
+      {"op":"update_model","id":"m1","position":[1,0,0]},
+      {"op":"update_model","id":"m2","position":[1,"x",0]}]})")
+                                     .as_object());
+  EXPECT_EQ(f.code, edit_error::invalid_argument);
+  EXPECT_EQ(f.message, "ops[2] (update_model m2): position[1]: expected a number");
+  EXPECT_EQ(level_, before);
+  // The add's id was not used up.
+  EXPECT_EQ(ok(R"({"op":"add_model","asset":"cube.obj"})").op.at("id"), "m3");
+
+  const edit_failure missing = refused(
+      json::parse(R"({"op":"batch","ops":[{"op":"remove_model","id":"m1"},{"op":"update_model","id":"m1"}]})")
+          .as_object());
+  EXPECT_EQ(missing.code, edit_error::not_found);
+  EXPECT_TRUE(missing.message.starts_with("ops[1] (update_model m1): id: no model")) << missing.message;
+}
+
+TEST_F(EditOps, BatchRefusesWhatCannotBeInOne) {
+  struct bad_batch {
+    std::string op, message;
+  };
+  json::array too_many;
+  for (std::size_t i = 0; i <= max_batch_ops; ++i)
+    too_many.push_back(json::object{{"op", "update_model"}, {"id", "m1"}});
+  const bad_batch cases[] = {
+      {R"({"op":"batch"})", "ops: required"},
+      {R"({"op":"batch","ops":{}})", "ops: expected an array of ops"},
+      {R"({"op":"batch","ops":[]})", "ops: an empty batch changes nothing"},
+      {R"({"op":"batch","ops":[3]})", "ops[0]: expected an object"},
+      {R"({"op":"batch","ops":[{"id":"m1"}]})", "ops[0]: op: required"},
+      {R"({"op":"batch","ops":[{"op":"batch","ops":[]}]})",
+       "ops[0] (batch): op: \"batch\" cannot be in a batch"},
+      {R"({"op":"batch","ops":[{"op":"undo"}]})", "ops[0] (undo): op: \"undo\" cannot be in a batch"},
+      {R"({"op":"batch","ops":[{"op":"redo"}]})", "ops[0] (redo): op: \"redo\" cannot be in a batch"},
+      {R"({"op":"batch","ops":[{"op":"save_level"}]})",
+       "ops[0] (save_level): op: \"save_level\" cannot be in a batch"},
+      {R"({"op":"batch","ops":[{"op":"load_level"}]})",
+       "ops[0] (load_level): op: \"load_level\" cannot be in a batch"},
+      {json::serialize(json::object{{"op", "batch"}, {"ops", too_many}}),
+       "ops: a batch holds at most 1000 ops, not 1001"},
+  };
+  for (const bad_batch& c : cases) {
+    SCOPED_TRACE(c.op);
+    const edit_failure f = refused(json::parse(c.op).as_object());
+    EXPECT_EQ(f.code, edit_error::invalid_argument);
+    EXPECT_EQ(f.message, c.message);
+  }
+}
+
+// Only the batch an undo makes may put objects back under their old ids.
+TEST_F(EditOps, BatchMembersAreTrustedOnlyWhenTheBatchIs) {
+  const char* op = R"({"op":"batch","ops":[{"op":"add_light","id":"l7","position":[0,1,0]}]})";
+  EXPECT_EQ(ok(op).level.lights.back().id, "l2");
+  edit_result r = apply(op, true);
+  ASSERT_TRUE(std::holds_alternative<applied_edit>(r));
+  EXPECT_EQ(std::get<applied_edit>(r).level.lights.back().id, "l7");
 }
 
 }  // namespace

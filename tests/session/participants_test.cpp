@@ -4,6 +4,8 @@
 
 #include <set>
 
+#include <boost/json.hpp>
+
 namespace roomcast::server {
 namespace {
 
@@ -187,6 +189,27 @@ TEST_F(Participants, ARemovedObjectIsNobodysSelectionAndANewLevelStartsEveryoneA
   EXPECT_FALSE(ann.selection);
   EXPECT_TRUE(ann.steps.undo.empty());
   EXPECT_EQ(ann.camera, elsewhere);
+}
+
+TEST_F(Participants, RemovingOneOfSeveralSelectedKeepsTheRestAndPresenceListsThem) {
+  participant& ann = *join("Ann").who;
+  set_selection(ann, {"m1", "m2", "m3"});
+  EXPECT_TRUE(roster_.deselect("m1"));
+  EXPECT_EQ(ann.selection, "m2");
+  EXPECT_EQ(selected(ann), (std::vector<std::string>{"m2", "m3"}));
+  EXPECT_FALSE(roster_.deselect("m1"));
+  ann.locks.push_back({"m2", 1, {}});
+  const boost::json::array list = roster_.to_json();
+  const boost::json::object& entry = list.at(0).as_object();
+  EXPECT_EQ(entry.at("selection"), "m2");
+  EXPECT_EQ(entry.at("selections"), (boost::json::array{"m2", "m3"}));
+  EXPECT_EQ(entry.at("locks"), (boost::json::array{"m2"}));
+  // Leaving releases the locks at once; the selection is kept to resume.
+  const std::string token = ann.resume_token;
+  ASSERT_TRUE(roster_.leave(ann.id));
+  participant& back = *join("Ann", participant_role::editor, token).who;
+  EXPECT_TRUE(back.locks.empty());
+  EXPECT_EQ(back.selection, std::nullopt) << "m2 is not in the level the test's roster sees";
 }
 
 }  // namespace

@@ -136,6 +136,12 @@ TEST(Protocol, AckSelectPickEdit) {
   EXPECT_EQ(command_of<select_cmd>(R"({"type":"select","id":"m3"})").id, "m3");
   EXPECT_FALSE(command_of<select_cmd>(R"({"type":"select","id":null})").id);
   EXPECT_EQ(error_of(R"({"type":"select","id":3})").kind, error_kind::invalid_argument);
+  EXPECT_EQ(command_of<select_cmd>(R"({"type":"select","id":"m3"})").ids, (std::vector<std::string>{"m3"}));
+  const auto many = command_of<select_cmd>(R"({"type":"select","ids":["l2","m1"],"id":"m7"})");
+  EXPECT_EQ(many.id, "l2");
+  EXPECT_EQ(many.ids, (std::vector<std::string>{"l2", "m1"}));
+  EXPECT_FALSE(command_of<select_cmd>(R"({"type":"select","ids":[]})").id);
+  EXPECT_EQ(error_of(R"({"type":"select","ids":[1]})").message.substr(0, 11), "select.ids:");
   const auto p = command_of<pick_cmd>(R"({"type":"pick","x":640,"y":360})");
   EXPECT_EQ(p.x, 640);
   EXPECT_EQ(p.y, 360);
@@ -213,6 +219,25 @@ TEST(Protocol, UnknownFieldsAndNullsAreIgnored) {
   const auto v = command_of<view_cmd>(R"({"type":"view","width":null,"colour":"red","height":100})");
   EXPECT_FALSE(v.width);
   EXPECT_EQ(v.height, 100);
+}
+
+TEST(Protocol, LockAndUnlockTakeListsOfIds) {
+  EXPECT_EQ(command_of<lock_cmd>(R"({"type":"lock","seq":2,"ids":["m3","l1","m3"]})").ids,
+            (std::vector<std::string>{"m3", "l1"}));
+  EXPECT_FALSE(command_of<unlock_cmd>(R"({"type":"unlock"})").ids);
+  EXPECT_EQ(command_of<unlock_cmd>(R"({"type":"unlock","ids":["m3"]})").ids,
+            (std::vector<std::string>{"m3"}));
+  const std::string rule = "must be an array of at most 1000 non-empty strings of at most 64 bytes";
+  EXPECT_EQ(error_of(R"({"type":"lock"})").message, "lock.ids: " + rule);
+  EXPECT_EQ(error_of(R"({"type":"lock","ids":"m3"})").message, "lock.ids: " + rule);
+  EXPECT_EQ(error_of(R"({"type":"lock","ids":["m3",""]})").message, "lock.ids: " + rule);
+  EXPECT_EQ(error_of(R"({"type":"unlock","ids":[7]})").message, "unlock.ids: " + rule);
+  EXPECT_EQ(error_of(R"({"type":"lock","ids":[")" + std::string(65, 'm') + R"("]})").kind,
+            error_kind::invalid_argument);
+  std::string many = R"({"type":"lock","ids":[)";
+  for (int i = 0; i <= 1000; ++i) many += (i ? ",\"m" : "\"m") + std::to_string(i) + "\"";
+  EXPECT_EQ(error_of(many + "]}").message, "lock.ids: " + rule);
+  EXPECT_EQ(to_string(error_kind::locked), "locked");
 }
 
 }  // namespace

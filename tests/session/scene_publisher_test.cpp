@@ -85,5 +85,20 @@ TEST_F(ScenePublisher, APublicationShowsSelectionsAvatarsAndWhereSpritesWalk) {
   EXPECT_EQ(s.selections.size(), 1u) << "a published snapshot never changes";
 }
 
+TEST_F(ScenePublisher, EverySelectedModelAndSpriteIsMarkedTheFirstFirst) {
+  scene_publisher pub(scene_, level_);
+  auto a = std::make_shared<scene_client>();
+  participant& ann = join(a);
+  set_selection(ann, {"s1", "l1", "m1"});  // a light has no mark
+  pub.publish(roster_, tracks_);
+  const auto& marks = a->last->selections;
+  ASSERT_EQ(marks.size(), 2u);
+  EXPECT_EQ(marks[0].mark.id, level::sprite_id_bit | 1u);
+  EXPECT_EQ(marks[1].mark.id, 1u);
+  EXPECT_EQ(marks[1].client_id, "c1");
+  EXPECT_EQ(ann.selection, "s1");
+  EXPECT_EQ(selected(ann), (std::vector<std::string>{"s1", "l1", "m1"}));
+}
+
 }  // namespace
 }  // namespace roomcast::server
