@@ -17,8 +17,22 @@ const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
 const DEFAULT_SUN = { direction: [-0.3, -1, -0.2], power: 0.5, color: '#ffffff' };
 // A sprite given a target while standing (speed 0) starts walking at this.
 const DEFAULT_SPEED = 1;
+// How far along x Duplicate puts the copies (metres): one grid step.
+const DUPLICATE_STEP = 1;
+// A held edit lock is renewed this often; the server drops one idle for 5 s.
+const LOCK_RENEW_MS = 2000;
 
 const round3 = (v) => Math.round(v * 1000) / 1000;
+const isObject = (id) => OBJECT_KINDS.has(kindOf(id));
+
+// The add op of a copy of `o` (a scene object of `kind`), `dx` along x.
+function copyOp(kind, o, dx) {
+  const { id, ...fields } = o;
+  const shift = (v) => (Array.isArray(v) ? [v[0] + dx, v[1], v[2]] : v);
+  fields.position = shift(fields.position);
+  if (kind === 'sprite') fields.target = shift(fields.target);
+  return { op: `add_${kind}`, ...fields };
+}
 const $ = (id) => document.getElementById(id);
 
 export class Editor {
@@ -35,8 +49,11 @@ export class Editor {
     this.mode_ = mode;
     this.canvas_ = canvas;
     this.notices_ = notices;
-    this.selection_ = null;
+    this.selection_ = null; // the first selected, which the inspector shows
+    this.selected_ = []; // everything selected, selection_ first
     this.sentSelection_ = null;
+    this.locked_ = null; // the ids of the edit lock held while a field is worked in
+    this.lockRenew_ = null;
     this.armed_ = null; // id of the sprite whose target the next click sets
     this.participants_ = [];
     this.nameOfParticipant_ = nameOf;
@@ -44,12 +61,13 @@ export class Editor {
 
     const edit = (op, origin) => this.edit(op, origin);
     this.outliner_ = new Outliner({
-      root: $('outliner'), filter: $('outliner-filter'), scene, select: (id) => this.select(id),
+      root: $('outliner'), filter: $('outliner-filter'), scene,
+      select: (id, add) => this.select(id, { add }),
     });
     this.inspector_ = new Inspector({
       root: $('inspector'), scene, requests, feedback, changes: this.changes_,
       actions: {
-        edit,
+        edit: (op, origin) => this.editShared_(op, origin),
         remove: (id) => this.remove(id),
         armTarget: (id) => this.arm(id),
         cameraPosition: () => this.cameraPosition_(),
@@ -82,18 +100,22 @@ export class Editor {
     }
     $('undo').addEventListener('click', () => this.undo(false));
     $('redo').addEventListener('click', () => this.undo(true));
-    $('delete').addEventListener('click', () => this.remove(this.selection_));
+    $('delete').addEventListener('click', () => this.removeSelected_());
+    $('duplicate').addEventListener('click', () => this.duplicate());
+    this.lockWhileEditing_($('inspector'));
 
     requests.addEventListener('settled', (e) => this.onSettled_(e.detail));
     scene.addEventListener('change', (e) => {
-      if (e.detail.action === 'remove' && e.detail.id === this.selection_) this.select(null);
+      if (e.detail.action === 'remove' && this.selected_.includes(e.detail.id)) {
+        this.setSelection_(this.selected_.filter((id) => id !== e.detail.id));
+      }
     });
     scene.addEventListener('reset', (e) => {
       // A loaded level is a new scene: nothing in it is selected. After a
       // reconnect the same objects are still there.
-      const keep = e.detail.reason === 'welcome' && scene.has(this.selection_) ? this.selection_ : null;
+      const keep = e.detail.reason === 'welcome' ? this.selected_.filter((id) => scene.has(id)) : [];
       this.sentSelection_ = null;
-      this.select(keep, { rebuild: true });
+      this.setSelection_(keep, { rebuild: true });
     });
     mode.addEventListener('change', (e) => this.onMode_(e.detail.mode));
 
@@ -112,6 +134,7 @@ export class Editor {
     this.dropTarget_();
 
     Object.defineProperty(state, 'selection', { enumerable: true, get: () => this.selection_ });
+    Object.defineProperty(state, 'selections', { enumerable: true, get: () => [...this.selected_] });
     Object.defineProperty(state, 'errors', { enumerable: true, get: () => feedback.toJSON() });
   }
 
@@ -131,10 +154,9 @@ export class Editor {
     this.state_.lastApplied = m;
     if (Number.isFinite(m.op_seq)) this.state_.opSeq = m.op_seq;
     const op = m.op || {};
-    // Who changed what is read against the object as it was.
-    const before = typeof op.id === 'string' || op.op === 'set_sun' ? structuredClone(this.scene_.find(op.id ?? 'sun')) : null;
-    this.scene_.apply(op);
-    this.changes_.applied(m, before);
+    // A batch is its members, applied in order, each as if it came alone.
+    const ops = op.op === 'batch' && Array.isArray(op.ops) ? op.ops : [op];
+    for (const member of ops) this.applyOne_(m, member || {});
     // After the scene, so a field waiting for this answer reads the new value.
     this.requests_.handle(m);
     const who = m.by && m.by !== this.state_.clientId ? ` by ${this.nameOf_(m.by)}` : '';
@@ -144,6 +166,13 @@ export class Editor {
     } else if (op.op === 'load_level') {
       this.notices_.show(`loaded ${op.level ?? 'a level'}${who}`);
     }
+  }
+
+  applyOne_(m, op) {
+    // Who changed what is read against the object as it was.
+    const before = typeof op.id === 'string' || op.op === 'set_sun' ? structuredClone(this.scene_.find(op.id ?? 'sun')) : null;
+    this.scene_.apply(op);
+    this.changes_.applied({ ...m, op }, before);
   }
 
   presence(participants) {
@@ -159,21 +188,99 @@ export class Editor {
     return this.requests_.request({ type: 'edit', ...op }, origin);
   }
 
-  select(id, { rebuild = false } = {}) {
+  // Selects id alone, or with add (Shift/Ctrl-click) adds it to the
+  // selection or takes it out.
+  select(id, { rebuild = false, add = false } = {}) {
     if (id && !this.scene_.has(id)) id = null;
+    if (!add || !isObject(id) || !this.selected_.every(isObject)) {
+      this.setSelection_(id ? [id] : [], { rebuild });
+      return;
+    }
+    const has = this.selected_.includes(id);
+    this.setSelection_(has ? this.selected_.filter((x) => x !== id) : [...this.selected_, id], { rebuild });
+  }
+
+  setSelection_(ids, { rebuild = false } = {}) {
+    const id = ids[0] ?? null;
     const changed = id !== this.selection_;
+    if (this.locked_) this.unlock_();
     this.selection_ = id;
+    this.selected_ = ids;
     if (this.armed_ && this.armed_ !== id) this.disarm_();
-    this.outliner_.setSelection(id);
+    this.outliner_.setSelection(ids);
     if (changed || rebuild) this.inspector_.show(id);
-    $('delete').disabled = !OBJECT_KINDS.has(kindOf(id));
+    $('delete').disabled = !isObject(id);
+    $('duplicate').disabled = !ids.some(isObject);
     // The server knows objects only; the sun and the ambient light are the
     // page's own entries.
-    const serverId = OBJECT_KINDS.has(kindOf(id)) ? id : null;
-    if (serverId !== this.sentSelection_ && this.editor) {
-      this.sentSelection_ = serverId;
-      this.requests_.send({ type: 'select', id: serverId }, 'select');
+    const objects = ids.filter(isObject);
+    const key = objects.length ? objects.join(' ') : null;
+    if (key !== this.sentSelection_ && this.editor) {
+      this.sentSelection_ = key;
+      const message = objects.length > 1 ? { type: 'select', ids: objects } : { type: 'select', id: objects[0] ?? null };
+      this.requests_.send(message, 'select');
     }
+  }
+
+  // An inspector field changed on the shown object: the same field of every
+  // other selected object of its kind changes with it, as one batch op.
+  editShared_(op, origin) {
+    this.lock_();
+    const kind = kindOf(op.id);
+    const others = this.selected_.filter((id) => id !== op.id && kindOf(id) === kind);
+    if (!String(op.op).startsWith('update_') || op.id !== this.selection_ || !others.length) {
+      return this.edit(op, origin);
+    }
+    return this.edit({ op: 'batch', ops: [op, ...others.map((id) => ({ ...op, id }))] }, origin);
+  }
+
+  removeSelected_() {
+    const objects = this.selected_.filter(isObject);
+    if (objects.length < 2) {
+      this.remove(this.selection_);
+      return;
+    }
+    this.edit({ op: 'batch', ops: objects.map((id) => ({ op: `remove_${kindOf(id)}`, id })) }, 'delete');
+  }
+
+  // Copies of the selected objects one grid step along x, as one batch op
+  // (one undo removes them all), then selected.
+  async duplicate() {
+    const ops = this.selected_.filter(isObject).map((id) => [kindOf(id), this.scene_.find(id)])
+      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, DUPLICATE_STEP));
+    if (!ops.length) return;
+    try {
+      const applied = await this.edit({ op: 'batch', ops }, 'duplicate');
+      this.setSelection_(applied.op.ops.map((m) => m.id));
+    } catch (e) {
+      // Shown beside the button by onSettled_.
+    }
+  }
+
+  // An edit made in the inspector (a value typed, a label dragged) takes an
+  // edit lock on the selection, held until the keyboard leaves the
+  // inspector or the pointer lets go, so nobody else's edit fights it and
+  // all of it is one undo step. A field merely focused holds nothing.
+  lockWhileEditing_(root) {
+    root.addEventListener('focusout', (e) => { if (!root.contains(e.relatedTarget)) this.unlock_(); });
+    window.addEventListener('pointerup', () => { if (!root.contains(document.activeElement)) this.unlock_(); });
+  }
+
+  lock_() {
+    const ids = this.selected_.filter(isObject);
+    if (!this.editor || !ids.length || this.locked_?.join(' ') === ids.join(' ')) return;
+    this.unlock_();
+    this.locked_ = ids;
+    const send = () => this.requests_.send({ type: 'lock', ids }, 'lock');
+    send();
+    this.lockRenew_ = setInterval(send, LOCK_RENEW_MS);
+  }
+
+  unlock_() {
+    if (!this.locked_) return;
+    clearInterval(this.lockRenew_);
+    this.requests_.send({ type: 'unlock', ids: this.locked_ }, 'lock');
+    this.locked_ = null;
   }
 
   remove(id) {
@@ -256,8 +363,8 @@ export class Editor {
       return;
     }
     const text = errorText(reply);
-    // A refused select has no control of its own.
-    if (origin === 'select') this.notices_.show(text);
+    // A refused select or lock has no control of its own.
+    if (origin === 'select' || origin === 'lock') this.notices_.show(text);
     else this.feedback_.set(origin, text);
   }
 
@@ -305,10 +412,15 @@ export class Editor {
       if (!e.repeat) this.undo(e.code === 'KeyY' || e.shiftKey);
       return;
     }
+    if (mod && !e.altKey && e.code === 'KeyD' && this.mode_.mode === 'construct') {
+      e.preventDefault();
+      if (!e.repeat) this.duplicate();
+      return;
+    }
     if (this.mode_.mode !== 'construct' || mod || e.altKey) return;
     if (e.key === 'Delete') {
       e.preventDefault();
-      this.remove(this.selection_);
+      this.removeSelected_();
     } else if (e.key === 'Escape') {
       if (this.armed_) this.disarm_();
       else this.select(null);

@@ -1,6 +1,8 @@
 // The outliner, for the page's lifetime: every object of the scene in
 // groups (environment, lights, models, sprites), the selection highlighted,
-// others' selections marked with their colour. A click selects.
+// others' selections marked with their colour, objects others hold an edit
+// lock on marked with a lock and the holder's name. A click selects;
+// Shift- or Ctrl-click adds to the selection or takes out.
 
 import { el } from './fields.js';
 
@@ -23,15 +25,16 @@ const GROUPS = [
 
 export class Outliner {
   // root: the outliner's element; filter: a text input narrowing the list;
-  // select(id): called when a row is clicked.
+  // select(id, add): called when a row is clicked; add for Shift/Ctrl.
   constructor({ root, filter, scene, select }) {
     this.root_ = root;
     this.filter_ = filter;
     this.scene_ = scene;
     this.select_ = select;
-    this.selection_ = null;
+    this.selection_ = []; // the highlighted ids, the first scrolled to
     this.rows_ = new Map(); // id -> row element
     this.others_ = new Map(); // id -> [{name, color}]
+    this.locks_ = new Map(); // id -> the name of the participant holding it
 
     scene.addEventListener('reset', () => this.render());
     scene.addEventListener('change', (e) => {
@@ -42,31 +45,39 @@ export class Outliner {
     filter.addEventListener('input', () => this.render());
     root.addEventListener('click', (e) => {
       const row = e.target.closest('[data-id]');
-      if (row) this.select_(row.dataset.id);
+      if (row) this.select_(row.dataset.id, e.shiftKey || e.ctrlKey || e.metaKey);
     });
   }
 
-  // Highlights the row of id, scrolled into view when the selection moved
-  // (not when the list was only drawn again).
-  setSelection(id, { scroll = true } = {}) {
-    this.rows_.get(this.selection_)?.classList.remove('selected');
-    this.rows_.get(this.selection_)?.setAttribute('aria-selected', 'false');
-    this.selection_ = id;
-    const row = this.rows_.get(id);
-    if (row) {
+  // Highlights the rows of ids (an id or an array), the first scrolled into
+  // view when the selection moved (not when the list was only drawn again).
+  setSelection(ids, { scroll = true } = {}) {
+    for (const id of this.selection_) {
+      this.rows_.get(id)?.classList.remove('selected');
+      this.rows_.get(id)?.setAttribute('aria-selected', 'false');
+    }
+    this.selection_ = Array.isArray(ids) ? [...ids] : ids ? [ids] : [];
+    this.selection_.forEach((id, i) => {
+      const row = this.rows_.get(id);
+      if (!row) return;
       row.classList.add('selected');
       row.setAttribute('aria-selected', 'true');
-      if (scroll) row.scrollIntoView({ block: 'nearest' });
-    }
+      if (scroll && i === 0) row.scrollIntoView({ block: 'nearest' });
+    });
   }
 
-  // participants: presence entries; marks what others have selected.
+  // participants: presence entries; marks what others have selected and
+  // the edit locks they hold.
   setOthers(participants, selfId) {
     this.others_.clear();
+    this.locks_.clear();
     for (const p of participants) {
-      if (!p || p.id === selfId || !p.selection) continue;
-      if (!this.others_.has(p.selection)) this.others_.set(p.selection, []);
-      this.others_.get(p.selection).push({ name: p.name, color: p.color });
+      if (!p || p.id === selfId) continue;
+      for (const id of p.selections ?? (p.selection ? [p.selection] : [])) {
+        if (!this.others_.has(id)) this.others_.set(id, []);
+        this.others_.get(id).push({ name: p.name, color: p.color });
+      }
+      for (const id of p.locks ?? []) this.locks_.set(id, p.name);
     }
     for (const [id, row] of this.rows_) this.markOthers_(row, id);
   }
@@ -103,6 +114,7 @@ export class Outliner {
     const row = el('li', { class: 'row', role: 'option', dataset: { id } },
       el('span', { class: 'row-name', textContent: name }),
       el('span', { class: 'row-detail', textContent: detail }),
+      el('span', { class: 'row-lock' }),
       el('span', { class: 'row-others' }));
     row.setAttribute('aria-selected', 'false');
     this.rows_.set(id, row);
@@ -124,5 +136,9 @@ export class Outliner {
       return dot;
     });
     row.querySelector('.row-others').replaceChildren(...dots);
+    const holder = this.locks_.get(id);
+    const lock = row.querySelector('.row-lock');
+    lock.textContent = holder ? `\u{1F512} ${holder}` : '';
+    lock.title = holder ? `being edited by ${holder}` : '';
   }
 }
