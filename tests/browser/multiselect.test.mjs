@@ -1,7 +1,9 @@
 // Several objects at once through the real server: Shift-click in the
 // outliner selects three, Duplicate copies them one grid step along x as one
-// batch (the copies selected), one Ctrl+Z removes all three copies; a value
-// typed in a field holds an edit lock that a second page's outliner shows.
+// batch (the copies selected), one Ctrl+Z removes all three copies; x typed
+// in the inspector lines two selected models up at that x in one batch; a
+// value typed in a field holds an edit lock that a second page's outliner
+// shows.
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
@@ -94,4 +96,28 @@ test('a value typed in a field locks the object, and a second page shows who hol
   assert.deepEqual(bob.consoleErrors, []);
   await ann.context.close();
   await bob.context.close();
+});
+
+test('x typed in the inspector moves every selected model to that x and leaves their y and z', { timeout: 120000 }, async () => {
+  const { context, page, consoleErrors } = await openConstructor(ctx.server.editor);
+  const scene = (await pageState(page)).scene;
+  const [a, b] = [scene.models[2], scene.models[3]];
+  await row(page, a.id).click();
+  await row(page, b.id).click({ modifiers: ['Shift'] });
+  await waitFor(async () => (await pageState(page)).selections.length === 2, { timeoutMs: 5000, what: 'two selected' });
+  const x = page.locator('#inspector [data-field="position"] input[type=text]').first();
+  const newX = Math.round((a.position[0] + 0.75) * 100) / 100;
+  await x.click();
+  await x.fill(String(newX));
+  await x.press('Enter');
+  const moved = await waitFor(async () => {
+    const s = await pageState(page);
+    const [ma, mb] = [a.id, b.id].map((id) => s.scene.models.find((m) => m.id === id));
+    return ma.position[0] === newX && mb.position[0] === newX ? { s, ma, mb } : null;
+  }, { timeoutMs: 10000, what: `both models at x = ${newX}` });
+  assert.deepEqual(moved.ma.position.slice(1), a.position.slice(1));
+  assert.deepEqual(moved.mb.position.slice(1), b.position.slice(1), 'the second keeps its own y and z');
+  assert.equal(moved.s.lastApplied.op.op, 'batch');
+  assert.deepEqual(consoleErrors, []);
+  await context.close();
 });

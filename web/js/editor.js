@@ -223,7 +223,9 @@ export class Editor {
   }
 
   // An inspector field changed on the shown object: the same field of every
-  // other selected object of its kind changes with it, as one batch op.
+  // other selected object of its kind changes with it, as one batch op. Of
+  // a vector only the components that changed are shared (typing x = 3
+  // lines the selection up at x = 3 and leaves each one's y and z).
   editShared_(op, origin) {
     this.lock_();
     const kind = kindOf(op.id);
@@ -231,7 +233,18 @@ export class Editor {
     if (!String(op.op).startsWith('update_') || op.id !== this.selection_ || !others.length) {
       return this.edit(op, origin);
     }
-    return this.edit({ op: 'batch', ops: [op, ...others.map((id) => ({ ...op, id }))] }, origin);
+    const shown = this.scene_.find(op.id);
+    const shared = (id) => {
+      const member = { ...op, id };
+      for (const [key, value] of Object.entries(op)) {
+        const was = shown?.[key];
+        const theirs = this.scene_.find(id)?.[key];
+        if (!Array.isArray(value) || !Array.isArray(was) || !Array.isArray(theirs)) continue;
+        member[key] = theirs.map((v, i) => (value[i] !== was[i] ? value[i] : v));
+      }
+      return member;
+    };
+    return this.edit({ op: 'batch', ops: [op, ...others.map(shared)] }, origin);
   }
 
   removeSelected_() {
