@@ -165,9 +165,11 @@ TEST_F(Locks, RemovingALockedObjectReleasesIt) {
   EXPECT_TRUE(holds(bob, ann_id, {}));
 }
 
+// Short, but long enough for presence to show the lock first under a
+// sanitizer's slowness.
 class IdleLocks : public Locks {
  protected:
-  IdleLocks() : Locks(300ms) {}
+  IdleLocks() : Locks(1500ms) {}
 };
 
 TEST_F(IdleLocks, ALockNobodyUsesExpires) {
