@@ -51,8 +51,11 @@ void client_session::on_text(std::string_view text) {
     return;
   }
   client_message& m = std::get<client_message>(parsed);
-  // Acks are exempt: dropping one would stop the client's frames for good.
-  if (!std::holds_alternative<ack_cmd>(m.cmd) && !take_rate_token(m.seq)) return;
+  // An ack of a frame in flight is exempt: dropping one would stop the
+  // client's frames for good. One that acks nothing (again, or a frame never
+  // sent) counts like any other message, so a flood of them is bounded.
+  const auto* ack = std::get_if<ack_cmd>(&m.cmd);
+  if (!(ack && window_.covers(ack->frame)) && !take_rate_token(m.seq)) return;
   if (!joined_ && !std::holds_alternative<hello_cmd>(m.cmd)) {
     if (!joining_) return reply_error(error_kind::not_joined, "the first message must be hello", m.seq);
     if (early_.size() >= max_early_messages)
@@ -273,6 +276,7 @@ client_session::clock::duration client_session::frame_period() const {
 void client_session::maybe_render() {
   if (!joined_ || closed_) return;
   const auto now = clock::now();
+  window_.check_stall(now);
   if (rig_.advance(now)) camera_changed();
   // While keys are held the camera keeps moving: come back every frame period.
   if (rig_.moving()) schedule_wake(now + frame_period());

@@ -12,6 +12,8 @@ namespace {
 // got slower is seen within a few seconds.
 constexpr std::chrono::seconds min_rtt_expiry{10};
 constexpr std::chrono::milliseconds rate_round{1000};
+// No ack for this long (or four smoothed RTTs if longer): the client stalled.
+constexpr std::chrono::milliseconds min_ack_timeout{1000};
 
 double seconds(send_window::clock::duration d) {
   return std::chrono::duration<double>(d).count();
@@ -28,28 +30,49 @@ void send_window::sent(std::uint32_t frame, std::size_t bytes, clock::time_point
   // Only frames the window allowed are recorded: no more than max_frames.
   if (flight_.size() >= max_frames_) flight_.pop_front();
   flight_.push_back({frame, bytes, now, delivered_, delivered_time_});
+  last_sent_ = frame;
   const double b = double(bytes);
   mean_frame_bytes_ = mean_frame_bytes_ == 0 ? b : mean_frame_bytes_ + (b - mean_frame_bytes_) / 8;
 }
 
 void send_window::acked(std::uint32_t frame, clock::time_point now) {
-  if (flight_.empty() || frame < flight_.front().frame) return;
+  if (!covers(frame)) return;
   std::optional<record> last;
   while (!flight_.empty() && flight_.front().frame <= frame) {
     delivered_ += flight_.front().bytes;
     last = flight_.front();
     flight_.pop_front();
   }
-  if (!last || now < last->sent_at) return;
   delivered_time_ = now;
-  const double rtt = std::max(1e-4, seconds(now - last->sent_at));
+  // An ack that ends a stall says how long the client slept, not the link.
+  if (last->frame <= stalled_upto_ || now < last->sent_at) return;
+  sample(*last, now);
+  update_window();
+}
+
+bool send_window::covers(std::uint32_t frame) const {
+  return !flight_.empty() && frame >= flight_.front().frame && frame <= last_sent_;
+}
+
+void send_window::check_stall(clock::time_point now) {
+  if (flight_.empty() || flight_.back().frame <= stalled_upto_) return;
+  const auto timeout = std::max<clock::duration>(
+      min_ack_timeout, std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(4 * srtt_)));
+  if (now - flight_.front().sent_at < timeout) return;
+  stalled_upto_ = flight_.back().frame;
+  window_ = 1;
+  max_rate_ = rate_in_round_ = 0;
+}
+
+void send_window::sample(const record& r, clock::time_point now) {
+  const double rtt = std::max(1e-4, seconds(now - r.sent_at));
   srtt_ = srtt_ == 0 ? rtt : srtt_ + (rtt - srtt_) / 8;
   if (min_rtt_ == 0 || rtt <= min_rtt_ || now - min_rtt_at_ > min_rtt_expiry) {
     min_rtt_ = rtt;
     min_rtt_at_ = now;
   }
-  const double interval = std::max(rtt, seconds(now - last->delivered_time_at_send));
-  const double rate = double(delivered_ - last->delivered_at_send) / interval;
+  const double interval = std::max(rtt, seconds(now - r.delivered_time_at_send));
+  const double rate = double(delivered_ - r.delivered_at_send) / interval;
   if (now - rate_round_at_ > rate_round) {
     // A new round: the best of this one and the last.
     max_rate_ = std::max(rate_in_round_, rate);
@@ -59,7 +82,6 @@ void send_window::acked(std::uint32_t frame, clock::time_point now) {
     rate_in_round_ = std::max(rate_in_round_, rate);
     max_rate_ = std::max(max_rate_, rate);
   }
-  update_window();
 }
 
 void send_window::update_window() {

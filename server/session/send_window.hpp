@@ -28,6 +28,13 @@ class send_window {
   void sent(std::uint32_t frame, std::size_t bytes, clock::time_point now);
   // The client acked every frame up to `frame`. Frames not in flight are ignored.
   void acked(std::uint32_t frame, clock::time_point now);
+  // Whether an ack of `frame` would ack a frame in flight (else it changes nothing).
+  bool covers(std::uint32_t frame) const;
+  // When the oldest frame in flight has waited for its ack past the timeout
+  // (a second, or four smoothed RTTs if longer), the client is taken to have
+  // stopped acking: the window falls to one frame and the rate is measured
+  // afresh from frames sent after, as TCP restarts after a retransmit timeout.
+  void check_stall(clock::time_point now);
 
   std::uint32_t in_flight() const { return std::uint32_t(flight_.size()); }
   std::uint32_t frames() const { return window_; }
@@ -47,10 +54,14 @@ class send_window {
     clock::time_point delivered_time_at_send;
   };
   void update_window();
+  // The RTT and rate samples of an ack of `r` (not after a stall).
+  void sample(const record& r, clock::time_point now);
 
   std::uint32_t max_frames_;
   std::uint32_t window_;
   std::deque<record> flight_;
+  std::uint32_t last_sent_ = 0;
+  std::uint32_t stalled_upto_ = 0;  // frames sent before a stall give no samples
   std::uint64_t delivered_ = 0;
   clock::time_point delivered_time_{};
   double min_rtt_ = 0, srtt_ = 0;

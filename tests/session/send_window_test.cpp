@@ -77,12 +77,16 @@ TEST(SendWindow, AClientThatAcksAtOnceOrAcksUnsentFramesGetsAtMostTheMaximum) {
   std::uint32_t frame = 0;
   for (int i = 0; i < 1000; ++i) {
     while (!w.full()) w.sent(++frame, 100000, t);
-    // Acks every frame ever sent and more, the moment they go out.
+    // Acks every frame ever sent the moment they go out, and frames never sent.
     w.acked(frame + 1000, t);
+    w.acked(frame, t);
     t += 1us;
   }
   EXPECT_LE(w.frames(), 8u);
   EXPECT_EQ(w.in_flight(), 0u);
+  w.sent(++frame, 100000, t);
+  w.acked(frame + 1, t);
+  EXPECT_EQ(w.in_flight(), 1u);
 }
 
 TEST(SendWindow, AClientThatNeverAcksHoldsAtMostTheWindow) {
@@ -104,6 +108,47 @@ TEST(SendWindow, ShrinksWhenTheLinkGetsSlower) {
   sim.run(100ms, 0.3e6, 20000, 4s);
   EXPECT_LT(sim.w.frames(), fast);
   EXPECT_LE(sim.w.frames(), 4u);
+}
+
+TEST(SendWindow, AClientThatStopsAckingFallsToOneFrameAndGrowsAgainFromFreshAcks) {
+  link_sim sim;
+  sim.run(100ms, 1.25e6, 20000, 4s);
+  ASSERT_GE(sim.w.frames(), 6u);
+  // Frames go out; no ack comes back.
+  const std::uint32_t first_unacked = sim.frame + 1;
+  while (!sim.w.full()) sim.w.sent(++sim.frame, 20000, sim.now);
+  sim.w.check_stall(sim.now + 500ms);
+  EXPECT_GE(sim.w.frames(), 6u);  // not yet: a round trip is 100 ms, the timeout a second
+  sim.now += 1500ms;
+  sim.w.check_stall(sim.now);
+  EXPECT_EQ(sim.w.frames(), 1u);
+  EXPECT_TRUE(sim.w.full());
+  // The late acks of the stalled frames free the window but measure nothing.
+  const double rtt = sim.w.smoothed_rtt_seconds();
+  sim.w.acked(first_unacked, sim.now);
+  EXPECT_EQ(sim.w.frames(), 1u);
+  EXPECT_EQ(sim.w.smoothed_rtt_seconds(), rtt);
+  sim.w.acked(sim.frame, sim.now);
+  EXPECT_EQ(sim.w.in_flight(), 0u);
+  // Acked again as the link carries them, new frames open it up.
+  sim.run(100ms, 1.25e6, 20000, 4s);
+  EXPECT_GE(sim.w.frames(), 6u);
+}
+
+TEST(SendWindow, AcksOfFramesAlreadyAckedOrNeverSentCoverNothing) {
+  send_window w(2, 8);
+  const auto t = clock::now();
+  w.sent(1, 1000, t);
+  w.sent(2, 1000, t);
+  EXPECT_TRUE(w.covers(1));
+  EXPECT_TRUE(w.covers(2));
+  EXPECT_FALSE(w.covers(3));
+  w.acked(1, t + 10ms);
+  EXPECT_FALSE(w.covers(1));
+  EXPECT_FALSE(w.covers(0));
+  for (int i = 0; i < 100; ++i) w.acked(1, t + 20ms);
+  EXPECT_EQ(w.in_flight(), 1u);
+  EXPECT_TRUE(w.covers(2));
 }
 
 }  // namespace
