@@ -28,6 +28,13 @@ std::shared_ptr<const std::string> shared_text(std::string s) {
 // Metres; see start_render.
 constexpr float min_avatar_distance = 0.6f;
 
+// A video view still this long (no camera, view or scene change) gets its
+// picture again once as a keyframe at refresh_bitrate_factor times its
+// size's bitrate: a low QP, so the still picture is sharp, then nothing
+// until something changes.
+constexpr std::chrono::milliseconds still_refresh_delay{300};
+constexpr int refresh_bitrate_factor = 8;
+
 std::shared_ptr<const render::scene> scene_of(const std::shared_ptr<const scene_snapshot>& snap) {
   return {snap, &snap->scene};  // shares the snapshot's ownership
 }
@@ -280,7 +287,12 @@ void client_session::maybe_render() {
   if (rig_.advance(now)) camera_changed();
   // While keys are held the camera keeps moving: come back every frame period.
   if (rig_.moving()) schedule_wake(now + frame_period());
-  if (!dirty_ || rendering_) return;
+  if (rendering_) return;
+  if (!dirty_) {
+    // Still: the one sharper frame, once the window has room for it (an ack calls again).
+    if (!pending_ && !behind() && !frame_in_write_ && refresh_due(now)) start_render(now, true);
+    return;
+  }
   // A frame already waits and cannot go yet: the client's send window is full
   // (an ack calls again), or its socket is still taking the previous frame
   // (frame_written calls again). Rendering more would only replace it, so a
@@ -292,10 +304,21 @@ void client_session::maybe_render() {
   start_render(now);
 }
 
-void client_session::start_render(clock::time_point now) {
+bool client_session::refresh_due(clock::time_point now) {
+  if (!refresh_at_ || !is_video(view_)) return false;
+  if (now < *refresh_at_) {
+    schedule_wake(*refresh_at_);
+    return false;
+  }
+  return true;
+}
+
+void client_session::start_render(clock::time_point now, bool refresh) {
   dirty_ = false;
   rendering_ = true;
   last_render_ = now;
+  // A frame of a change owes a sharper one once the view stays still.
+  refresh_at_ = refresh ? std::nullopt : std::optional(now + still_refresh_delay);
   frame_view v{to_render_camera(rig_.camera()), view_};
   frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {},
                 nullptr,          false,    0,      header_camera_};
@@ -306,9 +329,10 @@ void client_session::start_render(clock::time_point now) {
     job.view = v.view;
     if (!video_) video_ = std::make_shared<video_stream>();
     job.video = video_;
-    job.keyframe = std::exchange(keyframe_wanted_, false);
-    rate_.set_max(default_bitrate_kbps(v.view.width, v.view.height));
-    job.bitrate_kbps = rate_.bitrate_kbps();
+    job.keyframe = std::exchange(keyframe_wanted_, false) || refresh;
+    const int size_kbps = default_bitrate_kbps(v.view.width, v.view.height);
+    rate_.set_max(size_kbps);
+    job.bitrate_kbps = refresh ? size_kbps * refresh_bitrate_factor : rate_.bitrate_kbps();
   }
   // Everyone's selection, in their colour, and everyone else's avatar.
   for (const auto& s : scene_->selections) job.outlines.push_back(s.mark);

@@ -81,7 +81,11 @@ class client_session {
   void camera_changed();
   bool take_rate_token(std::optional<std::uint32_t> seq);
   void maybe_render();
-  void start_render(clock::time_point now);
+  // `refresh`: the still view again, as one sharper keyframe (see maybe_refresh).
+  void start_render(clock::time_point now, bool refresh = false);
+  // Whether the one sharper frame of a still video view is due now; else
+  // arranges to be called when it is.
+  bool refresh_due(clock::time_point now);
   void on_rendered(frame_result r, frame_view v);
   void on_ack(std::uint32_t frame, std::optional<std::uint32_t> seq);
   // At most once a second: the "stream" message (window, RTT, rates).
@@ -132,6 +136,9 @@ class client_session {
   bool header_camera_ = false;  // hello.frame_header 2: frames carry their camera
   std::shared_ptr<video_stream> video_;
   bool keyframe_wanted_ = true;
+  // When the view last changed, while the frame after a stop is owed: a
+  // video view that stays still this long gets one sharper frame.
+  std::optional<clock::time_point> refresh_at_;
 
   boost::asio::steady_timer wake_timer_;
   bool wake_armed_ = false;

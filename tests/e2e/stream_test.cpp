@@ -56,7 +56,8 @@ arrivals read_for(ws_client& c, std::chrono::milliseconds d, bool ack) {
       c.send(turn_key);
       keys_at = now + 250ms;
     }
-    auto m = c.next(std::chrono::duration_cast<std::chrono::milliseconds>(std::min(end, keys_at) - now) + 1ms);
+    auto m =
+        c.next(std::chrono::duration_cast<std::chrono::milliseconds>(std::min(end, keys_at) - now) + 1ms);
     if (!m) continue;
     if (!m->binary) {
       got.texts.push_back(json::parse(m->data).as_object());

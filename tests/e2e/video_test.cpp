@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
 #include <boost/json.hpp>
 
 #include "renderer/image_io.hpp"
@@ -227,6 +231,78 @@ TEST_F(Video, FramesCarryTheirCameraForAClientThatAsks) {
   auto p = plain.next_frame();
   ASSERT_TRUE(p);
   EXPECT_FALSE(p->header.camera);
+}
+
+// Frames until none has come for `quiet`, each acked as it arrives.
+std::vector<ws_client::frame> frames_until_quiet(ws_client& c, std::chrono::milliseconds quiet) {
+  std::vector<ws_client::frame> got;
+  while (auto f = c.next_frame(quiet)) {
+    c.ack(f->header.frame);
+    got.push_back(std::move(*f));
+  }
+  return got;
+}
+
+// PSNR of a decoded stream picture against a lossless picture of the same view.
+double psnr_against(const render::yuv_picture& decoded, const render::image& truth) {
+  render::yuv_picture t;
+  render::rgba_to_yuv(truth, t);
+  return render::yuv_psnr(decoded, t);
+}
+
+// The project's default level (textured: a moving frame loses detail) with
+// its sprites taken out, so that nothing moves unless the camera does.
+struct still_default_level {
+  still_default_level() {
+    std::ifstream in(test::source_dir() / "levels" / "default.json");
+    std::stringstream text;
+    text << in.rdbuf();
+    json::value level = json::parse(text.str());
+    level.as_object()["sprites"] = json::array{};
+    dir.write("levels/default.json", json::serialize(level));
+    // Copied: a level's assets must lie inside its folder, links out refused.
+    std::filesystem::copy(test::source_dir() / "levels" / "assets", dir.path() / "levels" / "assets",
+                          std::filesystem::copy_options::recursive);
+    dir.write("web/index.html", "<!doctype html>\n");
+  }
+  test::temp_dir dir;
+};
+
+TEST(StillVideo, AfterAMoveStopsOneSharperKeyframeComesThenNothing) {
+  still_default_level site;
+  test_server srv(site.dir.path() / "levels", site.dir.path() / "web");
+  ws_client c(srv.port());
+  // 320x240 at its bitrate (333 kbit/s) shows the loss of a moving frame.
+  ASSERT_TRUE(c.join(srv.editor_token(), 320, 240, "lobby", video_formats));
+  const auto joined = frames_until_quiet(c, 1000ms);
+  c.send(R"({"type":"keys","down":["KeyW"]})");
+  std::this_thread::sleep_for(300ms);
+  c.send(R"({"type":"keys","down":[]})");
+  // No sprite walks in this level: once the camera stops, nothing changes.
+  const auto got = frames_until_quiet(c, 1500ms);
+  ASSERT_GE(got.size(), 3u);
+  const auto& refresh = got.back();
+  const auto& moving = got[got.size() - 2];
+  EXPECT_TRUE(refresh.header.keyframe);
+  EXPECT_EQ(std::count_if(got.begin(), got.end(), [](const auto& f) { return f.header.keyframe; }), 1);
+  EXPECT_GT(refresh.image.size(), moving.image.size());
+  // Sharper: closer to a lossless (PNG) frame of the same still camera.
+  auto decoder = render::make_video_decoder(render::video_codec::h264);
+  ASSERT_TRUE(decoder);
+  render::yuv_picture moving_pic, refresh_pic;
+  for (const auto& f : joined) ASSERT_TRUE((*decoder)->decode(bytes_of(f.image), moving_pic));
+  for (const auto& f : got) {
+    render::yuv_picture& out = &f == &refresh ? refresh_pic : moving_pic;
+    ASSERT_TRUE((*decoder)->decode(bytes_of(f.image), out));
+  }
+  c.send(R"({"type":"view","format":"png"})");
+  auto png = c.next_frame();
+  ASSERT_TRUE(png);
+  ASSERT_EQ(png->header.format, frame_format::png);
+  auto truth = render::decode_png(bytes_of(png->image));
+  ASSERT_TRUE(truth);
+  // About 45 dB against 31 when written.
+  EXPECT_GT(psnr_against(refresh_pic, *truth), psnr_against(moving_pic, *truth) + 3.0);
 }
 
 TEST(NoVideo, TheServerSendsJpegToEveryone) {
