@@ -4,6 +4,7 @@ add_library(roomcast_session STATIC
   avatar.cpp
   camera_rig.cpp
   client_session.cpp
+  format_pick.cpp
   frame_header.cpp
   level_session.cpp
   level_session_edits.cpp

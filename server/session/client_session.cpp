@@ -126,6 +126,7 @@ void client_session::handle(client_message&& m) {
     if (auto over = over_view_limit("view", v->width, v->height))
       return reply_error(error_kind::invalid_argument, *over, m.seq);
     if (auto refused = refuse_format(*v)) return reply_error(error_kind::invalid_argument, *refused, m.seq);
+    if (v->format) format_asked_ = true;
     const view_settings next = apply(view_, *v);
     if (next != view_) dirty_ = true;
     // A new size or a return to the stream starts it again from a keyframe.
@@ -354,6 +355,8 @@ void client_session::start_render(clock::time_point now, bool refresh) {
 
 void client_session::on_rendered(frame_result r, frame_view v) {
   rendering_ = false;
+  const double took = std::chrono::duration<double>(clock::now() - last_render_).count();
+  render_seconds_ = render_seconds_ == 0 ? took : render_seconds_ + (took - render_seconds_) / 8;
   if (closed_) return;
   if (!r.message) {
     spdlog::warn("{}: a frame failed: {}", client_id_, r.error);
@@ -390,6 +393,7 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
   window_.acked(frame, now);
   rate_.update(window_.smoothed_rtt_seconds(), window_.min_rtt_seconds(),
                window_.delivery_rate_bytes_per_second(), now);
+  pick_format(now);
   report_stream(now);
   // A frame that waited while the client was behind is stale once the view has
   // changed since it was rendered: the newest picture wins, so render afresh
@@ -400,6 +404,21 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
   }
   link_.frame_ready();
   maybe_render();
+}
+
+void client_session::pick_format(clock::time_point now) {
+  if (!takes_h264_ || format_asked_) return;
+  const format_inputs in{window_.min_rtt_seconds(), window_.burst_rate_bytes_per_second(),
+                         jpeg_bytes_per_second(view_.width, view_.height, view_.max_fps), render_seconds_,
+                         std::chrono::duration<double>(frame_period()).count()};
+  const frame_format was = view_.format;
+  view_.format = format_pick_.update(in, now);
+  if (view_.format == was) return;
+  spdlog::info("{}: frames now {}", client_id_, format_pick_.why());
+  // A return to video starts the stream again; the stream message says so at once.
+  if (is_video(view_)) keyframe_wanted_ = true;
+  dirty_ = true;
+  last_report_ = {};
 }
 
 void client_session::report_stream(clock::time_point now) {
@@ -414,6 +433,7 @@ void client_session::report_stream(clock::time_point now) {
                    {"min_rtt_ms", std::round(window_.min_rtt_seconds() * 10000) / 10},
                    {"delivery_kbps", std::round(window_.delivery_rate_bytes_per_second() * 8 / 1000)}};
   if (is_video(view_)) out["bitrate_kbps"] = rate_.bitrate_kbps();
+  if (takes_h264_ && !format_asked_) out["format_why"] = format_pick_.why();
   link_.send_text(shared_text(json::serialize(out)));
 }
 

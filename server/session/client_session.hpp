@@ -12,6 +12,7 @@
 #include <boost/asio/steady_timer.hpp>
 
 #include "server/session/camera_rig.hpp"
+#include "server/session/format_pick.hpp"
 #include "server/session/protocol.hpp"
 #include "server/session/rate_control.hpp"
 #include "server/session/scene_snapshot.hpp"
@@ -88,6 +89,8 @@ class client_session {
   bool refresh_due(clock::time_point now);
   void on_rendered(frame_result r, frame_view v);
   void on_ack(std::uint32_t frame, std::optional<std::uint32_t> seq);
+  // H.264 or JPEG for a client that takes both and did not ask for one.
+  void pick_format(clock::time_point now);
   // At most once a second: the "stream" message (window, RTT, rates).
   void report_stream(clock::time_point now);
   void schedule_wake(clock::time_point at);
@@ -136,6 +139,10 @@ class client_session {
   bool header_camera_ = false;  // hello.frame_header 2: frames carry their camera
   std::shared_ptr<video_stream> video_;
   bool keyframe_wanted_ = true;
+  // The server picks the format (format_pick) until the client asks for one.
+  bool format_asked_ = false;
+  format_pick format_pick_;
+  double render_seconds_ = 0;  // smoothed, from start_render to on_rendered
   // When the view last changed, while the frame after a stop is owed: a
   // video view that stays still this long gets one sharper frame.
   std::optional<clock::time_point> refresh_at_;

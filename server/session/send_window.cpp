@@ -38,7 +38,9 @@ void send_window::sent(std::uint32_t frame, std::size_t bytes, clock::time_point
 void send_window::acked(std::uint32_t frame, clock::time_point now) {
   if (!covers(frame)) return;
   std::optional<record> last;
+  std::size_t bytes = 0;
   while (!flight_.empty() && flight_.front().frame <= frame) {
+    bytes += flight_.front().bytes;
     delivered_ += flight_.front().bytes;
     last = flight_.front();
     flight_.pop_front();
@@ -46,7 +48,7 @@ void send_window::acked(std::uint32_t frame, clock::time_point now) {
   delivered_time_ = now;
   // An ack that ends a stall says how long the client slept, not the link.
   if (last->frame <= stalled_upto_ || now < last->sent_at) return;
-  sample(*last, now);
+  sample(*last, bytes, now);
   update_window();
 }
 
@@ -61,10 +63,10 @@ void send_window::check_stall(clock::time_point now) {
   if (now - flight_.front().sent_at < timeout) return;
   stalled_upto_ = flight_.back().frame;
   window_ = 1;
-  max_rate_ = rate_in_round_ = 0;
+  max_rate_ = rate_in_round_ = burst_rate_ = 0;
 }
 
-void send_window::sample(const record& r, clock::time_point now) {
+void send_window::sample(const record& r, std::size_t bytes, clock::time_point now) {
   const double rtt = std::max(1e-4, seconds(now - r.sent_at));
   srtt_ = srtt_ == 0 ? rtt : srtt_ + (rtt - srtt_) / 8;
   if (min_rtt_ == 0 || rtt <= min_rtt_ || now - min_rtt_at_ > min_rtt_expiry) {
@@ -81,6 +83,13 @@ void send_window::sample(const record& r, clock::time_point now) {
   } else {
     rate_in_round_ = std::max(rate_in_round_, rate);
     max_rate_ = std::max(max_rate_, rate);
+  }
+  // Kept as long as the minimum RTT: large frames (keyframes) give the
+  // telling samples, and they are few.
+  const double burst = double(bytes) / rtt;
+  if (burst >= burst_rate_ || now - burst_at_ > min_rtt_expiry) {
+    burst_rate_ = burst;
+    burst_at_ = now;
   }
 }
 

@@ -44,6 +44,11 @@ class send_window {
   double min_rtt_seconds() const { return min_rtt_; }
   double smoothed_rtt_seconds() const { return srtt_; }
   double delivery_rate_bytes_per_second() const { return max_rate_; }
+  // The highest rate of one ack's frames over their round trip in the last
+  // ten seconds: a lower bound of what the link carries a frame at, even
+  // while the stream sends less than it could (the delivery rate then only
+  // says what was sent).
+  double burst_rate_bytes_per_second() const { return burst_rate_; }
 
  private:
   struct record {
@@ -54,8 +59,8 @@ class send_window {
     clock::time_point delivered_time_at_send;
   };
   void update_window();
-  // The RTT and rate samples of an ack of `r` (not after a stall).
-  void sample(const record& r, clock::time_point now);
+  // The RTT and rate samples of an ack of `bytes` ending with `r` (not after a stall).
+  void sample(const record& r, std::size_t bytes, clock::time_point now);
 
   std::uint32_t max_frames_;
   std::uint32_t window_;
@@ -67,6 +72,8 @@ class send_window {
   double min_rtt_ = 0, srtt_ = 0;
   clock::time_point min_rtt_at_{};
   double max_rate_ = 0, rate_in_round_ = 0;
+  double burst_rate_ = 0;
+  clock::time_point burst_at_{};
   clock::time_point rate_round_at_{};
   double mean_frame_bytes_ = 0;
 };

@@ -88,6 +88,8 @@ class LyingClients : public ::testing::Test {
   // to a client that acks.
   void join_turning() {
     ASSERT_TRUE(c.join(srv.editor_token(), 64, 48, "lobby", video_formats));
+    // Asked for, so the server does not pick JPEG on a busy machine.
+    c.send(R"({"type":"view","format":"h264"})");
     c.send(turn_key);
   }
 

@@ -274,6 +274,8 @@ TEST(StillVideo, AfterAMoveStopsOneSharperKeyframeComesThenNothing) {
   ws_client c(srv.port());
   // 320x240 at its bitrate (333 kbit/s) shows the loss of a moving frame.
   ASSERT_TRUE(c.join(srv.editor_token(), 320, 240, "lobby", video_formats));
+  // Asked for, so the server does not pick JPEG on a busy machine.
+  c.send(R"({"type":"view","format":"h264"})");
   const auto joined = frames_until_quiet(c, 1000ms);
   c.send(R"({"type":"keys","down":["KeyW"]})");
   std::this_thread::sleep_for(300ms);
@@ -303,6 +305,66 @@ TEST(StillVideo, AfterAMoveStopsOneSharperKeyframeComesThenNothing) {
   ASSERT_TRUE(truth);
   // About 45 dB against 31 when written.
   EXPECT_GT(psnr_against(refresh_pic, *truth), psnr_against(moving_pic, *truth) + 3.0);
+}
+
+// On loopback with the render workers busy (1280x720 of the textured level
+// at up to 120 fps: more than a frame period a frame), the server picks JPEG
+// for a client that did not ask; the stream goes on, each frame valid.
+TEST(FormatPickE2e, ALoopbackClientWithBusyWorkersGetsJpegAndValidFrames) {
+  still_default_level site;
+  test_server srv(site.dir.path() / "levels", site.dir.path() / "web");
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 1280, 720, "lobby", video_formats));
+  c.send(R"({"type":"view","max_fps":120})");
+  auto decoder = render::make_video_decoder(render::video_codec::h264);
+  ASSERT_TRUE(decoder);
+  render::yuv_picture picture;
+  std::optional<json::object> report;
+  int jpeg_frames = 0, video_frames = 0;
+  auto keys_at = std::chrono::steady_clock::now();
+  const auto deadline = keys_at + test::long_wait;
+  // Until three JPEG frames came, or the link turned out not loopback-like
+  // (a slow build: the rule keeps video then).
+  while (jpeg_frames < 3 && std::chrono::steady_clock::now() < deadline) {
+    if (std::chrono::steady_clock::now() >= keys_at) {
+      c.send(R"({"type":"keys","down":["KeyL"]})");  // turning keeps frames coming
+      keys_at += 250ms;
+    }
+    auto m = c.next(250ms);
+    if (!m) continue;
+    if (!m->binary) {
+      json::object o = json::parse(m->data).as_object();
+      if (o.at("type").as_string() == "stream") report = std::move(o);
+      continue;
+    }
+    auto h = read_frame_header(bytes_of(m->data));
+    ASSERT_TRUE(h);
+    const auto image = bytes_of(m->data).subspan(header_bytes(*h));
+    if (h->format == frame_format::h264) {
+      ++video_frames;
+      EXPECT_TRUE((*decoder)->decode(image, picture));
+    } else {
+      ASSERT_EQ(h->format, frame_format::jpeg);
+      ++jpeg_frames;
+      auto jpeg = render::decode_jpeg(image);
+      ASSERT_TRUE(jpeg);
+      EXPECT_EQ(jpeg->width, 1280);
+    }
+    c.ack(h->frame);
+    if (report && report->at("min_rtt_ms").to_number<double>() >= 5.0 && video_frames > 200) break;
+  }
+  ASSERT_TRUE(report);
+  EXPECT_GT(video_frames, 0);
+  const std::string why(report->at("format_why").as_string());
+  if (jpeg_frames == 0) {
+    // Not loopback-like here: video stays, and the report says why.
+    EXPECT_GE(report->at("min_rtt_ms").to_number<double>(), 5.0) << json::serialize(*report);
+    EXPECT_EQ(why.rfind("video", 0), 0u) << why;
+    return;
+  }
+  EXPECT_EQ(jpeg_frames, 3);
+  EXPECT_EQ(report->at("format").as_string(), "jpeg");
+  EXPECT_EQ(why.rfind("JPEG", 0), 0u) << why;
 }
 
 TEST(NoVideo, TheServerSendsJpegToEveryone) {
