@@ -353,6 +353,8 @@ void add_run_options(CLI::App& app, options& o) {
                  "input message: key (KeyJ/KeyL held alternately), keys, or look (default key)");
   app.add_option("--gap", o.gap_ms, "max random pause in ms before the next input (default 50)")
       ->check(CLI::Range(0, 10000));
+  app.add_option("--stream-log", o.cfg.stream_log,
+                 "append the server's stream messages, with wall-clock ms, to this file");
   app.add_option("--mode", o.cfg.mode,
                  "--scenario input: every client walks (collides with the level) or flies (the free "
                  "camera) (default: the server's, walk)")

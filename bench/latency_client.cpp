@@ -2,6 +2,7 @@
 
 #include <array>
 #include <cmath>
+#include <fstream>
 #include <optional>
 
 namespace roomcast::bench::latency {
@@ -105,10 +106,18 @@ void latency_client::on_message(const std::string& type, const json::object& o, 
     on_applied(o, now);
   } else if (type == "picked" && edits_) {
     on_picked(o);
+  } else if (type == "stream" && !cfg_.stream_log.empty()) {
+    log_stream(text);
   } else if (type == "error") {
     ++stats_.server_errors;
     note("server error: " + std::string(text.substr(0, 200)));
   }
+}
+
+void latency_client::log_stream(std::string_view text) {
+  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+      std::chrono::system_clock::now().time_since_epoch());
+  std::ofstream(cfg_.stream_log, std::ios::app) << ms.count() << ' ' << text << '\n';
 }
 
 void latency_client::on_frame(const server::frame_header& h, std::size_t size, clock_type::time_point now) {

@@ -34,6 +34,10 @@ struct run_config : client_config {
   // --scenario input: the move mode each client asks for after its welcome
   // ("walk" or "fly"); empty: the server's default (walk).
   std::string mode;
+  // When set, each "stream" message is appended to this file as a line of
+  // wall-clock milliseconds since the epoch and the message (bench/remote.sh
+  // reads when the bitrate followed a change of the link).
+  std::string stream_log;
 };
 
 // What every client of one run shares; touched only on the run's one thread.
@@ -97,6 +101,7 @@ class latency_client : public ws_client {
   bool is_viewer() const { return edits_ && index_ > 0; }
 
   void on_welcome(const boost::json::object& welcome, clock_type::time_point now) override;
+  void log_stream(std::string_view text);
   void on_message(const std::string& type, const boost::json::object& o, std::string_view text,
                   clock_type::time_point now) override;
   void on_frame(const server::frame_header& h, std::size_t size, clock_type::time_point now) override;

@@ -1,32 +1,62 @@
 #!/bin/sh
 # The stream as a remote client sees it: one walker at 1280x720 through
 # roomcast-link's profiles (one-way delay in ms, Mbit/s each way), JPEG and
-# H.264, measured by roomcast-latency (fps, key-to-frame p50/p99).
+# H.264, measured by roomcast-latency (fps, key-to-frame p50/p99); then a
+# link that changes mid-run (75 ms, 5 Mbit/s, lowered to LOW Mbit/s after 5 s
+# and lifted again after 12 s), with how long the H.264 bitrate took to follow
+# each change (bench/link_change.py).
 #
-#   bench/remote.sh [BUILD_DIR] [SECONDS]
+#   bench/remote.sh [BUILD_DIR] [SECONDS] [all|profiles|change] [LOW]
 set -eu
 build=${1:-build/release}
 seconds=${2:-10}
+what=${3:-all}
+low=${4:-1.5}
 here=$(cd "$(dirname "$0")/.." && pwd)
 port=18931
 proxy=18932
 token=remote-bench-token
 log=$(mktemp)
+streams=$(mktemp)
 "$build/server/roomcast" --port $port --levels "$here/levels" --level default --web "$here/web" \
   --no-state --token $token >"$log" 2>&1 &
 server=$!
-trap 'kill $server 2>/dev/null; rm -f "$log"' EXIT
+trap 'kill $server 2>/dev/null; rm -f "$log" "$streams"' EXIT
 sleep 2
-for profile in "0 0" "25 50" "50 10" "75 5"; do
-  set -- $profile
-  "$build/bench/roomcast-link" --listen $proxy --target 127.0.0.1:$port --delay "$1" --rate "$2" >/dev/null &
+latency() {
+  "$build/bench/roomcast-latency" --url ws://127.0.0.1:$proxy/ws --token $token --clients 1 \
+    --size 1280x720 "$@"
+}
+if [ "$what" != change ]; then
+  for profile in "0 0" "25 50" "50 10" "75 5"; do
+    set -- $profile
+    "$build/bench/roomcast-link" --listen $proxy --target 127.0.0.1:$port --delay "$1" --rate "$2" >/dev/null &
+    link=$!
+    sleep 0.5
+    for format in jpeg h264; do
+      echo "== $1 ms one way, ${2} Mbit/s (0: no limit), $format"
+      latency --seconds "$seconds" --format $format
+    done
+    kill $link
+    wait $link 2>/dev/null || true
+  done
+fi
+if [ "$what" != profiles ]; then
+  echo "== 75 ms one way, 5 Mbit/s, $low Mbit/s from 5 s to 12 s, h264"
+  "$build/bench/roomcast-link" --listen $proxy --target 127.0.0.1:$port --delay 75 --rate 5 \
+    --low-rate "$low" >/dev/null &
   link=$!
   sleep 0.5
-  for format in jpeg h264; do
-    echo "== $1 ms one way, ${2} Mbit/s (0: no limit), $format"
-    "$build/bench/roomcast-latency" --url ws://127.0.0.1:$proxy/ws --token $token --clients 1 \
-      --size 1280x720 --seconds "$seconds" --format $format
-  done
+  latency --seconds 24 --warmup 0 --format h264 --stream-log "$streams" >/dev/null &
+  bench=$!
+  sleep 6
+  lowered=$(date +%s%3N)
+  kill -USR1 $link
+  sleep 7
+  lifted=$(date +%s%3N)
+  kill -USR2 $link
+  wait $bench || true
   kill $link
   wait $link 2>/dev/null || true
-done
+  python3 "$here/bench/link_change.py" "$streams" "$lowered" "$lifted" "$low"
+fi

@@ -371,7 +371,11 @@ void client_session::on_rendered(frame_result r, frame_view v) {
 }
 
 std::shared_ptr<std::vector<std::uint8_t>> client_session::take_frame() {
-  if (!pending_ || behind()) return nullptr;
+  if (!pending_) return nullptr;
+  if (behind()) {
+    window_blocked_ = true;  // the link sets the pace; see rate_control
+    return nullptr;
+  }
   ++frames_sent_;
   window_.sent(frames_sent_, pending_->size(), clock::now());
   set_frame_number(*pending_, frames_sent_);
@@ -392,7 +396,7 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
   const auto now = clock::now();
   window_.acked(frame, now);
   rate_.update(window_.smoothed_rtt_seconds(), window_.min_rtt_seconds(),
-               window_.delivery_rate_bytes_per_second(), now);
+               window_.delivery_rate_bytes_per_second(), now, std::exchange(window_blocked_, false));
   pick_format(now);
   report_stream(now);
   // A frame that waited while the client was behind is stale once the view has

@@ -130,8 +130,9 @@ class client_session {
   std::optional<frame_view> sent_view_;  // of the last frame sent, for picking
   bool frame_in_write_ = false;
   std::uint32_t frames_sent_ = 0;
-  send_window window_;  // how many frames may be un-acked, from the acks
-  rate_control rate_;   // the video bitrate, from what the window measures
+  send_window window_;           // how many frames may be un-acked, from the acks
+  rate_control rate_;            // the video bitrate, from what the window measures
+  bool window_blocked_ = false;  // a frame waited for the window since the last rate update
   clock::time_point last_report_{};
   // The video stream: whether the client takes it (hello.formats), its
   // encoder, and whether the next frame must be a keyframe.

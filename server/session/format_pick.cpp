@@ -19,7 +19,9 @@ constexpr std::chrono::seconds retry_jpeg_after{30};
 constexpr std::chrono::seconds to_jpeg_hold{3};
 constexpr std::chrono::seconds to_video_hold{1};
 
-std::string ms(double seconds) { return std::to_string(int(std::lround(seconds * 1000))) + " ms"; }
+std::string ms(double seconds) {
+  return std::to_string(int(std::lround(seconds * 1000))) + " ms";
+}
 
 }  // namespace
 

@@ -12,6 +12,10 @@ constexpr std::chrono::milliseconds hold{1000};
 // A queue: the smoothed RTT this much over the minimum (and 10 ms more).
 constexpr double queue_factor = 1.5;
 constexpr double queue_slack_seconds = 0.010;
+// Frames wait for the window and the acks deliver less than this share of
+// the bitrate: the link carries less than the stream is encoded for.
+constexpr double short_share = 0.9;
+constexpr std::chrono::seconds startup{2};
 // Back off to this share of the delivery rate, or by this factor.
 constexpr double backoff_share = 0.85, backoff_factor = 0.8;
 // Probe up by this factor a step: about x1.5 a second, so the floor comes
@@ -29,12 +33,16 @@ void rate_control::set_max(int kbps) {
 }
 
 void rate_control::update(double srtt, double min_rtt, double delivery_bytes_per_second,
-                          clock::time_point now) {
+                          clock::time_point now, bool window_limited) {
   if (min_rtt <= 0 || now - last_step_ < step) return;
+  if (first_step_ == clock::time_point{}) first_step_ = now;
   last_step_ = now;
+  const double delivered_kbps = delivery_bytes_per_second * 8 / 1000;
   const bool queueing = srtt > min_rtt * queue_factor + queue_slack_seconds;
-  if (queueing) {
-    const double delivered_kbps = delivery_bytes_per_second * 8 / 1000;
+  // Not while the window is still growing to the link at the start.
+  const bool short_of_link =
+      window_limited && delivered_kbps < kbps_ * short_share && now - first_step_ >= startup;
+  if (queueing || short_of_link) {
     kbps_ = std::min(kbps_ * backoff_factor, std::max(delivered_kbps * backoff_share, min_kbps_));
     last_backoff_ = now;
   } else if (now - last_backoff_ >= hold) {

@@ -307,14 +307,14 @@ TEST(StillVideo, AfterAMoveStopsOneSharperKeyframeComesThenNothing) {
   EXPECT_GT(psnr_against(refresh_pic, *truth), psnr_against(moving_pic, *truth) + 3.0);
 }
 
-// On loopback with the render workers busy (1280x720 of the textured level
-// at up to 120 fps: more than a frame period a frame), the server picks JPEG
+// On loopback with the render workers busy (1920x1080 of the textured level
+// at up to 120 fps: well over a frame period a frame), the server picks JPEG
 // for a client that did not ask; the stream goes on, each frame valid.
 TEST(FormatPickE2e, ALoopbackClientWithBusyWorkersGetsJpegAndValidFrames) {
   still_default_level site;
   test_server srv(site.dir.path() / "levels", site.dir.path() / "web");
   ws_client c(srv.port());
-  ASSERT_TRUE(c.join(srv.editor_token(), 1280, 720, "lobby", video_formats));
+  ASSERT_TRUE(c.join(srv.editor_token(), 1920, 1080, "lobby", video_formats));
   c.send(R"({"type":"view","max_fps":120})");
   auto decoder = render::make_video_decoder(render::video_codec::h264);
   ASSERT_TRUE(decoder);
@@ -348,7 +348,7 @@ TEST(FormatPickE2e, ALoopbackClientWithBusyWorkersGetsJpegAndValidFrames) {
       ++jpeg_frames;
       auto jpeg = render::decode_jpeg(image);
       ASSERT_TRUE(jpeg);
-      EXPECT_EQ(jpeg->width, 1280);
+      EXPECT_EQ(jpeg->width, 1920);
     }
     c.ack(h->frame);
     if (report && report->at("min_rtt_ms").to_number<double>() >= 5.0 && video_frames > 200) break;

@@ -13,9 +13,15 @@ const double jpeg_720p = jpeg_bytes_per_second(1280, 720, 60);
 constexpr double period = 1.0 / 60;
 
 // Loopback: 1 ms, and JPEG's frames cross at 20 MB/s.
-format_inputs loopback_busy() { return {0.001, 20e6, jpeg_720p, 0.025, period}; }
-format_inputs loopback_idle() { return {0.001, 20e6, jpeg_720p, 0.012, period}; }
-format_inputs remote(double rtt) { return {rtt, 20e6, jpeg_720p, 0.025, period}; }
+format_inputs loopback_busy() {
+  return {0.001, 20e6, jpeg_720p, 0.025, period};
+}
+format_inputs loopback_idle() {
+  return {0.001, 20e6, jpeg_720p, 0.012, period};
+}
+format_inputs remote(double rtt) {
+  return {rtt, 20e6, jpeg_720p, 0.025, period};
+}
 
 // Feeds the same figures every 100 ms for `d`; the format at the end.
 frame_format feed(format_pick& p, clock::time_point& now, const format_inputs& in, clock::duration d) {
@@ -80,7 +86,8 @@ TEST(FormatPick, AReasonThatComesAndGoesDoesNotSwitch) {
 }
 
 TEST(FormatPick, JpegGoesBackToVideoWhenTheLinkTurnsRemoteOrSlow) {
-  for (const format_inputs worse : {remote(0.030), format_inputs{0.002, 0.5 * jpeg_720p, jpeg_720p, 0.01, period}}) {
+  for (const format_inputs worse :
+       {remote(0.030), format_inputs{0.002, 0.5 * jpeg_720p, jpeg_720p, 0.01, period}}) {
     format_pick p;
     auto now = clock::now();
     ASSERT_EQ(feed(p, now, loopback_busy(), 4s), frame_format::jpeg);

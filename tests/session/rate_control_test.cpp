@@ -14,8 +14,8 @@ struct controlled {
   clock::time_point now = clock::now();
 
   // Updates every 50 ms for `d` with the given estimates.
-  void feed(clock::duration d, double srtt, double min_rtt, double rate) {
-    for (const auto end = now + d; now < end; now += 50ms) r.update(srtt, min_rtt, rate, now);
+  void feed(clock::duration d, double srtt, double min_rtt, double rate, bool window_limited = false) {
+    for (const auto end = now + d; now < end; now += 50ms) r.update(srtt, min_rtt, rate, now, window_limited);
   }
 };
 
@@ -54,6 +54,25 @@ TEST(RateControl, NothingChangesBeforeTheLinkIsMeasured) {
   controlled c;
   c.feed(2s, 0, 0, 0);
   EXPECT_EQ(c.r.bitrate_kbps(), 4000);
+}
+
+TEST(RateControl, FramesWaitingForTheWindowOnASlowerLinkBackOffWithoutAQueue) {
+  controlled c;
+  // The round trip holds (the window keeps the queue short) but 1.5 Mbit/s
+  // is all the acks deliver while frames wait for the window.
+  c.feed(2s, 0.15, 0.15, 187500, true);
+  EXPECT_EQ(c.r.bitrate_kbps(), 4000);  // not while the window grows at the start
+  c.feed(2s, 0.15, 0.15, 187500, true);
+  // Then it stays near the link: backed off below it, probing a little over.
+  for (int i = 0; i < 20; ++i) {
+    c.feed(250ms, 0.15, 0.15, 187500, true);
+    EXPECT_LE(c.r.bitrate_kbps(), 1800);
+    EXPECT_GE(c.r.bitrate_kbps(), 1000);
+  }
+  // The same delivery without waiting frames is the picture sending little: no back-off.
+  controlled still;
+  still.feed(4s, 0.15, 0.15, 20000, false);
+  EXPECT_EQ(still.r.bitrate_kbps(), 4000);
 }
 
 }  // namespace
