@@ -277,8 +277,9 @@ TEST(StillVideo, AfterAMoveStopsOneSharperKeyframeComesThenNothing) {
   // Asked for, so the server does not pick JPEG on a busy machine.
   c.send(R"({"type":"view","format":"h264"})");
   const auto joined = frames_until_quiet(c, 1000ms);
+  // Long enough for a few frames of the move in a sanitizer build too.
   c.send(R"({"type":"keys","down":["KeyW"]})");
-  std::this_thread::sleep_for(300ms);
+  std::this_thread::sleep_for(600ms);
   c.send(R"({"type":"keys","down":[]})");
   // No sprite walks in this level: once the camera stops, nothing changes.
   const auto got = frames_until_quiet(c, 1500ms);
