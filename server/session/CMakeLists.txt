@@ -5,6 +5,7 @@ add_library(roomcast_session STATIC
   camera_rig.cpp
   client_session.cpp
   edit_locks.cpp
+  format_pick.cpp
   frame_header.cpp
   level_session.cpp
   level_session_edits.cpp

@@ -28,6 +28,13 @@ std::shared_ptr<const std::string> shared_text(std::string s) {
 // Metres; see start_render.
 constexpr float min_avatar_distance = 0.6f;
 
+// A video view still this long (no camera, view or scene change) gets its
+// picture again once as a keyframe at refresh_bitrate_factor times its
+// size's bitrate: a low QP, so the still picture is sharp, then nothing
+// until something changes.
+constexpr std::chrono::milliseconds still_refresh_delay{300};
+constexpr int refresh_bitrate_factor = 8;
+
 std::shared_ptr<const render::scene> scene_of(const std::shared_ptr<const scene_snapshot>& snap) {
   return {snap, &snap->scene};  // shares the snapshot's ownership
 }
@@ -75,8 +82,11 @@ void client_session::on_text(std::string_view text) {
     return;
   }
   client_message& m = std::get<client_message>(parsed);
-  // Acks are exempt: dropping one would stop the client's frames for good.
-  if (!std::holds_alternative<ack_cmd>(m.cmd) && !take_rate_token(m.seq)) return;
+  // An ack of a frame in flight is exempt: dropping one would stop the
+  // client's frames for good. One that acks nothing (again, or a frame never
+  // sent) counts like any other message, so a flood of them is bounded.
+  const auto* ack = std::get_if<ack_cmd>(&m.cmd);
+  if (!(ack && window_.covers(ack->frame)) && !take_rate_token(m.seq)) return;
   if (!joined_ && !std::holds_alternative<hello_cmd>(m.cmd)) {
     if (!joining_) return reply_error(error_kind::not_joined, "the first message must be hello", m.seq);
     if (early_.size() >= max_early_messages)
@@ -140,6 +150,7 @@ void client_session::handle(client_message&& m) {
     if (auto over = over_view_limit("view", v->width, v->height))
       return reply_error(error_kind::invalid_argument, *over, m.seq);
     if (auto refused = refuse_format(*v)) return reply_error(error_kind::invalid_argument, *refused, m.seq);
+    if (v->format) format_asked_ = true;
     const view_settings next = apply(view_, *v);
     if (next != view_) dirty_ = true;
     // A new size or a return to the stream starts it again from a keyframe.
@@ -310,10 +321,16 @@ client_session::clock::duration client_session::frame_period() const {
 void client_session::maybe_render() {
   if (!joined_ || closed_) return;
   const auto now = clock::now();
+  window_.check_stall(now);
   if (rig_.advance(now)) camera_changed();
   // While keys are held the camera keeps moving: come back every frame period.
   if (rig_.moving()) schedule_wake(now + frame_period());
-  if (!dirty_ || rendering_) return;
+  if (rendering_) return;
+  if (!dirty_) {
+    // Still: the one sharper frame, once the window has room for it (an ack calls again).
+    if (!pending_ && !behind() && !frame_in_write_ && refresh_due(now)) start_render(now, true);
+    return;
+  }
   // A frame already waits and cannot go yet: the client's send window is full
   // (an ack calls again), or its socket is still taking the previous frame
   // (frame_written calls again). Rendering more would only replace it, so a
@@ -325,10 +342,21 @@ void client_session::maybe_render() {
   start_render(now);
 }
 
-void client_session::start_render(clock::time_point now) {
+bool client_session::refresh_due(clock::time_point now) {
+  if (!refresh_at_ || !is_video(view_)) return false;
+  if (now < *refresh_at_) {
+    schedule_wake(*refresh_at_);
+    return false;
+  }
+  return true;
+}
+
+void client_session::start_render(clock::time_point now, bool refresh) {
   dirty_ = false;
   rendering_ = true;
   last_render_ = now;
+  // A frame of a change owes a sharper one once the view stays still.
+  refresh_at_ = refresh ? std::nullopt : std::optional(now + still_refresh_delay);
   frame_view v{to_render_camera(rig_.camera()), view_};
   frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {},
                 nullptr,          false,    0,      header_camera_,  {},           {}};
@@ -339,9 +367,10 @@ void client_session::start_render(clock::time_point now) {
     job.view = v.view;
     if (!video_) video_ = std::make_shared<video_stream>();
     job.video = video_;
-    job.keyframe = std::exchange(keyframe_wanted_, false);
-    rate_.set_max(default_bitrate_kbps(v.view.width, v.view.height));
-    job.bitrate_kbps = rate_.bitrate_kbps();
+    job.keyframe = std::exchange(keyframe_wanted_, false) || refresh;
+    const int size_kbps = default_bitrate_kbps(v.view.width, v.view.height);
+    rate_.set_max(size_kbps);
+    job.bitrate_kbps = refresh ? size_kbps * refresh_bitrate_factor : rate_.bitrate_kbps();
   }
   // Everyone's selection, in their colour, and everyone else's avatar.
   for (const auto& s : scene_->selections) job.outlines.push_back(s.mark);
@@ -364,6 +393,8 @@ void client_session::start_render(clock::time_point now) {
 
 void client_session::on_rendered(frame_result r, frame_view v) {
   rendering_ = false;
+  const double took = std::chrono::duration<double>(clock::now() - last_render_).count();
+  render_seconds_ = render_seconds_ == 0 ? took : render_seconds_ + (took - render_seconds_) / 8;
   if (closed_) return;
   if (!r.message) {
     spdlog::warn("{}: a frame failed: {}", client_id_, r.error);
@@ -378,7 +409,11 @@ void client_session::on_rendered(frame_result r, frame_view v) {
 }
 
 std::shared_ptr<std::vector<std::uint8_t>> client_session::take_frame() {
-  if (!pending_ || behind()) return nullptr;
+  if (!pending_) return nullptr;
+  if (behind()) {
+    window_blocked_ = true;  // the link sets the pace; see rate_control
+    return nullptr;
+  }
   ++frames_sent_;
   window_.sent(frames_sent_, pending_->size(), clock::now());
   set_frame_number(*pending_, frames_sent_);
@@ -399,7 +434,8 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
   const auto now = clock::now();
   window_.acked(frame, now);
   rate_.update(window_.smoothed_rtt_seconds(), window_.min_rtt_seconds(),
-               window_.delivery_rate_bytes_per_second(), now);
+               window_.delivery_rate_bytes_per_second(), now, std::exchange(window_blocked_, false));
+  pick_format(now);
   report_stream(now);
   // A frame that waited while the client was behind is stale once the view has
   // changed since it was rendered: the newest picture wins, so render afresh
@@ -410,6 +446,21 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
   }
   link_.frame_ready();
   maybe_render();
+}
+
+void client_session::pick_format(clock::time_point now) {
+  if (!takes_h264_ || format_asked_) return;
+  const format_inputs in{window_.min_rtt_seconds(), window_.burst_rate_bytes_per_second(),
+                         jpeg_bytes_per_second(view_.width, view_.height, view_.max_fps), render_seconds_,
+                         std::chrono::duration<double>(frame_period()).count()};
+  const frame_format was = view_.format;
+  view_.format = format_pick_.update(in, now);
+  if (view_.format == was) return;
+  spdlog::info("{}: frames now {}", client_id_, format_pick_.why());
+  // A return to video starts the stream again; the stream message says so at once.
+  if (is_video(view_)) keyframe_wanted_ = true;
+  dirty_ = true;
+  last_report_ = {};
 }
 
 void client_session::report_stream(clock::time_point now) {
@@ -424,6 +475,7 @@ void client_session::report_stream(clock::time_point now) {
                    {"min_rtt_ms", std::round(window_.min_rtt_seconds() * 10000) / 10},
                    {"delivery_kbps", std::round(window_.delivery_rate_bytes_per_second() * 8 / 1000)}};
   if (is_video(view_)) out["bitrate_kbps"] = rate_.bitrate_kbps();
+  if (takes_h264_ && !format_asked_) out["format_why"] = format_pick_.why();
   link_.send_text(shared_text(json::serialize(out)));
 }
 

@@ -12,6 +12,7 @@
 #include <boost/asio/steady_timer.hpp>
 
 #include "server/session/camera_rig.hpp"
+#include "server/session/format_pick.hpp"
 #include "server/session/protocol.hpp"
 #include "server/session/rate_control.hpp"
 #include "server/session/scene_snapshot.hpp"
@@ -84,9 +85,15 @@ class client_session {
   void camera_changed();
   bool take_rate_token(std::optional<std::uint32_t> seq);
   void maybe_render();
-  void start_render(clock::time_point now);
+  // `refresh`: the still view again, as one sharper keyframe (see maybe_refresh).
+  void start_render(clock::time_point now, bool refresh = false);
+  // Whether the one sharper frame of a still video view is due now; else
+  // arranges to be called when it is.
+  bool refresh_due(clock::time_point now);
   void on_rendered(frame_result r, frame_view v);
   void on_ack(std::uint32_t frame, std::optional<std::uint32_t> seq);
+  // H.264 or JPEG for a client that takes both and did not ask for one.
+  void pick_format(clock::time_point now);
   // At most once a second: the "stream" message (window, RTT, rates).
   void report_stream(clock::time_point now);
   void schedule_wake(clock::time_point at);
@@ -126,8 +133,9 @@ class client_session {
   std::optional<frame_view> sent_view_;  // of the last frame sent, for picking
   bool frame_in_write_ = false;
   std::uint32_t frames_sent_ = 0;
-  send_window window_;  // how many frames may be un-acked, from the acks
-  rate_control rate_;   // the video bitrate, from what the window measures
+  send_window window_;           // how many frames may be un-acked, from the acks
+  rate_control rate_;            // the video bitrate, from what the window measures
+  bool window_blocked_ = false;  // a frame waited for the window since the last rate update
   clock::time_point last_report_{};
   // The video stream: whether the client takes it (hello.formats), its
   // encoder, and whether the next frame must be a keyframe.
@@ -136,6 +144,13 @@ class client_session {
   render::handle_kind handles_ = render::handle_kind::none;  // the "handles" message
   std::shared_ptr<video_stream> video_;
   bool keyframe_wanted_ = true;
+  // The server picks the format (format_pick) until the client asks for one.
+  bool format_asked_ = false;
+  format_pick format_pick_;
+  double render_seconds_ = 0;  // smoothed, from start_render to on_rendered
+  // When the view last changed, while the frame after a stop is owed: a
+  // video view that stays still this long gets one sharper frame.
+  std::optional<clock::time_point> refresh_at_;
 
   boost::asio::steady_timer wake_timer_;
   bool wake_armed_ = false;

@@ -28,6 +28,13 @@ class send_window {
   void sent(std::uint32_t frame, std::size_t bytes, clock::time_point now);
   // The client acked every frame up to `frame`. Frames not in flight are ignored.
   void acked(std::uint32_t frame, clock::time_point now);
+  // Whether an ack of `frame` would ack a frame in flight (else it changes nothing).
+  bool covers(std::uint32_t frame) const;
+  // When the oldest frame in flight has waited for its ack past the timeout
+  // (a second, or four smoothed RTTs if longer), the client is taken to have
+  // stopped acking: the window falls to one frame and the rate is measured
+  // afresh from frames sent after, as TCP restarts after a retransmit timeout.
+  void check_stall(clock::time_point now);
 
   std::uint32_t in_flight() const { return std::uint32_t(flight_.size()); }
   std::uint32_t frames() const { return window_; }
@@ -37,6 +44,11 @@ class send_window {
   double min_rtt_seconds() const { return min_rtt_; }
   double smoothed_rtt_seconds() const { return srtt_; }
   double delivery_rate_bytes_per_second() const { return max_rate_; }
+  // The highest rate of one ack's frames over their round trip in the last
+  // ten seconds: a lower bound of what the link carries a frame at, even
+  // while the stream sends less than it could (the delivery rate then only
+  // says what was sent).
+  double burst_rate_bytes_per_second() const { return burst_rate_; }
 
  private:
   struct record {
@@ -47,15 +59,21 @@ class send_window {
     clock::time_point delivered_time_at_send;
   };
   void update_window();
+  // The RTT and rate samples of an ack of `bytes` ending with `r` (not after a stall).
+  void sample(const record& r, std::size_t bytes, clock::time_point now);
 
   std::uint32_t max_frames_;
   std::uint32_t window_;
   std::deque<record> flight_;
+  std::uint32_t last_sent_ = 0;
+  std::uint32_t stalled_upto_ = 0;  // frames sent before a stall give no samples
   std::uint64_t delivered_ = 0;
   clock::time_point delivered_time_{};
   double min_rtt_ = 0, srtt_ = 0;
   clock::time_point min_rtt_at_{};
   double max_rate_ = 0, rate_in_round_ = 0;
+  double burst_rate_ = 0;
+  clock::time_point burst_at_{};
   clock::time_point rate_round_at_{};
   double mean_frame_bytes_ = 0;
 };

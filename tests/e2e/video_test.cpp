@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
 #include <boost/json.hpp>
 
 #include "renderer/image_io.hpp"
@@ -227,6 +231,141 @@ TEST_F(Video, FramesCarryTheirCameraForAClientThatAsks) {
   auto p = plain.next_frame();
   ASSERT_TRUE(p);
   EXPECT_FALSE(p->header.camera);
+}
+
+// Frames until none has come for `quiet`, each acked as it arrives.
+std::vector<ws_client::frame> frames_until_quiet(ws_client& c, std::chrono::milliseconds quiet) {
+  std::vector<ws_client::frame> got;
+  while (auto f = c.next_frame(quiet)) {
+    c.ack(f->header.frame);
+    got.push_back(std::move(*f));
+  }
+  return got;
+}
+
+// PSNR of a decoded stream picture against a lossless picture of the same view.
+double psnr_against(const render::yuv_picture& decoded, const render::image& truth) {
+  render::yuv_picture t;
+  render::rgba_to_yuv(truth, t);
+  return render::yuv_psnr(decoded, t);
+}
+
+// The project's default level (textured: a moving frame loses detail) with
+// its sprites taken out, so that nothing moves unless the camera does.
+struct still_default_level {
+  still_default_level() {
+    std::ifstream in(test::source_dir() / "levels" / "default.json");
+    std::stringstream text;
+    text << in.rdbuf();
+    json::value level = json::parse(text.str());
+    level.as_object()["sprites"] = json::array{};
+    dir.write("levels/default.json", json::serialize(level));
+    // Copied: a level's assets must lie inside its folder, links out refused.
+    std::filesystem::copy(test::source_dir() / "levels" / "assets", dir.path() / "levels" / "assets",
+                          std::filesystem::copy_options::recursive);
+    dir.write("web/index.html", "<!doctype html>\n");
+  }
+  test::temp_dir dir;
+};
+
+TEST(StillVideo, AfterAMoveStopsOneSharperKeyframeComesThenNothing) {
+  still_default_level site;
+  test_server srv(site.dir.path() / "levels", site.dir.path() / "web");
+  ws_client c(srv.port());
+  // 320x240 at its bitrate (333 kbit/s) shows the loss of a moving frame.
+  ASSERT_TRUE(c.join(srv.editor_token(), 320, 240, "lobby", video_formats));
+  // Asked for, so the server does not pick JPEG on a busy machine.
+  c.send(R"({"type":"view","format":"h264"})");
+  const auto joined = frames_until_quiet(c, 1000ms);
+  // Long enough for a few frames of the move in a sanitizer build too.
+  c.send(R"({"type":"keys","down":["KeyW"]})");
+  std::this_thread::sleep_for(600ms);
+  c.send(R"({"type":"keys","down":[]})");
+  // No sprite walks in this level: once the camera stops, nothing changes.
+  const auto got = frames_until_quiet(c, 1500ms);
+  ASSERT_GE(got.size(), 3u);
+  const auto& refresh = got.back();
+  const auto& moving = got[got.size() - 2];
+  EXPECT_TRUE(refresh.header.keyframe);
+  EXPECT_EQ(std::count_if(got.begin(), got.end(), [](const auto& f) { return f.header.keyframe; }), 1);
+  EXPECT_GT(refresh.image.size(), moving.image.size());
+  // Sharper: closer to a lossless (PNG) frame of the same still camera.
+  auto decoder = render::make_video_decoder(render::video_codec::h264);
+  ASSERT_TRUE(decoder);
+  render::yuv_picture moving_pic, refresh_pic;
+  for (const auto& f : joined) ASSERT_TRUE((*decoder)->decode(bytes_of(f.image), moving_pic));
+  for (const auto& f : got) {
+    render::yuv_picture& out = &f == &refresh ? refresh_pic : moving_pic;
+    ASSERT_TRUE((*decoder)->decode(bytes_of(f.image), out));
+  }
+  c.send(R"({"type":"view","format":"png"})");
+  auto png = c.next_frame();
+  ASSERT_TRUE(png);
+  ASSERT_EQ(png->header.format, frame_format::png);
+  auto truth = render::decode_png(bytes_of(png->image));
+  ASSERT_TRUE(truth);
+  // About 45 dB against 31 when written.
+  EXPECT_GT(psnr_against(refresh_pic, *truth), psnr_against(moving_pic, *truth) + 3.0);
+}
+
+// On loopback with the render workers busy (1920x1080 of the textured level
+// at up to 120 fps: well over a frame period a frame), the server picks JPEG
+// for a client that did not ask; the stream goes on, each frame valid.
+TEST(FormatPickE2e, ALoopbackClientWithBusyWorkersGetsJpegAndValidFrames) {
+  still_default_level site;
+  test_server srv(site.dir.path() / "levels", site.dir.path() / "web");
+  ws_client c(srv.port());
+  ASSERT_TRUE(c.join(srv.editor_token(), 1920, 1080, "lobby", video_formats));
+  c.send(R"({"type":"view","max_fps":120})");
+  auto decoder = render::make_video_decoder(render::video_codec::h264);
+  ASSERT_TRUE(decoder);
+  render::yuv_picture picture;
+  std::optional<json::object> report;
+  int jpeg_frames = 0, video_frames = 0;
+  auto keys_at = std::chrono::steady_clock::now();
+  const auto deadline = keys_at + test::long_wait;
+  // Until three JPEG frames came, or the link turned out not loopback-like
+  // (a slow build: the rule keeps video then).
+  while (jpeg_frames < 3 && std::chrono::steady_clock::now() < deadline) {
+    if (std::chrono::steady_clock::now() >= keys_at) {
+      c.send(R"({"type":"keys","down":["KeyL"]})");  // turning keeps frames coming
+      keys_at += 250ms;
+    }
+    auto m = c.next(250ms);
+    if (!m) continue;
+    if (!m->binary) {
+      json::object o = json::parse(m->data).as_object();
+      if (o.at("type").as_string() == "stream") report = std::move(o);
+      continue;
+    }
+    auto h = read_frame_header(bytes_of(m->data));
+    ASSERT_TRUE(h);
+    const auto image = bytes_of(m->data).subspan(header_bytes(*h));
+    if (h->format == frame_format::h264) {
+      ++video_frames;
+      EXPECT_TRUE((*decoder)->decode(image, picture));
+    } else {
+      ASSERT_EQ(h->format, frame_format::jpeg);
+      ++jpeg_frames;
+      auto jpeg = render::decode_jpeg(image);
+      ASSERT_TRUE(jpeg);
+      EXPECT_EQ(jpeg->width, 1920);
+    }
+    c.ack(h->frame);
+    if (report && report->at("min_rtt_ms").to_number<double>() >= 5.0 && video_frames > 200) break;
+  }
+  ASSERT_TRUE(report);
+  EXPECT_GT(video_frames, 0);
+  const std::string why(report->at("format_why").as_string());
+  if (jpeg_frames == 0) {
+    // Not loopback-like here: video stays, and the report says why.
+    EXPECT_GE(report->at("min_rtt_ms").to_number<double>(), 5.0) << json::serialize(*report);
+    EXPECT_EQ(why.rfind("video", 0), 0u) << why;
+    return;
+  }
+  EXPECT_EQ(jpeg_frames, 3);
+  EXPECT_EQ(report->at("format").as_string(), "jpeg");
+  EXPECT_EQ(why.rfind("JPEG", 0), 0u) << why;
 }
 
 TEST(NoVideo, TheServerSendsJpegToEveryone) {
