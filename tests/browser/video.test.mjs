@@ -79,7 +79,9 @@ function ssim(a, b) {
 
 test('the page decodes the video stream and shows what a JPEG frame of the same camera shows',
   { timeout: 120000 }, async () => {
-    const video = await openPage(site.server.viewer);
+    // `format=h264` keeps the video stream on a machine too busy for it,
+    // where the server would switch a loopback page to JPEG.
+    const video = await openPage(`${site.server.viewer}&format=h264`);
     const jpeg = await openPage(`${site.server.viewer}&format=jpeg`);
     try {
       const v = await shownFrame(video.page, 'h264');
@@ -142,8 +144,10 @@ test('a video frame that does not decode brings a keyframe request and the pictu
       });
     });
     try {
-      await page.goto(site.server.editor);
+      await page.goto(`${site.server.editor}&format=h264`);
       await shownFrame(page, 'h264');
+      assert.ok(sent.some((e) => e.message.type === 'view' && e.message.format === 'h264'),
+        'the page asked to keep the video stream');
       // Walk, so delta frames come.
       await page.keyboard.down('KeyW');
       await waitFor(async () => spoiled > 0, { what: 'a spoiled delta frame' });

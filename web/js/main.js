@@ -182,6 +182,10 @@ function onWelcome(p, { message, reconnected, resumed }) {
   p.movement.take(message.mode);
   if (input.held.length > 0) input.sendHeld();
   state.view = viewer.viewSize; // hello carried it
+  // `?format=h264` keeps the video stream whatever the server would pick.
+  if (p.params.get('format') === 'h264' && state.formats?.includes('h264')) {
+    p.conn.send({ type: 'view', format: 'h264' });
+  }
   editor.welcome(message);
   // Edits in flight at the drop go again, onto the welcome's scene.
   requests.rejoined(resumed);

@@ -12,7 +12,8 @@ export const FORMAT_H264 = 3;
 export const FORMAT_NAMES = { 1: 'jpeg', 2: 'png', 3: 'h264' };
 
 // The formats for hello: ['h264', 'jpeg'] when VideoDecoder takes H.264,
-// else ['jpeg']. `?format=jpeg` in the page's address asks for JPEG.
+// else ['jpeg']. `?format=jpeg` in the page's address asks for JPEG;
+// `?format=h264` keeps video (main.js says so in a view message).
 export async function videoFormats(params) {
   if (params?.get('format') === 'jpeg') return ['jpeg'];
   if (typeof window.VideoDecoder !== 'function') return ['jpeg'];
