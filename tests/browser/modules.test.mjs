@@ -9,6 +9,7 @@ import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { setTimeout as sleep } from 'node:timers/promises';
 import { uploadOrder } from '../../web/js/api.js';
+import { objectsInBox } from '../../web/js/box_select.js';
 import { ChangeLog, agoText, verbOf } from '../../web/js/changes.js';
 import { socketUrl } from '../../web/js/connection.js';
 import { labelPlacement, projectToView } from '../../web/js/labels.js';
@@ -281,6 +282,20 @@ test('the socket takes the page\'s scheme and host, and names the session for a 
   assert.equal(socketUrl({ protocol: 'https:', host: 'levels.example.org' }, 'a b&c'),
     'wss://levels.example.org/ws?session=a%20b%26c');
   assert.equal(socketUrl({ protocol: 'https:', host: 'h:8443' }), 'wss://h:8443/ws');
+});
+
+test('a box selects what shows inside it, in front of the camera only', () => {
+  const frame = { camera: { position: [0, 0, 0], yaw: 0, pitch: 0, fov: 90 }, width: 200, height: 100 };
+  const objects = [
+    { id: 'm1', position: [0, 0, -5] }, // the centre: (100, 50)
+    { id: 'm2', position: [-4, 0, -5] }, // left of centre: x = 100 - 0.8 * 50 = 60
+    { id: 'l1', position: [0, 0, 5] }, // behind the camera
+    { id: 's1', position: [0, 4, -5] }, // above: y = 50 - 0.8 * 50 = 10
+  ];
+  assert.deepEqual(objectsInBox(objects, frame, { x: 50, y: 40 }, { x: 110, y: 60 }), ['m1', 'm2']);
+  assert.deepEqual(objectsInBox(objects, frame, { x: 110, y: 60 }, { x: 50, y: 40 }), ['m1', 'm2'], 'corners either way');
+  assert.deepEqual(objectsInBox(objects, frame, { x: 90, y: 0 }, { x: 110, y: 20 }), ['s1']);
+  assert.deepEqual(objectsInBox(objects, frame, { x: 0, y: 0 }, { x: 40, y: 100 }), []);
 });
 
 test('links are made absolute, and their token read', () => {

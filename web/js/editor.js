@@ -4,6 +4,7 @@
 // in step with the server's `applied` ops, in both modes and for viewers
 // too, so switching to constructor mode shows the level as it is.
 
+import { BoxSelect } from './box_select.js';
 import { ChangeLog } from './changes.js';
 import { errorText } from './feedback.js';
 import { Inspector } from './inspector.js';
@@ -147,6 +148,14 @@ export class Editor {
       },
     });
 
+    this.box_ = new BoxSelect({
+      canvas, picker,
+      active: () => this.editor && mode.mode === 'construct',
+      tookHandle: () => this.handles_.tookClick(),
+      objects: () => [...scene.data.models, ...scene.data.lights, ...scene.data.sprites],
+      select: (ids, add) => this.selectMany_(ids, add),
+    });
+
     Object.defineProperty(state, 'selection', { enumerable: true, get: () => this.selection_ });
     Object.defineProperty(state, 'selections', { enumerable: true, get: () => [...this.selected_] });
     Object.defineProperty(state, 'errors', { enumerable: true, get: () => feedback.toJSON() });
@@ -167,6 +176,7 @@ export class Editor {
   // A frame on the view: its camera is the one a handle drag projects with.
   frameDrawn(header) {
     this.handles_.frameDrawn(header);
+    this.box_.frameDrawn(header);
   }
 
   // One applied op, ours or anyone's.
@@ -218,6 +228,13 @@ export class Editor {
     }
     const has = this.selected_.includes(id);
     this.setSelection_(has ? this.selected_.filter((x) => x !== id) : [...this.selected_, id], { rebuild });
+  }
+
+  // Selects the objects `ids` (a box), or with add adds them to the objects
+  // already selected.
+  selectMany_(ids, add) {
+    const kept = add ? this.selected_.filter(isObject) : [];
+    this.setSelection_([...kept, ...ids.filter((id) => !kept.includes(id))]);
   }
 
   setSelection_(ids, { rebuild = false } = {}) {
@@ -406,8 +423,9 @@ export class Editor {
     if (this.mode_.mode !== 'construct' || e.button !== 0) return;
     const pixel = this.picker_.pixelAt(e);
     if (!pixel) return;
-    // A press on a handle was a drag, not a click on what lies under it.
-    if (await this.handles_.tookClick()) return;
+    // A press on a handle was a drag, not a click on what lies under it;
+    // so was a box drawn.
+    if (this.box_.tookClick() || await this.handles_.tookClick()) return;
     const armed = this.armed_;
     if (armed) {
       await this.setTarget_(armed, pixel);
@@ -415,7 +433,12 @@ export class Editor {
     }
     try {
       const picked = await this.picker_.pick(pixel, 'select');
-      this.select(picked.object?.id ?? null);
+      // Shift, Ctrl or Cmd adds to the selection or takes out; on nothing it
+      // keeps the selection.
+      const add = e.shiftKey || e.ctrlKey || e.metaKey;
+      const id = picked.object?.id ?? null;
+      if (add && !id) return;
+      this.select(id, { add });
     } catch (err) {
       // A pick refused (e.g. the view was just resized): shown as a notice.
     }

@@ -9,7 +9,8 @@ const UP_DOWN = { walk: 'Space: jump · F: fly', fly: 'Space / C: up, down · F:
 const HINTS = {
   walk: 'click: mouse look (Esc frees it) · WASD: move · {updown} · ' +
     'arrows or IJKL: turn · Shift: run',
-  construct: 'click: select · drag a handle: edit · W/E/R: move, rotate, scale handles · ' +
+  construct: 'click: select (Shift: add) · drag: box select · drag a handle: edit · ' +
+    'W/E/R: move, rotate, scale handles · ' +
     'right-drag: look · WASD: move (W while right-dragging) · Del: delete · ' +
     'Ctrl+Z / Ctrl+Shift+Z: undo, redo · Esc: deselect · Tab: walk',
 };
