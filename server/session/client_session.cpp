@@ -539,11 +539,11 @@ void client_session::add_overlay(frame_job& job) const {
 }
 
 render::handle_set client_session::handles_of(const scene_snapshot& snap) const {
-  render::handle_set h;
-  if (handles_ == render::handle_kind::none || role_ == participant_role::viewer) return h;
+  if (handles_ == render::handle_kind::none || role_ == participant_role::viewer) return {};
+  std::vector<std::uint32_t> ids;
   for (const auto& sel : snap.selections)
-    if (sel.client_id == client_id_) h = handles_at(snap.scene, sel.mark.id, handles_);
-  return h;
+    if (sel.client_id == client_id_) ids.push_back(sel.mark.id);
+  return handles_around(snap.scene, ids, handles_);
 }
 
 void client_session::on_picked(const frame_result& r, const scene_snapshot& scene,

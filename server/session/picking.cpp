@@ -150,6 +150,26 @@ render::handle_set handles_at(const render::scene& s, std::uint32_t id, render::
   return h;
 }
 
+render::handle_set handles_around(const render::scene& s, std::span<const std::uint32_t> ids,
+                                  render::handle_kind kind) {
+  if (ids.size() == 1) return handles_at(s, ids.front(), kind);
+  render::handle_set h;
+  std::size_t found = 0;
+  bool model = false;
+  for (const std::uint32_t id : ids) {
+    const render::handle_set one = handles_at(s, id, kind);
+    if (one.kind == render::handle_kind::none && kind != render::handle_kind::none) continue;
+    h.centre += one.centre;
+    found += 1;
+    model = model || (id & 0xf0000000u) == 0;
+  }
+  if (found == 0) return {};
+  h.centre /= double(found);
+  h.kind = model ? kind : render::handle_kind::translate;
+  if (kind == render::handle_kind::none) h.kind = kind;
+  return h;
+}
+
 std::optional<pick_hit> pick(const render::scene& s, const render::camera& cam, int width, int height, int x,
                              int y, std::uint32_t id, const render::handle_set& handles) {
   if (id == 0 || width <= 0 || height <= 0) return std::nullopt;

@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <span>
 
 #include "renderer/handles.hpp"
 #include "renderer/scene.hpp"
@@ -28,6 +29,13 @@ struct pick_hit {
 // sprite's or light's): a model's axes follow its rotation (render::handle_axes);
 // sprites and lights only move, so they get translate. None for an unknown id.
 render::handle_set handles_at(const render::scene& s, std::uint32_t id, render::handle_kind kind);
+
+// The handles of a selection of several objects (frame ids as handles_at
+// takes them): at the mean of their positions, along the world axes, of
+// `kind` when one of them is a model (else translate, all that lights and
+// sprites do). One id is handles_at's; none when no id is known.
+render::handle_set handles_around(const render::scene& s, std::span<const std::uint32_t> ids,
+                                  render::handle_kind kind);
 
 // The object whose picking id is `id` (the id buffer's value at (x, y) of a
 // width x height frame of `s` seen from `cam`, drawn with `handles`); none

@@ -1,7 +1,9 @@
 // Dragging the handles through the real server: the X arrow moves x only, by
 // the distance under the pointer; a plane square moves its two axes; a ring
 // turns one angle; snapping gives exact multiples; one drag is one undo
-// step; a second browser sees the model move during the drag.
+// step, and two drags right after each other two; a second browser sees the
+// model move during the drag, and its edit of the model then is refused as
+// locked by the dragger; a drag of a model someone else holds does not start.
 
 import assert from 'node:assert/strict';
 import path from 'node:path';
@@ -81,18 +83,23 @@ async function viewOf(page, centre) {
   return { at, length };
 }
 
-// Presses at world point `from`, moves through `path` (world points) and lets go.
-async function drag(page, view, from, path, { pauseMs = 0 } = {}) {
+// Presses at world point `from`, moves through `path` (world points) and lets
+// go; `during()` runs, the button held, once half of the path is done.
+async function drag(page, view, from, path, { pauseMs = 0, during = null } = {}) {
   const a = view.at(from);
   await page.mouse.move(a.x, a.y);
   await page.mouse.down();
-  for (const p of path) {
+  for (const [k, p] of path.entries()) {
     const q = view.at(p);
     await page.mouse.move(q.x, q.y, { steps: 4 });
     if (pauseMs) await sleep(pauseMs);
+    if (during && k === Math.floor(path.length / 2)) await during();
   }
   await page.mouse.up();
 }
+
+// The inspector's x field of the selected object.
+const xField = (page) => page.locator('#inspector [data-field="position"] input[type=text]').first();
 
 // Waits for our drag's last update of `id` to be applied and the drag over.
 async function settled(page, id, changed) {
@@ -108,6 +115,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     const a = await openPage(server.editor);
     const b = await openPage(server.editor);
     await enterConstructor(a.page);
+    await enterConstructor(b.page);
     // A model under the view's centre, selected.
     await waitFor(() => a.page.locator('#asset-models').inputValue().then((v) => v !== ''),
       { timeoutMs: 10000, what: 'the model list' });
@@ -117,6 +125,11 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
       return s.lastApplied?.op?.op === 'add_model' && s.selection === s.lastApplied.op.id ? s : null;
     }, { timeoutMs: 10000, what: 'a model added and selected' });
     const id = added.selection;
+    // The other page has it selected too, to type in its fields.
+    await b.page.locator(`#outliner [data-id="${id}"]`).click();
+    await waitFor(async () => (await pageState(b.page)).selection === id, { timeoutMs: 5000, what: 'b selects it' });
+    const names = Object.fromEntries((await pageState(b.page)).people.map((p) => [p.id, p.name]));
+    const [annId, bobId] = [(await pageState(a.page)).clientId, (await pageState(b.page)).clientId];
     await a.page.locator('#view').focus();
     await stillPicture(a.page);
     await a.page.screenshot({ path: path.join(artifactDir, 'roomcast-handles-translate.png') });
@@ -132,8 +145,18 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
       if (m) seenByB.add(m.position[0]);
     }, 40);
     const route = [1, 2, 3, 4, 5, 6, 7, 8].map((k) => [x + L / 3 + k / 8, y, z]);
-    await drag(a.page, view, [x + L / 3, y, z], route, { pauseMs: 60 });
+    // Halfway, the other page types an x: refused, the model is being dragged.
+    const bobTypes = async () => {
+      await xField(b.page).fill(String(x + 3));
+      await xField(b.page).press('Enter');
+      const refusal = await waitFor(async () => (await pageState(b.page)).errors[`${id}.position`],
+        { timeoutMs: 10000, what: "b's edit refused" });
+      t.diagnostic(`b's edit during the drag: ${refusal}`);
+      assert.match(refusal, new RegExp(`being edited by ${names[annId]}`));
+    };
+    await drag(a.page, view, [x + L / 3, y, z], route, { pauseMs: 60, during: bobTypes });
     clearInterval(watch);
+    await b.page.locator('#view').focus();
     let s = await settled(a.page, id, (m) => m.position[0] !== x);
     let m = model(s, id);
     t.diagnostic(`x arrow: ${x} -> ${m.position[0]}; the other browser saw ${seenByB.size} values of x`);
@@ -145,22 +168,27 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     await waitFor(async () => model(await pageState(b.page), id).position[0] === m.position[0],
       { timeoutMs: 10000, what: 'the other browser to have the final x' });
 
-    // One drag is one undo step: Ctrl+Z puts it back exactly.
+    // Right after it, the xz plane square: x and z change, y does not.
+    const moved = m;
+    const [mx, , mz] = moved.position;
+    view = await viewOf(a.page, moved.position);
+    const mid = 0.32 * L;
+    await drag(a.page, view, [mx + mid, y, mz + mid], [[mx + mid + 0.5, y, mz + mid + 0.3]]);
+    s = await settled(a.page, id, (mm) => mm.position[0] !== mx);
+    m = model(s, id);
+    t.diagnostic(`xz square: ${moved.position} -> ${m.position}`);
+    assert.ok(Math.abs(m.position[0] - mx - 0.5) < 0.02 && Math.abs(m.position[2] - mz - 0.3) < 0.02);
+    assert.ok(Object.is(m.position[1], y), 'y is bit-identical');
+
+    // Each drag held a lock of its own, so each is one undo step: Ctrl+Z
+    // puts back the square's drag, a second one the arrow's.
+    await a.page.keyboard.press('Control+z');
+    s = await settled(a.page, id, (mm) => mm.position[0] === mx);
+    assert.deepEqual(model(s, id).position, moved.position);
     await a.page.keyboard.press('Control+z');
     s = await settled(a.page, id, (mm) => mm.position[0] === x);
     assert.deepEqual(model(s, id).position, start.position);
-    await stillPicture(a.page);
-    await sleep(1100); // past the server's merge window: the next drag is a step of its own
-
-    // The xz plane square: x and z change, y does not.
-    view = await viewOf(a.page, start.position);
-    const mid = 0.32 * L;
-    await drag(a.page, view, [x + mid, y, z + mid], [[x + mid + 0.5, y, z + mid + 0.3]]);
-    s = await settled(a.page, id, (mm) => mm.position[0] !== x);
     m = model(s, id);
-    t.diagnostic(`xz square: ${start.position} -> ${m.position}`);
-    assert.ok(Math.abs(m.position[0] - x - 0.5) < 0.02 && Math.abs(m.position[2] - z - 0.3) < 0.02);
-    assert.ok(Object.is(m.position[1], y), 'y is bit-identical');
     await stillPicture(a.page);
 
     // Snap on: the X arrow lands on a multiple of the 0.25 m grid.
@@ -196,6 +224,27 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     assert.equal(m.rotation[1], start.rotation[1] + 30, 'turned by 35 degrees, snapped to 30');
     assert.ok(Object.is(m.rotation[0], start.rotation[0]) && Object.is(m.rotation[2], start.rotation[2]));
     assert.deepEqual(m.position, start.position);
+    await stillPicture(a.page);
+
+    // While the other page works in a field of the model (and so holds its
+    // lock), a drag of its ring does not start and says who holds it.
+    await xField(b.page).fill(String(m.position[0] + 0.5));
+    await waitFor(async () => (await pageState(a.page)).people.find((p) => p.id === bobId)?.locks?.includes(id),
+      { timeoutMs: 10000, what: "b's lock in presence" });
+    const turned = await settled(a.page, id, (mm) => mm.position[0] === m.position[0] + 0.5).then((ss) => model(ss, id));
+    await stillPicture(a.page);
+    view = await viewOf(a.page, turned.position);
+    const ring2 = (deg) => {
+      const r = (deg * Math.PI) / 180;
+      return [turned.position[0] + L * Math.cos(r), turned.position[1], turned.position[2] - L * Math.sin(r)];
+    };
+    await drag(a.page, view, ring2(-45), [ring2(-35), ring2(-25)]);
+    const held = await waitFor(async () => (await pageState(a.page)).errors.handles, { timeoutMs: 5000, what: 'refusal' });
+    t.diagnostic(`a's drag of a locked model: ${held}`);
+    assert.match(held, new RegExp(`being edited by ${names[bobId]}`));
+    await sleep(300);
+    assert.deepEqual(model(await pageState(a.page), id).rotation, turned.rotation, 'the drag changed nothing');
+    await b.page.locator('#view').focus();
 
     assert.deepEqual(a.errors, []);
     assert.deepEqual(b.errors, []);

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <boost/json.hpp>
 #include <glm/mat4x4.hpp>
 #include <glm/vec4.hpp>
@@ -125,6 +127,43 @@ TEST(Handles, ALightsMarkerIsPickedAsTheLight) {
   ASSERT_TRUE(handle.at("object").is_object()) << json::serialize(handle);
   EXPECT_EQ(text(handle.at("object").as_object(), "handle"), "translate");
   EXPECT_EQ(text(handle.at("object").as_object(), "axis"), "y");
+}
+
+TEST(Handles, ASelectionOfSeveralHasItsHandlesAtTheirMeanPositionAlongTheWorldAxes) {
+  tiny_site site;
+  test_server srv(site);
+  peer a(srv.port());
+  join_still(a, srv.editor_token(), "Ann");
+  a.edit(R"({"op":"add_light","position":[1,1,0],"power":2})", 1);
+  auto applied = a.next("applied");
+  ASSERT_TRUE(applied);
+  const std::string light = text(applied->at("op").as_object(), "id");
+  a.send(json::object{{"type", "handles"}, {"kind", "translate"}});
+  a.send(json::object{{"type", "select"}, {"seq", 2}, {"ids", json::array{"m1", light.c_str()}}});
+  a.settled_frame();
+  // The cube at the origin and the light at (1, 1, 0): the handles at (0.5, 0.5, 0).
+  const glm::dvec3 centre(0.5, 0.5, 0.0);
+  const double len = render::handle_length(eye, 60.0, centre);
+  const json::object picked = pick_at(a, pixel_of(centre + glm::dvec3(len / 2, 0, 0)), 3);
+  ASSERT_TRUE(picked.at("object").is_object()) << json::serialize(picked);
+  const json::object& o = picked.at("object").as_object();
+  EXPECT_EQ(text(o, "handle"), "translate");
+  EXPECT_EQ(text(o, "axis"), "x");
+  const json::array& at = o.at("centre").as_array();
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(at[i].to_number<double>(), centre[i], 1e-6) << i;
+  const json::array& x_axis = o.at("axes").as_array().at(0).as_array();
+  EXPECT_EQ(x_axis[0].to_number<double>(), 1.0);
+  // A group with a model in it gets the kind asked for, along the world axes.
+  a.send(json::object{{"type", "handles"}, {"kind", "rotate"}});
+  a.settled_frame();
+  const json::object ring =
+      pick_at(a, pixel_of(centre + len * glm::dvec3(std::cos(0.6), std::sin(0.6), 0)), 4);
+  ASSERT_TRUE(ring.at("object").is_object()) << json::serialize(ring);
+  EXPECT_EQ(text(ring.at("object").as_object(), "handle"), "rotate");
+  EXPECT_EQ(text(ring.at("object").as_object(), "axis"), "z");
+  const json::array& z_axis = ring.at("object").as_object().at("axes").as_array().at(2).as_array();
+  EXPECT_EQ(z_axis[2].to_number<double>(), 1.0);
+  EXPECT_FALSE(a.skipped_a("error"));
 }
 
 TEST(Handles, ABadKindIsRefusedAndViewersCannotHaveHandles) {

@@ -136,9 +136,14 @@ export class Editor {
     this.dropTarget_();
     this.handles_ = new HandleTool({
       canvas, picker, scene, storage, state, looking,
-      send: (m) => requests.send(m, 'handles'),
+      send: (m, origin = 'handles') => requests.send(m, origin),
       edit,
-      selection: () => this.selection_,
+      selection: () => this.selected_.filter(isObject),
+      holder: (id) => this.holderOf_(id),
+      refused: (text) => {
+        this.notices_.show(text);
+        this.feedback_.set('handles', text);
+      },
       active: () => this.editor && mode.mode === 'construct',
       elements: {
         kinds: { translate: $('handle-translate'), rotate: $('handle-rotate'), scale: $('handle-scale') },
@@ -397,6 +402,13 @@ export class Editor {
       return;
     }
     const text = errorText(reply);
+    // A drag's lock refused: the drag ends, and the handles' line says who has it.
+    if (origin === 'handles.lock') {
+      this.handles_.lockRefused();
+      this.notices_.show(text);
+      this.feedback_.set('handles', text);
+      return;
+    }
     // A refused select or lock has no control of its own.
     if (origin === 'select' || origin === 'lock') this.notices_.show(text);
     else this.feedback_.set(origin, text);
@@ -458,6 +470,7 @@ export class Editor {
       e.preventDefault();
       this.removeSelected_();
     } else if (e.key === 'Escape') {
+      if (this.handles_.dragging) return; // the drag's Esc puts the objects back
       if (this.armed_) this.disarm_();
       else this.select(null);
     }
@@ -501,6 +514,12 @@ export class Editor {
   cameraPosition_() {
     const c = this.state_.camera;
     return c ? c.position.map(round3) : null;
+  }
+
+  // The name of the other participant holding an edit lock on id, or null.
+  holderOf_(id) {
+    const p = this.participants_.find((x) => x.id !== this.state_.clientId && (x.locks ?? []).includes(id));
+    return p ? p.name || p.id : null;
   }
 
   nameOf_(clientId) {

@@ -140,3 +140,49 @@ export function ringStep(handle, a, b) {
   const q = onPlane(b, handle.centre, n);
   return p && q ? sweptAngle(handle.centre, n, p, q) : null;
 }
+
+// x' and y' of (x, y) turned by `deg` degrees, counter-clockwise.
+function turned(x, y, deg) {
+  const c = Math.cos(deg * RAD);
+  const s = Math.sin(deg * RAD);
+  return [x * c - y * s, x * s + y * c];
+}
+// The two other axes of a turn about axis i, in the order that makes it right-handed.
+const TURN_PLANES = [[1, 2], [2, 0], [0, 1]];
+
+// The members' update ops for a group drag: `result` is dragResult's for the
+// group's start ({position: the handles' centre, rotation [0, 0, 0], scale
+// [1, 1, 1]}), so it says how far the centre moved, the angle turned about
+// the ring's world axis or the ratio scaled. Members are {id, position,
+// rotation, scale} as the drag began; kindOf(id) names their update op.
+// A move adds the centre's change to every position; a turn turns each
+// position about the centre and adds the angle to a model's own angle of
+// that axis; a scale scales each position's offset from the centre and a
+// model's own scale. Components the drag does not change are copied as
+// they are. Lights and sprites have only a position.
+export function groupOps(handle, members, result, kindOf) {
+  const { centre } = handle;
+  return members.map((m) => {
+    const kind = kindOf(m.id);
+    const op = { op: `update_${kind}`, id: m.id };
+    if (result.position) {
+      op.position = m.position.map((v, k) => {
+        const d = result.position[k] - centre[k];
+        return d === 0 ? v : v + d;
+      });
+    } else if (result.rotation) {
+      const i = AXES[handle.axis];
+      const angle = result.rotation[i];
+      const [a, b] = TURN_PLANES[i];
+      const [u, v] = turned(m.position[a] - centre[a], m.position[b] - centre[b], angle);
+      op.position = [...m.position];
+      if (angle !== 0) [op.position[a], op.position[b]] = [centre[a] + u, centre[b] + v];
+      if (kind === 'model') op.rotation = m.rotation.map((r, k) => (k === i ? r + angle : r));
+    } else {
+      const ratio = result.scale;
+      op.position = m.position.map((v, k) => (ratio[k] === 1 ? v : centre[k] + (v - centre[k]) * ratio[k]));
+      if (kind === 'model') op.scale = m.scale.map((s, k) => (ratio[k] === 1 ? s : s * ratio[k]));
+    }
+    return op;
+  });
+}

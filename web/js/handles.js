@@ -1,20 +1,22 @@
 // The handles in constructor mode, for the page's lifetime: which kind the
 // server draws at our selection (W/E/R and the panel's buttons), dragging
 // one (the pick under the pointerdown says which), the value shown while
-// dragging, and snapping. A drag sends update ops at most every SEND_MS and
-// its exact final value at pointerup; geometry in handle_math.js.
+// dragging, and snapping. A drag holds an edit lock on what it moves (so
+// nobody else's edit fights it, and the server makes all of it one undo
+// step), sends update ops at most every SEND_MS and its exact final value at
+// pointerup. With several objects selected the handles stand at their common
+// centre and every update is one batch op of all of them (groupOps).
+// Geometry in handle_math.js.
 
-import { dragResult, frameRay, ringStep } from './handle_math.js';
+import { dragResult, frameRay, groupOps, ringStep } from './handle_math.js';
 import { isFormField } from './input.js';
 import { kindOf } from './scene.js';
 
 export const HANDLE_KINDS = ['translate', 'rotate', 'scale'];
 const KEY_KINDS = { KeyW: 'translate', KeyE: 'rotate', KeyR: 'scale' };
 const SEND_MS = 50;
-// The server merges a run of updates less than 1 s apart into one undo
-// step: a pointer held still re-sends its value this often, so one drag
-// stays one step however long it pauses.
-const KEEP_MS = 500;
+// The drag's lock is renewed this often; the server drops one idle for 5 s.
+const LOCK_RENEW_MS = 2000;
 const STORAGE_KEY = 'roomcast.snap';
 export const DEFAULT_SNAP = { on: false, grid: 0.25, angle: 15, scale: 0.1 };
 
@@ -52,13 +54,16 @@ function valueText(result, start) {
 
 export class HandleTool {
   // canvas: the view; picker: the page's Picker; scene: the SceneStore;
-  // send(message): to the server; edit(op, origin): an edit request;
-  // selection(): the selected id; active(): constructor mode as an editor;
+  // send(message, origin): to the server; edit(op, origin): an edit request;
+  // selection(): the selected objects' ids (the inspector's first);
+  // holder(id): the name of someone else holding id's edit lock, or null;
+  // refused(text): says why a drag did not start; active(): constructor mode as an editor;
   // looking(): the right button turns the view; elements: {kinds: {translate,
   // rotate, scale} buttons, snap button, grid, angle, scale inputs, label}.
-  constructor({ canvas, picker, scene, send, edit, selection, active, looking, storage, elements, state }) {
+  constructor({ canvas, picker, scene, send, edit, selection, holder, refused, active, looking, storage, elements, state }) {
     Object.assign(this, { canvas_: canvas, picker_: picker, scene_: scene, send_: send, edit_: edit });
     Object.assign(this, { selection_: selection, active_: active, looking_: looking, storage_: storage });
+    Object.assign(this, { holder_: holder, refused_: refused });
     this.el_ = elements;
     this.kind_ = 'translate';
     this.sentKind_ = null;
@@ -86,11 +91,19 @@ export class HandleTool {
     this.canvas_.addEventListener('pointermove', (e) => this.onMove_(e));
     this.canvas_.addEventListener('pointerup', (e) => this.onUp_(e));
     this.canvas_.addEventListener('pointercancel', (e) => this.onUp_(e));
+    // A page that loses the focus mid-drag gets no pointerup: the drag ends there.
+    window.addEventListener('blur', () => {
+      const drag = this.drag_;
+      if (drag) drag.handle ? this.finish_(drag) : this.cancel_(drag);
+    });
     this.showKind_();
     this.showSnap_();
   }
 
   get kind() { return this.kind_; }
+
+  // Whether a handle is being dragged (Esc then puts it back, not the selection).
+  get dragging() { return Boolean(this.drag_); }
 
   setKind(kind) {
     this.kind_ = kind;
@@ -138,6 +151,11 @@ export class HandleTool {
   }
 
   onKey_(e) {
+    if (e.key === 'Escape' && this.drag_) {
+      e.preventDefault();
+      this.putBack_(this.drag_);
+      return;
+    }
     const kind = KEY_KINDS[e.code];
     if (!kind || !this.active_() || isFormField(e.target) || e.ctrlKey || e.metaKey || e.altKey) return;
     if (this.looking_()) return; // W moves the camera while the right button looks
@@ -155,12 +173,12 @@ export class HandleTool {
     if (e.button !== 0 || !this.active_() || !this.frame_ || this.drag_) return;
     const pixel = this.picker_.pixelAt(e);
     const point = this.pointOf_(e);
-    const id = this.selection_();
-    if (!pixel || !point || !id) return;
+    const ids = this.selection_();
+    if (!pixel || !point || !ids.length) return;
     this.canvas_.setPointerCapture(e.pointerId);
     const frame = this.frame_;
     const drag = {
-      id, frame, point, latest: point, up: false, pointerId: e.pointerId, handle: null, ctrl: e.ctrlKey,
+      ids, frame, point, latest: point, up: false, pointerId: e.pointerId, handle: null, ctrl: e.ctrlKey,
     };
     this.drag_ = drag;
     this.pressed_ = this.picker_.pick(pixel, 'handles').then((picked) => {
@@ -177,20 +195,32 @@ export class HandleTool {
   }
 
   begin_(drag, handle) {
-    const object = this.scene_.find(drag.id);
-    if (!object) return this.cancel_(drag);
+    const objects = drag.ids.map((id) => this.scene_.find(id));
+    if (objects.some((o) => !o)) return this.cancel_(drag);
+    // Someone else's lock (as presence has it) stops the drag before it starts.
+    const held = drag.ids.find((id) => this.holder_(id));
+    if (held) {
+      this.refused_(`${held} is being edited by ${this.holder_(held)}`);
+      this.cancel_(drag);
+      return true;
+    }
     drag.handle = handle;
-    drag.start = {
-      position: object.position, rotation: object.rotation || [0, 0, 0],
-      scale: Array.isArray(object.scale) ? object.scale : [1, 1, 1],
-    };
+    drag.members = objects.map((o) => ({
+      id: o.id, position: o.position, rotation: o.rotation || [0, 0, 0],
+      scale: Array.isArray(o.scale) ? o.scale : [1, 1, 1],
+    }));
+    // One object: its own values. A group: its centre, unturned and unscaled;
+    // groupOps carries the change over to every member.
+    drag.start = drag.members.length === 1 ? drag.members[0]
+      : { position: handle.centre, rotation: [0, 0, 0], scale: [1, 1, 1] };
+    this.lock_(drag);
     drag.startRay = this.rayAt_(drag, drag.point);
     drag.lastRay = drag.startRay;
     drag.swept = 0;
     drag.result = null;
     drag.sentAt = -Infinity;
     drag.sent = null;
-    this.state_.handles.dragging = { handle: handle.handle, axis: handle.axis, id: drag.id };
+    this.state_.handles.dragging = { handle: handle.handle, axis: handle.axis, ids: drag.ids };
     this.update_(drag, drag.latest);
     if (drag.up) this.finish_(drag);
     return true;
@@ -246,19 +276,61 @@ export class HandleTool {
   }
 
   sendUpdate_(drag) {
-    if (!drag.result) return;
-    clearTimeout(drag.keep);
+    if (!drag.result || drag.refused) return;
     drag.sentAt = performance.now();
     drag.sent = drag.result;
-    this.edit_({ op: `update_${kindOf(drag.id)}`, id: drag.id, ...drag.result }, 'handles');
-    if (!drag.up) drag.keep = setTimeout(() => this.sendUpdate_(drag), KEEP_MS);
+    if (drag.members.length === 1) {
+      this.edit_({ op: `update_${kindOf(drag.ids[0])}`, id: drag.ids[0], ...drag.result }, 'handles');
+      return;
+    }
+    const ops = groupOps(drag.handle, drag.members, drag.result, kindOf);
+    this.edit_({ op: 'batch', ops }, 'handles');
+  }
+
+  // The lock of everything the drag moves, taken at its start and renewed
+  // while it lasts. The server answers only a refusal (lockRefused).
+  lock_(drag) {
+    const send = () => this.send_({ type: 'lock', ids: drag.ids }, 'handles.lock');
+    send();
+    drag.renew = setInterval(send, LOCK_RENEW_MS);
+  }
+
+  // Someone else took the object first: the drag stops sending (the
+  // updates already sent are refused as `locked` too) and ends.
+  lockRefused() {
+    const drag = this.drag_;
+    if (!drag?.handle) return;
+    drag.refused = true;
+    this.end_(drag);
   }
 
   finish_(drag) {
     clearTimeout(drag.timer);
-    clearTimeout(drag.keep);
     drag.timer = null;
     if (drag.result && drag.result !== drag.sent) this.sendUpdate_(drag);
+    this.end_(drag);
+  }
+
+  // Esc: the objects go back to where the drag found them.
+  putBack_(drag) {
+    if (!drag.handle) return this.cancel_(drag);
+    clearTimeout(drag.timer);
+    drag.timer = null;
+    if (drag.sent) {
+      drag.result = Object.fromEntries(Object.keys(drag.sent).map((key) => [key, drag.start[key]]));
+      this.sendUpdate_(drag);
+    }
+    this.end_(drag);
+  }
+
+  end_(drag) {
+    clearTimeout(drag.timer);
+    drag.timer = null;
+    if (drag.renew) {
+      clearInterval(drag.renew);
+      drag.renew = null;
+      this.send_({ type: 'unlock', ids: drag.ids }, 'handles.lock');
+    }
     this.el_.label.hidden = true;
     this.state_.handles.dragging = null;
     this.cancel_(drag);
