@@ -9,7 +9,8 @@ import assert from 'node:assert/strict';
 import path from 'node:path';
 import { after, before, test } from 'node:test';
 import {
-  artifactDir, canvasProbe, copyLevels, launchBrowser, pageState, pictureDifference, projectPoint, sleep, startServer,
+  artifactDir, canvasProbe, copyLevels, launchBrowser, pageState, pictureDifference, projectPoint, recordSentMessages,
+  sleep, startServer,
   waitFor,
 } from './harness.mjs';
 
@@ -34,9 +35,10 @@ async function openPage(link) {
   const page = await context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
+  const sent = recordSentMessages(page);
   await page.goto(link);
   await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
-  return { context, page, errors };
+  return { context, page, errors, sent };
 }
 
 async function stillPicture(page) {
@@ -250,4 +252,81 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     assert.deepEqual(b.errors, []);
     await a.context.close();
     await b.context.close();
+  });
+
+test('handles of three selected models move all three as one batch per update, one undo step',
+  { timeout: 120000 }, async (t) => {
+    const a = await openPage(server.editor);
+    await enterConstructor(a.page);
+    const { sent } = a;
+    await waitFor(() => a.page.locator('#asset-models').inputValue().then((v) => v !== ''),
+      { timeoutMs: 10000, what: 'the model list' });
+    await a.page.locator('#add-model').click();
+    const first = await waitFor(async () => {
+      const s = await pageState(a.page);
+      return s.lastApplied?.op?.op === 'add_model' && s.selection === s.lastApplied.op.id ? s.selection : null;
+    }, { timeoutMs: 10000, what: 'a model added and selected' });
+    // Two copies, each of the one before.
+    const ids = [first];
+    for (let k = 0; k < 2; k += 1) {
+      await a.page.locator('#view').focus();
+      await a.page.keyboard.press('Control+d');
+      ids.push(await waitFor(async () => {
+        const s = await pageState(a.page);
+        return s.selection && !ids.includes(s.selection) ? s.selection : null;
+      }, { timeoutMs: 10000, what: 'a copy selected' }));
+    }
+    const row = (id) => a.page.locator(`#outliner [data-id="${id}"]`);
+    await row(ids[0]).click();
+    await row(ids[1]).click({ modifiers: ['Shift'] });
+    await row(ids[2]).click({ modifiers: ['Shift'] });
+    let s = await waitFor(async () => {
+      const st = await pageState(a.page);
+      return st.selections.length === 3 ? st : null;
+    }, { timeoutMs: 5000, what: 'three selected' });
+    const starts = ids.map((id) => model(s, id));
+    const centre = [0, 1, 2].map((k) => starts.reduce((sum, m) => sum + m.position[k], 0) / 3);
+    await a.page.locator('#view').focus();
+    await stillPicture(a.page);
+
+    const view = await viewOf(a.page, centre);
+    const L = view.length;
+    const [x, y, z] = centre;
+    const from = sent.length;
+    await drag(a.page, view, [x + L / 3, y, z], [1, 2, 3, 4].map((k) => [x + L / 3 + k / 8, y, z]), { pauseMs: 60 });
+    s = await waitFor(async () => {
+      const st = await pageState(a.page);
+      return !st.handles.dragging && ids.every((id, i) => model(st, id).position[0] !== starts[i].position[0]) &&
+        st.lastApplied?.by === st.clientId ? st : null;
+    }, { timeoutMs: 10000, what: 'the three moved' });
+    const dx = ids.map((id, i) => model(s, id).position[0] - starts[i].position[0]);
+    t.diagnostic(`group x arrow: dx ${dx}`);
+    for (const d of dx) assert.ok(Math.abs(d - dx[0]) < 1e-6, `every member moved by the same dx (${dx})`);
+    assert.ok(Math.abs(dx[0] - 0.5) < 0.01, `moved by ${dx[0]}, not 0.5 m within 2%`);
+    ids.forEach((id, i) => {
+      const m = model(s, id);
+      assert.ok(Object.is(m.position[1], starts[i].position[1]) && Object.is(m.position[2], starts[i].position[2]),
+        `${id}'s y and z are bit-identical`);
+    });
+    // Each throttled update was one batch of the three, under one lock of all three.
+    const edits = sent.slice(from).map((e) => e.message).filter((msg) => msg.type === 'edit');
+    t.diagnostic(`${edits.length} batches sent`);
+    assert.ok(edits.length >= 2, 'updates during the drag, not only at its end');
+    for (const e of edits) {
+      assert.equal(e.op, 'batch');
+      assert.deepEqual(e.ops.map((o) => [o.op, o.id]), ids.map((id) => ['update_model', id]));
+    }
+    const locks = sent.slice(from).map((e) => e.message).filter((msg) => msg.type === 'lock');
+    assert.ok(locks.length >= 1 && locks.every((l) => l.ids.join() === ids.join()), 'one lock of all three');
+    assert.equal(s.lastApplied.op.op, 'batch');
+
+    // One Ctrl+Z puts all three back.
+    await a.page.keyboard.press('Control+z');
+    s = await waitFor(async () => {
+      const st = await pageState(a.page);
+      return ids.every((id, i) => model(st, id).position[0] === starts[i].position[0]) ? st : null;
+    }, { timeoutMs: 10000, what: 'one undo to restore all three' });
+    ids.forEach((id, i) => assert.deepEqual(model(s, id).position, starts[i].position));
+    assert.deepEqual(a.errors, []);
+    await a.context.close();
   });

@@ -17,7 +17,7 @@ import { Follower } from '../../web/js/people.js';
 import { absoluteLink, tokenOf } from '../../web/js/share.js';
 import { Throttle, formatNumber } from '../../web/js/fields.js';
 import {
-  alongLine, dragResult, frameRay, framePixel, ringStep, snapped,
+  alongLine, dragResult, frameRay, framePixel, groupOps, ringStep, snapped,
 } from '../../web/js/handle_math.js';
 import { DEFAULT_SNAP, readSnap } from '../../web/js/handles.js';
 import { pointAhead } from '../../web/js/picker.js';
@@ -514,4 +514,28 @@ test('snap settings: defaults without storage or with broken values, kept when v
   const saved = { getItem: () => JSON.stringify({ on: true, grid: 0.5, angle: -3, scale: 'x' }) };
   assert.deepEqual(readSnap(saved), { on: true, grid: 0.5, angle: 15, scale: 0.1 });
   assert.deepEqual(readSnap({ getItem: () => '{not json' }), DEFAULT_SNAP);
+});
+
+test('group drags: members move, turn and scale about the centre; a light only moves', () => {
+  const kind = (id) => (id.startsWith('l') ? 'light' : 'model');
+  const members = [
+    { id: 'm1', position: [1, 0.5, 0], rotation: [10, 20, 0], scale: [1, 2, 1] },
+    { id: 'l1', position: [-1, 2, 0], rotation: [0, 0, 0], scale: [1, 1, 1] },
+  ];
+  const at = (axis, handle) => ({ handle, axis, centre: [0, 1.25, 0] });
+  const moved = groupOps(at('x', 'translate'), members, { position: [0.5, 1.25, 0] }, kind);
+  assert.deepEqual(moved, [
+    { op: 'update_model', id: 'm1', position: [1.5, 0.5, 0] },
+    { op: 'update_light', id: 'l1', position: [-0.5, 2, 0] },
+  ]);
+  // A quarter turn about +y takes +x to -z; the model's own y angle grows by 90.
+  const [m, l] = groupOps(at('y', 'rotate'), members, { rotation: [0, 90, 0] }, kind);
+  assert.ok(Math.abs(m.position[0]) < 1e-12 && Math.abs(m.position[2] + 1) < 1e-12);
+  assert.equal(m.position[1], 0.5);
+  assert.deepEqual(m.rotation, [10, 110, 0]);
+  assert.ok(Math.abs(l.position[2] - 1) < 1e-12 && !('rotation' in l));
+  // Scale 2 along y: offsets from the centre along y double, and the model's sy.
+  const [ms, ls] = groupOps(at('y', 'scale'), members, { scale: [1, 2, 1] }, kind);
+  assert.deepEqual(ms, { op: 'update_model', id: 'm1', position: [1, -0.25, 0], scale: [1, 4, 1] });
+  assert.deepEqual(ls, { op: 'update_light', id: 'l1', position: [-1, 2.75, 0] });
 });
