@@ -1,6 +1,6 @@
 // Several objects at once through the real server: Shift-click in the
-// outliner selects three, Duplicate copies them one grid step along x as one
-// batch (the copies selected), one Ctrl+Z removes all three copies; x typed
+// outliner selects three, Duplicate copies them one snap grid step along x
+// (the step set beside Snap) as one batch (the copies selected), one Ctrl+Z removes all three copies; x typed
 // in the inspector lines two selected models up at that x in one batch; a
 // value typed in a field holds an edit lock that a second page's outliner
 // shows.
@@ -42,6 +42,11 @@ test('three selected objects are duplicated as one batch and one undo removes th
   assert.equal(chosen.selection, picks[0]);
   for (const id of picks) assert.ok(await row(page, id).evaluate((r) => r.classList.contains('selected')));
   const counts = { models: scene.models.length, lights: scene.lights.length };
+  // The default grid is 0.25 m; set to 0.5, it is the copies' step.
+  assert.equal((await pageState(page)).handles.snap.grid, 0.25);
+  await page.locator('#snap-grid').fill('0.5');
+  await page.locator('#snap-grid').press('Enter');
+  await waitFor(async () => (await pageState(page)).handles.snap.grid === 0.5, { timeoutMs: 5000, what: 'grid 0.5' });
 
   await page.locator('#view').focus();
   await page.keyboard.press('Control+d');
@@ -58,8 +63,8 @@ test('three selected objects are duplicated as one batch and one undo removes th
   picks.forEach((id, i) => {
     const original = find(scene, id);
     const copy = find(copied.scene, members[i].id);
-    assert.deepEqual(copy.position, [original.position[0] + 1, original.position[1], original.position[2]],
-      `the copy of ${id} is one step along x`);
+    assert.deepEqual(copy.position, [original.position[0] + 0.5, original.position[1], original.position[2]],
+      `the copy of ${id} is one grid step along x`);
   });
 
   await page.keyboard.press('Control+z');

@@ -18,8 +18,6 @@ const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
 const DEFAULT_SUN = { direction: [-0.3, -1, -0.2], power: 0.5, color: '#ffffff' };
 // A sprite given a target while standing (speed 0) starts walking at this.
 const DEFAULT_SPEED = 1;
-// How far along x Duplicate puts the copies (metres): one grid step.
-const DUPLICATE_STEP = 1;
 // A held edit lock is renewed this often; the server drops one idle for 5 s.
 const LOCK_RENEW_MS = 2000;
 
@@ -281,11 +279,13 @@ export class Editor {
     this.edit({ op: 'batch', ops: objects.map((id) => ({ op: `remove_${kindOf(id)}`, id })) }, 'delete');
   }
 
-  // Copies of the selected objects one grid step along x, as one batch op
-  // (one undo removes them all), then selected.
+  // Copies of the selected objects one snap grid step along x (the step
+  // set beside Snap, whether snapping is on or not), as one batch op (one
+  // undo removes them all), then selected.
   async duplicate() {
+    const step = this.handles_.snap.grid;
     const ops = this.selected_.filter(isObject).map((id) => [kindOf(id), this.scene_.find(id)])
-      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, DUPLICATE_STEP));
+      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, step));
     if (!ops.length) return;
     try {
       const applied = await this.edit({ op: 'batch', ops }, 'duplicate');

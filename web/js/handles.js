@@ -102,6 +102,9 @@ export class HandleTool {
 
   get kind() { return this.kind_; }
 
+  // The snap steps ({on, grid, angle, scale}).
+  get snap() { return this.snap_; }
+
   // Whether a handle is being dragged (Esc then puts it back, not the selection).
   get dragging() { return Boolean(this.drag_); }
 
