@@ -94,7 +94,8 @@ export class HandleTool {
     // A page that loses the focus mid-drag gets no pointerup: the drag ends there.
     window.addEventListener('blur', () => {
       const drag = this.drag_;
-      if (drag) drag.handle ? this.finish_(drag) : this.cancel_(drag);
+      if (drag?.handle) this.finish_(drag);
+      else if (drag) this.cancel_(drag);
     });
     this.showKind_();
     this.showSnap_();
