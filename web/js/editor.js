@@ -19,8 +19,6 @@ const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
 const DEFAULT_SUN = { direction: [-0.3, -1, -0.2], power: 0.5, color: '#ffffff' };
 // A sprite given a target while standing (speed 0) starts walking at this.
 const DEFAULT_SPEED = 1;
-// How far along x Duplicate puts the copies (metres): one grid step.
-const DUPLICATE_STEP = 1;
 // A held edit lock is renewed this often; the server drops one idle for 5 s.
 const LOCK_RENEW_MS = 2000;
 
@@ -137,9 +135,14 @@ export class Editor {
     this.dropTarget_();
     this.handles_ = new HandleTool({
       canvas, picker, scene, storage, state, looking,
-      send: (m) => requests.send(m, 'handles'),
+      send: (m, origin = 'handles') => requests.send(m, origin),
       edit,
-      selection: () => this.selection_,
+      selection: () => this.selected_.filter(isObject),
+      holder: (id) => this.holderOf_(id),
+      refused: (text) => {
+        this.notices_.show(text);
+        this.feedback_.set('handles', text);
+      },
       active: () => this.editor && mode.mode === 'construct',
       elements: {
         kinds: { translate: $('handle-translate'), rotate: $('handle-rotate'), scale: $('handle-scale') },
@@ -293,11 +296,13 @@ export class Editor {
     this.edit({ op: 'batch', ops: objects.map((id) => ({ op: `remove_${kindOf(id)}`, id })) }, 'delete');
   }
 
-  // Copies of the selected objects one grid step along x, as one batch op
-  // (one undo removes them all), then selected.
+  // Copies of the selected objects one snap grid step along x (the step
+  // set beside Snap, whether snapping is on or not), as one batch op (one
+  // undo removes them all), then selected.
   async duplicate() {
+    const step = this.handles_.snap.grid;
     const ops = this.selected_.filter(isObject).map((id) => [kindOf(id), this.scene_.find(id)])
-      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, DUPLICATE_STEP));
+      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, step));
     if (!ops.length) return;
     try {
       const applied = await this.edit({ op: 'batch', ops }, 'duplicate');
@@ -414,6 +419,13 @@ export class Editor {
       return;
     }
     const text = errorText(reply);
+    // A drag's lock refused: the drag ends, and the handles' line says who has it.
+    if (origin === 'handles.lock') {
+      this.handles_.lockRefused();
+      this.notices_.show(text);
+      this.feedback_.set('handles', text);
+      return;
+    }
     // A refused select or lock has no control of its own.
     if (origin === 'select' || origin === 'lock') this.notices_.show(text);
     else this.feedback_.set(origin, text);
@@ -481,6 +493,7 @@ export class Editor {
       e.preventDefault();
       this.removeSelected_();
     } else if (e.key === 'Escape') {
+      if (this.handles_.dragging) return; // the drag's Esc puts the objects back
       if (this.armed_) this.disarm_();
       else this.select(null);
     }
@@ -524,6 +537,12 @@ export class Editor {
   cameraPosition_() {
     const c = this.state_.camera;
     return c ? c.position.map(round3) : null;
+  }
+
+  // The name of the other participant holding an edit lock on id, or null.
+  holderOf_(id) {
+    const p = this.participants_.find((x) => x.id !== this.state_.clientId && (x.locks ?? []).includes(id));
+    return p ? p.name || p.id : null;
   }
 
   nameOf_(clientId) {
