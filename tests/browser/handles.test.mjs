@@ -104,12 +104,18 @@ async function drag(page, view, from, path, { pauseMs = 0, during = null } = {})
 const xField = (page) => page.locator('#inspector [data-field="position"] input[type=text]').first();
 
 // Waits for our drag's last update of `id` to be applied and the drag over.
-async function settled(page, id, changed) {
+// The page's scene once the drag is over, `id` changed, and the server has
+// applied the last edit the page sent: a drag's throttled updates may still
+// be on their way when it ends, and one of them is not its final value.
+async function settled({ page, sent }, id, changed) {
   return waitFor(async () => {
     const s = await pageState(page);
     const m = model(s, id);
-    return !s.handles.dragging && m && changed(m) ? s : null;
-  }, { timeoutMs: 10000, what: `${id} changed by the drag` });
+    if (s.handles.dragging || !m || !changed(m)) return null;
+    const last = sent.map((e) => e.message).filter((msg) => msg.type === 'edit' && Number.isInteger(msg.seq)).at(-1);
+    const done = !last || (s.lastApplied?.by === s.clientId && s.lastApplied.re >= last.seq);
+    return done ? s : null;
+  }, { timeoutMs: 10000, what: `${id} changed by the drag, and the page's last edit applied` });
 }
 
 test('handles: axis, plane and ring drags, snapping, one undo step, seen live by another browser',
@@ -159,7 +165,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     await drag(a.page, view, [x + L / 3, y, z], route, { pauseMs: 60, during: bobTypes });
     clearInterval(watch);
     await b.page.locator('#view').focus();
-    let s = await settled(a.page, id, (m) => m.position[0] !== x);
+    let s = await settled(a, id, (m) => m.position[0] !== x);
     let m = model(s, id);
     t.diagnostic(`x arrow: ${x} -> ${m.position[0]}; the other browser saw ${seenByB.size} values of x`);
     assert.ok(Math.abs(m.position[0] - x - 1) < 0.02, `x moved by ${m.position[0] - x}, not 1 m within 2%`);
@@ -176,7 +182,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     view = await viewOf(a.page, moved.position);
     const mid = 0.32 * L;
     await drag(a.page, view, [mx + mid, y, mz + mid], [[mx + mid + 0.5, y, mz + mid + 0.3]]);
-    s = await settled(a.page, id, (mm) => mm.position[0] !== mx);
+    s = await settled(a, id, (mm) => mm.position[0] !== mx);
     m = model(s, id);
     t.diagnostic(`xz square: ${moved.position} -> ${m.position}`);
     assert.ok(Math.abs(m.position[0] - mx - 0.5) < 0.02 && Math.abs(m.position[2] - mz - 0.3) < 0.02);
@@ -185,10 +191,10 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     // Each drag held a lock of its own, so each is one undo step: Ctrl+Z
     // puts back the square's drag, a second one the arrow's.
     await a.page.keyboard.press('Control+z');
-    s = await settled(a.page, id, (mm) => mm.position[0] === mx);
+    s = await settled(a, id, (mm) => mm.position[0] === mx);
     assert.deepEqual(model(s, id).position, moved.position);
     await a.page.keyboard.press('Control+z');
-    s = await settled(a.page, id, (mm) => mm.position[0] === x);
+    s = await settled(a, id, (mm) => mm.position[0] === x);
     assert.deepEqual(model(s, id).position, start.position);
     m = model(s, id);
     await stillPicture(a.page);
@@ -200,7 +206,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     view = await viewOf(a.page, start.position);
     const [x2, y2, z2] = start.position;
     await drag(a.page, view, [x2 + L / 3, y2, z2], [[x2 + L / 3 + 0.6, y2, z2]]);
-    s = await settled(a.page, id, (mm) => mm.position[0] !== x2);
+    s = await settled(a, id, (mm) => mm.position[0] !== x2);
     m = model(s, id);
     t.diagnostic(`snapped x: ${x2} -> ${m.position[0]}`);
     assert.ok(Number.isInteger(m.position[0] / 0.25), `${m.position[0]} is a multiple of 0.25`);
@@ -220,7 +226,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     };
     await a.page.screenshot({ path: path.join(artifactDir, 'roomcast-handles-rotate.png') });
     await drag(a.page, view, ring(-45), [ring(-35), ring(-25), ring(-15), ring(-10)]);
-    s = await settled(a.page, id, (mm) => mm.rotation[1] !== start.rotation[1]);
+    s = await settled(a, id, (mm) => mm.rotation[1] !== start.rotation[1]);
     m = model(s, id);
     t.diagnostic(`y ring: ${start.rotation} -> ${m.rotation}`);
     assert.equal(m.rotation[1], start.rotation[1] + 30, 'turned by 35 degrees, snapped to 30');
@@ -233,7 +239,10 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     await xField(b.page).fill(String(m.position[0] + 0.5));
     await waitFor(async () => (await pageState(a.page)).people.find((p) => p.id === bobId)?.locks?.includes(id),
       { timeoutMs: 10000, what: "b's lock in presence" });
-    const turned = await settled(a.page, id, (mm) => mm.position[0] === m.position[0] + 0.5).then((ss) => model(ss, id));
+    const turned = await waitFor(async () => {
+      const mm = model(await pageState(a.page), id);
+      return mm?.position[0] === m.position[0] + 0.5 ? mm : null;
+    }, { timeoutMs: 10000, what: "b's x on a's page" });
     await stillPicture(a.page);
     view = await viewOf(a.page, turned.position);
     const ring2 = (deg) => {
