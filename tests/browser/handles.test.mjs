@@ -7,31 +7,16 @@
 
 import assert from 'node:assert/strict';
 import path from 'node:path';
-import { after, before, test } from 'node:test';
+import { test } from 'node:test';
 import {
-  artifactDir, canvasProbe, copyLevels, launchBrowser, pageState, pictureDifference, projectPoint, recordSentMessages,
-  sleep, startServer,
-  waitFor,
+  artifactDir, canvasProbe, pageState, pictureDifference, projectPoint, recordSentMessages, sleep,
+  stillServerAndBrowser, waitFor,
 } from './harness.mjs';
 
-let levels;
-let server;
-let browser;
-
-before(async () => {
-  levels = copyLevels({ still: true });
-  server = await startServer([], { levels: levels.dir });
-  browser = await launchBrowser();
-});
-
-after(async () => {
-  await browser?.close();
-  await server?.stop();
-  levels?.remove();
-});
+const ctx = stillServerAndBrowser();
 
 async function openPage(link) {
-  const context = await browser.newContext({ viewport: { width: 1100, height: 620 } });
+  const context = await ctx.browser.newContext({ viewport: { width: 1100, height: 620 } });
   const page = await context.newPage();
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
@@ -120,8 +105,8 @@ async function settled({ page, sent }, id, changed) {
 
 test('handles: axis, plane and ring drags, snapping, one undo step, seen live by another browser',
   { timeout: 120000 }, async (t) => {
-    const a = await openPage(server.editor);
-    const b = await openPage(server.editor);
+    const a = await openPage(ctx.server.editor);
+    const b = await openPage(ctx.server.editor);
     await enterConstructor(a.page);
     await enterConstructor(b.page);
     // A model under the view's centre, selected.
@@ -265,7 +250,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
 
 test('handles of three selected models move all three as one batch per update, one undo step',
   { timeout: 120000 }, async (t) => {
-    const a = await openPage(server.editor);
+    const a = await openPage(ctx.server.editor);
     await enterConstructor(a.page);
     const { sent } = a;
     await waitFor(() => a.page.locator('#asset-models').inputValue().then((v) => v !== ''),
