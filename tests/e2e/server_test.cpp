@@ -18,14 +18,11 @@ namespace {
 
 namespace json = boost::json;
 using namespace std::chrono_literals;
+using test::bytes_of;
 using test::long_wait;
 using test::test_server;
 using test::tiny_site;
 using test::ws_client;
-
-std::span<const std::uint8_t> bytes_of(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
 
 std::string text(const json::object& o, std::string_view key) {
   const json::value* v = o.if_contains(key);

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,6 +31,14 @@ using namespace std::chrono_literals;
 
 // Generous: the tests must pass on a loaded two-core machine.
 inline constexpr std::chrono::milliseconds long_wait = 20s;
+
+// What a page that decodes the video stream lists in hello.formats.
+inline const std::vector<std::string> video_formats{"h264", "jpeg"};
+
+// A binary message's bytes, as the frame parsers take them.
+inline std::span<const std::uint8_t> bytes_of(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
 
 // How a test client speaks TLS: the CA it trusts and the name it asks for
 // (SNI) and checks in the server's certificate.

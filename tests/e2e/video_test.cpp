@@ -17,15 +17,11 @@ namespace {
 
 namespace json = boost::json;
 using namespace std::chrono_literals;
+using test::bytes_of;
 using test::test_server;
 using test::tiny_site;
+using test::video_formats;
 using test::ws_client;
-
-const std::vector<std::string> video_formats{"h264", "jpeg"};
-
-std::span<const std::uint8_t> bytes_of(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
 
 // Decodes one frame of the stream; the picture's size, or none when it gave none.
 std::optional<std::pair<int, int>> decode(render::video_decoder& d, const ws_client::frame& f) {
