@@ -317,6 +317,7 @@ TEST(FormatPickE2e, ALoopbackClientWithBusyWorkersGetsJpegAndValidFrames) {
   ASSERT_TRUE(decoder);
   render::yuv_picture picture;
   std::optional<json::object> report;
+  std::optional<std::string> jpeg_why;  // what the report right after the switch to JPEG said
   int jpeg_frames = 0, video_frames = 0;
   auto keys_at = std::chrono::steady_clock::now();
   const auto deadline = keys_at + test::long_wait;
@@ -331,7 +332,10 @@ TEST(FormatPickE2e, ALoopbackClientWithBusyWorkersGetsJpegAndValidFrames) {
     if (!m) continue;
     if (!m->binary) {
       json::object o = json::parse(m->data).as_object();
-      if (o.at("type").as_string() == "stream") report = std::move(o);
+      if (o.at("type").as_string() != "stream") continue;
+      if (!jpeg_why && o.at("format").as_string() == "jpeg")
+        jpeg_why = std::string(o.at("format_why").as_string());
+      report = std::move(o);
       continue;
     }
     auto h = read_frame_header(bytes_of(m->data));
@@ -360,8 +364,10 @@ TEST(FormatPickE2e, ALoopbackClientWithBusyWorkersGetsJpegAndValidFrames) {
     return;
   }
   EXPECT_EQ(jpeg_frames, 3);
-  EXPECT_EQ(report->at("format").as_string(), "jpeg");
-  EXPECT_EQ(why.rfind("JPEG", 0), 0u) << why;
+  // The switch was reported at once, with its reason. (A build too slow for
+  // JPEG's frames at this size may have switched back to video since.)
+  ASSERT_TRUE(jpeg_why);
+  EXPECT_EQ(jpeg_why->rfind("JPEG", 0), 0u) << *jpeg_why;
 }
 
 TEST(NoVideo, TheServerSendsJpegToEveryone) {
