@@ -170,12 +170,15 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
   level::level_doc before = std::move(level_);
   level_ = std::move(a.level);
   ++op_seq_;
-  // A removed object is nobody's selection and nobody's lock any more.
+  // A removed object is nobody's selection and nobody's lock any more (both
+  // are let go, whichever held it).
   bool deselected = false;
-  for (const level::edit_change& c : a.changes)
-    if (c.verb == "removed")
-      deselected = (participants_.deselect(c.target) | edit_locks::release(participants_.list(), c.target)) ||
-                   deselected;
+  for (const level::edit_change& c : a.changes) {
+    if (c.verb != "removed") continue;
+    const bool unselected = participants_.deselect(c.target);
+    const bool unlocked = edit_locks::release(participants_.list(), c.target);
+    deselected = deselected || unselected || unlocked;
+  }
   if (deselected) schedule_presence();
   install_scene(std::move(built->scene), before);
   broadcast_applied(p, a.op, re);
