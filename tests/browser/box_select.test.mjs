@@ -6,27 +6,19 @@
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { pageState, projectPoint, stillServerAndBrowser, waitFor } from './harness.mjs';
+import { openConstructorPage, pageState, projectPoint, stillServerAndBrowser, waitFor } from './harness.mjs';
 
 const ctx = stillServerAndBrowser();
 
 async function openConstructor(link) {
-  const context = await ctx.browser.newContext({ viewport: { width: 1100, height: 620 } });
-  const page = await context.newPage();
-  const consoleErrors = [];
-  page.on('pageerror', (e) => consoleErrors.push(String(e)));
-  await page.goto(link);
-  await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
-  await page.locator('#view').focus();
-  await page.keyboard.press('Tab');
-  await waitFor(async () => (await pageState(page)).mode === 'construct', { timeoutMs: 5000, what: 'constructor mode' });
+  const opened = await openConstructorPage(ctx.browser, link);
   // Frames of the canvas's size beside the panel, so the picture is the view.
-  await waitFor(() => page.evaluate(() => {
+  await waitFor(() => opened.page.evaluate(() => {
     const c = document.getElementById('view');
     const v = window.roomcast.view;
     return c.clientWidth < window.innerWidth && v.width === c.clientWidth && c.width === v.width;
   }), { timeoutMs: 30000, what: 'frames the size of the canvas' });
-  return { context, page, consoleErrors };
+  return opened;
 }
 
 // The ids of the scene's objects whose position shows inside box

@@ -169,6 +169,22 @@ export function stillServerAndBrowser(extraArgs = []) {
   return ctx;
 }
 
+// An editor's page on `link` in constructor mode, its console errors and
+// page errors collected, in a new context of `browser`.
+export async function openConstructorPage(browser, link) {
+  const context = await browser.newContext({ viewport: { width: 1100, height: 620 } });
+  const page = await context.newPage();
+  const consoleErrors = [];
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  await page.goto(link);
+  await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
+  await page.locator('#view').focus();
+  await page.keyboard.press('Tab');
+  await waitFor(async () => (await pageState(page)).mode === 'construct', { timeoutMs: 5000, what: 'constructor mode' });
+  return { context, page, consoleErrors };
+}
+
 // extraArgs: more Chromium switches (a host resolver rule, certificate errors).
 export function launchBrowser(extraArgs = []) {
   return chromium.launch({

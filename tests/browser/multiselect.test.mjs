@@ -7,23 +7,11 @@
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { pageState, stillServerAndBrowser, waitFor } from './harness.mjs';
+import { openConstructorPage, pageState, stillServerAndBrowser, waitFor } from './harness.mjs';
 
 const ctx = stillServerAndBrowser();
 
-async function openConstructor(link) {
-  const context = await ctx.browser.newContext({ viewport: { width: 1100, height: 620 } });
-  const page = await context.newPage();
-  const consoleErrors = [];
-  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
-  page.on('pageerror', (e) => consoleErrors.push(String(e)));
-  await page.goto(link);
-  await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
-  await page.locator('#view').focus();
-  await page.keyboard.press('Tab');
-  await waitFor(async () => (await pageState(page)).mode === 'construct', { timeoutMs: 5000, what: 'constructor mode' });
-  return { context, page, consoleErrors };
-}
+const openConstructor = (link) => openConstructorPage(ctx.browser, link);
 
 const row = (page, id) => page.locator(`#outliner [data-id="${id}"]`);
 
