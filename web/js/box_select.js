@@ -27,17 +27,18 @@ export function objectsInBox(objects, frame, a, b) {
 
 export class BoxSelect {
   // canvas: the view; picker: maps pointer events to the frame's pixels;
+  // frame(): the frame on the view ({camera, width, height}) or null;
   // active(): constructor mode for an editor; tookHandle(): resolves true
   // when the pointerdown took a handle (then no box); objects(): everything
   // that can be selected; select(ids, add): makes the selection.
-  constructor({ canvas, picker, active, tookHandle, objects, select }) {
+  constructor({ canvas, picker, frame, active, tookHandle, objects, select }) {
     this.canvas_ = canvas;
     this.picker_ = picker;
     this.active_ = active;
     this.tookHandle_ = tookHandle;
     this.objects_ = objects;
     this.select_ = select;
-    this.frame_ = null;
+    this.frame_ = frame;
     this.press_ = null; // {start, startClient, allowed, shown, pointerId}
     this.boxed_ = false; // the last press ended as a box, not a click
     this.el_ = document.createElement('div');
@@ -48,10 +49,6 @@ export class BoxSelect {
     canvas.addEventListener('pointermove', (e) => this.onMove_(e));
     canvas.addEventListener('pointerup', (e) => this.onUp_(e));
     canvas.addEventListener('pointercancel', () => this.end_());
-  }
-
-  frameDrawn(header) {
-    if (header.camera) this.frame_ = { camera: header.camera, width: header.width, height: header.height };
   }
 
   // For the view's click: whether the press before it drew a box (then the
@@ -89,9 +86,10 @@ export class BoxSelect {
     if (!press || e.pointerId !== press.pointerId) return;
     const end = this.picker_.framePointAt(e);
     this.end_();
-    if (!press.shown || !end || !this.frame_) return;
+    const frame = this.frame_();
+    if (!press.shown || !end || !frame) return;
     this.boxed_ = true;
-    const ids = objectsInBox(this.objects_(), this.frame_, press.start, end);
+    const ids = objectsInBox(this.objects_(), frame, press.start, end);
     this.select_(ids, e.shiftKey || e.ctrlKey || e.metaKey);
   }
 

@@ -153,6 +153,7 @@ export class Editor {
 
     this.box_ = new BoxSelect({
       canvas, picker,
+      frame: () => this.handles_.frame,
       active: () => this.editor && mode.mode === 'construct',
       tookHandle: () => this.handles_.tookClick(),
       objects: () => [...scene.data.models, ...scene.data.lights, ...scene.data.sprites],
@@ -179,7 +180,6 @@ export class Editor {
   // A frame on the view: its camera is the one a handle drag projects with.
   frameDrawn(header) {
     this.handles_.frameDrawn(header);
-    this.box_.frameDrawn(header);
   }
 
   // One applied op, ours or anyone's.

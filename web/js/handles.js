@@ -131,6 +131,11 @@ export class HandleTool {
     this.send_({ type: 'handles', kind });
   }
 
+  // The frame on the view, {camera, width, height}, or null before one with a camera.
+  get frame() {
+    return this.frame_;
+  }
+
   frameDrawn(header) {
     if (header.camera) this.frame_ = { camera: header.camera, width: header.width, height: header.height };
   }
