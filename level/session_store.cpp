@@ -59,8 +59,9 @@ std::optional<std::uint64_t> count_field(const json::object& o, std::string_view
   return std::nullopt;
 }
 
-// One journal line without its newline: the record, or why it is not one.
-result<journal_record> parse_record(std::string_view line) {
+}  // namespace
+
+result<journal_record> parse_journal_line(std::string_view line) {
   if (line.size() < 10 || line[8] != ' ') return error{"no checksum"};
   std::uint32_t want = 0;
   const auto [ptr, ec] = std::from_chars(line.data(), line.data() + 8, want, 16);
@@ -73,16 +74,17 @@ result<journal_record> parse_record(std::string_view line) {
   const auto seq = count_field(o, "op_seq");
   json::value* op = o.if_contains("op");
   if (!seq || !op || !op->is_object()) return error{"no op_seq or op"};
-  return journal_record{*seq, string_field(o, "by"), std::move(op->as_object())};
+  journal_record out{*seq, string_field(o, "by"), std::move(op->as_object()), std::nullopt};
+  if (const auto re = count_field(o, "re"); re && *re <= UINT32_MAX) out.re = std::uint32_t(*re);
+  return out;
 }
-
-}  // namespace
 
 std::string journal_line(const journal_record& record) {
   json::object o;
   o["op_seq"] = record.op_seq;
   o["by"] = record.by;
   o["op"] = record.op;
+  if (record.re) o["re"] = *record.re;
   const std::string body = json::serialize(o);
   char crc[9];
   std::snprintf(crc, sizeof crc, "%08x", unsigned(crc32(body)));
@@ -105,20 +107,9 @@ result<stored_session> read_session_folder(const fs::path& dir) {
   if (out.name.empty() || out.editor_token.empty() || out.viewer_token.empty())
     return error{std::string(meta_file) + ": needs session, editor_token and viewer_token"};
 
-  // The snapshot: a header line, then the level file's text.
   auto snap_text = read_whole(dir / snapshot_file, max_snapshot_bytes);
   if (!snap_text) return snap_text.err();
-  const std::size_t eol = snap_text->find('\n');
-  auto header = parse_json_exact(std::string_view(*snap_text).substr(0, eol));
-  if (eol == std::string::npos || !header || !header->is_object())
-    return error{std::string(snapshot_file) + ": no header line"};
-  const auto snap_seq = count_field(header->as_object(), "op_seq");
-  if (!snap_seq) return error{std::string(snapshot_file) + ": the header has no op_seq"};
-  out.op_seq = *snap_seq;
-  if (const std::string f = string_field(header->as_object(), "level_file"); !f.empty()) out.level_file = f;
-  auto parsed = parse_level(std::string_view(*snap_text).substr(eol + 1), snapshot_file);
-  if (!parsed) return parsed.err();
-  out.level = std::move(parsed->level);
+  if (auto snapped = parse_snapshot_text(*snap_text, snapshot_file, out); !snapped) return snapped.err();
 
   // The journal: whole records after the snapshot, up to the first that is not.
   std::error_code ec;
@@ -137,7 +128,7 @@ result<stored_session> read_session_folder(const fs::path& dir) {
                              " bytes without an end");
       break;
     }
-    auto record = parse_record(rest.substr(0, end));
+    auto record = parse_journal_line(rest.substr(0, end));
     rest.remove_prefix(end + 1);
     if (!record) {
       const bool last = rest.empty();
@@ -227,12 +218,32 @@ result<bool> session_store::write_meta(const std::string& name, const std::strin
   return common::replace_file(dir_, meta_file, json::serialize(o) + "\n", 0600);
 }
 
-result<bool> session_store::write_snapshot(std::uint64_t op_seq, const std::optional<std::string>& level_file,
-                                           const level_doc& level) {
+std::string snapshot_text(std::uint64_t op_seq, const std::optional<std::string>& level_file,
+                          const level_doc& level) {
   json::object header{{"op_seq", op_seq}};
   if (level_file) header["level_file"] = *level_file;
-  auto written =
-      common::replace_file(dir_, snapshot_file, json::serialize(header) + "\n" + serialize_level(level));
+  return json::serialize(header) + "\n" + serialize_level(level);
+}
+
+// A header line, then the level file's text.
+result<bool> parse_snapshot_text(std::string_view text, const std::string& source, stored_session& out) {
+  const std::size_t eol = text.find('\n');
+  auto header = parse_json_exact(text.substr(0, eol));
+  if (eol == std::string::npos || !header || !header->is_object()) return error{source + ": no header line"};
+  const auto snap_seq = count_field(header->as_object(), "op_seq");
+  if (!snap_seq) return error{source + ": the header has no op_seq"};
+  out.op_seq = *snap_seq;
+  out.level_file.reset();
+  if (const std::string f = string_field(header->as_object(), "level_file"); !f.empty()) out.level_file = f;
+  auto parsed = parse_level(text.substr(eol + 1), source);
+  if (!parsed) return parsed.err();
+  out.level = std::move(parsed->level);
+  return true;
+}
+
+result<bool> session_store::write_snapshot(std::uint64_t op_seq, const std::optional<std::string>& level_file,
+                                           const level_doc& level) {
+  auto written = common::replace_file(dir_, snapshot_file, snapshot_text(op_seq, level_file, level));
   if (!written) return written;
   // Every record is in the snapshot now; those left would be skipped, but
   // the journal need not keep them.

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <boost/json/object.hpp>
@@ -35,6 +36,7 @@ struct journal_record {
   std::uint64_t op_seq = 0;
   std::string by;  // the client id that made it
   boost::json::object op;
+  std::optional<std::uint32_t> re;  // the seq of the edit message it answers (a fleet's log has it)
 };
 
 // What a session's folder holds.
@@ -103,7 +105,17 @@ class session_store {
   bool dirty_ = false;
 };
 
-// The text of one journal record, newline included (exposed for tests).
+// The text of one journal record, newline included (also what a fleet's
+// log holds, without the newline).
 std::string journal_line(const journal_record& record);
+// One journal line without its newline: the record, or why it is not one
+// (no checksum, one that does not match, not a record).
+result<journal_record> parse_journal_line(std::string_view line);
+
+// snapshot.json's text: a header line {"op_seq","level_file"}, then the level.
+std::string snapshot_text(std::uint64_t op_seq, const std::optional<std::string>& level_file,
+                          const level_doc& level);
+// Reads such a text into out's op_seq, level_file and level; errors name `source`.
+result<bool> parse_snapshot_text(std::string_view text, const std::string& source, stored_session& out);
 
 }  // namespace roomcast::level

@@ -14,11 +14,14 @@ BUILD_PACKAGES=(
   libopenh264-dev libvpx-dev libyuv-dev
   # collision/: walking's collision world
   libbullet-dev
+  # server/fleet/: fleet mode's Redis client
+  libhiredis-dev
 )
 
-# Programs the TLS tests run: openssl makes their certificates, nginx stands
-# in front of the server as a reverse proxy terminating TLS.
-TEST_TOOL_PACKAGES=(openssl nginx)
+# Programs the tests run: openssl makes the TLS tests' certificates, nginx
+# stands in front of the server (terminating TLS, and routing a fleet),
+# redis-server holds a fleet's shared state.
+TEST_TOOL_PACKAGES=(openssl nginx redis-server)
 
 # What scripts/fuzz needs besides: clang and its libFuzzer and sanitizer runtimes.
 FUZZ_PACKAGES=(clang libclang-rt-14-dev)

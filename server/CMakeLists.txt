@@ -1,4 +1,5 @@
 find_package(spdlog REQUIRED)
+add_subdirectory(fleet)
 add_subdirectory(session)
 add_subdirectory(net)
 

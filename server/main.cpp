@@ -71,6 +71,10 @@ void add_state_options(CLI::App& app, command_line& c) {
                  "Where sessions keep their journals and snapshots, and are recovered from at start "
                  "(default: a folder \"state\" beside the levels folder)");
   app.add_flag("--no-state", c.no_state, "Keep edits in memory only: nothing is recovered after a restart");
+  app.add_option("--redis", c.options.redis,
+                 "Fleet mode: the Redis holding every session's state and op log (redis://HOST:PORT); "
+                 "see docs/scale-out.md");
+  app.add_option("--node-id", c.options.node_id, "This node's name in the fleet (default: the host name)");
   add_bounded(app, "--snapshot-every", c.snapshot_every, "Journal records between snapshots of a session", 1,
               100000000);
   add_bounded(app, "--journal-sync-ms", c.journal_sync_ms,

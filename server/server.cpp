@@ -87,8 +87,116 @@ result<std::shared_ptr<level_session>> server::load_session(const std::string& s
   s->set_max_level_triangles(options_.max_level_triangles);
   s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
-  if (!options_.state_dir.empty()) s->persist_to(open_store(options_, *s, 0, first, relative));
+  if (!options_.state_dir.empty() && !fleet_) s->persist_to(open_store(options_, *s, 0, first, relative));
   return s;
+}
+
+// Fleet mode: Redis has the session (a replica or the owner builds it from
+// there), or it is made there from `level` at op 0.
+result<std::shared_ptr<level_session>> server::fleet_session(
+    const std::string& name, const std::optional<level::level_location>& level, token_pair tokens,
+    error_kind& code) {
+  code = error_kind::unavailable;
+  fleet::redis_connection redis(fleet_->redis, fleet_->timeout);
+  fleet::session_log log(redis, name);
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    auto stored = log.load();
+    if (!stored) return error{"the fleet's shared state: " + stored.message()};
+    if (*stored) {
+      const std::int64_t clock_ms = (*stored)->clock_ms;
+      level::stored_session& st = (*stored)->session;
+      token_pair kept(st.editor_token, st.viewer_token);
+      auto built = rebuild_session(std::move(st), std::move(kept));
+      if (!built) {
+        code = error_kind::invalid_argument;
+        return built.err();
+      }
+      built->session->join_fleet(*fleet_, built->op_seq, clock_ms);
+      spdlog::info("session {} from the fleet at op {}", name, built->op_seq);
+      return built->session;
+    }
+    if (!level) {
+      code = error_kind::not_found;
+      return error{
+          "no session "
+          " + name + "
+          " in the fleet"};
+    }
+    auto s = load_session(name, *level, tokens, code);
+    if (!s) return s;
+    std::optional<std::string> relative;
+    if (!level->bare_obj) relative = level->file.lexically_relative(assets_->root()).generic_string();
+    const std::int64_t now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                    std::chrono::system_clock::now().time_since_epoch())
+                                    .count();
+    auto made = log.create((*s)->tokens().editor(), (*s)->tokens().viewer(),
+                           level::snapshot_text(0, relative, (*s)->initial_level()), now_ms);
+    if (!made) return error{"the fleet's shared state: " + made.message()};
+    if (*made) {
+      (*s)->join_fleet(*fleet_, 0, now_ms);
+      return s;
+    }
+    // Another node made it meanwhile: take theirs.
+  }
+  return error{"session \"" + name + "\" could not be made in the fleet"};
+}
+
+// POST /api/sessions in fleet mode: a name no node of the fleet has.
+result<std::shared_ptr<level_session>> server::fleet_new_session(const std::string& name,
+                                                                 const level::level_location& where,
+                                                                 bool named, error_kind& code) {
+  fleet::redis_connection redis(fleet_->redis, fleet_->timeout);
+  auto taken = fleet::session_log(redis, name).load();
+  if (!taken) {
+    code = error_kind::unavailable;
+    return error{"the fleet's shared state: " + taken.message()};
+  }
+  if (*taken) {
+    code = error_kind::conflict;
+    return error{"\"" + name + "\" exists in the fleet" + (named ? "" : "; name the session")};
+  }
+  return fleet_session(name, where, token_pair{}, code);
+}
+
+// --redis and --node-id: fleet mode's settings.
+result<bool> server::fleet_options() {
+  if (options_.redis.empty()) return true;
+  auto address = fleet::parse_redis_url(options_.redis);
+  if (!address) return address.err();
+  fleet_settings f;
+  f.redis = *address;
+  f.node = options_.node_id;
+  if (f.node.empty()) {
+    char host[256] = {};
+    ::gethostname(host, sizeof host - 1);
+    f.node = host;
+  }
+  if (!level::is_session_name(f.node)) return error{"--node-id " + f.node + ": use letters, digits, - and _"};
+  fleet::redis_connection probe(f.redis, f.timeout);
+  if (auto pong = probe.command({"PING"}); !pong || pong->is_error())
+    return error{"--redis " + options_.redis + ": " + (pong ? pong->text : pong.message())};
+  spdlog::info("fleet mode: node {}, shared state in {}", f.node, f.redis.url());
+  fleet_ = f;
+  return true;
+}
+
+// A session another node made (fleet mode), the first time a client of it
+// comes here; none when the fleet has no such session.
+std::shared_ptr<level_session> server::open_shared_session(const std::string& name) {
+  if (!fleet_ || !level::is_session_name(name)) return nullptr;
+  std::lock_guard lock(create_mutex_);
+  if (auto s = state_.find_session(name)) return s;
+  if (stopping_) return nullptr;
+  error_kind code{};
+  auto s = fleet_session(name, std::nullopt, token_pair{}, code);
+  if (!s) {
+    if (code != error_kind::not_found) spdlog::warn("session {}: {}", name, s.message());
+    return nullptr;
+  }
+  (*s)->set_max_participants(options_.max_clients_per_session);
+  state_.add_session(*s);
+  (*s)->start();
+  return *s;
 }
 
 // Options a program set out of range (the command line checks its own).
@@ -118,12 +226,26 @@ result<std::shared_ptr<level_session>> server::recover_session(const fs::path& d
     return error{"session.json names session \"" + stored->name + "\""};
   const std::string name = stored->name;
   const std::uint64_t snapshot_seq = stored->op_seq;
-  const fs::path& root = assets_->root();
   token_pair tokens(stored->editor_token, stored->viewer_token);
   if (name == options_.session && !options_.editor_token.empty())
     tokens = token_pair(options_.editor_token, stored->viewer_token);
+  const std::size_t records = stored->records.size();
+  auto built = rebuild_session(std::move(*stored), std::move(tokens));
+  if (!built) return built.err();
+  level_session::persistence p = open_store(options_, *built->session, built->op_seq,
+                                            built->session->initial_level(), built->level_file);
+  p.ids = built->ids;
+  built->session->persist_to(std::move(p));
+  spdlog::info("session {} recovered at op {} ({} ops from the journal onto the snapshot at op {})", name,
+               built->op_seq, records, snapshot_seq);
+  return built->session;
+}
+
+result<server::rebuilt> server::rebuild_session(level::stored_session stored, token_pair tokens) {
+  const std::string name = stored.name;
+  const fs::path& root = assets_->root();
   level::id_counters ids;
-  level::replayed_session r = level::replay(std::move(*stored), ids, {*assets_, root});
+  level::replayed_session r = level::replay(std::move(stored), ids, {*assets_, root});
   for (const std::string& w : r.warnings) spdlog::warn("session {}: {}", name, w);
   std::optional<fs::path> level_file;
   if (r.level_file) {
@@ -142,12 +264,7 @@ result<std::shared_ptr<level_session>> server::recover_session(const fs::path& d
   s->set_max_level_triangles(options_.max_level_triangles);
   s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
-  level_session::persistence p = open_store(options_, *s, r.op_seq, r.level, r.level_file);
-  p.ids = ids;
-  s->persist_to(std::move(p));
-  spdlog::info("session {} recovered: level {} at op {} ({} ops from the journal onto the snapshot at op {})",
-               name, r.level.name, r.op_seq, r.replayed, snapshot_seq);
-  return s;
+  return rebuilt{s, r.op_seq, ids, r.level_file};
 }
 
 // Every session the state folder holds. One that cannot be read is moved
@@ -250,6 +367,15 @@ result<bool> server::open_first_session() {
   auto found = level::find_level(assets_->root(), options_.level);
   if (auto* f = std::get_if<level::open_failure>(&found)) return error{"--level: " + f->message};
   error_kind code{};
+  if (fleet_) {
+    auto session = fleet_session(options_.session, std::get<level::level_location>(found),
+                                 token_pair(options_.editor_token), code);
+    if (!session) return error{"--session " + options_.session + ": " + session.message()};
+    (*session)->set_max_participants(options_.max_clients_per_session);
+    first_session_ = *session;
+    state_.add_session(*session);
+    return true;
+  }
   auto session = load_session(options_.session, std::get<level::level_location>(found),
                               token_pair(options_.editor_token), code);
   if (!session) return error{"--level: " + session.message()};
@@ -307,8 +433,12 @@ result<bool> server::start() {
   assets_ = std::make_unique<level::asset_store>(options_.levels_dir, obj_limits);
   state_.levels_root = assets_->root();
   state_.obj_limits = obj_limits;
-  if (!options_.state_dir.empty()) recover_sessions();
+  if (auto fleet = fleet_options(); !fleet) return fleet.err();
+  // In fleet mode every session's state is in Redis, not in the state folder.
+  if (!options_.state_dir.empty() && !fleet_) recover_sessions();
   if (auto opened = open_first_session(); !opened) return opened;
+  if (fleet_)
+    state_.open_shared_session = [this](const std::string& name) { return open_shared_session(name); };
   state_.create_session = [this](std::string level, std::optional<std::string> name) {
     return create_session(std::move(level), std::move(name));
   };
@@ -449,10 +579,16 @@ std::variant<std::shared_ptr<level_session>, session_refusal> server::create_ses
     chosen = base.substr(0, level::max_session_name_bytes - suffix.size()) + suffix;
   }
   error_kind code{};
-  auto session = load_session(chosen, where, token_pair{}, code);
-  if (!session)
-    return session_refusal{code == error_kind::invalid_argument ? 400 : 422, code,
-                           "level: " + session.message()};
+  auto session = fleet_ ? fleet_new_session(chosen, where, name.has_value(), code)
+                        : load_session(chosen, where, token_pair{}, code);
+  if (!session) {
+    const int status = code == error_kind::invalid_argument ? 400
+                       : code == error_kind::conflict       ? 409
+                       : code == error_kind::unavailable    ? 503
+                                                            : 422;
+    return session_refusal{status, code,
+                           (code == error_kind::conflict ? "session: " : "level: ") + session.message()};
+  }
   if (stopping_) return session_refusal{503, error_kind::internal, "the server is stopping"};
   (*session)->set_max_participants(options_.max_clients_per_session);
   state_.add_session(*session);

@@ -77,6 +77,11 @@ struct server_options {
   std::string public_url;
   // Reverse proxies whose X-Forwarded-Proto and X-Forwarded-Host count.
   std::vector<std::string> trusted_proxies;
+  // Fleet mode (docs/scale-out.md): the Redis that holds every session's
+  // state ("redis://HOST:PORT"); empty: the server runs alone.
+  std::string redis;
+  // This node's name in the fleet; empty: the machine's host name.
+  std::string node_id;
 };
 
 // The whole server: the level session, the render pool, the listener and the
@@ -132,9 +137,29 @@ class server {
                                                       const level::level_location& where, token_pair tokens,
                                                       error_kind& code);
   result<std::shared_ptr<level_session>> recover_session(const std::filesystem::path& dir);
+  // A session built from its stored state (a session folder's, or the
+  // fleet's): the journal replayed onto the snapshot.
+  struct rebuilt {
+    std::shared_ptr<level_session> session;
+    std::uint64_t op_seq = 0;
+    level::id_counters ids;
+    std::optional<std::string> level_file;  // relative to the levels folder
+  };
+  result<rebuilt> rebuild_session(level::stored_session stored, token_pair tokens);
+  // Fleet mode: the session as Redis holds it, joined to the fleet; made
+  // there from `level` when Redis has none (none: not found).
+  result<std::shared_ptr<level_session>> fleet_session(const std::string& name,
+                                                       const std::optional<level::level_location>& level,
+                                                       token_pair tokens, error_kind& code);
+  std::shared_ptr<level_session> open_shared_session(const std::string& name);
+  result<std::shared_ptr<level_session>> fleet_new_session(const std::string& name,
+                                                           const level::level_location& where, bool named,
+                                                           error_kind& code);
+  result<bool> fleet_options();
   void recover_sessions();
 
   server_options options_;
+  std::optional<fleet_settings> fleet_;  // fleet mode
   server_state state_;
   std::unique_ptr<level::asset_store> assets_;
   boost::asio::io_context ioc_;

@@ -6,7 +6,7 @@ include(GoogleTest)
 # source folder its tests are about.
 file(GLOB ROOMCAST_UNIT_TEST_SOURCES CONFIGURE_DEPENDS
   common/*.cpp renderer/*.cpp level/*.cpp collision/*.cpp session/*.cpp net/*.cpp tools/*.cpp fuzz/*.cpp)
-file(GLOB ROOMCAST_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*.cpp)
+file(GLOB ROOMCAST_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*.cpp fleet/*.cpp)
 
 # What both suites share: the checkout's paths, temporary folders.
 add_library(roomcast_test_support STATIC test_support.cpp)

@@ -5,11 +5,13 @@ add_library(roomcast_session STATIC
   camera_rig.cpp
   client_session.cpp
   edit_locks.cpp
+  fleet_link.cpp
   format_pick.cpp
   frame_header.cpp
   level_session.cpp
   level_session_edits.cpp
   level_session_files.cpp
+  level_session_fleet.cpp
   messages.cpp
   metrics.cpp
   participants.cpp
@@ -26,5 +28,5 @@ add_library(roomcast_session STATIC
 )
 roomcast_include_root(roomcast_session server/session)
 target_link_libraries(roomcast_session
-  PUBLIC roomcast_level roomcast_collision Boost::headers Boost::json Threads::Threads
+  PUBLIC roomcast_level roomcast_collision roomcast_fleet Boost::headers Boost::json Threads::Threads
   PRIVATE spdlog::spdlog)

@@ -198,6 +198,7 @@ void client_session::handle(client_message&& m) {
 void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
   if (joining_ || joined_) return reply_error(error_kind::invalid_argument, "hello: already joined", seq);
   auto session = state_.find_session(h.session);
+  if (!session && state_.open_shared_session) session = state_.open_shared_session(h.session);
   if (!session)
     return reply_error(error_kind::not_found, "hello.session: no session \"" + h.session + "\"", seq);
   const auto role = session->tokens().role_for(h.token);

@@ -97,6 +97,13 @@ void level_session::stop() {
     self->sync_timer_.cancel();
     self->lock_timer_.cancel();
     self->persistence_.at_stop(self->op_seq_, self->level_, self->level_file_);
+    if (self->fleet_) {
+      if (self->lease_ && self->op_seq_ > self->fleet_snapshot_seq_)
+        (void)self->fleet_->writer().snapshot(
+            *self->lease_, self->op_seq_,
+            level::snapshot_text(self->op_seq_, self->relative_level_file(self->level_file_), self->level_));
+      self->fleet_->stop();  // lets the lease go
+    }
     self->participants_.for_each_client(
         [](const participant&, session_client& c) { c.disconnect(end_code::stopping); });
   });
@@ -144,6 +151,7 @@ std::string level_session::welcome(const participant& p, bool resumed,
   w["resumed"] = resumed;
   w["changes"] = history_.changes_json();
   if (!persistence_.read_only().empty()) w["read_only"] = persistence_.read_only();
+  if (fleet_) w["fleet"] = json::object{{"node", fleet_->settings().node}, {"owner", lease_.has_value()}};
   if (p.role == participant_role::editor) w["links"] = links_json();
   return json::serialize(w);
 }
@@ -189,7 +197,13 @@ void level_session::select(std::string client_id, std::vector<std::string> ids,
 void level_session::reply_error(const participant& p, error_kind kind, const std::string& message,
                                 std::optional<std::uint32_t> re) {
   if (auto c = p.client.lock())
-    c->deliver_text(std::make_shared<const std::string>(error_message(kind, message, re)), false);
+    return c->deliver_text(std::make_shared<const std::string>(error_message(kind, message, re)), false);
+  // A participant of another node (fleet mode): the answer goes to its node.
+  if (auto it = remote_.find(p.id); it != remote_.end() && &it->second.who == &p) {
+    auto sent = fleet_->writer().push_outbox(it->second.node, {"", p.id, error_message(kind, message, re)},
+                                             inbox_id_);
+    if (!sent) spdlog::warn("session {}: an answer to {} is lost: {}", name_, p.id, sent.message());
+  }
 }
 
 bool level_session::has_object(const std::string& id) const {

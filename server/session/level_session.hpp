@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -22,6 +23,7 @@
 #include "level/session_level.hpp"
 #include "level/session_store.hpp"
 #include "server/session/edit_locks.hpp"
+#include "server/session/fleet_link.hpp"
 #include "server/session/metrics.hpp"
 #include "server/session/paced_timer.hpp"
 #include "server/session/participants.hpp"
@@ -62,6 +64,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
   struct summary {
     std::string level;
     std::size_t participants = 0;
+    bool fleet = false;  // in fleet mode
+    bool owner = false;  // this node owns the session (fleet mode)
   };
 
   // `opened` is the level (open_session_level), whose warnings go to the
@@ -74,6 +78,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
   ~level_session();
 
   const std::string& name() const { return name_; }
+  // The level it opened with; read before start() only (then it is the strand's).
+  const level::level_doc& initial_level() const { return level_; }
   // Joins beyond this many participants are refused; set before start().
   void set_max_participants(std::size_t n) { participants_.set_max(n); }
   // How the session keeps its state on disk; set before start().
@@ -89,6 +95,13 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // and a snapshot replaces the journal now and then and at stop(). Without
   // this, edits live in memory only.
   void persist_to(persistence p);
+  // Fleet mode (docs/scale-out.md): the session's state is in Redis, as of
+  // op_seq when this is called (the server made or loaded it there), and
+  // its op log is the journal of record. The node owns the session while it
+  // holds the lease, applying edits from every node; otherwise it is a
+  // render replica that follows the log and sends its clients' edits to the
+  // owner. Set before start(), instead of persist_to().
+  void join_fleet(fleet_settings settings, std::uint64_t op_seq, std::int64_t clock_ms);
   // Edits and loads that would take the level over this many triangles are
   // refused with too_large; set before start().
   void set_max_level_triangles(std::uint64_t n) { max_level_triangles_ = n; }
@@ -143,7 +156,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::optional<std::uint64_t> commit(participant& p, level::applied_edit& a,
                                       std::optional<std::uint32_t> re);
   bool journal(const participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
-  void broadcast_applied(const participant& p, boost::json::object op, std::optional<std::uint32_t> re);
+  void broadcast_applied(const std::string& by, boost::json::object op, std::optional<std::uint32_t> re);
+  void make_current(level::applied_edit& a, render::scene scene, const std::string& by,
+                    std::optional<std::uint32_t> re);
+  void dispatch_edit(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void schedule_sync();
   std::optional<std::string> lock_refusal(const participant& p, const level::applied_edit& a) const;
   std::uint64_t lock_hold(participant& p, const level::applied_edit& a);
@@ -154,6 +170,22 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void do_save_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void replace_level(participant& p, const std::string& name, level::session_level next,
                      std::optional<std::filesystem::path> level_file, std::optional<std::uint32_t> re);
+
+  // Fleet mode (level_session_fleet.cpp).
+  bool fleet_replica() const { return fleet_ && !lease_; }
+  bool fleet_journal(const participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  void forward_edit(participant& p, boost::json::object op, std::optional<std::uint32_t> re);
+  void on_inbox(std::vector<fleet::inbox_entry> entries);
+  void on_outbox(std::vector<fleet::outbox_entry> entries);
+  void apply_logged(const level::journal_record& r);
+  void resync(bool new_level, const std::string& by);
+  void become_owner(fleet::lease held, std::uint64_t op_seq);
+  void lose_ownership(const std::string& why);
+  void fleet_snapshot_if_due();
+  bool fleet_load_level(const participant& p, const level::level_doc& next,
+                        const std::optional<std::filesystem::path>& level_file,
+                        std::optional<std::uint32_t> re);
+  std::optional<std::string> relative_level_file(const std::optional<std::filesystem::path>& file) const;
 
   // What clients see.
   void install_scene(render::scene scene, const level::level_doc& before);
@@ -200,6 +232,18 @@ class level_session : public std::enable_shared_from_this<level_session> {
 
   paced_timer presence_pace_;
   paced_timer avatar_pace_;
+
+  // Fleet mode: none when the node runs alone.
+  std::unique_ptr<fleet_link> fleet_;
+  std::optional<fleet::lease> lease_;  // while this node owns the session
+  // The owner's participants of other nodes (their undo steps), by client id.
+  struct remote_participant {
+    participant who;
+    std::string node;
+  };
+  std::map<std::string, remote_participant> remote_;
+  std::string inbox_id_;  // the inbox entry being handled, if any
+  std::uint64_t fleet_snapshot_seq_ = 0;
 };
 
 }  // namespace roomcast::server

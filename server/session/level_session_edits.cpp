@@ -52,12 +52,17 @@ void level_session::edit(std::string client_id, json::object op, std::optional<s
                                  "edit seq " + std::to_string(*re) + " was already handled", re);
       p->last_edit_seq = *re;
     }
-    const json::value* name = op.if_contains("op");
-    if (name && (*name == "undo" || *name == "redo")) return self->do_undo(*p, *name == "redo", re);
-    if (name && *name == "load_level") return self->do_load_level(*p, op, re);
-    if (name && *name == "save_level") return self->do_save_level(*p, op, re);
-    self->do_edit(*p, op, re);
+    if (self->fleet_replica()) return self->forward_edit(*p, std::move(op), re);
+    self->dispatch_edit(*p, op, re);
   });
+}
+
+void level_session::dispatch_edit(participant& p, const json::object& op, std::optional<std::uint32_t> re) {
+  const json::value* name = op.if_contains("op");
+  if (name && (*name == "undo" || *name == "redo")) return do_undo(p, *name == "redo", re);
+  if (name && *name == "load_level") return do_load_level(p, op, re);
+  if (name && *name == "save_level") return do_save_level(p, op, re);
+  do_edit(p, op, re);
 }
 
 void level_session::do_edit(participant& p, const json::object& op, std::optional<std::uint32_t> re) {
@@ -167,6 +172,16 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
     return std::nullopt;
   }
   if (!journal(p, a.op, re)) return std::nullopt;
+  make_current(a, std::move(built->scene), p.id, re);
+  persistence_.after_op(op_seq_, level_, level_file_);
+  if (lease_) fleet_snapshot_if_due();
+  return op_seq_;
+}
+
+// The level after `a` (moved away) with its scene becomes the session's, as
+// op op_seq_ + 1 made by `by`, and everyone is told.
+void level_session::make_current(level::applied_edit& a, render::scene scene, const std::string& by,
+                                 std::optional<std::uint32_t> re) {
   level::level_doc before = std::move(level_);
   level_ = std::move(a.level);
   ++op_seq_;
@@ -180,16 +195,15 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
     deselected = deselected || unselected || unlocked;
   }
   if (deselected) schedule_presence();
-  install_scene(std::move(built->scene), before);
-  broadcast_applied(p, a.op, re);
-  persistence_.after_op(op_seq_, level_, level_file_);
-  return op_seq_;
+  install_scene(std::move(scene), before);
+  broadcast_applied(by, a.op, re);
 }
 
 // Writes op number op_seq_ + 1 to the journal; false (editing is then off,
 // and the sender told) when it cannot be written.
 bool level_session::journal(const participant& p, const json::object& op, std::optional<std::uint32_t> re) {
-  if (!persistence_.append({op_seq_ + 1, p.id, op})) {
+  if (fleet_) return fleet_journal(p, op, re);
+  if (!persistence_.append({op_seq_ + 1, p.id, op, std::nullopt})) {
     reply_error(p, error_kind::read_only, persistence_.read_only(), re);
     return false;
   }
@@ -209,12 +223,12 @@ void level_session::schedule_sync() {
   });
 }
 
-void level_session::broadcast_applied(const participant& p, json::object op,
+void level_session::broadcast_applied(const std::string& by, json::object op,
                                       std::optional<std::uint32_t> re) {
   json::object out;
   out["type"] = "applied";
   out["op_seq"] = op_seq_;
-  out["by"] = p.id;
+  out["by"] = by;
   set_re(out, re);
   out["op"] = std::move(op);
   participants_.send_all(std::make_shared<const std::string>(json::serialize(out)), false);

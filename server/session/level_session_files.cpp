@@ -63,8 +63,11 @@ void level_session::replace_level(participant& p, const std::string& name, level
                                   std::optional<std::uint32_t> re) {
   log_warnings(next.warnings);
   // The journal holds ops, not whole levels: a load starts a new snapshot.
-  if (!persistence_.write_snapshot(op_seq_ + 1, next.level, level_file))
+  if (fleet_) {
+    if (!fleet_load_level(p, next.level, level_file, re)) return;
+  } else if (!persistence_.write_snapshot(op_seq_ + 1, next.level, level_file)) {
     return reply_error(p, error_kind::read_only, persistence_.read_only(), re);
+  }
   level_ = std::move(next.level);
   level_file_ = std::move(level_file);
   ids_.observe(level_);
@@ -83,7 +86,7 @@ void level_session::replace_level(participant& p, const std::string& name, level
   out["op"] = "load_level";
   out["level"] = name;
   out["scene"] = level::scene_to_json(level_);
-  broadcast_applied(p, std::move(out), re);
+  broadcast_applied(p.id, std::move(out), re);
   broadcast_presence();
 }
 
@@ -133,7 +136,7 @@ void level_session::do_save_level(participant& p, const json::object& op, std::o
   level_file_ = file;
   ++op_seq_;
   spdlog::info("session {}: {} saved the level as {}", name_, p.id, saved);
-  broadcast_applied(p, std::move(out), re);
+  broadcast_applied(p.id, std::move(out), re);
 }
 
 }  // namespace roomcast::server

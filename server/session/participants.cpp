@@ -67,7 +67,7 @@ std::optional<participant> participants::resume(const std::string& token) {
 
 participant participants::newcomer(const level::camera_doc& spawn) {
   participant p;
-  p.id = "c" + std::to_string(next_id_++);
+  p.id = id_prefix_ + "c" + std::to_string(next_id_++);
   p.color = pick_color();
   p.camera = spawn;
   p.resume_token = random_token();

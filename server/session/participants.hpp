@@ -69,6 +69,8 @@ class participants {
 
   explicit participants(now_function now = clock::now) : now_(std::move(now)) {}
 
+  // Ids are "<prefix>c1", "<prefix>c2"...: a fleet's nodes each have their own prefix.
+  void set_id_prefix(std::string prefix) { id_prefix_ = std::move(prefix); }
   // Joins beyond this many are refused.
   void set_max(std::size_t n) { max_ = n; }
   std::size_t max() const { return max_; }
@@ -129,6 +131,7 @@ class participants {
   std::vector<participant> present_;
   std::vector<away> away_;
   std::uint64_t next_id_ = 1;
+  std::string id_prefix_;
 };
 
 }  // namespace roomcast::server

@@ -129,12 +129,13 @@ enum class error_kind {
   too_large,
   rate_limited,
   asset_error,
-  conflict,   // an undo or redo of an object someone else has changed since
-  internal,   // the server could not do it (a level file could not be written)
-  duplicate,  // an edit whose seq was already handled (a retry after a reconnect)
-  full,       // a session or the server holds as many as its limit allows
-  read_only,  // editing is off: the session's state could not be written to disk
-  locked,     // another editor holds an edit lock on an object the message would change
+  conflict,     // an undo or redo of an object someone else has changed since
+  internal,     // the server could not do it (a level file could not be written)
+  duplicate,    // an edit whose seq was already handled (a retry after a reconnect)
+  full,         // a session or the server holds as many as its limit allows
+  read_only,    // editing is off: the session's state could not be written to disk
+  locked,       // another editor holds an edit lock on an object the message would change
+  unavailable,  // fleet mode: the shared state (Redis) or the session's owner cannot be reached now
 };
 std::string_view to_string(error_kind kind);
 

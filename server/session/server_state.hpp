@@ -64,6 +64,10 @@ struct server_state {
       std::string level, std::optional<std::string> name)>
       create_session;
 
+  // Fleet mode: opens here a session another node made (none: no such
+  // session in the fleet either). Set by the server; empty when alone.
+  std::function<std::shared_ptr<level_session>(const std::string& name)> open_shared_session;
+
   std::shared_ptr<level_session> find_session(const std::string& name) const {
     std::lock_guard lock(mutex_);
     const auto it = sessions_.find(name);

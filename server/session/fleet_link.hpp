@@ -1,0 +1,89 @@
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "server/fleet/redis.hpp"
+#include "server/fleet/session_log.hpp"
+
+namespace roomcast::server {
+
+// Where a node finds the fleet's shared state, and who it is.
+struct fleet_settings {
+  fleet::redis_address redis;
+  std::string node;                                   // this node's id
+  std::chrono::milliseconds timeout{1000};            // per Redis reply
+  std::chrono::milliseconds renew_every{1000};        // the owner's lease renewal
+  std::chrono::milliseconds try_every{500};           // a replica's look at a free lease
+};
+
+// One session's tie to the fleet on one node: a follower thread on a Redis
+// connection of its own that holds or waits for the session's lease, and
+// reads what this node must act on: as the owner, the inbox of edits from
+// other nodes; as a replica, the op log; either way, this node's outbox.
+// What it reads goes to the handlers, which post it to the session's strand.
+// The strand writes (appends, inbox and outbox entries) on writer(), a
+// second connection used from the strand only.
+class fleet_link {
+ public:
+  struct handlers {
+    // The lease is ours from now on: the log was read up to `op_seq` (the
+    // records before went to on_records first); the inbox from `cursor`.
+    std::function<void(fleet::lease, std::uint64_t op_seq)> on_owner;
+    // The lease was lost (another node owns the session, or it lapsed).
+    std::function<void()> on_demoted;
+    std::function<void(std::vector<level::journal_record>)> on_records;
+    std::function<void(std::vector<fleet::inbox_entry>)> on_inbox;
+    std::function<void(std::vector<fleet::outbox_entry>)> on_outbox;
+  };
+
+  fleet_link(fleet_settings settings, std::string session, std::uint64_t op_seq, handlers h);
+  ~fleet_link();  // stops the thread (and lets the lease go, when held)
+  fleet_link(const fleet_link&) = delete;
+  fleet_link& operator=(const fleet_link&) = delete;
+
+  void start();
+  void stop();
+
+  const fleet_settings& settings() const { return settings_; }
+  fleet::session_log& writer() { return writer_log_; }
+  // The session gave up ownership (a write was fenced): follow the log from op_seq.
+  void demote(std::uint64_t op_seq);
+  // The session reloaded to op_seq (a gap in the log): follow from there.
+  void followed_to(std::uint64_t op_seq);
+  bool owner() const { return owner_.load(); }
+
+ private:
+  void run();
+  void read_streams(fleet::redis_connection& reader, bool as_owner);
+
+  fleet_settings settings_;
+  std::string session_;
+  fleet::session_keys keys_;
+  handlers handlers_;
+  fleet::redis_connection writer_conn_;
+  fleet::session_log writer_log_;
+
+  std::thread thread_;
+  std::atomic<bool> stopping_{false};
+  std::atomic<bool> owner_{false};
+  std::mutex mutex_;                        // guards what the strand hands the thread:
+  std::optional<std::uint64_t> follow_from_;  // a new log position
+  bool demoted_by_session_ = false;
+
+  // The thread's own.
+  std::optional<fleet::lease> lease_;
+  std::uint64_t log_pos_ = 0;
+  std::string inbox_pos_ = "0-0";
+  std::string outbox_pos_ = "$";
+  std::chrono::steady_clock::time_point next_renew_{}, next_try_{}, renewed_at_{};
+};
+
+}  // namespace roomcast::server

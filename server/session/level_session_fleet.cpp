@@ -1,0 +1,268 @@
+// Fleet mode of a level_session (docs/scale-out.md): the owner journals to
+// the op log in Redis and applies edits other nodes send to its inbox; a
+// replica follows the log, and sends its clients' edits to the inbox.
+#include "server/session/level_session.hpp"
+
+#include <spdlog/spdlog.h>
+#include <boost/asio/post.hpp>
+#include <boost/json/serialize.hpp>
+
+#include "level/level_files.hpp"
+#include "level/level_writer.hpp"
+#include "level/scene_builder.hpp"
+#include "level/scene_update.hpp"
+#include "level/session_store.hpp"
+#include "server/session/messages.hpp"
+
+namespace roomcast::server {
+namespace {
+
+namespace json = boost::json;
+namespace asio = boost::asio;
+
+// Ops between the owner's snapshots: a node that comes cold reads one
+// snapshot and at most this many ops.
+constexpr std::uint64_t fleet_snapshot_every = 1000;
+
+std::string op_name(const json::object& op) {
+  const json::value* v = op.if_contains("op");
+  return v && v->is_string() ? std::string(v->get_string()) : std::string();
+}
+
+}  // namespace
+
+void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, std::int64_t clock_ms) {
+  static_cast<void>(clock_ms);
+  std::weak_ptr<level_session> weak = shared_from_this();
+  // Each handler runs on the link's thread: it posts to the strand.
+  const auto on_strand = [weak](auto f) {
+    return [weak, f](auto... args) {
+      if (auto self = weak.lock())
+        asio::post(self->strand_, [self, f, args...]() mutable { f(*self, std::move(args)...); });
+    };
+  };
+  fleet_link::handlers h;
+  h.on_owner = on_strand([](level_session& s, fleet::lease l, std::uint64_t seq) { s.become_owner(l, seq); });
+  h.on_demoted = on_strand([](level_session& s) { s.lose_ownership("the lease lapsed"); });
+  h.on_records = on_strand([](level_session& s, std::vector<level::journal_record> records) {
+    for (const auto& r : records) s.apply_logged(r);
+  });
+  h.on_inbox = on_strand([](level_session& s, std::vector<fleet::inbox_entry> in) { s.on_inbox(std::move(in)); });
+  h.on_outbox =
+      on_strand([](level_session& s, std::vector<fleet::outbox_entry> out) { s.on_outbox(std::move(out)); });
+  participants_.set_id_prefix(settings.node + "-");
+  op_seq_ = op_seq;
+  fleet_snapshot_seq_ = op_seq;
+  fleet_ = std::make_unique<fleet_link>(std::move(settings), name_, op_seq, std::move(h));
+  {
+    std::lock_guard lock(summary_mutex_);
+    summary_.fleet = true;
+  }
+  fleet_->start();
+}
+
+std::optional<std::string> level_session::relative_level_file(
+    const std::optional<std::filesystem::path>& file) const {
+  if (!file) return std::nullopt;
+  return file->lexically_relative(assets_.root()).generic_string();
+}
+
+// The owner's journal: op op_seq_ + 1 appended to the log, fenced by the
+// lease; false (the sender told) when it is not there.
+bool level_session::fleet_journal(const participant& p, const json::object& op, std::optional<std::uint32_t> re) {
+  if (!lease_) {
+    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again", re);
+    return false;
+  }
+  auto r = fleet_->writer().append(*lease_, {op_seq_ + 1, p.id, op, re}, inbox_id_);
+  if (!r) {
+    // Whether it reached the log is not known: the log says, when it is read.
+    reply_error(p, error_kind::unavailable,
+                "the fleet's shared state cannot be reached (" + r.message() + "); the edit was not applied", re);
+    return false;
+  }
+  if (*r == fleet::refusal::fenced) {
+    lose_ownership("another node owns it now");
+    reply_error(p, error_kind::unavailable, "this node no longer owns session " + name_ + "; send it again", re);
+    return false;
+  }
+  if (*r == fleet::refusal::out_of_order) {
+    // The log has ops this node does not (an append that timed out got
+    // there after all): take them, then the sender may try again.
+    if (auto more = fleet_->writer().read_after(op_seq_, 1000); more) {
+      const auto held = lease_;
+      lease_.reset();
+      for (const auto& rec : *more) apply_logged(rec);
+      lease_ = held;
+    }
+    reply_error(p, error_kind::unavailable, "the session moved on meanwhile; send it again", re);
+    return false;
+  }
+  return true;
+}
+
+void level_session::fleet_snapshot_if_due() {
+  if (op_seq_ - fleet_snapshot_seq_ < fleet_snapshot_every) return;
+  const std::string text = level::snapshot_text(op_seq_, relative_level_file(level_file_), level_);
+  auto r = fleet_->writer().snapshot(*lease_, op_seq_, text);
+  if (r && *r == fleet::refusal::none)
+    fleet_snapshot_seq_ = op_seq_;
+  else
+    spdlog::warn("session {}: the snapshot at op {} was not written ({})", name_, op_seq_,
+                 r ? "refused" : r.message());
+}
+
+bool level_session::fleet_load_level(const participant& p, const level::level_doc& next,
+                                     const std::optional<std::filesystem::path>& level_file,
+                                     std::optional<std::uint32_t> re) {
+  if (!lease_) {
+    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again", re);
+    return false;
+  }
+  const std::string text = level::snapshot_text(op_seq_ + 1, relative_level_file(level_file), next);
+  auto r = fleet_->writer().load_level(*lease_, op_seq_ + 1, text, p.id);
+  if (!r || *r != fleet::refusal::none) {
+    if (r && *r == fleet::refusal::fenced) lose_ownership("another node owns it now");
+    reply_error(p, error_kind::unavailable,
+                "the new level could not be written to the fleet's shared state (" +
+                    (r ? std::string("refused") : r.message()) + ")",
+                re);
+    return false;
+  }
+  fleet_snapshot_seq_ = op_seq_ + 1;
+  return true;
+}
+
+// A replica's client edits: to the owner's inbox; `applied` (or an error
+// from the owner) comes back through the log (or this node's outbox).
+void level_session::forward_edit(participant& p, json::object op, std::optional<std::uint32_t> re) {
+  auto pushed = fleet_->writer().push_inbox({"", fleet_->settings().node, p.id, p.name, std::move(op), re});
+  if (!pushed)
+    reply_error(p, error_kind::unavailable,
+                "the edit cannot reach session " + name_ + "'s owner (" + pushed.message() + ")", re);
+}
+
+void level_session::on_inbox(std::vector<fleet::inbox_entry> entries) {
+  for (fleet::inbox_entry& e : entries) {
+    if (!lease_ || stopped_) return;  // the next owner reads them from the cursor
+    auto [it, added] = remote_.try_emplace(e.client);
+    remote_participant& r = it->second;
+    if (added) {
+      r.who.id = e.client;
+      r.who.role = participant_role::editor;  // the node it came from let an editor send it
+      r.node = e.node;
+    }
+    r.who.name = e.name;
+    inbox_id_ = e.id;
+    if (const std::string& off = persistence_.read_only(); !off.empty())
+      reply_error(r.who, error_kind::read_only, off, e.re);
+    else
+      dispatch_edit(r.who, e.op, e.re);
+    inbox_id_.clear();
+  }
+}
+
+void level_session::on_outbox(std::vector<fleet::outbox_entry> entries) {
+  for (const fleet::outbox_entry& e : entries)
+    if (participant* p = participants_.find(e.client))
+      if (auto c = p->client.lock()) c->deliver_text(std::make_shared<const std::string>(e.message), false);
+}
+
+// A replica's step: op r.op_seq from the log, applied as the owner did.
+void level_session::apply_logged(const level::journal_record& r) {
+  if (lease_ || stopped_ || r.op_seq <= op_seq_) return;
+  const std::string name = op_name(r.op);
+  if (r.op_seq != op_seq_ + 1 || name == "load_level") return resync(name == "load_level", r.by);
+  if (name == "save_level") {
+    level_.name = r.op.contains("level") && r.op.at("level").is_string() ? std::string(r.op.at("level").get_string())
+                                                                          : level_.name;
+    if (const json::value* f = r.op.if_contains("file"); f && f->is_string())
+      if (auto file = level::resolve_under_root(assets_.root(), assets_.root(), std::string(f->get_string())))
+        level_file_ = *file;
+    ++op_seq_;
+    update_summary();
+    return broadcast_applied(r.by, r.op, r.re);
+  }
+  level::id_counters ids = ids_;
+  level::edit_result e = level::apply_edit(level_, r.op, ids, {assets_, assets_.root()}, true);
+  if (auto* f = std::get_if<level::edit_failure>(&e)) {
+    spdlog::error("session {}: op {} from the log does not apply here: {}", name_, r.op_seq, f->message);
+    return resync(false, r.by);
+  }
+  auto& a = std::get<level::applied_edit>(e);
+  auto built = level::update_scene(level_, scene_.current()->scene, a.level, assets_);
+  if (!built) {
+    spdlog::error("session {}: op {} from the log cannot be shown here: {}", name_, r.op_seq, built.message());
+    return resync(false, r.by);
+  }
+  log_warnings(built->warnings);
+  ids_ = std::move(ids);
+  make_current(a, std::move(built->scene), r.by, r.re);
+}
+
+// The session's state read again from Redis: after a gap in the log (a
+// snapshot overtook this replica) or a new level. Everyone is sent the
+// whole scene, as for a loaded level.
+void level_session::resync(bool new_level, const std::string& by) {
+  auto loaded = fleet_->writer().load();
+  if (!loaded || !*loaded) {
+    spdlog::error("session {}: cannot read its state from the fleet ({})", name_,
+                  loaded ? "it is gone" : loaded.message());
+    return;
+  }
+  level::stored_session& stored = (*loaded)->session;
+  level::id_counters ids;
+  level::replayed_session r = level::replay(std::move(stored), ids, {assets_, assets_.root()});
+  log_warnings(r.warnings);
+  auto opened = level::open_session_level(r.level, "the level", assets_, std::nullopt);
+  if (auto* f = std::get_if<level::open_failure>(&opened)) {
+    spdlog::error("session {}: its level from the fleet does not open here: {}", name_, f->message);
+    return;
+  }
+  auto& next = std::get<level::session_level>(opened);
+  log_warnings(next.warnings);
+  const level::level_doc before = level_;
+  level_ = std::move(next.level);
+  level_file_.reset();
+  if (r.level_file)
+    if (auto f = level::resolve_under_root(assets_.root(), assets_.root(), *r.level_file)) level_file_ = *f;
+  ids_ = ids;
+  op_seq_ = r.op_seq;
+  fleet_->followed_to(op_seq_);
+  if (new_level) {
+    ++level_generation_;
+    history_.forget_changes();
+    participants_.start_afresh(level_.spawn);
+    tracks_.clear();
+  }
+  install_scene(std::move(next.scene), new_level ? level::level_doc{} : before);
+  update_summary();
+  spdlog::info("session {}: read again from the fleet at op {}", name_, op_seq_);
+  json::object out;
+  out["op"] = "load_level";
+  out["level"] = level_.name;
+  out["scene"] = level::scene_to_json(level_);
+  broadcast_applied(by, std::move(out), std::nullopt);
+  if (new_level) broadcast_presence();
+}
+
+void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
+  if (stopped_) return;
+  if (op_seq_ != op_seq) resync(false, "");
+  lease_ = held;
+  fleet_snapshot_seq_ = std::min(fleet_snapshot_seq_, op_seq_);
+  std::lock_guard lock(summary_mutex_);
+  summary_.owner = true;
+}
+
+void level_session::lose_ownership(const std::string& why) {
+  if (!lease_) return;
+  spdlog::warn("session {}: this node no longer owns it ({}); it follows the log from op {}", name_, why, op_seq_);
+  lease_.reset();
+  remote_.clear();
+  fleet_->demote(op_seq_);
+  std::lock_guard lock(summary_mutex_);
+  summary_.owner = false;
+}
+
+}  // namespace roomcast::server

@@ -1,0 +1,197 @@
+// Fleet mode end to end: real nodes sharing a real redis-server on loopback.
+// One session served by two nodes (an owner and a render replica), edits
+// from either applied in one order everywhere, a cold node built from the
+// snapshot and the log, ownership moving when the owner goes, and Redis
+// down refusing edits while frames go on.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include <boost/json.hpp>
+
+#include "tests/e2e/peer.hpp"
+#include "tests/e2e/server_test_support.hpp"
+#include "tests/fleet/redis_process.hpp"
+
+namespace roomcast::server {
+namespace {
+
+namespace json = boost::json;
+using namespace std::chrono_literals;
+using test::peer;
+using test::test_server;
+using test::text;
+using test::tiny_site;
+
+class fleet_test : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!test::have_redis_server()) GTEST_SKIP() << "redis-server is not installed";
+    redis_ = std::make_unique<test::redis_process>(scratch_.path() / "redis");
+  }
+
+  std::unique_ptr<test_server> node(const std::string& id) {
+    return std::make_unique<test_server>(site_, [&](server_options& o) {
+      o.redis = redis_->url();
+      o.node_id = id;
+    });
+  }
+
+  // Sends edits until one is applied: the session gets an owner a moment
+  // after the first node opens it. The applied message.
+  static std::optional<json::object> edit_until_applied(peer& p, const std::string& op, int& seq) {
+    const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+    while (std::chrono::steady_clock::now() < deadline) {
+      p.edit(op, ++seq);
+      for (;;) {
+        auto m = p.next_text(5s);
+        if (!m) break;
+        if (text(*m, "type") == "applied" && m->contains("re") && m->at("re").to_number<int>() == seq) return m;
+        if (text(*m, "type") == "error" && text(*m, "code") == "unavailable") break;
+        if (text(*m, "type") == "error") return std::nullopt;
+      }
+      std::this_thread::sleep_for(100ms);
+    }
+    return std::nullopt;
+  }
+
+  test::temp_dir scratch_;
+  tiny_site site_;
+  std::unique_ptr<test::redis_process> redis_;
+};
+
+TEST_F(fleet_test, two_nodes_serve_one_session_and_see_each_others_edits_in_one_order) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  // Both nodes have the session from Redis, with the same tokens.
+  ASSERT_EQ(a_node->editor_token(), b_node->editor_token());
+  peer a(a_node->port()), b(b_node->port());
+  const std::string a_id = a.join(a_node->editor_token(), "Ann");
+  const std::string b_id = b.join(b_node->editor_token(), "Bob");
+  ASSERT_FALSE(a_id.empty());
+  ASSERT_FALSE(b_id.empty());
+  EXPECT_NE(a_id, b_id) << "client ids are unique in the fleet";
+  EXPECT_EQ(text(a.welcome.at("fleet").as_object(), "node"), "rc1");
+  EXPECT_EQ(text(b.welcome.at("fleet").as_object(), "node"), "rc2");
+
+  // Bob's edit goes to the owner (rc1, which made the session) and comes
+  // back to both, numbered once.
+  int seq = 0;
+  auto mine = edit_until_applied(b, R"({"op":"add_light","position":[0,0.5,1.5],"power":40})", seq);
+  ASSERT_TRUE(mine);
+  EXPECT_EQ(text(*mine, "by"), b_id);
+  auto theirs = a.next("applied");
+  ASSERT_TRUE(theirs);
+  EXPECT_EQ(theirs->at("op_seq"), mine->at("op_seq"));
+  EXPECT_EQ(theirs->at("op"), mine->at("op"));
+
+  // Ann's edit, made on the owner, reaches Bob's replica.
+  a.edit(R"({"op":"update_model","id":"m1","position":[1,0,0]})", 1);
+  auto moved = b.next("applied");
+  ASSERT_TRUE(moved);
+  EXPECT_EQ(text(*moved, "by"), a_id);
+  EXPECT_EQ(moved->at("op").at("position"), (json::array{1, 0, 0}));
+
+  // Bob's undo is kept by the owner: it removes his light, everywhere.
+  b.edit(R"({"op":"undo"})", ++seq);
+  auto undone = b.next("applied");
+  ASSERT_TRUE(undone);
+  EXPECT_EQ(text(undone->at("op").as_object(), "op"), "remove_light");
+  ASSERT_TRUE(a.next("applied"));
+  // A refusal by the owner comes back to Bob alone.
+  b.edit(R"({"op":"update_model","id":"m99","position":[1,0,0]})", ++seq);
+  auto refused = b.next("error");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(text(*refused, "code"), "not_found");
+  EXPECT_EQ(refused->at("re").to_number<int>(), seq);
+
+  // The replica renders the edited level: a newcomer there sees it.
+  peer c(b_node->port());
+  ASSERT_FALSE(c.join(b_node->viewer_token(), "Cy").empty());
+  EXPECT_EQ(c.welcome.at("op_seq").to_number<int>(), moved->at("op_seq").to_number<int>() + 1) << "the undo, and no number for the refusal";
+  const auto& models = c.welcome.at("scene").at("models").as_array();
+  ASSERT_FALSE(models.empty());
+  EXPECT_EQ(models[0].at("position"), (json::array{1, 0, 0}));
+  EXPECT_EQ(c.welcome.at("scene").at("lights").as_array().size(), a.welcome.at("scene").at("lights").as_array().size());
+  EXPECT_GT(c.frames_within(2s), 0);
+}
+
+TEST_F(fleet_test, random_ops_leave_the_same_scene_on_owner_replica_and_a_cold_node) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  peer a(a_node->port()), b(b_node->port());
+  a.join(a_node->editor_token(), "Ann");
+  b.join(b_node->editor_token(), "Bob");
+  int seq_a = 0, seq_b = 0;
+  ASSERT_TRUE(edit_until_applied(b, R"({"op":"add_light","position":[0,1,0],"power":10})", seq_b));
+  std::mt19937 rng(7);
+  const int ops = 300;
+  for (int i = 0; i < ops; ++i) {
+    peer& p = (rng() % 2) ? a : b;
+    int& seq = (&p == &a) ? seq_a : seq_b;
+    const int kind = int(rng() % 5);
+    std::string op;
+    if (kind == 0) op = R"({"op":"undo"})";
+    if (kind == 1) op = R"({"op":"redo"})";
+    if (kind >= 2) {
+      const double x = double(rng() % 200) / 100.0 - 1.0;
+      op = R"({"op":"update_model","id":"m1","position":[)" + std::to_string(x) + ",0," +
+           std::to_string(double(kind)) + "]}";
+    }
+    p.edit(op, ++seq);
+    // One at a time: the answer (applied, or a refusal such as nothing to undo).
+    for (;;) {
+      auto m = p.next_text(test::long_wait);
+      ASSERT_TRUE(m) << "op " << i << " got no answer";
+      if (m->contains("re") && m->at("re").to_number<int>() == seq) break;
+    }
+  }
+  // Settle: a last edit seen by both.
+  a.edit(R"({"op":"update_model","id":"m1","scale":[2,2,2]})", ++seq_a);
+  const auto last_of = [](peer& p) {
+    std::optional<json::object> last;
+    while (auto m = p.next("applied", 3s)) last = m;
+    return last;
+  };
+  auto la = last_of(a), lb = last_of(b);
+  ASSERT_TRUE(la && lb);
+  EXPECT_EQ(la->at("op_seq"), lb->at("op_seq"));
+
+  // Newcomers on each node, and on a node that was not running, are
+  // welcomed with the same scene at the same op.
+  auto c_node = node("rc3");
+  peer wa(a_node->port()), wb(b_node->port()), wc(c_node->port());
+  wa.join(a_node->viewer_token(), "A");
+  wb.join(b_node->viewer_token(), "B");
+  wc.join(c_node->viewer_token(), "C");
+  ASSERT_FALSE(wa.welcome.empty() || wb.welcome.empty() || wc.welcome.empty());
+  EXPECT_EQ(wa.welcome.at("op_seq"), la->at("op_seq"));
+  EXPECT_EQ(wb.welcome.at("op_seq"), la->at("op_seq"));
+  EXPECT_EQ(wc.welcome.at("op_seq"), la->at("op_seq"));
+  EXPECT_EQ(json::serialize(wa.welcome.at("scene")), json::serialize(wb.welcome.at("scene")));
+  EXPECT_EQ(json::serialize(wa.welcome.at("scene")), json::serialize(wc.welcome.at("scene")));
+}
+
+TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_refuses_edits) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  peer b(b_node->port());
+  const std::string b_id = b.join(b_node->editor_token(), "Bob");
+  int seq = 0;
+  ASSERT_TRUE(edit_until_applied(b, R"({"op":"update_model","id":"m1","position":[1,0,0]})", seq));
+  a_node.reset();  // the owner stops (its lease let go)
+  auto after = edit_until_applied(b, R"({"op":"update_model","id":"m1","position":[2,0,0]})", seq);
+  ASSERT_TRUE(after) << "rc2 owns the session now";
+  EXPECT_EQ(after->at("op_seq").to_number<int>(), 2) << "no op lost, none twice";
+
+  redis_->kill();
+  b.edit(R"({"op":"update_model","id":"m1","position":[3,0,0]})", ++seq);
+  auto refused = b.next("error");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(text(*refused, "code"), "unavailable");
+  b.send(json::object{{"type", "look"}, {"dyaw", 20}, {"dpitch", 0}});
+  EXPECT_GT(b.frames_within(2s), 0) << "frames go on without Redis";
+}
+
+}  // namespace
+}  // namespace roomcast::server
