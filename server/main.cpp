@@ -48,6 +48,9 @@ void add_basic_options(CLI::App& app, command_line& c) {
                  "(e.g. https://tools.example:8443); repeatable");
   app.add_option("--admin-token", o.admin_token, "The token that creates sessions (default: random)");
   app.add_option("--session", o.session, "The session's name")->capture_default_str();
+  app.add_option("--node-id", o.node_id,
+                 "This server's name among several behind one proxy, in welcome, /metrics and "
+                 "/api/sessions: 1..64 of A-Z a-z 0-9 . _ - (default: the machine's host name)");
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error or off")->capture_default_str();
   app.add_flag("--no-video", c.no_video, "Send JPEG frames to every client, also those that decode H.264");
 }

@@ -54,6 +54,26 @@ level_session::persistence open_store(const server_options& o, const level_sessi
   return p;
 }
 
+// A node id: 1..64 of A-Z a-z 0-9 . _ - (a host name passes), safe in a
+// metric label, a log line and a Redis key.
+std::optional<std::string> check_node_id(const std::string& id) {
+  const auto allowed = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+  };
+  if (id.empty() || id.size() > 64 || !std::all_of(id.begin(), id.end(), allowed))
+    return "\"" + id + "\" is not a node id: 1..64 of A-Z a-z 0-9 . _ -";
+  return std::nullopt;
+}
+
+// --node-id, or the machine's host name: in a fleet each machine (or
+// Kubernetes pod) then has a distinct, stable name without the option.
+std::string node_id_of(const server_options& o) {
+  if (!o.node_id.empty()) return o.node_id;
+  char name[256] = {};
+  if (::gethostname(name, sizeof name - 1) == 0 && !check_node_id(name)) return name;
+  return "localhost";
+}
+
 }  // namespace
 
 // A session on a level file (or a bare OBJ) found under the levels folder,
@@ -87,6 +107,7 @@ result<std::shared_ptr<level_session>> server::load_session(const std::string& s
   s->set_max_level_triangles(options_.max_level_triangles);
   s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
+  s->set_node(state_.node_id);
   if (!options_.state_dir.empty()) s->persist_to(open_store(options_, *s, 0, first, relative));
   return s;
 }
@@ -142,6 +163,7 @@ result<std::shared_ptr<level_session>> server::recover_session(const fs::path& d
   s->set_max_level_triangles(options_.max_level_triangles);
   s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
+  s->set_node(state_.node_id);
   level_session::persistence p = open_store(options_, *s, r.op_seq, r.level, r.level_file);
   p.ids = ids;
   s->persist_to(std::move(p));
@@ -208,6 +230,8 @@ result<bool> server::check_options() const {
   if (options_.admin_token.size() > max_token_bytes)
     return error{"--admin-token: at most " + std::to_string(max_token_bytes) + " bytes"};
   if (auto bad = check_limits(options_)) return error{*bad};
+  if (!options_.node_id.empty())
+    if (auto bad = check_node_id(options_.node_id)) return error{"--node-id: " + *bad};
   std::error_code fec;
   if (!fs::is_directory(options_.levels_dir, fec))
     return error{"--levels: " + options_.levels_dir.string() + " is not a folder"};
@@ -307,6 +331,8 @@ result<bool> server::start() {
   assets_ = std::make_unique<level::asset_store>(options_.levels_dir, obj_limits);
   state_.levels_root = assets_->root();
   state_.obj_limits = obj_limits;
+  state_.node_id = node_id_of(options_);
+  state_.stats.node = state_.node_id;
   if (!options_.state_dir.empty()) recover_sessions();
   if (auto opened = open_first_session(); !opened) return opened;
   state_.create_session = [this](std::string level, std::optional<std::string> name) {

@@ -77,6 +77,9 @@ struct server_options {
   std::string public_url;
   // Reverse proxies whose X-Forwarded-Proto and X-Forwarded-Host count.
   std::vector<std::string> trusted_proxies;
+  // This server's name among several behind one proxy (docs/scale-out.md), in
+  // welcome, /metrics and GET /api/sessions; empty: the machine's host name.
+  std::string node_id;
 };
 
 // The whole server: the level session, the render pool, the listener and the
@@ -112,6 +115,8 @@ class server {
   std::string viewer_token() const;
   const std::string& admin_token() const { return state_.admin_token; }
   const std::string& session_name() const { return options_.session; }
+  // --node-id, or the machine's host name when it was not given.
+  const std::string& node_id() const { return state_.node_id; }
   const metrics& stats() const { return state_.stats; }
 
  private:

@@ -90,10 +90,12 @@ std::optional<http::message_generator> check_admin(const http_request_header& re
                         "send the admin token as 'Authorization: Bearer <token>'", keep_alive);
 }
 
-json::object session_json(const level_session& s, const std::string& link_base) {
+json::object session_json(const level_session& s, const api_context& api) {
   const auto info = s.info();
   const auto& tokens = s.tokens();
+  const std::string& link_base = api.link_base;
   return json::object{{"session", s.name()},
+                      {"node", api.state->node_id},
                       {"level", info.level},
                       {"participants", info.participants},
                       {"editor_link", link_base + session_link(s.name(), tokens.editor())},
@@ -104,7 +106,7 @@ http::message_generator sessions_response(const request& req, const api_context&
   const bool keep_alive = req.keep_alive();
   if (auto refused = check_admin(req, api, keep_alive)) return std::move(*refused);
   json::array list;
-  for (const auto& s : api.state->sessions()) list.push_back(session_json(*s, api.link_base));
+  for (const auto& s : api.state->sessions()) list.push_back(session_json(*s, api));
   return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
 }
 
@@ -124,6 +126,14 @@ http::message_generator create_session_response(const request& req, const api_co
     if (!n->is_string()) return bad("session: must be a string");
     name = std::string(n->as_string());
   }
+  // ?session=NAME lets a proxy hashing on the query place the session on the
+  // node that will serve its clients (docs/scale-out.md).
+  if (auto query = query_param(req.target(), "session")) {
+    if (name && *name != *query)
+      return bad("session: the query names \"" + *query + "\" and the body \"" + *name +
+                 "\": name it once, or the same in both");
+    name = std::move(query);
+  }
   if (!api.state->create_session)
     return error_response(req, http::status::service_unavailable, "internal", "sessions cannot be made here",
                           keep_alive);
@@ -131,7 +141,7 @@ http::message_generator create_session_response(const request& req, const api_co
   if (auto* refusal = std::get_if<session_refusal>(&made))
     return error_response(req, http::status(refusal->status), to_string(refusal->code), refusal->message,
                           keep_alive);
-  json::object out = session_json(*std::get<std::shared_ptr<level_session>>(made), api.link_base);
+  json::object out = session_json(*std::get<std::shared_ptr<level_session>>(made), api);
   out.erase("participants");
   return json_response(req, http::status::created, out, keep_alive);
 }

@@ -24,9 +24,10 @@ namespace roomcast::server {
 //        uploads folder leads out of the levels folder), 409 conflict (exists),
 //        413 too_large (over max_upload_bytes), 422 asset_error (does not load)
 //   GET  /api/sessions           Authorization: Bearer <admin token>
-//        200 {"sessions":[{"session","level","participants","editor_link","viewer_link"},...]}
-//   POST /api/sessions           body {"level":..., "session": optional}; the admin token
-//        201 {"session","level","editor_link","viewer_link"}
+//        200 {"sessions":[{"session","node","level","participants","editor_link","viewer_link"},...]}
+//   POST /api/sessions[?session=<name>] body {"level":..., "session": optional}; the admin
+//        token; the query and the body may both name the session if they agree
+//        201 {"session","node","level","editor_link","viewer_link"}
 //        400 invalid_argument, 401, 403 (a session's token), 404 not_found (level), 409 conflict
 //        (name) or full (--max-sessions), 422 too_large (over --max-level-triangles) or asset_error
 // Errors are {"error":{"code":..,"message":..}}; other paths 404, other methods 405.

@@ -134,6 +134,7 @@ std::string level_session::welcome(const participant& p, bool resumed,
   w["protocol"] = 1;
   w["client_id"] = p.id;
   w["session"] = name_;
+  if (!node_.empty()) w["node"] = node_;
   w["role"] = to_string(p.role);
   w["scene"] = level::scene_to_json(level_);
   w["op_seq"] = op_seq_;

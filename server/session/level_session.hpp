@@ -96,6 +96,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // public URL ("https://levels.example.org"), or empty for links relative
   // to the page's own address; set before start().
   void set_link_base(std::string base) { link_base_ = std::move(base); }
+  // The server's node id, named in welcome (none when empty); set before start().
+  void set_node(std::string node) { node_ = std::move(node); }
   // The session's editor and viewer tokens; thread-safe.
   const session_tokens& tokens() const { return tokens_; }
   summary info() const;
@@ -180,6 +182,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   summary summary_;
   std::uint64_t max_level_triangles_ = 16'000'000;
   std::string link_base_;
+  std::string node_;
   bool stopped_ = false;
   bool started_ = false;
 

@@ -46,6 +46,11 @@ void histogram::write(std::string& out, std::string_view name, std::string_view 
 
 std::string metrics::exposition() const {
   std::string out;
+  if (!node.empty()) {
+    out.append("# HELP roomcast_node_info This server's node id (--node-id).\n");
+    out.append("# TYPE roomcast_node_info gauge\n");
+    out.append("roomcast_node_info{node=\"").append(node).append("\"} 1\n");
+  }
   write_metric(out, "roomcast_sessions", "gauge", "Shared level sessions.", std::to_string(sessions.load()));
   write_metric(out, "roomcast_clients", "gauge", "Open WebSocket connections.",
                std::to_string(clients.load()));

@@ -47,6 +47,7 @@ struct server_state {
   // Peers whose X-Forwarded-Proto and X-Forwarded-Host are believed (a
   // reverse proxy in front), as addresses in their text form.
   std::vector<std::string> trusted_proxies;
+  std::string node_id;               // this server's name in a fleet (server_options::node_id)
   double messages_per_second = 300;  // per client, on average (see client_session)
   // The server's limits on each client and on uploads (server_options has their defaults).
   std::size_t max_message_bytes = 64 * 1024;

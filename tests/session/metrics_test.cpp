@@ -35,5 +35,13 @@ TEST(Metrics, CountersAndGauges) {
   EXPECT_TRUE(text.ends_with("\n"));
 }
 
+TEST(Metrics, TheNodeIdIsAnInfoMetricWhenSet) {
+  metrics m;
+  EXPECT_FALSE(contains(m.exposition(), "roomcast_node_info"));
+  m.node = "rc2";
+  EXPECT_TRUE(
+      contains(m.exposition(), "# TYPE roomcast_node_info gauge\nroomcast_node_info{node=\"rc2\"} 1\n"));
+}
+
 }  // namespace
 }  // namespace roomcast::server
