@@ -1,19 +1,17 @@
 // nginx in front of roomcast, as docs/deploy.md configures it: nginx
 // terminates TLS and passes HTTP and the WebSocket upgrade to roomcast on
 // loopback; roomcast trusts its forwarded headers.
-#include <signal.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
 
-#include <fstream>
 #include <thread>
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/json.hpp>
 
+#include "tests/e2e/nginx_process.hpp"
 #include "tests/e2e/server_test_support.hpp"
 #include "tests/e2e/test_ca.hpp"
 
@@ -24,36 +22,6 @@ namespace json = boost::json;
 namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
-
-// A port nobody listens on now (the kernel's choice for port 0).
-std::uint16_t free_port() {
-  asio::io_context ioc;
-  asio::ip::tcp::acceptor a(ioc, {asio::ip::make_address("127.0.0.1"), 0});
-  return a.local_endpoint().port();
-}
-
-// nginx in the foreground with a configuration of its own in `dir`; stopped
-// (SIGTERM, then waited for) when the object goes.
-class nginx_process {
- public:
-  nginx_process(const std::filesystem::path& dir, const std::string& conf) {
-    std::ofstream(dir / "nginx.conf") << conf;
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      const std::string prefix = dir.string() + "/", file = (dir / "nginx.conf").string();
-      ::execlp("nginx", "nginx", "-p", prefix.c_str(), "-c", file.c_str(), "-e", "stderr", nullptr);
-      ::_exit(127);
-    }
-  }
-  ~nginx_process() {
-    ::kill(pid_, SIGTERM);
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-  }
-
- private:
-  pid_t pid_ = -1;
-};
 
 std::string nginx_conf(const std::filesystem::path& dir, const test::test_ca::issued& cert,
                        std::uint16_t listen, std::uint16_t upstream) {
@@ -93,12 +61,12 @@ std::string make_session(std::uint16_t port, const test::tls_client& tls, const 
 }
 
 TEST(Proxy, NginxTerminatesTlsInFrontOfRoomcast) {
-  if (std::system("command -v nginx >/dev/null 2>&1") != 0) GTEST_SKIP() << "nginx is not installed";
+  if (!test::have_nginx()) GTEST_SKIP() << "nginx is not installed";
   test::test_ca ca;
   test::tiny_site site;
   test::test_server srv(site, [](server_options& o) { o.trusted_proxies = {"127.0.0.1"}; });
-  const std::uint16_t port = free_port();
-  nginx_process nginx(ca.dir(), nginx_conf(ca.dir(), ca.issue("proxy"), port, srv.port()));
+  const std::uint16_t port = test::free_port();
+  test::nginx_process nginx(ca.dir(), nginx_conf(ca.dir(), ca.issue("proxy"), port, srv.port()));
   const test::tls_client tls{ca.ca_file(), "localhost"};
 
   // nginx takes a moment to listen: retry the first connection.

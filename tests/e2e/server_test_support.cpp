@@ -39,9 +39,9 @@ server::flex_stream connect_stream(asio::io_context& ioc, std::uint16_t port,
   return server::flex_stream(std::move(stream), ctx);
 }
 
-ws_client::ws_client(std::uint16_t port, const std::optional<tls_client>& tls)
+ws_client::ws_client(std::uint16_t port, const std::optional<tls_client>& tls, const std::string& target)
     : work_(ioc_.get_executor()), ws_(connect_stream(ioc_, port, tls)) {
-  ws_.handshake((tls ? tls->host : std::string("127.0.0.1")) + ":" + std::to_string(port), "/ws");
+  ws_.handshake((tls ? tls->host : std::string("127.0.0.1")) + ":" + std::to_string(port), target);
   ws_.read_message_max(64 << 20);
   do_read();
   thread_ = std::thread([this] { ioc_.run(); });

@@ -60,8 +60,10 @@ class ws_client {
     std::string data;
   };
 
-  // With `tls`, WSS: the handshake checks the certificate.
-  explicit ws_client(std::uint16_t port, const std::optional<tls_client>& tls = std::nullopt);
+  // With `tls`, WSS: the handshake checks the certificate. `target` is the
+  // upgrade request's ("/ws?session=NAME" as the page asks, for a proxy).
+  explicit ws_client(std::uint16_t port, const std::optional<tls_client>& tls = std::nullopt,
+                     const std::string& target = "/ws");
   ~ws_client();
   ws_client(const ws_client&) = delete;
   ws_client& operator=(const ws_client&) = delete;
