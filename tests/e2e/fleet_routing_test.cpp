@@ -34,6 +34,8 @@ using test::http_call;
 using test::text;
 
 constexpr const char* admin_token = "fleet-admin";
+// The first session's (lobby's) editor token on every node.
+constexpr const char* lobby_token = "fleet-lobby-editor";
 
 int session_count() {
   const char* v = std::getenv("ROOMCAST_FLEET_SESSIONS");
@@ -66,7 +68,8 @@ std::string token_of(const std::string& link) {
 
 // The nodes and nginx in front, on loopback.
 struct fleet {
-  explicit fleet(int sessions) {
+  // `max_conns`: the connections nginx lets one node take at once.
+  explicit fleet(int sessions, int max_conns = 100) {
     nginx_port = test::free_port();
     const std::string url = "http://127.0.0.1:" + std::to_string(nginx_port);
     std::string upstreams;
@@ -75,16 +78,16 @@ struct fleet {
       nodes.emplace(id, std::make_unique<child_server>(child_server::options{
                             site.levels(),
                             dir.path() / ("state-" + id),
-                            {"--node-id", id, "--admin-token", admin_token, "--trusted-proxy", "127.0.0.1",
-                             "--public-url", url, "--max-sessions", std::to_string(sessions + 1), "--log-level",
-                             "warn"},
+                            {"--node-id", id, "--admin-token", admin_token, "--token", lobby_token,
+                             "--trusted-proxy", "127.0.0.1", "--public-url", url, "--max-sessions",
+                             std::to_string(sessions + 1), "--log-level", "warn"},
                             {}}));
       upstreams += " 127.0.0.1:" + std::to_string(nodes.at(id)->port());
     }
     std::filesystem::create_directories(dir.path() / "nginx");
-    conf = fleet_conf("--prefix " + (dir.path() / "nginx").string() + " --workers 1" +
-                      (::geteuid() == 0 ? " --user root" : "") + " --listen 127.0.0.1:" +
-                      std::to_string(nginx_port) + upstreams);
+    conf = fleet_conf("--prefix " + (dir.path() / "nginx").string() + " --workers 1 --max-conns " +
+                      std::to_string(max_conns) + (::geteuid() == 0 ? " --user root" : "") +
+                      " --listen 127.0.0.1:" + std::to_string(nginx_port) + upstreams);
     if (!conf.empty()) nginx.emplace(dir.path() / "nginx", conf);
   }
 
@@ -135,7 +138,8 @@ TEST(FleetRouting, SessionsSpreadOverTheRingAndADeadNodeMovesOnlyItsOwn) {
     placed[s] = text(made, "node");
     token[s] = token_of(text(made, "viewer_link"));
     ASSERT_TRUE(f.nodes.count(placed[s])) << json::serialize(made);
-    ASSERT_TRUE(text(made, "viewer_link").starts_with("http://127.0.0.1:" + std::to_string(f.nginx_port) + "/?"))
+    ASSERT_TRUE(
+        text(made, "viewer_link").starts_with("http://127.0.0.1:" + std::to_string(f.nginx_port) + "/?"))
         << json::serialize(made);
     ++by_node[placed[s]];
   }
@@ -193,6 +197,45 @@ TEST(FleetRouting, SessionsSpreadOverTheRingAndADeadNodeMovesOnlyItsOwn) {
   std::cout << "[ node kill] rc2 killed: " << moved << " of " << sessions << " sessions moved (rc2 held "
             << by_node["rc2"] << "); now " << counts(after) << std::endl;
   EXPECT_EQ(moved, by_node["rc2"]);
+}
+
+// lobby exists on every node with the same editor token, so a client joins
+// it wherever nginx sends it and welcome says where that was.
+TEST(FleetRouting, ANodeAtMaxConnsSpillsNewConnectionsOntoTheNextOfTheRing) {
+  if (!test::have_nginx()) GTEST_SKIP() << "nginx is not installed";
+  fleet f(1, 2);
+  ASSERT_FALSE(f.conf.empty()) << "scripts/fleet-nginx-conf failed";
+  ASSERT_NE(f.conf.find("max_conns=2;"), std::string::npos) << f.conf;
+  ASSERT_TRUE(f.nginx->wait_listening(f.nginx_port)) << f.conf;
+  const auto connect = [&] {
+    auto c = std::make_unique<test::ws_client>(f.nginx_port, std::nullopt, "/ws?session=lobby");
+    const auto welcome = c->join(lobby_token, 64, 48, "lobby");
+    return std::pair{std::move(c), welcome ? text(*welcome, "node") : std::string()};
+  };
+  const std::string home = f.join_node("lobby", lobby_token);
+  ASSERT_TRUE(f.nodes.count(home)) << home;
+
+  // Two connections fill the lobby's node; the third goes to the next node.
+  auto [a, a_node] = connect();
+  auto [b, b_node] = connect();
+  EXPECT_EQ(a_node, home);
+  EXPECT_EQ(b_node, home);
+  auto [c, spill] = connect();
+  EXPECT_TRUE(f.nodes.count(spill) && spill != home) << "spilled to \"" << spill << "\" from " << home;
+
+  // Once one leaves, new connections go home again.
+  a->close();
+  a.reset();
+  std::string again;
+  for (int i = 0; i < 200 && again != home; ++i) again = connect().second;
+  EXPECT_EQ(again, home);
+
+  // The node a crowd spills onto is the one the session moves to when its
+  // node goes: the next of the ring.
+  b.reset();
+  c.reset();
+  f.nodes.at(home)->kill();
+  EXPECT_EQ(f.join_node("lobby", lobby_token), spill);
 }
 
 }  // namespace
