@@ -32,8 +32,7 @@ std::vector<std::string> session_names(const test_server& srv) {
   const auto list = http_call(srv.port(), "GET", "/api/sessions", "", srv.admin_token());
   const json::object answer = parse_object(list.body);
   std::vector<std::string> names;
-  for (const auto& s : answer.at("sessions").as_array())
-    names.emplace_back(s.at("session").as_string());
+  for (const auto& s : answer.at("sessions").as_array()) names.emplace_back(s.at("session").as_string());
   return names;
 }
 
@@ -51,7 +50,8 @@ TEST(Node, TheNodeIdIsInWelcomeMetricsAndTheSessionList) {
   EXPECT_NE(metrics.body.find("\nroomcast_node_info{node=\"rc-7.east\"} 1\n"), std::string::npos)
       << metrics.body;
 
-  const auto made = http_call(srv.port(), "POST", "/api/sessions", R"({"level":"default"})", srv.admin_token());
+  const auto made =
+      http_call(srv.port(), "POST", "/api/sessions", R"({"level":"default"})", srv.admin_token());
   ASSERT_EQ(made.status, 201) << made.body;
   EXPECT_EQ(text(parse_object(made.body), "node"), "rc-7.east");
   const auto list = http_call(srv.port(), "GET", "/api/sessions", "", srv.admin_token());
@@ -82,7 +82,8 @@ TEST(Node, ABadNodeIdStopsTheStartWithTheRule) {
     roomcast::server::server s(o);
     const auto started = s.start();
     ASSERT_FALSE(started) << bad;
-    EXPECT_TRUE(started.message().starts_with("--node-id: \"" + bad + "\" is not a node id")) << started.message();
+    EXPECT_TRUE(started.message().starts_with("--node-id: \"" + bad + "\" is not a node id"))
+        << started.message();
   }
 }
 
@@ -90,20 +91,22 @@ TEST(Node, PostSessionsTakesTheSessionNameFromTheQuery) {
   tiny_site site;
   test_server srv(site);
   const std::string admin = srv.admin_token();
-  const auto from_query = http_call(srv.port(), "POST", "/api/sessions?session=q1", R"({"level":"default"})", admin);
+  const auto from_query =
+      http_call(srv.port(), "POST", "/api/sessions?session=q1", R"({"level":"default"})", admin);
   ASSERT_EQ(from_query.status, 201) << from_query.body;
   EXPECT_EQ(text(parse_object(from_query.body), "session"), "q1");
-  EXPECT_TRUE(text(parse_object(from_query.body), "editor_link").find("?session=q1&token=") != std::string::npos);
+  EXPECT_TRUE(text(parse_object(from_query.body), "editor_link").find("?session=q1&token=") !=
+              std::string::npos);
 
   // Both may name it when they agree.
-  const auto both =
-      http_call(srv.port(), "POST", "/api/sessions?session=q2", R"({"level":"default","session":"q2"})", admin);
+  const auto both = http_call(srv.port(), "POST", "/api/sessions?session=q2",
+                              R"({"level":"default","session":"q2"})", admin);
   ASSERT_EQ(both.status, 201) << both.body;
   EXPECT_EQ(text(parse_object(both.body), "session"), "q2");
 
   // Disagreeing is refused, naming both, and makes nothing.
-  const auto differ =
-      http_call(srv.port(), "POST", "/api/sessions?session=q3", R"({"level":"default","session":"q4"})", admin);
+  const auto differ = http_call(srv.port(), "POST", "/api/sessions?session=q3",
+                                R"({"level":"default","session":"q4"})", admin);
   EXPECT_EQ(differ.status, 400);
   const json::object error = parse_object(differ.body).at("error").as_object();
   EXPECT_EQ(text(error, "code"), "invalid_argument");
@@ -111,13 +114,15 @@ TEST(Node, PostSessionsTakesTheSessionNameFromTheQuery) {
             "session: the query names \"q3\" and the body \"q4\": name it once, or the same in both");
 
   // The query's name follows the session name rule, and a taken one is a conflict.
-  const auto bad = http_call(srv.port(), "POST", "/api/sessions?session=a%2Fb", R"({"level":"default"})", admin);
+  const auto bad =
+      http_call(srv.port(), "POST", "/api/sessions?session=a%2Fb", R"({"level":"default"})", admin);
   EXPECT_EQ(bad.status, 400) << bad.body;
   EXPECT_NE(bad.body.find("session: "), std::string::npos) << bad.body;
   EXPECT_EQ(http_call(srv.port(), "POST", "/api/sessions?session=q1", R"({"level":"default"})", admin).status,
             409);
   // The admin token is still needed.
-  EXPECT_EQ(http_call(srv.port(), "POST", "/api/sessions?session=q5", R"({"level":"default"})", "").status, 401);
+  EXPECT_EQ(http_call(srv.port(), "POST", "/api/sessions?session=q5", R"({"level":"default"})", "").status,
+            401);
 
   EXPECT_EQ(session_names(srv), (std::vector<std::string>{"lobby", "q1", "q2"}));
 }
