@@ -80,7 +80,8 @@ struct server_options {
   // Fleet mode (docs/scale-out.md): the Redis that holds every session's
   // state ("redis://HOST:PORT"); empty: the server runs alone.
   std::string redis;
-  // This node's name in the fleet; empty: the machine's host name.
+  // This server's name among several behind one proxy (docs/scale-out.md), in
+  // welcome, /metrics and GET /api/sessions; empty: the machine's host name.
   std::string node_id;
 };
 
@@ -117,6 +118,8 @@ class server {
   std::string viewer_token() const;
   const std::string& admin_token() const { return state_.admin_token; }
   const std::string& session_name() const { return options_.session; }
+  // --node-id, or the machine's host name when it was not given.
+  const std::string& node_id() const { return state_.node_id; }
   const metrics& stats() const { return state_.stats; }
 
  private:

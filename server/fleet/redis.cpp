@@ -44,7 +44,8 @@ redis_reply copy_reply(const redisReply& r) {
 
 result<redis_address> parse_redis_url(std::string_view url) {
   constexpr std::string_view scheme = "redis://";
-  if (!url.starts_with(scheme)) return error{"--redis " + std::string(url) + ": expected redis://HOST[:PORT]"};
+  if (!url.starts_with(scheme))
+    return error{"--redis " + std::string(url) + ": expected redis://HOST[:PORT]"};
   std::string_view rest = url.substr(scheme.size());
   if (!rest.empty() && rest.back() == '/') rest.remove_suffix(1);
   redis_address out;
@@ -110,7 +111,8 @@ result<redis_reply> redis_connection::command(const std::vector<std::string>& ar
     lengths.push_back(a.size());
   }
   if (timeout != timeout_) redisSetTimeout(context_, to_timeval(timeout));
-  auto* reply = static_cast<redisReply*>(redisCommandArgv(context_, int(argv.size()), argv.data(), lengths.data()));
+  auto* reply =
+      static_cast<redisReply*>(redisCommandArgv(context_, int(argv.size()), argv.data(), lengths.data()));
   if (!reply) {
     std::string why = context_->errstr;
     drop();  // a reply half read leaves the connection unusable

@@ -98,7 +98,8 @@ return 1
 // How long a node's outbox entries are kept: long enough for its follower.
 constexpr int inbox_max = 100000;
 
-std::vector<std::string> eval(const char* script, std::vector<std::string> keys, std::vector<std::string> args) {
+std::vector<std::string> eval(const char* script, std::vector<std::string> keys,
+                              std::vector<std::string> args) {
   std::vector<std::string> out{"EVAL", script, std::to_string(keys.size())};
   for (auto& k : keys) out.push_back(std::move(k));
   for (auto& a : args) out.push_back(std::move(a));
@@ -148,8 +149,9 @@ session_log::session_log(redis_connection& redis, std::string session)
 
 result<bool> session_log::create(const std::string& editor_token, const std::string& viewer_token,
                                  const std::string& snapshot_text, std::int64_t clock_ms) {
-  auto r = redis_.command(eval(create_script, {keys_.meta, keys_.snap, keys_.seq, sessions_key},
-                               {session_, editor_token, viewer_token, snapshot_text, std::to_string(clock_ms)}));
+  auto r =
+      redis_.command(eval(create_script, {keys_.meta, keys_.snap, keys_.seq, sessions_key},
+                          {session_, editor_token, viewer_token, snapshot_text, std::to_string(clock_ms)}));
   if (!r) return r.err();
   if (r->type != redis_reply::kind::integer) return reply_error<bool>(*r);
   return r->integer == 1;
@@ -159,7 +161,8 @@ result<std::optional<session_log::stored>> session_log::load() {
   auto r = redis_.command(eval(load_script, {keys_.meta, keys_.snap, keys_.log}, {}));
   if (!r) return r.err();
   if (r->is_nil()) return std::optional<stored>();
-  if (r->type != redis_reply::kind::array || r->items.size() != 3) return reply_error<std::optional<stored>>(*r);
+  if (r->type != redis_reply::kind::array || r->items.size() != 3)
+    return reply_error<std::optional<stored>>(*r);
   stored out;
   level::stored_session& s = out.session;
   const auto& meta = r->items[0].items;
@@ -202,7 +205,8 @@ result<std::vector<level::journal_record>> session_log::read_after(std::uint64_t
 }
 
 result<std::optional<lease>> session_log::acquire(const std::string& node) {
-  auto r = redis_.command(eval(acquire_script, {keys_.lease, keys_.epoch}, {node, std::to_string(lease_ttl.count())}));
+  auto r = redis_.command(
+      eval(acquire_script, {keys_.lease, keys_.epoch}, {node, std::to_string(lease_ttl.count())}));
   if (!r) return r.err();
   if (r->is_nil()) return std::optional<lease>();
   if (r->type != redis_reply::kind::integer) return reply_error<std::optional<lease>>(*r);
@@ -210,7 +214,8 @@ result<std::optional<lease>> session_log::acquire(const std::string& node) {
 }
 
 result<bool> session_log::renew(const lease& held) {
-  auto r = redis_.command(eval(renew_script, {keys_.lease}, {held.value(), std::to_string(lease_ttl.count())}));
+  auto r =
+      redis_.command(eval(renew_script, {keys_.lease}, {held.value(), std::to_string(lease_ttl.count())}));
   if (!r) return r.err();
   if (r->type != redis_reply::kind::integer) return reply_error<bool>(*r);
   return r->integer == 1;
@@ -233,20 +238,23 @@ result<std::optional<std::string>> session_log::holder() {
 
 result<refusal> session_log::append(const lease& held, const level::journal_record& record,
                                     const std::string& inbox_id) {
-  return refusal_of(redis_.command(eval(append_script, {keys_.lease, keys_.seq, keys_.log, keys_.cursor},
-                                        {held.value(), std::to_string(record.op_seq), record_text(record), inbox_id})));
+  return refusal_of(
+      redis_.command(eval(append_script, {keys_.lease, keys_.seq, keys_.log, keys_.cursor},
+                          {held.value(), std::to_string(record.op_seq), record_text(record), inbox_id})));
 }
 
-result<refusal> session_log::snapshot(const lease& held, std::uint64_t op_seq, const std::string& snapshot_text) {
+result<refusal> session_log::snapshot(const lease& held, std::uint64_t op_seq,
+                                      const std::string& snapshot_text) {
   return refusal_of(redis_.command(eval(snapshot_script, {keys_.lease, keys_.seq, keys_.snap, keys_.log},
                                         {held.value(), std::to_string(op_seq), snapshot_text})));
 }
 
-result<refusal> session_log::load_level(const lease& held, std::uint64_t op_seq, const std::string& snapshot_text,
-                                        const std::string& by) {
+result<refusal> session_log::load_level(const lease& held, std::uint64_t op_seq,
+                                        const std::string& snapshot_text, const std::string& by) {
   const level::journal_record marker{op_seq, by, json::object{{"op", "load_level"}}, std::nullopt};
-  return refusal_of(redis_.command(eval(load_level_script, {keys_.lease, keys_.seq, keys_.snap, keys_.log},
-                                        {held.value(), std::to_string(op_seq), snapshot_text, record_text(marker)})));
+  return refusal_of(
+      redis_.command(eval(load_level_script, {keys_.lease, keys_.seq, keys_.snap, keys_.log},
+                          {held.value(), std::to_string(op_seq), snapshot_text, record_text(marker)})));
 }
 
 result<bool> session_log::set_tokens(const std::string& editor_token, const std::string& viewer_token) {
@@ -257,9 +265,9 @@ result<bool> session_log::set_tokens(const std::string& editor_token, const std:
 }
 
 result<std::string> session_log::push_inbox(const inbox_entry& e) {
-  std::vector<std::string> args{"XADD",   keys_.inbox, "MAXLEN", "~",    std::to_string(inbox_max),
-                                "*",      "node",      e.node,   "client", e.client,
-                                "name",   e.name,      "op",     json::serialize(e.op)};
+  std::vector<std::string> args{
+      "XADD",   keys_.inbox, "MAXLEN", "~",  std::to_string(inbox_max), "*", "node", e.node, "client",
+      e.client, "name",      e.name,   "op", json::serialize(e.op)};
   if (e.re) {
     args.push_back("re");
     args.push_back(std::to_string(*e.re));
@@ -270,8 +278,10 @@ result<std::string> session_log::push_inbox(const inbox_entry& e) {
   return r->text;
 }
 
-result<bool> session_log::push_outbox(const std::string& node, const outbox_entry& e, const std::string& inbox_id) {
-  auto r = redis_.command(eval(outbox_script, {keys_.outbox(node), keys_.cursor}, {e.client, e.message, inbox_id}));
+result<bool> session_log::push_outbox(const std::string& node, const outbox_entry& e,
+                                      const std::string& inbox_id) {
+  auto r = redis_.command(
+      eval(outbox_script, {keys_.outbox(node), keys_.cursor}, {e.client, e.message, inbox_id}));
   if (!r) return r.err();
   if (r->is_error()) return reply_error<bool>(*r);
   return true;

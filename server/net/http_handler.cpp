@@ -8,6 +8,7 @@
 
 #include "server/net/boost_names.hpp"
 #include "server/net/static_files.hpp"
+#include "server/session/server_state.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -54,6 +55,25 @@ http::message_generator file_response(const request& req, const std::filesystem:
   return res;
 }
 
+// The metrics, and in fleet mode which sessions this node owns.
+std::string metrics_text(const metrics& stats, const api_context& api) {
+  std::string out = stats.exposition();
+  if (!api.state) return out;
+  bool described = false;
+  for (const auto& s : api.state->sessions()) {
+    const auto info = s->info();
+    if (!info.fleet) continue;
+    if (!described) {
+      out.append("# HELP roomcast_session_owner Whether this node owns the session (fleet mode).\n");
+      out.append("# TYPE roomcast_session_owner gauge\n");
+      described = true;
+    }
+    out.append("roomcast_session_owner{session=\"").append(s->name()).append("\"} ");
+    out.append(info.owner ? "1\n" : "0\n");
+  }
+  return out;
+}
+
 }  // namespace
 
 http::message_generator handle_http_request(request&& req, const std::filesystem::path& web_root,
@@ -66,7 +86,7 @@ http::message_generator handle_http_request(request&& req, const std::filesystem
   const std::string_view path = target.substr(0, target.find_first_of("?#"));
   if (path == "/healthz") return text_response(req, http::status::ok, "ok");
   if (path == "/metrics")
-    return text_response(req, http::status::ok, stats.exposition(),
+    return text_response(req, http::status::ok, metrics_text(stats, api),
                          "text/plain; version=0.0.4; charset=utf-8");
   if (path == "/ws") return text_response(req, http::status::upgrade_required, "WebSocket only\n");
   const auto file = resolve_static_file(web_root, target);

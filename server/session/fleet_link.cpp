@@ -122,7 +122,7 @@ void fleet_link::read_streams(fleet::redis_connection& reader, bool as_owner) {
   const std::string first = as_owner ? keys_.inbox : keys_.log;
   const std::string first_pos = as_owner ? inbox_pos_ : std::to_string(log_pos_) + "-0";
   auto r = reader.command({"XREAD", "COUNT", "500", "BLOCK", std::to_string(read_block.count()), "STREAMS",
-                            first, keys_.outbox(settings_.node), first_pos, outbox_pos_});
+                           first, keys_.outbox(settings_.node), first_pos, outbox_pos_});
   if (!r) {
     std::this_thread::sleep_for(read_block);  // Redis is down: look again in a while
     return;

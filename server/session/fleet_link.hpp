@@ -18,10 +18,10 @@ namespace roomcast::server {
 // Where a node finds the fleet's shared state, and who it is.
 struct fleet_settings {
   fleet::redis_address redis;
-  std::string node;                                   // this node's id
-  std::chrono::milliseconds timeout{1000};            // per Redis reply
-  std::chrono::milliseconds renew_every{1000};        // the owner's lease renewal
-  std::chrono::milliseconds try_every{500};           // a replica's look at a free lease
+  std::string node;                             // this node's id
+  std::chrono::milliseconds timeout{1000};      // per Redis reply
+  std::chrono::milliseconds renew_every{1000};  // the owner's lease renewal
+  std::chrono::milliseconds try_every{500};     // a replica's look at a free lease
 };
 
 // One session's tie to the fleet on one node: a follower thread on a Redis
@@ -74,7 +74,7 @@ class fleet_link {
   std::thread thread_;
   std::atomic<bool> stopping_{false};
   std::atomic<bool> owner_{false};
-  std::mutex mutex_;                        // guards what the strand hands the thread:
+  std::mutex mutex_;                          // guards what the strand hands the thread:
   std::optional<std::uint64_t> follow_from_;  // a new log position
   bool demoted_by_session_ = false;
 

@@ -141,6 +141,7 @@ std::string level_session::welcome(const participant& p, bool resumed,
   w["protocol"] = 1;
   w["client_id"] = p.id;
   w["session"] = name_;
+  if (!node_.empty()) w["node"] = node_;
   w["role"] = to_string(p.role);
   w["scene"] = level::scene_to_json(level_);
   w["op_seq"] = op_seq_;
@@ -151,7 +152,7 @@ std::string level_session::welcome(const participant& p, bool resumed,
   w["resumed"] = resumed;
   w["changes"] = history_.changes_json();
   if (!persistence_.read_only().empty()) w["read_only"] = persistence_.read_only();
-  if (fleet_) w["fleet"] = json::object{{"node", fleet_->settings().node}, {"owner", lease_.has_value()}};
+  if (fleet_) w["owner"] = lease_.has_value();  // fleet mode: whether this node owns the session
   if (p.role == participant_role::editor) w["links"] = links_json();
   return json::serialize(w);
 }

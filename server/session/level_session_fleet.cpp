@@ -47,7 +47,8 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
   h.on_records = on_strand([](level_session& s, std::vector<level::journal_record> records) {
     for (const auto& r : records) s.apply_logged(r);
   });
-  h.on_inbox = on_strand([](level_session& s, std::vector<fleet::inbox_entry> in) { s.on_inbox(std::move(in)); });
+  h.on_inbox =
+      on_strand([](level_session& s, std::vector<fleet::inbox_entry> in) { s.on_inbox(std::move(in)); });
   h.on_outbox =
       on_strand([](level_session& s, std::vector<fleet::outbox_entry> out) { s.on_outbox(std::move(out)); });
   participants_.set_id_prefix(settings.node + "-");
@@ -69,21 +70,25 @@ std::optional<std::string> level_session::relative_level_file(
 
 // The owner's journal: op op_seq_ + 1 appended to the log, fenced by the
 // lease; false (the sender told) when it is not there.
-bool level_session::fleet_journal(const participant& p, const json::object& op, std::optional<std::uint32_t> re) {
+bool level_session::fleet_journal(const participant& p, const json::object& op,
+                                  std::optional<std::uint32_t> re) {
   if (!lease_) {
-    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again", re);
+    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again",
+                re);
     return false;
   }
   auto r = fleet_->writer().append(*lease_, {op_seq_ + 1, p.id, op, re}, inbox_id_);
   if (!r) {
     // Whether it reached the log is not known: the log says, when it is read.
     reply_error(p, error_kind::unavailable,
-                "the fleet's shared state cannot be reached (" + r.message() + "); the edit was not applied", re);
+                "the fleet's shared state cannot be reached (" + r.message() + "); the edit was not applied",
+                re);
     return false;
   }
   if (*r == fleet::refusal::fenced) {
     lose_ownership("another node owns it now");
-    reply_error(p, error_kind::unavailable, "this node no longer owns session " + name_ + "; send it again", re);
+    reply_error(p, error_kind::unavailable, "this node no longer owns session " + name_ + "; send it again",
+                re);
     return false;
   }
   if (*r == fleet::refusal::out_of_order) {
@@ -116,7 +121,8 @@ bool level_session::fleet_load_level(const participant& p, const level::level_do
                                      const std::optional<std::filesystem::path>& level_file,
                                      std::optional<std::uint32_t> re) {
   if (!lease_) {
-    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again", re);
+    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again",
+                re);
     return false;
   }
   const std::string text = level::snapshot_text(op_seq_ + 1, relative_level_file(level_file), next);
@@ -174,8 +180,9 @@ void level_session::apply_logged(const level::journal_record& r) {
   const std::string name = op_name(r.op);
   if (r.op_seq != op_seq_ + 1 || name == "load_level") return resync(name == "load_level", r.by);
   if (name == "save_level") {
-    level_.name = r.op.contains("level") && r.op.at("level").is_string() ? std::string(r.op.at("level").get_string())
-                                                                          : level_.name;
+    level_.name = r.op.contains("level") && r.op.at("level").is_string()
+                      ? std::string(r.op.at("level").get_string())
+                      : level_.name;
     if (const json::value* f = r.op.if_contains("file"); f && f->is_string())
       if (auto file = level::resolve_under_root(assets_.root(), assets_.root(), std::string(f->get_string())))
         level_file_ = *file;
@@ -192,7 +199,8 @@ void level_session::apply_logged(const level::journal_record& r) {
   auto& a = std::get<level::applied_edit>(e);
   auto built = level::update_scene(level_, scene_.current()->scene, a.level, assets_);
   if (!built) {
-    spdlog::error("session {}: op {} from the log cannot be shown here: {}", name_, r.op_seq, built.message());
+    spdlog::error("session {}: op {} from the log cannot be shown here: {}", name_, r.op_seq,
+                  built.message());
     return resync(false, r.by);
   }
   log_warnings(built->warnings);
@@ -257,7 +265,8 @@ void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
 
 void level_session::lose_ownership(const std::string& why) {
   if (!lease_) return;
-  spdlog::warn("session {}: this node no longer owns it ({}); it follows the log from op {}", name_, why, op_seq_);
+  spdlog::warn("session {}: this node no longer owns it ({}); it follows the log from op {}", name_, why,
+               op_seq_);
   lease_.reset();
   remote_.clear();
   fleet_->demote(op_seq_);

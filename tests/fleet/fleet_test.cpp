@@ -46,7 +46,8 @@ class fleet_test : public ::testing::Test {
       for (;;) {
         auto m = p.next_text(5s);
         if (!m) break;
-        if (text(*m, "type") == "applied" && m->contains("re") && m->at("re").to_number<int>() == seq) return m;
+        if (text(*m, "type") == "applied" && m->contains("re") && m->at("re").to_number<int>() == seq)
+          return m;
         if (text(*m, "type") == "error" && text(*m, "code") == "unavailable") break;
         if (text(*m, "type") == "error") return std::nullopt;
       }
@@ -71,8 +72,8 @@ TEST_F(fleet_test, two_nodes_serve_one_session_and_see_each_others_edits_in_one_
   ASSERT_FALSE(a_id.empty());
   ASSERT_FALSE(b_id.empty());
   EXPECT_NE(a_id, b_id) << "client ids are unique in the fleet";
-  EXPECT_EQ(text(a.welcome.at("fleet").as_object(), "node"), "rc1");
-  EXPECT_EQ(text(b.welcome.at("fleet").as_object(), "node"), "rc2");
+  EXPECT_EQ(text(a.welcome, "node"), "rc1");
+  EXPECT_EQ(text(b.welcome, "node"), "rc2");
 
   // Bob's edit goes to the owner (rc1, which made the session) and comes
   // back to both, numbered once.
@@ -108,11 +109,13 @@ TEST_F(fleet_test, two_nodes_serve_one_session_and_see_each_others_edits_in_one_
   // The replica renders the edited level: a newcomer there sees it.
   peer c(b_node->port());
   ASSERT_FALSE(c.join(b_node->viewer_token(), "Cy").empty());
-  EXPECT_EQ(c.welcome.at("op_seq").to_number<int>(), moved->at("op_seq").to_number<int>() + 1) << "the undo, and no number for the refusal";
+  EXPECT_EQ(c.welcome.at("op_seq").to_number<int>(), moved->at("op_seq").to_number<int>() + 1)
+      << "the undo, and no number for the refusal";
   const auto& models = c.welcome.at("scene").at("models").as_array();
   ASSERT_FALSE(models.empty());
   EXPECT_EQ(models[0].at("position"), (json::array{1, 0, 0}));
-  EXPECT_EQ(c.welcome.at("scene").at("lights").as_array().size(), a.welcome.at("scene").at("lights").as_array().size());
+  EXPECT_EQ(c.welcome.at("scene").at("lights").as_array().size(),
+            a.welcome.at("scene").at("lights").as_array().size());
   EXPECT_GT(c.frames_within(2s), 0);
 }
 
@@ -183,6 +186,9 @@ TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_re
   auto after = edit_until_applied(b, R"({"op":"update_model","id":"m1","position":[2,0,0]})", seq);
   ASSERT_TRUE(after) << "rc2 owns the session now";
   EXPECT_EQ(after->at("op_seq").to_number<int>(), 2) << "no op lost, none twice";
+  EXPECT_NE(
+      test::http_request(b_node->port(), "/metrics").body.find("roomcast_session_owner{session=\"lobby\"} 1"),
+      std::string::npos);
 
   redis_->kill();
   b.edit(R"({"op":"update_model","id":"m1","position":[3,0,0]})", ++seq);

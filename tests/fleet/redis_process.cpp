@@ -46,12 +46,23 @@ redis_process::~redis_process() {
 }
 
 void redis_process::start() {
-  std::vector<std::string> args{"/usr/bin/redis-server", "--port",       std::to_string(port_),
-                                "--bind",                "127.0.0.1",    "--dir",
-                                dir_.string(),           "--save",       "",
-                                "--appendonly",          "yes",          "--appendfsync",
-                                "always",                "--logfile",    (dir_ / "redis.log").string(),
-                                "--daemonize",           "no"};
+  std::vector<std::string> args{"/usr/bin/redis-server",
+                                "--port",
+                                std::to_string(port_),
+                                "--bind",
+                                "127.0.0.1",
+                                "--dir",
+                                dir_.string(),
+                                "--save",
+                                "",
+                                "--appendonly",
+                                "yes",
+                                "--appendfsync",
+                                "always",
+                                "--logfile",
+                                (dir_ / "redis.log").string(),
+                                "--daemonize",
+                                "no"};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -16,7 +16,8 @@ namespace json = boost::json;
 using std::chrono::milliseconds;
 
 level::journal_record record(std::uint64_t seq, double x) {
-  return {seq, "rc1-c1", json::object{{"op", "update_model"}, {"id", "m1"}, {"position", json::array{x, 0, 0}}}, 7};
+  return {seq, "rc1-c1",
+          json::object{{"op", "update_model"}, {"id", "m1"}, {"position", json::array{x, 0, 0}}}, 7};
 }
 
 std::string snapshot_at(std::uint64_t seq, const std::string& name) {
@@ -200,7 +201,8 @@ TEST_F(session_log_test, every_acknowledged_op_survives_redis_being_killed) {
   auto loaded = log.load();  // the connection is made again
   ASSERT_TRUE(loaded && *loaded) << (loaded ? "none" : loaded.message());
   ASSERT_EQ((*loaded)->session.records.size(), 50u);
-  for (std::uint64_t s = 1; s <= 50; ++s) EXPECT_EQ((*loaded)->session.records[s - 1].op, record(s, double(s)).op);
+  for (std::uint64_t s = 1; s <= 50; ++s)
+    EXPECT_EQ((*loaded)->session.records[s - 1].op, record(s, double(s)).op);
 }
 
 }  // namespace
