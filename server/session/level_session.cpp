@@ -239,6 +239,10 @@ void level_session::regenerate_link(std::string client_id, participant_role role
     if (auto w = self->persistence_.write_meta(self->tokens_.editor(), self->tokens_.viewer()); !w)
       spdlog::error("session {}: the new link is not saved, a restart brings the old one back: {}",
                     self->name_, w.message());
+    if (self->fleet_)
+      if (auto w = self->fleet_->writer().set_tokens(self->tokens_.editor(), self->tokens_.viewer()); !w)
+        spdlog::error("session {}: the new link is not in the fleet's shared state: {}", self->name_,
+                      w.message());
     spdlog::info("session {}: {} regenerated the {} link", self->name_, client_id, to_string(role));
     const auto told = std::make_shared<const std::string>(
         error_message(error_kind::unauthorized,

@@ -32,7 +32,13 @@ std::string op_name(const json::object& op) {
 }  // namespace
 
 void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, std::int64_t clock_ms) {
-  static_cast<void>(clock_ms);
+  // Sprites walk by the session's clock, the same on every node: as far as
+  // they have come since the session was made.
+  const auto now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                          std::chrono::system_clock::now().time_since_epoch())
+                          .count();
+  if (now_ms > clock_ms)
+    for (sprite_track& t : tracks_) advance(t, double(now_ms - clock_ms) / 1000.0);
   std::weak_ptr<level_session> weak = shared_from_this();
   // Each handler runs on the link's thread: it posts to the strand.
   const auto on_strand = [weak](auto f) {
