@@ -74,6 +74,25 @@ std::string node_id_of(const server_options& o) {
   return "localhost";
 }
 
+// GET /api/sessions in fleet mode: every session's name, tokens and owner.
+result<std::vector<server_state::shared_session>> list_fleet_sessions(const fleet_settings& f) {
+  fleet::redis_connection redis(f.redis, f.timeout);
+  auto names = fleet::list_sessions(redis);
+  if (!names) return names.err();
+  std::vector<server_state::shared_session> out;
+  for (const std::string& name : *names) {
+    const fleet::session_keys keys(name);
+    auto meta = redis.command({"HMGET", keys.meta, "editor_token", "viewer_token"});
+    auto lease = redis.command({"GET", keys.lease});
+    if (!meta || !lease)
+      return error{"the fleet's shared state: " + (meta ? lease.message() : meta.message())};
+    if (meta->items.size() != 2 || meta->items[0].is_nil()) continue;  // being made
+    std::string owner = lease->is_nil() ? std::string() : lease->text.substr(0, lease->text.rfind('/'));
+    out.push_back({name, meta->items[0].text, meta->items[1].text, std::move(owner)});
+  }
+  return out;
+}
+
 }  // namespace
 
 // A session on a level file (or a bare OBJ) found under the levels folder,
@@ -459,6 +478,7 @@ result<bool> server::start() {
   if (auto opened = open_first_session(); !opened) return opened;
   if (fleet_)
     state_.open_shared_session = [this](const std::string& name) { return open_shared_session(name); };
+  if (fleet_) state_.fleet_sessions = [f = *fleet_] { return list_fleet_sessions(f); };
   state_.create_session = [this](std::string level, std::optional<std::string> name) {
     return create_session(std::move(level), std::move(name));
   };

@@ -106,7 +106,27 @@ http::message_generator sessions_response(const request& req, const api_context&
   const bool keep_alive = req.keep_alive();
   if (auto refused = check_admin(req, api, keep_alive)) return std::move(*refused);
   json::array list;
-  for (const auto& s : api.state->sessions()) list.push_back(session_json(*s, api));
+  if (!api.state->fleet_sessions) {
+    for (const auto& s : api.state->sessions()) list.push_back(session_json(*s, api));
+    return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
+  }
+  // Fleet mode: every session of the fleet; those open here with this node's figures.
+  auto shared = api.state->fleet_sessions();
+  if (!shared)
+    return error_response(req, http::status::service_unavailable, "unavailable", shared.message(),
+                          keep_alive);
+  for (const auto& f : *shared) {
+    json::object o;
+    if (auto here = api.state->find_session(f.name)) {
+      o = session_json(*here, api);
+    } else {
+      o = json::object{{"session", f.name},
+                       {"editor_link", api.link_base + session_link(f.name, f.editor_token)},
+                       {"viewer_link", api.link_base + session_link(f.name, f.viewer_token)}};
+    }
+    o["owner"] = f.owner.empty() ? json::value(nullptr) : json::value(f.owner);
+    list.push_back(std::move(o));
+  }
   return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
 }
 

@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/result.hpp"
 #include "level/asset_upload.hpp"
 #include "renderer/obj_loader.hpp"
 #include "server/session/level_session.hpp"
@@ -65,6 +66,13 @@ struct server_state {
       std::string level, std::optional<std::string> name)>
       create_session;
 
+  // Fleet mode: every session of the fleet, as Redis has them (an error
+  // when it cannot be read). Set by the server; empty when alone.
+  struct shared_session {
+    std::string name, editor_token, viewer_token;
+    std::string owner;  // the node holding its lease; empty: none now
+  };
+  std::function<result<std::vector<shared_session>>()> fleet_sessions;
   // Fleet mode: opens here a session another node made (none: no such
   // session in the fleet either). Set by the server; empty when alone.
   std::function<std::shared_ptr<level_session>(const std::string& name)> open_shared_session;

@@ -119,6 +119,31 @@ TEST_F(fleet_test, two_nodes_serve_one_session_and_see_each_others_edits_in_one_
   EXPECT_GT(c.frames_within(2s), 0);
 }
 
+TEST_F(fleet_test, sessions_are_made_once_in_the_fleet_and_listed_by_every_node) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  const std::string body = R"({"level":"default"})";
+  auto made =
+      test::http_call(a_node->port(), "POST", "/api/sessions?session=other", body, a_node->admin_token());
+  ASSERT_EQ(made.status, 201) << made.body;
+  auto again =
+      test::http_call(b_node->port(), "POST", "/api/sessions?session=other", body, b_node->admin_token());
+  EXPECT_EQ(again.status, 409) << again.body;
+  EXPECT_NE(again.body.find("exists in the fleet"), std::string::npos) << again.body;
+
+  // rc2 never opened "other", yet lists it, with working links.
+  auto listed = test::http_call(b_node->port(), "GET", "/api/sessions", "", b_node->admin_token());
+  ASSERT_EQ(listed.status, 200) << listed.body;
+  const auto sessions = json::parse(listed.body).at("sessions").as_array();
+  std::vector<std::string> names;
+  for (const auto& s : sessions) names.push_back(text(s.as_object(), "session"));
+  EXPECT_EQ(names, (std::vector<std::string>{"lobby", "other"}));
+  const std::string link = text(sessions[1].as_object(), "editor_link");
+  const std::string token = link.substr(link.find("token=") + 6);
+  peer p(b_node->port());
+  EXPECT_FALSE(p.join(token, "Dee", "other").empty()) << "rc2 opens the session from Redis";
+}
+
 TEST_F(fleet_test, random_ops_leave_the_same_scene_on_owner_replica_and_a_cold_node) {
   auto a_node = node("rc1");
   auto b_node = node("rc2");
