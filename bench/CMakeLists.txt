@@ -24,9 +24,10 @@ target_link_libraries(roomcast_bench_support
 target_compile_definitions(roomcast_bench_support PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # roomcast-latency: input-to-frame latency and frames per second of a running server,
-# from N WebSocket clients on this machine (Boost.Beast). See latency.md.
-add_executable(roomcast-latency latency.cpp latency_client.cpp latency_run.cpp)
-target_link_libraries(roomcast-latency PRIVATE roomcast_bench_support)
+# from N WebSocket clients on this machine (Boost.Beast), and with --ssim the
+# received frames against a render of the level in process. See latency.md.
+add_executable(roomcast-latency latency.cpp latency_client.cpp latency_run.cpp frame_quality.cpp)
+target_link_libraries(roomcast-latency PRIVATE roomcast_bench_support roomcast_level)
 
 # roomcast-soak: walkers and editors in one session for a minute, with the server's
 # memory, errors, the op stream every client saw, and frames per second. See soak.md.
@@ -40,7 +41,7 @@ target_link_libraries(roomcast-soak PRIVATE roomcast_bench_support)
 # an invariant of the op stream, the errors or the server breaks.
 if(ROOMCAST_BUILD_TESTS)
   set(quick --server $<TARGET_FILE:roomcast> --size 320x180 --seconds 1)
-  add_test(NAME bench.latency COMMAND roomcast-latency ${quick} --clients 1 --warmup 0
+  add_test(NAME bench.latency COMMAND roomcast-latency ${quick} --clients 1 --warmup 0 --ssim 4
            --server-log ${CMAKE_CURRENT_BINARY_DIR}/latency-test.log)
   add_test(NAME bench.latency_edit COMMAND roomcast-latency ${quick} --scenario edit --viewers 1 --warmup 0
            --server-log ${CMAKE_CURRENT_BINARY_DIR}/latency-edit-test.log)

@@ -49,7 +49,7 @@ std::optional<server::frame_header> frame_checker::check(std::span<const std::ui
                                        : server::frame_format::jpeg;
   if (h.format != want)
     note("frame format " + std::to_string(int(h.format)) + ", asked " + std::to_string(int(want)));
-  const auto image = message.subspan(server::frame_header_size);
+  const auto image = message.subspan(server::header_bytes(h));
   if (want == server::frame_format::jpeg && !complete_jpeg(image))
     note("frame " + std::to_string(h.frame) + " is not a complete JPEG (SOI..EOI)");
   if (want == server::frame_format::h264 && checked_ == 0 && !h.keyframe)

@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <memory>
@@ -97,7 +98,8 @@ input_kind parse_input(const std::string& s) {
   if (s == "key") return input_kind::key;
   if (s == "keys") return input_kind::keys;
   if (s == "look") return input_kind::look;
-  throw failure{"--input: expected key, keys or look, got \"" + s + "\""};
+  if (s == "none") return input_kind::none;
+  throw failure{"--input: expected key, keys, look or none, got \"" + s + "\""};
 }
 
 // ---------------------------------------------------------------------------------
@@ -118,24 +120,33 @@ std::string cpu_csv(const cpu_use& cpu) {
          (cpu.other < 0 ? std::string() : fmt("%.2f", cpu.other));
 }
 
+// An SSIM figure, "-" when no frame was compared.
+std::string ssim_cell(std::size_t frames, double ssim) {
+  return frames ? fmt("%.4f", ssim) : "-";
+}
+
 void print_input_header() {
-  std::printf("%7s  %-9s  %7s  %7s  %7s  %7s  %8s  %7s  %9s  %9s  %9s  %8s  %7s  %9s  %9s\n", "clients",
-              "size", "samples", "p50 ms", "p99 ms", "max ms", "fps mean", "fps min", "render ms",
-              "encode ms", "KiB/frame", "timeouts", "srv cpu", "bench cpu", "other cpu");
+  std::printf("%7s  %-9s  %7s  %7s  %7s  %7s  %8s  %7s  %9s  %9s  %9s  %7s  %9s  %8s  %8s  %7s  %9s  %9s\n",
+              "clients", "size", "samples", "p50 ms", "p99 ms", "max ms", "fps mean", "fps min", "render ms",
+              "encode ms", "KiB/frame", "Mbit/s", "SSIM mean", "SSIM min", "timeouts", "srv cpu", "bench cpu",
+              "other cpu");
 }
 
 void print_input_row(const run_result& r) {
   std::printf(
-      "%7d  %-9s  %7zu  %7.1f  %7.1f  %7.1f  %8.1f  %7.1f  %9.2f  %9.2f  %9.1f  %8llu  %7s  %8.0f%%  %9s\n",
+      "%7d  %-9s  %7zu  %7.1f  %7.1f  %7.1f  %8.1f  %7.1f  %9.2f  %9.2f  %9.1f  %7.3f  %9s  %8s  %8llu  %7s  "
+      "%8.0f%%  %9s\n",
       r.plan.clients, size_of(r.plan).c_str(), r.latency.samples, r.latency.p50, r.latency.p99, r.latency.max,
-      r.fps_mean, r.fps_min, r.render_ms, r.encode_ms, r.kib_per_frame,
-      static_cast<unsigned long long>(r.timeouts), cpu_cell(r.cpu.server).c_str(), 100 * r.cpu.bench,
-      cpu_cell(r.cpu.other).c_str());
+      r.fps_mean, r.fps_min, r.render_ms, r.encode_ms, r.kib_per_frame, r.mbit_s,
+      ssim_cell(r.quality.frames, r.quality.ssim_mean).c_str(),
+      ssim_cell(r.quality.frames, r.quality.ssim_min).c_str(), static_cast<unsigned long long>(r.timeouts),
+      cpu_cell(r.cpu.server).c_str(), 100 * r.cpu.bench, cpu_cell(r.cpu.other).c_str());
 }
 
 const char* input_csv_header =
     "clients,width,height,input,seconds,samples,p50_ms,p99_ms,max_ms,fps_mean,fps_min,render_ms,encode_ms,"
-    "kib_per_frame,timeouts,server_errors,server_cpu,bench_cpu,other_cpu,notes,failures";
+    "kib_per_frame,timeouts,server_errors,server_cpu,bench_cpu,other_cpu,notes,failures,mbit_s,ssim_frames,"
+    "ssim_mean,ssim_min,psnr_mean";
 
 std::string input_csv_line(const run_result& r, const options& o) {
   std::ostringstream l;
@@ -144,7 +155,9 @@ std::string input_csv_line(const run_result& r, const options& o) {
     << fmt("%.2f", r.latency.p99) << ',' << fmt("%.2f", r.latency.max) << ',' << fmt("%.2f", r.fps_mean)
     << ',' << fmt("%.2f", r.fps_min) << ',' << fmt("%.3f", r.render_ms) << ',' << fmt("%.3f", r.encode_ms)
     << ',' << fmt("%.1f", r.kib_per_frame) << ',' << r.timeouts << ',' << r.server_errors << ','
-    << cpu_csv(r.cpu) << ',' << r.notes.size() << ',' << r.failures.size();
+    << cpu_csv(r.cpu) << ',' << r.notes.size() << ',' << r.failures.size() << ',' << fmt("%.3f", r.mbit_s)
+    << ',' << r.quality.frames << ',' << fmt("%.4f", r.quality.ssim_mean) << ','
+    << fmt("%.4f", r.quality.ssim_min) << ',' << fmt("%.2f", r.quality.psnr_mean);
   return l.str();
 }
 
@@ -316,7 +329,12 @@ int run_input_scenario(const options& o, const run_config& cfg, const std::vecto
   print_notes(results, input_output);
   write_csv(results, o, input_output);
   print_targets(results);
-  return exit_code(std::any_of(results.begin(), results.end(), [](auto& r) { return r.latency.samples > 0; }),
+  // With --input none nothing is timed: a run measured its seconds or nothing.
+  const bool still = cfg.input == input_kind::none;
+  return exit_code(std::any_of(results.begin(), results.end(),
+                               [still](auto& r) {
+                                 return still ? r.seconds > 0 && r.failures.empty() : r.latency.samples > 0;
+                               }),
                    server);
 }
 
@@ -350,7 +368,8 @@ void add_run_options(CLI::App& app, options& o) {
   app.add_option("--warmup", o.warmup, "unmeasured seconds before each run (default 1)")
       ->check(CLI::Range(0.0, 60.0));
   app.add_option("--input", o.input,
-                 "input message: key (KeyJ/KeyL held alternately), keys, or look (default key)");
+                 "input message: key (KeyJ/KeyL held alternately), keys, look, or none (a still camera: "
+                 "only frames and bytes are counted) (default key)");
   app.add_option("--gap", o.gap_ms, "max random pause in ms before the next input (default 50)")
       ->check(CLI::Range(0, 10000));
   app.add_option("--stream-log", o.cfg.stream_log,
@@ -363,6 +382,13 @@ void add_run_options(CLI::App& app, options& o) {
                  "an input unanswered this long counts as a timeout (default 2000)")
       ->check(CLI::Range(50, 60000));
   add_view_options(app, o.cfg);
+  app.add_option("--ssim", o.cfg.ssim_every,
+                 "--scenario input, 1 client: compare every Nth measured frame with a lossless render of the "
+                 "level from the frame's camera (header version 2), after the run (default 0: off)")
+      ->check(CLI::Range(0, 1000));
+  app.add_option("--ssim-level", o.cfg.ssim_level,
+                 "with --ssim: the level file the server serves (default: --levels/--level of the server "
+                 "started here); only sprites that stand still give sound figures");
   app.add_option("--csv", o.csv, "also append the CSV lines to this file");
   app.add_option("--scenario", o.scenario,
                  "input: N editors each timing its own input (default); edit: 1 editor moving a model, "
@@ -391,6 +417,15 @@ run_config make_config(const options& o) {
   cfg.input = parse_input(o.input);
   cfg.gap = std::chrono::milliseconds(o.gap_ms);
   cfg.input_timeout = std::chrono::milliseconds(o.timeout_ms);
+  if (cfg.ssim_every > 0) {
+    cfg.frame_header = 2;
+    if (o.edit()) throw failure{"--ssim measures --scenario input"};
+    if (cfg.ssim_level.empty()) {
+      if (!o.url.empty())
+        throw failure{"--ssim with --url needs --ssim-level FILE, the level the server serves"};
+      cfg.ssim_level = (std::filesystem::path(o.server.levels) / (o.server.level + ".json")).string();
+    }
+  }
   return cfg;
 }
 
@@ -412,6 +447,9 @@ std::unique_ptr<server_process> connect_server(const options& o, run_config& cfg
 
 int measure(const options& o) {
   const std::vector<run_plan> plan = make_plan(o);
+  // Another client's avatar may stand in client 0's view, and the render here has none.
+  if (o.cfg.ssim_every > 0 && std::any_of(plan.begin(), plan.end(), [](auto& p) { return p.clients != 1; }))
+    throw failure{"--ssim needs --clients 1: other clients' avatars would be in the frames"};
   run_config cfg = make_config(o);
   const std::unique_ptr<server_process> server = connect_server(o, cfg);
   if (!o.edit()) return run_input_scenario(o, cfg, plan, server.get());

@@ -132,12 +132,27 @@ void latency_client::on_frame(const server::frame_header& h, std::size_t size, c
   }
 }
 
+// Enough for a minute of 1080p JPEG at 60 fps; more is not kept (and said).
+constexpr std::size_t max_kept_bytes = std::size_t(1) << 30;
+
+void latency_client::on_image(const server::frame_header& h, std::span<const std::uint8_t> image) {
+  if (cfg_.ssim_every <= 0 || index_ != 0) return;
+  if (stats_.kept_bytes + image.size() > max_kept_bytes) {
+    if (stats_.kept_bytes <= max_kept_bytes) note("--ssim: frames over 1 GiB are not kept");
+    stats_.kept_bytes = max_kept_bytes + 1;
+    return;
+  }
+  stats_.kept_bytes += image.size();
+  stats_.kept.push_back({h, {image.begin(), image.end()}, phase_.measuring});
+}
+
 // ---------------------------------------------------------------------------------
 // --scenario input.
 
 // The next input goes out a random 0..gap ms after the frame that answered the last
 // one, so inputs land at random points of the server's render cycle.
 void latency_client::schedule_input() {
+  if (cfg_.input == input_kind::none) return;
   std::uniform_int_distribution<int> dist(0, int(cfg_.gap.count()));
   arm_timer(clock_type::now() + std::chrono::milliseconds(dist(rng_)), [this] { on_input_timer(); });
 }
@@ -167,6 +182,8 @@ void latency_client::send_input() {
       send(std::string(R"({"type":"keys","down":[")") + (odd ? "KeyJ" : "KeyL") + R"("],"seq":)" +
            std::to_string(seq_) + "}");
       break;
+    case input_kind::none:
+      return;
     case input_kind::look:
       send(std::string(R"({"type":"look","dyaw":)") + (odd ? "0.5" : "-0.5") + R"(,"dpitch":0,"seq":)" +
            std::to_string(seq_) + "}");

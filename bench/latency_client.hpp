@@ -16,11 +16,12 @@
 #include <boost/asio.hpp>
 #include <boost/json.hpp>
 
+#include "bench/frame_quality.hpp"
 #include "bench/ws_client.hpp"
 
 namespace roomcast::bench::latency {
 
-enum class input_kind { key, keys, look };
+enum class input_kind { key, keys, look, none };
 enum class scenario_kind { input, edit };
 
 struct run_config : client_config {
@@ -38,6 +39,10 @@ struct run_config : client_config {
   // wall-clock milliseconds since the epoch and the message (bench/remote.sh
   // reads when the bitrate followed a change of the link).
   std::string stream_log;
+  // --ssim N: client 0 keeps its frames, and every Nth measured one is compared
+  // with a render of `ssim_level` after the run (0: off).
+  int ssim_every = 0;
+  std::string ssim_level;
 };
 
 // What every client of one run shares; touched only on the run's one thread.
@@ -73,6 +78,9 @@ struct client_stats {
   std::vector<double> first_ms;
   std::uint64_t applied = 0;     // "applied" of the editor's edits received while measuring
   std::uint64_t edits_sent = 0;  // the editor: edits sent while measuring
+  // --ssim, client 0: every frame from the first, in order.
+  std::vector<kept_frame> kept;
+  std::size_t kept_bytes = 0;
 };
 
 // --scenario edit: where the moved model is.
@@ -105,6 +113,7 @@ class latency_client : public ws_client {
   void on_message(const std::string& type, const boost::json::object& o, std::string_view text,
                   clock_type::time_point now) override;
   void on_frame(const server::frame_header& h, std::size_t size, clock_type::time_point now) override;
+  void on_image(const server::frame_header& h, std::span<const std::uint8_t> image) override;
 
   // --scenario input.
   void schedule_input();

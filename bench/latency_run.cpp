@@ -63,6 +63,7 @@ class run {
                           : 0;
     sum_clients();
     if (edit() && result_.seconds > 0) sum_edits();
+    if (cfg_.ssim_every > 0 && !clients_.empty()) compare_frames();
     return std::move(result_);
   }
 
@@ -119,6 +120,17 @@ class run {
     result_.render_ms = frames.render_ms();
     result_.encode_ms = frames.encode_ms();
     result_.kib_per_frame = frames.kib_per_frame();
+    if (result_.seconds > 0 && !clients_.empty())
+      result_.mbit_s = double(frames.bytes) * 8 / 1e6 / result_.seconds / double(clients_.size());
+  }
+
+  // --ssim, after the clients closed, so the render costs the run nothing.
+  void compare_frames() {
+    try {
+      result_.quality = measure_quality(clients_[0]->stats().kept, cfg_.ssim_level, cfg_.ssim_every);
+    } catch (const failure& e) {
+      result_.failures.push_back("--ssim: " + e.message);
+    }
   }
 
   // --scenario edit: the editor's rates and the viewers' samples.

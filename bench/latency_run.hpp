@@ -34,6 +34,8 @@ struct run_result {
   spread latency;  // --scenario input: every client's; edit: the viewers' fresh samples
   double fps_mean = 0, fps_min = 0;
   double render_ms = 0, encode_ms = 0, kib_per_frame = 0;
+  double mbit_s = 0;      // received per client, headers included
+  frame_quality quality;  // --ssim: client 0's frames against a lossless render
   std::uint64_t timeouts = 0;
   std::uint64_t server_errors = 0;
   cpu_use cpu;  // the server's is unknown (-1) for a server at --url

@@ -129,6 +129,7 @@ void ws_client::on_handshake(beast::error_code ec) {
                      {"width", cfg_.width},
                      {"height", cfg_.height}};
   if (cfg_.format == "h264") hello["formats"] = json::array{"h264"};
+  if (cfg_.frame_header > 1) hello["frame_header"] = cfg_.frame_header;
   send(json::serialize(hello));
   do_read();
 }
@@ -187,6 +188,7 @@ void ws_client::on_binary(std::span<const std::uint8_t> message, clock_type::tim
   if (!h) return;
   ++frames_seen_;
   if (!closing_) send(R"({"type":"ack","frame":)" + std::to_string(h->frame) + "}");
+  on_image(*h, message.subspan(server::header_bytes(*h)));
   on_frame(*h, message.size(), now);
 }
 

@@ -38,6 +38,9 @@ struct client_config {
   std::string format = "jpeg";
   int quality = 75;
   int max_fps = 60;
+  // The frame header version the hello asks for: 2 adds the camera a frame was
+  // rendered from (docs/protocol.md "Frames").
+  int frame_header = 1;
 };
 
 // Calls `then` once `after` has passed on `timer`, unless the wait is cancelled.
@@ -80,6 +83,9 @@ class ws_client {
                           clock_type::time_point now) = 0;
   // A frame that passed its checks, after its ack went out; `size` is the whole message's.
   virtual void on_frame(const server::frame_header& h, std::size_t size, clock_type::time_point now) = 0;
+  // The same frame's image (after the header), before on_frame; only a client
+  // that keeps pictures needs it.
+  virtual void on_image(const server::frame_header&, std::span<const std::uint8_t>) {}
 
   void send(std::string message);
   void note(std::string text);
