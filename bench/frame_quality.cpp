@@ -41,7 +41,7 @@ class frame_decoder {
       return *got;
     }
     auto picture = f.header.format == server::frame_format::png ? render::decode_png(f.image)
-                                                                 : render::decode_jpeg(f.image);
+                                                                : render::decode_jpeg(f.image);
     if (!picture) throw failure{"frame " + std::to_string(f.header.frame) + ": " + picture.message()};
     render::rgba_to_yuv(*picture, out);
     return true;
