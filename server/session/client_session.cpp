@@ -312,8 +312,13 @@ void client_session::camera_changed() {
   session_->update_camera(client_id_, rig_.camera(), rig_.mode() == move_mode::fly);
 }
 
+// Longer for video while the link carries less than its floor bitrate (rate_control).
 client_session::clock::duration client_session::frame_period() const {
-  return std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / view_.max_fps));
+  return std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / stream_fps()));
+}
+
+double client_session::stream_fps() const {
+  return view_.max_fps * (is_video(view_) ? rate_.frame_rate_share() : 1.0);
 }
 
 // Starts a frame when the view changed, none is rendering, the client is not
@@ -474,7 +479,10 @@ void client_session::report_stream(clock::time_point now) {
                    {"rtt_ms", std::round(window_.smoothed_rtt_seconds() * 10000) / 10},
                    {"min_rtt_ms", std::round(window_.min_rtt_seconds() * 10000) / 10},
                    {"delivery_kbps", std::round(window_.delivery_rate_bytes_per_second() * 8 / 1000)}};
-  if (is_video(view_)) out["bitrate_kbps"] = rate_.bitrate_kbps();
+  if (is_video(view_)) {
+    out["bitrate_kbps"] = rate_.bitrate_kbps();
+    out["max_fps"] = std::round(stream_fps() * 10) / 10;
+  }
   if (takes_h264_ && !format_asked_) out["format_why"] = format_pick_.why();
   link_.send_text(shared_text(json::serialize(out)));
 }

@@ -98,6 +98,8 @@ class client_session {
   void report_stream(clock::time_point now);
   void schedule_wake(clock::time_point at);
   clock::duration frame_period() const;
+  // The frame rate frames are rendered at most: the view's, or a share of it for video.
+  double stream_fps() const;
 
   boost::asio::any_io_executor strand_;
   client_link& link_;

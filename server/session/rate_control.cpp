@@ -21,6 +21,9 @@ constexpr double backoff_share = 0.85, backoff_factor = 0.8;
 // Probe up by this factor a step: about x1.5 a second, so the floor comes
 // back to 4 Mbit/s in well under ten seconds.
 constexpr double probe_factor = 1.08;
+// Below the floor bitrate the frame rate falls, to this share at most (7.5
+// fps of 60): a picture or so a second less than that is no stream.
+constexpr double min_frame_share = 0.125;
 
 }  // namespace
 
@@ -43,12 +46,24 @@ void rate_control::update(double srtt, double min_rtt, double delivery_bytes_per
   const bool short_of_link =
       window_limited && delivered_kbps < kbps_ * short_share && now - first_step_ >= startup;
   if (queueing || short_of_link) {
-    kbps_ = std::min(kbps_ * backoff_factor, std::max(delivered_kbps * backoff_share, min_kbps_));
+    // Under the floor (the frame rate falls) only while frames wait for the
+    // window; a queue alone backs off to the floor, or holds below it.
+    const double lowest = window_limited ? min_kbps_ * min_frame_share : std::min(min_kbps_, kbps_);
+    kbps_ = std::min(kbps_ * backoff_factor, std::max(delivered_kbps * backoff_share, lowest));
+    kbps_ = std::max(kbps_, lowest);
     last_backoff_ = now;
   } else if (now - last_backoff_ >= hold) {
     kbps_ *= probe_factor;
   }
-  kbps_ = std::clamp(kbps_, min_kbps_, max_kbps_);
+  kbps_ = std::clamp(kbps_, min_kbps_ * min_frame_share, max_kbps_);
+}
+
+int rate_control::bitrate_kbps() const {
+  return int(std::max(kbps_, min_kbps_));
+}
+
+double rate_control::frame_rate_share() const {
+  return std::min(1.0, kbps_ / min_kbps_);
 }
 
 }  // namespace roomcast::server

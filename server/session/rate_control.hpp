@@ -11,6 +11,14 @@ namespace roomcast::server {
 // growing), backs the bitrate off to below the delivery rate; a link that holds its round trip lets it probe
 // upward again, up to the most the view size needs. Delay-based, since the window keeps few frames in flight
 // and loss is never seen over TCP.
+//
+// Below the floor bitrate the frame rate steps down instead: when frames
+// still wait for the window at the floor while the acks deliver less than the
+// stream sends or a queue builds, the rate the stream is held to goes on falling, to an eighth
+// of the floor at most, as a share of the view's frame rate at the floor's
+// bitrate (each frame keeps the floor's bits, so the picture stays as sharp).
+// Only the window says so: a still scene's few small frames deliver little
+// too, but none of them waits. Probing up raises the frame rate first.
 class rate_control {
  public:
   using clock = std::chrono::steady_clock;
@@ -25,9 +33,15 @@ class rate_control {
   void update(double srtt, double min_rtt, double delivery_bytes_per_second, clock::time_point now,
               bool window_limited = false);
 
-  int bitrate_kbps() const { return int(kbps_); }
+  // What the encoder is given: never under the floor.
+  int bitrate_kbps() const;
+  // The share of the view's frame rate to render at: 1 down to 1/8, under 1
+  // only while the link carries less than the floor bitrate.
+  double frame_rate_share() const;
 
  private:
+  // The rate the stream is held to: the bitrate at full frame rate, or under
+  // the floor the floor's bitrate at a share of the frame rate.
   double max_kbps_, min_kbps_, kbps_;
   clock::time_point first_step_{}, last_step_{}, last_backoff_{};
 };

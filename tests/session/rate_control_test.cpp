@@ -45,6 +45,8 @@ TEST(RateControl, NeverBelowTheFloorAndFollowsANewMaximum) {
   controlled c;
   c.feed(5s, 1.0, 0.1, 0);
   EXPECT_EQ(c.r.bitrate_kbps(), 300);
+  // A queue alone (no frame waited for the window) keeps the frame rate.
+  EXPECT_EQ(c.r.frame_rate_share(), 1.0);
   c.r.set_max(1000);
   c.feed(20s, 0.1, 0.1, 0);
   EXPECT_EQ(c.r.bitrate_kbps(), 1000);
@@ -73,6 +75,64 @@ TEST(RateControl, FramesWaitingForTheWindowOnASlowerLinkBackOffWithoutAQueue) {
   controlled still;
   still.feed(4s, 0.15, 0.15, 20000, false);
   EXPECT_EQ(still.r.bitrate_kbps(), 4000);
+}
+
+// Below the floor: 150 kbit/s (18750 bytes/s) is all the link carries, and
+// frames wait for the window.
+constexpr double slow_link = 18750;
+
+TEST(RateControl, AtTheFloorFramesWaitingForTheWindowLowerTheFrameRate) {
+  controlled c;
+  c.feed(4s, 0.15, 0.15, slow_link, true);
+  // The bitrate stays at the floor; the frame rate takes the stream near the
+  // link (150 of 300 kbit/s is a share of 0.5), backed off below it and
+  // probing a little over.
+  for (int i = 0; i < 20; ++i) {
+    c.feed(250ms, 0.15, 0.15, slow_link, true);
+    EXPECT_EQ(c.r.bitrate_kbps(), 300);
+    EXPECT_GE(c.r.frame_rate_share(), 0.35);
+    EXPECT_LE(c.r.frame_rate_share(), 0.65);
+  }
+}
+
+TEST(RateControl, AQueueWhileFramesWaitForTheWindowLowersTheFrameRateToo) {
+  controlled c;
+  // The acks deliver what the stream sends, but the round trip grows.
+  c.feed(4s, 0.6, 0.15, 37500, true);
+  EXPECT_EQ(c.r.bitrate_kbps(), 300);
+  EXPECT_LT(c.r.frame_rate_share(), 1.0);
+}
+
+TEST(RateControl, AStillSceneSendingLittleKeepsItsBitrateAndFrameRate) {
+  controlled c;
+  // A few small frames, none waiting: the acks deliver far under the floor.
+  c.feed(10s, 0.15, 0.15, 500, false);
+  EXPECT_EQ(c.r.bitrate_kbps(), 4000);
+  EXPECT_EQ(c.r.frame_rate_share(), 1.0);
+}
+
+TEST(RateControl, TheFrameRateFallsToAnEighthAtMostAndAQueueThenHoldsIt) {
+  controlled c;
+  c.feed(10s, 0.15, 0.15, 0, true);
+  EXPECT_EQ(c.r.bitrate_kbps(), 300);
+  EXPECT_DOUBLE_EQ(c.r.frame_rate_share(), 0.125);
+  // A queue without waiting frames neither lowers it further nor lifts it.
+  c.feed(3s, 1.0, 0.15, 0, false);
+  EXPECT_DOUBLE_EQ(c.r.frame_rate_share(), 0.125);
+}
+
+TEST(RateControl, WhenTheLinkRecoversTheFrameRateComesBackBeforeTheBitrate) {
+  controlled c;
+  c.feed(6s, 0.15, 0.15, slow_link, true);
+  ASSERT_LT(c.r.frame_rate_share(), 1.0);
+  // 8 Mbit/s and nothing waits.
+  for (int i = 0; i < 400; ++i) {
+    c.feed(50ms, 0.15, 0.15, 1e6, false);
+    if (c.r.bitrate_kbps() > 300) {
+      EXPECT_EQ(c.r.frame_rate_share(), 1.0) << "the bitrate rose while the frame rate was not full";
+    }
+  }
+  EXPECT_EQ(c.r.bitrate_kbps(), 4000);
 }
 
 }  // namespace

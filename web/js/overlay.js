@@ -94,6 +94,8 @@ export class Overlay {
     if (!m) return '–';
     const parts = [`RTT ${fmt(m.rtt_ms, 0, ' ms')}`, `window ${m.window}`];
     if (Number.isFinite(m.bitrate_kbps)) parts.push(`${fmt(m.bitrate_kbps, 0, ' kbit/s')} target`);
+    // Under the floor bitrate the server lowers the frame rate.
+    if (Number.isFinite(m.max_fps)) parts.push(`≤ ${fmt(m.max_fps, 0, ' fps')}`);
     // The server picks the format for this client: say why.
     if (typeof m.format_why === 'string') parts.push(m.format_why);
     return parts.join(' · ');
