@@ -44,7 +44,9 @@ std::optional<server::frame_header> frame_checker::check(std::span<const std::ui
   if (h.width != width || h.height != height)
     note("frame is " + std::to_string(h.width) + "x" + std::to_string(h.height) + ", view is " +
          std::to_string(width) + "x" + std::to_string(height));
-  const auto want = format == "png"    ? server::frame_format::png
+  const bool server_picks = format == "auto" && h.format != server::frame_format::png;
+  const auto want = server_picks       ? h.format
+                    : format == "png"  ? server::frame_format::png
                     : format == "h264" ? server::frame_format::h264
                                        : server::frame_format::jpeg;
   if (h.format != want)
@@ -52,11 +54,12 @@ std::optional<server::frame_header> frame_checker::check(std::span<const std::ui
   const auto image = message.subspan(server::header_bytes(h));
   if (want == server::frame_format::jpeg && !complete_jpeg(image))
     note("frame " + std::to_string(h.frame) + " is not a complete JPEG (SOI..EOI)");
-  if (want == server::frame_format::h264 && checked_ == 0 && !h.keyframe)
+  if (want == server::frame_format::h264 && last_format_ != want && !h.keyframe)
     note("the first H.264 frame is not a keyframe");
   if (want == server::frame_format::png && !starts_with(image, "\x89PNG\r\n\x1a\n", 8))
     note("frame " + std::to_string(h.frame) + " is not a PNG");
   last_frame_ = h.frame;
+  last_format_ = h.format;
   last_seq_ = std::max(last_seq_, h.seq);
   ++checked_;
   return header;
@@ -67,6 +70,7 @@ void frame_totals::add(const server::frame_header& h, std::size_t message_size) 
   bytes += message_size;
   render_us += h.render_us;
   encode_us += h.encode_us;
+  if (h.format == server::frame_format::h264) ++h264_frames;
 }
 
 frame_totals& frame_totals::operator+=(const frame_totals& other) {
@@ -74,6 +78,7 @@ frame_totals& frame_totals::operator+=(const frame_totals& other) {
   bytes += other.bytes;
   render_us += other.render_us;
   encode_us += other.encode_us;
+  h264_frames += other.h264_frames;
   return *this;
 }
 

@@ -20,7 +20,8 @@ namespace roomcast::bench {
 // size and format, a complete JPEG or a PNG signature. Each problem goes to `note`.
 class frame_checker {
  public:
-  // `format` is the view's: "jpeg" or "png". The header of `message`, or nothing
+  // `format` is the view's: "jpeg", "png", "h264", or "auto" (H.264 or JPEG,
+  // the server's pick; the first H.264 frame after JPEG a keyframe). The header of `message`, or nothing
   // when it has none the server could have written.
   std::optional<server::frame_header> check(std::span<const std::uint8_t> message,
                                             std::uint32_t last_sent_seq, int width, int height,
@@ -31,6 +32,7 @@ class frame_checker {
   std::uint64_t checked_ = 0;
   std::uint32_t last_seq_ = 0;
   std::uint32_t last_frame_ = 0;
+  std::optional<server::frame_format> last_format_;
 };
 
 // Frames counted over a stretch of time, and what their headers say of them.
@@ -39,6 +41,7 @@ struct frame_totals {
   std::uint64_t bytes = 0;  // the whole messages, headers included
   std::uint64_t render_us = 0;
   std::uint64_t encode_us = 0;
+  std::uint64_t h264_frames = 0;
 
   void add(const server::frame_header& h, std::size_t message_size);
   frame_totals& operator+=(const frame_totals& other);

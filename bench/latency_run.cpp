@@ -120,6 +120,9 @@ class run {
     result_.render_ms = frames.render_ms();
     result_.encode_ms = frames.encode_ms();
     result_.kib_per_frame = frames.kib_per_frame();
+    if (cfg_.format == "auto" && frames.frames)
+      result_.notes.push_back(fmt("%.0f%% of the frames H.264 (the server's pick)",
+                                  100.0 * double(frames.h264_frames) / double(frames.frames)));
     if (result_.seconds > 0 && !clients_.empty())
       result_.mbit_s = double(frames.bytes) * 8 / 1e6 / result_.seconds / double(clients_.size());
   }

@@ -27,8 +27,11 @@ void add_server_options(CLI::App& app, server_options& o, const std::string& too
 }
 
 void add_view_options(CLI::App& app, client_config& cfg) {
-  app.add_option("--format", cfg.format, "frame format: jpeg, png or h264 (default jpeg)")
-      ->check(CLI::IsMember({"jpeg", "png", "h264"}));
+  app.add_option(
+         "--format", cfg.format,
+         "frame format: jpeg, png, h264, or auto (the hello lists h264 and jpeg and the view leaves the "
+         "pick to the server) (default jpeg)")
+      ->check(CLI::IsMember({"jpeg", "png", "h264", "auto"}));
   app.add_option("--quality", cfg.quality, "JPEG quality (default 75)")->check(CLI::Range(1, 100));
   app.add_option("--max-fps", cfg.max_fps, "max_fps asked in the view message (default 60)")
       ->check(CLI::Range(1, 120));

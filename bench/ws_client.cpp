@@ -129,6 +129,7 @@ void ws_client::on_handshake(beast::error_code ec) {
                      {"width", cfg_.width},
                      {"height", cfg_.height}};
   if (cfg_.format == "h264") hello["formats"] = json::array{"h264"};
+  if (cfg_.format == "auto") hello["formats"] = json::array{"h264", "jpeg"};
   if (cfg_.frame_header > 1) hello["frame_header"] = cfg_.frame_header;
   send(json::serialize(hello));
   do_read();
@@ -175,8 +176,13 @@ void ws_client::on_text(std::string_view text, clock_type::time_point now) {
   if (const auto* role = o.if_contains("role"); !role || !role->is_string() || role->as_string() != want_role)
     problem(std::string("welcome role is not \"") + want_role + "\" (" +
             (role ? json::serialize(*role) : std::string("absent")) + ")");
-  json::object view{{"type", "view"},        {"width", cfg_.width},     {"height", cfg_.height},
-                    {"format", cfg_.format}, {"quality", cfg_.quality}, {"max_fps", cfg_.max_fps}};
+  json::object view{{"type", "view"},
+                    {"width", cfg_.width},
+                    {"height", cfg_.height},
+                    {"quality", cfg_.quality},
+                    {"max_fps", cfg_.max_fps}};
+  // "auto" leaves the format to the server.
+  if (cfg_.format != "auto") view["format"] = cfg_.format;
   send(json::serialize(view));
   on_welcome(o, now);
 }
