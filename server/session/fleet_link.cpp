@@ -32,13 +32,7 @@ void fleet_link::start() {
 
 void fleet_link::stop() {
   stopping_ = true;
-  if (!thread_.joinable()) return;
-  // The session may end on this thread (a handler held its last reference):
-  // the thread then ends by itself, having seen stopping_.
-  if (thread_.get_id() == std::this_thread::get_id())
-    thread_.detach();
-  else
-    thread_.join();
+  if (thread_.joinable()) thread_.join();
 }
 
 void fleet_link::demote(std::uint64_t op_seq) {

@@ -40,11 +40,13 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
   if (now_ms > clock_ms)
     for (sprite_track& t : tracks_) advance(t, double(now_ms - clock_ms) / 1000.0);
   std::weak_ptr<level_session> weak = shared_from_this();
-  // Each handler runs on the link's thread: it posts to the strand.
-  const auto on_strand = [weak](auto f) {
-    return [weak, f](auto... args) {
-      if (auto self = weak.lock())
-        asio::post(self->strand_, [self, f, args...]() mutable { f(*self, std::move(args)...); });
+  // Each handler runs on the link's thread: it posts to the strand, and
+  // never holds the session there (which would end it on that thread).
+  const auto on_strand = [weak, strand = strand_](auto f) {
+    return [weak, strand, f](auto... args) {
+      asio::post(strand, [weak, f, args...]() mutable {
+        if (auto self = weak.lock()) f(*self, std::move(args)...);
+      });
     };
   };
   fleet_link::handlers h;
