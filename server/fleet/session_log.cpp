@@ -138,6 +138,11 @@ session_keys::session_keys(const std::string& session) {
   epoch = base + "epoch";
   inbox = base + "inbox";
   cursor = base + "cursor";
+  nodes = base + "nodes";
+}
+
+std::string session_keys::presence(const std::string& node) const {
+  return meta.substr(0, meta.size() - 4) + "presence:" + node;
 }
 
 std::string session_keys::outbox(const std::string& node) const {

@@ -26,12 +26,16 @@ namespace roomcast::fleet {
 //   rc:{S}:inbox      stream: edits made on other nodes, for the owner
 //   rc:{S}:cursor     the last inbox entry the owner handled
 //   rc:{S}:out:<node> stream: the owner's answers to a node's clients
+//   rc:{S}:presence:<node>  a node's participants (presence entries), while it has any
+//   rc:{S}:nodes      set: the nodes that have served the session
 //
 // and one set for the fleet, rc:sessions, of every session's name.
 struct session_keys {
   explicit session_keys(const std::string& session);
   std::string meta, snap, seq, log, lease, epoch, inbox, cursor;
   std::string outbox(const std::string& node) const;
+  std::string presence(const std::string& node) const;  // a node's participants, PX 3000
+  std::string nodes;                                    // set: the nodes that have served the session
 };
 inline const std::string sessions_key = "rc:sessions";
 

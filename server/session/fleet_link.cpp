@@ -1,6 +1,9 @@
 #include "server/session/fleet_link.hpp"
 
 #include <spdlog/spdlog.h>
+#include <boost/json.hpp>
+
+#include "level/exact_json.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -10,6 +13,10 @@ using std::chrono::milliseconds;
 
 // How long one XREAD waits for news before the lease is looked at again.
 constexpr milliseconds read_block{200};
+// How often the nodes' participants are shared, and how long an entry
+// outlives a node that stopped writing it.
+constexpr milliseconds presence_every{150};
+constexpr milliseconds presence_ttl{3000};
 
 }  // namespace
 
@@ -45,6 +52,41 @@ void fleet_link::demote(std::uint64_t op_seq) {
 void fleet_link::followed_to(std::uint64_t op_seq) {
   std::lock_guard lock(mutex_);
   follow_from_ = op_seq;
+}
+
+void fleet_link::set_local_presence(std::string entries) {
+  std::lock_guard lock(mutex_);
+  local_presence_ = std::move(entries);
+}
+
+// Writes this node's participants and reads the other nodes'.
+void fleet_link::share_presence(fleet::redis_connection& conn) {
+  std::string mine;
+  {
+    std::lock_guard lock(mutex_);
+    mine = local_presence_;
+  }
+  const std::string key = keys_.presence(settings_.node);
+  if (mine == "[]")
+    (void)conn.command({"DEL", key});
+  else
+    (void)conn.command({"SET", key, mine, "PX", std::to_string(presence_ttl.count())});
+  (void)conn.command({"SADD", keys_.nodes, settings_.node});
+  auto nodes = conn.command({"SMEMBERS", keys_.nodes});
+  if (!nodes || nodes->type != fleet::redis_reply::kind::array) return;
+  boost::json::array others;
+  for (const fleet::redis_reply& n : nodes->items) {
+    if (n.text == settings_.node) continue;
+    auto entries = conn.command({"GET", keys_.presence(n.text)});
+    if (!entries || entries->type != fleet::redis_reply::kind::string) continue;
+    auto parsed = level::parse_json_exact(entries->text);
+    if (!parsed || !parsed->is_array()) continue;
+    for (boost::json::value& e : parsed->as_array()) others.push_back(std::move(e));
+  }
+  std::string text = boost::json::serialize(others);
+  if (text == others_presence_) return;
+  others_presence_ = std::move(text);
+  handlers_.on_presence(std::move(others));
 }
 
 void fleet_link::run() {
@@ -112,8 +154,13 @@ void fleet_link::run() {
         }
       }
     }
+    if (clock::now() >= next_presence_) {
+      next_presence_ = clock::now() + presence_every;
+      share_presence(conn);
+    }
     read_streams(conn, lease_.has_value());
   }
+  (void)conn.command({"DEL", keys_.presence(settings_.node)});
   if (lease_) (void)log.release(*lease_);
 }
 

@@ -10,6 +10,8 @@
 #include <thread>
 #include <vector>
 
+#include <boost/json/array.hpp>
+
 #include "server/fleet/redis.hpp"
 #include "server/fleet/session_log.hpp"
 
@@ -42,6 +44,8 @@ class fleet_link {
     std::function<void(std::vector<level::journal_record>)> on_records;
     std::function<void(std::vector<fleet::inbox_entry>)> on_inbox;
     std::function<void(std::vector<fleet::outbox_entry>)> on_outbox;
+    // The participants of the other nodes changed (their presence entries).
+    std::function<void(boost::json::array)> on_presence;
   };
 
   fleet_link(fleet_settings settings, std::string session, std::uint64_t op_seq, handlers h);
@@ -59,10 +63,14 @@ class fleet_link {
   // The session reloaded to op_seq (a gap in the log): follow from there.
   void followed_to(std::uint64_t op_seq);
   bool owner() const { return owner_.load(); }
+  // This node's participants' presence entries (a JSON array), which the
+  // thread shares with the other nodes.
+  void set_local_presence(std::string entries);
 
  private:
   void run();
   void read_streams(fleet::redis_connection& reader, bool as_owner);
+  void share_presence(fleet::redis_connection& conn);
 
   fleet_settings settings_;
   std::string session_;
@@ -77,13 +85,15 @@ class fleet_link {
   std::mutex mutex_;                          // guards what the strand hands the thread:
   std::optional<std::uint64_t> follow_from_;  // a new log position
   bool demoted_by_session_ = false;
+  std::string local_presence_ = "[]";
 
   // The thread's own.
   std::optional<fleet::lease> lease_;
   std::uint64_t log_pos_ = 0;
   std::string inbox_pos_ = "0-0";
   std::string outbox_pos_ = "$";
-  std::chrono::steady_clock::time_point next_renew_{}, next_try_{}, renewed_at_{};
+  std::chrono::steady_clock::time_point next_renew_{}, next_try_{}, renewed_at_{}, next_presence_{};
+  std::string others_presence_;  // what on_presence was last given
 };
 
 }  // namespace roomcast::server

@@ -59,6 +59,11 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
       on_strand([](level_session& s, std::vector<fleet::inbox_entry> in) { s.on_inbox(std::move(in)); });
   h.on_outbox =
       on_strand([](level_session& s, std::vector<fleet::outbox_entry> out) { s.on_outbox(std::move(out)); });
+  h.on_presence = on_strand([](level_session& s, json::array others) {
+    s.participants_.set_guests(others);
+    s.publish_scene();  // their avatars
+    s.schedule_presence();
+  });
   participants_.set_id_prefix(settings.node + "-");
   op_seq_ = op_seq;
   fleet_snapshot_seq_ = op_seq;

@@ -144,6 +144,54 @@ void participants::send_editors(const std::shared_ptr<const std::string>& text) 
 }
 
 json::array participants::to_json() const {
+  json::array list = own_json();
+  for (const json::value& g : guest_entries_) list.push_back(g);
+  return list;
+}
+
+namespace {
+
+double number_or(const json::value* v, double fallback) {
+  return v && v->is_number() ? v->to_number<double>() : fallback;
+}
+
+std::string string_or_empty(const json::object& o, std::string_view key) {
+  const json::value* v = o.if_contains(key);
+  return v && v->is_string() ? std::string(v->get_string()) : std::string();
+}
+
+}  // namespace
+
+void participants::set_guests(const json::array& entries) {
+  guests_.clear();
+  guest_entries_.clear();
+  for (const json::value& v : entries) {
+    if (!v.is_object()) continue;
+    const json::object& e = v.as_object();
+    participant g;
+    g.id = string_or_empty(e, "id");
+    if (g.id.empty() || find(g.id)) continue;
+    g.name = string_or_empty(e, "name");
+    g.color = string_or_empty(e, "color");
+    if (const json::value* c = e.if_contains("camera"); c && c->is_object()) {
+      const json::object& cam = c->as_object();
+      if (const json::value* pos = cam.if_contains("position");
+          pos && pos->is_array() && pos->as_array().size() == 3)
+        for (std::size_t i = 0; i < 3; ++i) g.camera.position[i] = number_or(&pos->as_array()[i], 0);
+      g.camera.yaw = number_or(cam.if_contains("yaw"), 0);
+      g.camera.pitch = number_or(cam.if_contains("pitch"), 0);
+    }
+    std::vector<std::string> ids;
+    if (const json::value* sel = e.if_contains("selections"); sel && sel->is_array())
+      for (const json::value& id : sel->as_array())
+        if (id.is_string()) ids.emplace_back(id.get_string());
+    set_selection(g, std::move(ids));
+    guests_.push_back(std::move(g));
+    guest_entries_.push_back(v);
+  }
+}
+
+json::array participants::own_json() const {
   json::array list;
   for (const participant& p : present_) {
     json::object e;

@@ -97,6 +97,13 @@ class participants {
   // A new level: nothing to undo, selected or locked, everyone at its spawn.
   void start_afresh(const level::camera_doc& spawn);
 
+  // Fleet mode: the participants of other nodes, as their nodes list them
+  // (presence entries), shown in presence and drawn, never sent to.
+  void set_guests(const boost::json::array& entries);
+  const std::vector<participant>& guests() const { return guests_; }
+  // This node's own participants' entries (what other nodes show).
+  boost::json::array own_json() const;
+
   participant* find(const std::string& id);
   std::vector<participant>& list() { return present_; }
   const std::vector<participant>& list() const { return present_; }
@@ -130,6 +137,8 @@ class participants {
   std::size_t max_ = 64;
   std::vector<participant> present_;
   std::vector<away> away_;
+  std::vector<participant> guests_;
+  boost::json::array guest_entries_;
   std::uint64_t next_id_ = 1;
   std::string id_prefix_;
 };

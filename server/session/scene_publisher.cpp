@@ -60,6 +60,9 @@ void scene_publisher::send(std::shared_ptr<scene_snapshot> next, const participa
                            const std::vector<sprite_track>& tracks) {
   mark_selections(*next, who.list());
   mark_avatars(*next, who.list());
+  // Participants of other nodes (fleet mode) are drawn as those of this one.
+  mark_selections(*next, who.guests(), false);
+  mark_avatars(*next, who.guests(), false);
   for (std::size_t i = 0; i < tracks.size() && i < next->scene.sprites.size(); ++i) {
     const level::vec3& p = tracks[i].position;
     next->scene.sprites[i].position = {float(p[0]), float(p[1]), float(p[2])};
@@ -87,8 +90,8 @@ std::uint32_t buffer_id(const scene_snapshot& s, const std::string& id) {
 
 // A participant's first selection is marked first (the one a single
 // selection had before multi-selection).
-void mark_selections(scene_snapshot& s, const std::vector<participant>& who) {
-  s.selections.clear();
+void mark_selections(scene_snapshot& s, const std::vector<participant>& who, bool afresh) {
+  if (afresh) s.selections.clear();
   for (const participant& p : who) {
     const level::rgb c = color_of(p);
     for (const std::string& object : selected(p))
@@ -97,8 +100,8 @@ void mark_selections(scene_snapshot& s, const std::vector<participant>& who) {
   }
 }
 
-void mark_avatars(scene_snapshot& s, const std::vector<participant>& who) {
-  s.avatars.clear();
+void mark_avatars(scene_snapshot& s, const std::vector<participant>& who, bool afresh) {
+  if (afresh) s.avatars.clear();
   for (const participant& p : who) s.avatars.push_back({p.id, p.camera, color_of(p)});
 }
 

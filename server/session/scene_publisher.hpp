@@ -47,8 +47,8 @@ class scene_publisher {
 
 // The selections as frames outline them: each participant's selected model
 // or sprite, in the participant's colour (lights are not drawn).
-void mark_selections(scene_snapshot& s, const std::vector<participant>& who);
+void mark_selections(scene_snapshot& s, const std::vector<participant>& who, bool afresh = true);
 // Every participant's camera, to draw as an avatar in the others' frames.
-void mark_avatars(scene_snapshot& s, const std::vector<participant>& who);
+void mark_avatars(scene_snapshot& s, const std::vector<participant>& who, bool afresh = true);
 
 }  // namespace roomcast::server

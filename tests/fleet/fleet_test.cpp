@@ -75,6 +75,20 @@ TEST_F(fleet_test, two_nodes_serve_one_session_and_see_each_others_edits_in_one_
   EXPECT_EQ(text(a.welcome, "node"), "rc1");
   EXPECT_EQ(text(b.welcome, "node"), "rc2");
 
+  // Each sees the other in presence, though they are on different nodes.
+  const auto sees = [](peer& p, const std::string& id) {
+    const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto m = p.next("presence", 2s);
+      if (!m) continue;
+      for (const auto& e : m->at("participants").as_array())
+        if (text(e.as_object(), "id") == id) return true;
+    }
+    return false;
+  };
+  EXPECT_TRUE(sees(a, b_id)) << "rc1's presence lists rc2's participant";
+  EXPECT_TRUE(sees(b, a_id)) << "rc2's presence lists rc1's participant";
+
   // Bob's edit goes to the owner (rc1, which made the session) and comes
   // back to both, numbered once.
   int seq = 0;
