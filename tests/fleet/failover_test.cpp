@@ -100,7 +100,7 @@ class editor {
 
   json::object welcome;
   std::string id;
-  std::map<int, json::array> sent;  // seq -> the position it asked for
+  std::map<int, json::array> sent;      // seq -> the position it asked for
   std::map<int, std::string> answered;  // seq -> "applied" or the error's code
   std::vector<ack> acked;
   std::map<std::uint64_t, clock::time_point> applied_at;  // anyone's op -> when it came
@@ -143,7 +143,8 @@ class editor {
     if (ec || !v.is_object()) return true;
     const json::object& o = v.as_object();
     const std::string type = text(o, "type");
-    if (type == "applied" && o.contains("op_seq")) applied_at.emplace(o.at("op_seq").to_number<std::uint64_t>(), now);
+    if (type == "applied" && o.contains("op_seq"))
+      applied_at.emplace(o.at("op_seq").to_number<std::uint64_t>(), now);
     // Everyone gets `applied` (with its editor's re); an error goes to its sender only.
     const bool mine = o.contains("re") && (type == "error" || (type == "applied" && text(o, "by") == id));
     if (mine) {
@@ -219,7 +220,8 @@ class failover_test : public ::testing::Test {
 
   // Every op `e` got `applied` for is in the log at its number, by `e`, with
   // what `e` asked; and no edit of `e` is in the log twice.
-  static void expect_acked_in_log(const editor& e, const std::map<std::uint64_t, level::journal_record>& log) {
+  static void expect_acked_in_log(const editor& e,
+                                  const std::map<std::uint64_t, level::journal_record>& log) {
     for (const editor::ack& a : e.acked) {
       auto it = log.find(a.op_seq);
       ASSERT_NE(it, log.end()) << "acked op " << a.op_seq << " is not in the log";
@@ -233,7 +235,8 @@ class failover_test : public ::testing::Test {
     std::map<std::uint32_t, int> times;
     for (const auto& [seq, r] : log)
       if (r.by == e.id && r.re) ++times[*r.re];
-    for (const auto& [re, n] : times) EXPECT_EQ(n, 1) << "edit " << re << " of " << e.id << " is in the log " << n << " times";
+    for (const auto& [re, n] : times)
+      EXPECT_EQ(n, 1) << "edit " << re << " of " << e.id << " is in the log " << n << " times";
   }
 
   // Edits until one is applied (the session has an owner a moment after
@@ -286,10 +289,11 @@ TEST_F(failover_test, kill_of_the_owner_loses_no_acknowledged_op_and_the_replica
   ASSERT_TRUE(acked_again) << "no edit applied after the owner was killed";
   ASSERT_TRUE(frame_again);
   ASSERT_TRUE(viewer_frame) << "the reconnected viewer got no frame";
-  std::printf("owner killed: editor's next frame %.0f ms, reconnected viewer's first frame %.0f ms, "
-              "edits applied again %.0f ms; %zu edits sent, %zu applied\n",
-              ms_between(killed, *frame_again), ms_between(killed, *viewer_frame),
-              ms_between(killed, *acked_again), ed.sent.size(), ed.acked.size());
+  std::printf(
+      "owner killed: editor's next frame %.0f ms, reconnected viewer's first frame %.0f ms, "
+      "edits applied again %.0f ms; %zu edits sent, %zu applied\n",
+      ms_between(killed, *frame_again), ms_between(killed, *viewer_frame), ms_between(killed, *acked_again),
+      ed.sent.size(), ed.acked.size());
   EXPECT_EQ(owner_metric(*b_node), 1);
   EXPECT_TRUE(ed.unanswered().empty()) << ed.unanswered().size() << " edits got no answer";
   expect_acked_in_log(ed, log());
@@ -392,10 +396,11 @@ TEST_F(failover_test, kill_of_redis_keeps_every_acknowledged_op_and_edits_work_o
   eb.drain();
   ASSERT_TRUE(ea.first_ack_after(back)) << "the owner's editor: no edit applied once Redis was back";
   ASSERT_TRUE(eb.first_ack_after(back)) << "the replica's editor: no edit applied once Redis was back";
-  std::printf("redis killed for 1 s: edits applied again %.0f ms (owner) / %.0f ms (replica) after it was back; "
-              "refused meanwhile: %zu / %zu\n",
-              ms_between(back, *ea.first_ack_after(back)), ms_between(back, *eb.first_ack_after(back)),
-              ea.answered.size() - ea.acked.size(), eb.answered.size() - eb.acked.size());
+  std::printf(
+      "redis killed for 1 s: edits applied again %.0f ms (owner) / %.0f ms (replica) after it was back; "
+      "refused meanwhile: %zu / %zu\n",
+      ms_between(back, *ea.first_ack_after(back)), ms_between(back, *eb.first_ack_after(back)),
+      ea.answered.size() - ea.acked.size(), eb.answered.size() - eb.acked.size());
   EXPECT_TRUE(ea.unanswered().empty()) << ea.unanswered().size() << " edits on rc1 got no answer";
   const auto records = log();
   expect_acked_in_log(ea, records);
@@ -436,12 +441,15 @@ TEST_F(failover_test, replica_lag_benchmark) {
   }
   ASSERT_FALSE(lag.empty());
   std::sort(lag.begin(), lag.end());
-  const auto at = [&](double q) { return lag[std::min(lag.size() - 1, std::size_t(q * double(lag.size())))]; };
+  const auto at = [&](double q) {
+    return lag[std::min(lag.size() - 1, std::size_t(q * double(lag.size())))];
+  };
   std::size_t frames = watcher.frames.size();
   for (auto& c : crowd) frames += c->frames.size();
-  std::printf("replica lag over %zu ops (%zu acked, %d walkers per node): p50 %.2f ms, p99 %.2f ms, max %.2f ms "
-              "(negative: the replica's client saw it first); %zu frames to the crowd\n",
-              lag.size(), ea.acked.size() - before, crowd_per_node, at(0.5), at(0.99), lag.back(), frames);
+  std::printf(
+      "replica lag over %zu ops (%zu acked, %d walkers per node): p50 %.2f ms, p99 %.2f ms, max %.2f ms "
+      "(negative: the replica's client saw it first); %zu frames to the crowd\n",
+      lag.size(), ea.acked.size() - before, crowd_per_node, at(0.5), at(0.99), lag.back(), frames);
 }
 
 }  // namespace
