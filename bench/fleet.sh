@@ -56,6 +56,11 @@ free_port() {
 }
 
 token="fleet-bench-editor"
+declare -A node_pid
+# CPU seconds (user + system) a process has used so far.
+cpu_of() { awk -v hz="$(getconf CLK_TCK)" '{ printf "%.2f", ($14 + $15) / hz }' "/proc/$1/stat"; }
+# cpu_share PID BEFORE SECONDS: the share of one core PID used since BEFORE.
+cpu_share() { awk -v a="$2" -v b="$(cpu_of "$1")" -v s="$3" 'BEGIN { printf "%.0f%%", 100 * (b - a) / s }'; }
 # node NAME CORE [roomcast options...]: starts a node pinned to CORE; sets node_port.
 node() {
   local name="$1" core="$2"
@@ -65,6 +70,7 @@ node() {
     --web "$root/web" --state-dir "$work/$name" --token "$token" --threads 1 --log-level warn "$@" \
     >"$work/$name.out" 2>"$work/$name.log" &
   pids+=($!)
+  node_pid["$name"]=$!
   node_port=""
   for _ in $(seq 300); do
     node_port="$(sed -n 's|^roomcast listening on http://127.0.0.1:\([0-9]*\).*|\1|p' "$work/$name.out")"
@@ -119,6 +125,7 @@ for _ in $(seq 100); do
   (exec 3<>"/dev/tcp/127.0.0.1/$nginx_port") 2>/dev/null && break
   sleep 0.1
 done
+rc1_cpu="$(cpu_of "${node_pid[rc1]}")" rc2_cpu="$(cpu_of "${node_pid[rc2]}")" started=$SECONDS
 # Halfway through the run: how many of the walkers each node has.
 clients_on() { curl -fsS "http://$1/metrics" | sed -n 's/^roomcast_clients \([0-9]*\)$/\1/p'; }
 (
@@ -127,13 +134,17 @@ clients_on() { curl -fsS "http://$1/metrics" | sed -n 's/^roomcast_clients \([0-
 ) &
 run "two nodes (1 core each), nginx" "ws://127.0.0.1:$nginx_port/ws?session=lobby"
 fleet_total="$total"
+took=$((SECONDS - started))
 cat "$work/spread.txt" 2>/dev/null || true
+echo "node CPU over the run (warm-up included): rc1 $(cpu_share "${node_pid[rc1]}" "$rc1_cpu" "$took"), rc2 $(cpu_share "${node_pid[rc2]}" "$rc2_cpu" "$took") of a core"
 stop_all
 
 # The same walkers on one node on one core, alone (no Redis).
 node solo 0
+solo_cpu="$(cpu_of "${node_pid[solo]}")" started=$SECONDS
 run "one node (1 core)" "ws://127.0.0.1:$node_port/ws?session=lobby"
 solo_total="$total"
+echo "node CPU over the run (warm-up included): $(cpu_share "${node_pid[solo]}" "$solo_cpu" $((SECONDS - started))) of a core"
 stop_all
 
 awk -v f="$fleet_total" -v s="$solo_total" 'BEGIN {
