@@ -314,6 +314,37 @@ TEST_F(failover_test, kill_of_the_owner_loses_no_acknowledged_op_and_the_replica
   expect_acked_in_log(back, log());
 }
 
+TEST_F(failover_test, an_owner_killed_and_restarted_at_once_never_makes_two_owners) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  ASSERT_TRUE(owner_becomes(*a_node, 1));
+  editor ed(b_node->port(), b_node->editor_token());
+  warm_up(ed);
+  // rc1 comes back while the lease of the rc1 that died still holds.
+  const std::string dead_lease = holder();
+  ASSERT_EQ(dead_lease.rfind("rc1/", 0), 0u) << dead_lease;
+  a_node->kill();
+  a_node = node("rc1");
+  // Until a node owns the session again, and a while after: never two.
+  const auto end = clock::now() + test::long_wait;
+  int both = 0, owned_samples = 0;
+  while (clock::now() < end && owned_samples < 20) {
+    const int a = owner_metric(*a_node), b = owner_metric(*b_node);
+    both += (a == 1 && b == 1);
+    owned_samples += (a == 1 || b == 1);
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_EQ(both, 0) << "two nodes said they own the session";
+  ASSERT_EQ(owned_samples, 20) << "no node took the session over";
+  const std::string lease = holder();
+  EXPECT_NE(lease, dead_lease) << "a new epoch";
+  EXPECT_EQ(owner_metric(*a_node) + owner_metric(*b_node), 1);
+  ed.run(1s);
+  ed.drain();
+  EXPECT_TRUE(ed.unanswered().empty());
+  expect_acked_in_log(ed, log());
+}
+
 TEST_F(failover_test, a_paused_owner_is_fenced_and_never_writes_after_the_next_one) {
   auto a_node = node("rc1");
   auto b_node = node("rc2");
