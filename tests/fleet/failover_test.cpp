@@ -100,7 +100,8 @@ class editor {
 
   json::object welcome;
   std::string id;
-  std::map<int, json::array> sent;      // seq -> the position it asked for
+  std::map<int, json::array> sent;  // seq -> the position it asked for
+  std::map<int, clock::time_point> sent_at;
   std::map<int, std::string> answered;  // seq -> "applied" or the error's code
   std::vector<ack> acked;
   std::map<std::uint64_t, clock::time_point> applied_at;  // anyone's op -> when it came
@@ -114,6 +115,7 @@ class editor {
     // A position no other edit asks for, in whole numbers (exact in JSON).
     json::array pos{seq % 16, 0, seq / 16};
     sent[seq] = pos;
+    sent_at[seq] = clock::now();
     ws_.send(json::serialize(json::object{
         {"type", "edit"}, {"seq", seq}, {"op", "update_model"}, {"id", "m1"}, {"position", pos}}));
   }
@@ -440,7 +442,8 @@ TEST_F(failover_test, kill_of_redis_keeps_every_acknowledged_op_and_edits_work_o
 
 // ROOMCAST_FLEET_BENCH=1: a crowded session on two nodes; the owner's client
 // edits 300 times at 50 ops/s; the time from its `applied` to a replica
-// client's, per op.
+// client's, per op; and the edits' round trips, from a client of the owner
+// and from one of the replica (through the inbox, the owner and the log).
 TEST_F(failover_test, replica_lag_benchmark) {
   const char* on = std::getenv("ROOMCAST_FLEET_BENCH");
   if (!on || std::string(on) != "1") GTEST_SKIP() << "set ROOMCAST_FLEET_BENCH=1 to measure the replica lag";
@@ -448,8 +451,10 @@ TEST_F(failover_test, replica_lag_benchmark) {
   auto b_node = node("rc2");
   ASSERT_TRUE(owner_becomes(*a_node, 1));
   editor ea(a_node->port(), a_node->editor_token());
+  editor eb(b_node->port(), b_node->editor_token());
   editor watcher(b_node->port(), b_node->viewer_token(), false);
   warm_up(ea);
+  warm_up(eb);
   // The crowd: walkers on both nodes, turning and getting frames.
   constexpr int crowd_per_node = 5;
   std::vector<std::unique_ptr<editor>> crowd;
@@ -460,27 +465,43 @@ TEST_F(failover_test, replica_lag_benchmark) {
   std::vector<std::thread> threads;
   for (auto& c : crowd) threads.emplace_back([&c, period] { c->run(period + 1s, 100ms); });
   threads.emplace_back([&] { watcher.run(period + 1s, 100ms); });
-  const std::size_t before = ea.acked.size();
+  const std::size_t a_from = ea.acked.size(), b_from = eb.acked.size();
+  threads.emplace_back([&] {
+    eb.run(period, 100ms);
+    eb.drain(1s);
+  });
   ea.run(period, 20ms);
   ea.drain(1s);
   for (auto& t : threads) t.join();
 
   std::vector<double> lag;
-  for (std::size_t i = before; i < ea.acked.size(); ++i) {
+  for (std::size_t i = a_from; i < ea.acked.size(); ++i) {
     auto it = watcher.applied_at.find(ea.acked[i].op_seq);
     if (it != watcher.applied_at.end()) lag.push_back(ms_between(ea.acked[i].at, it->second));
   }
-  ASSERT_FALSE(lag.empty());
-  std::sort(lag.begin(), lag.end());
-  const auto at = [&](double q) {
-    return lag[std::min(lag.size() - 1, std::size_t(q * double(lag.size())))];
+  const auto round_trips = [](const editor& e, std::size_t from) {
+    std::vector<double> out;
+    for (std::size_t i = from; i < e.acked.size(); ++i)
+      out.push_back(ms_between(e.sent_at.at(e.acked[i].seq), e.acked[i].at));
+    return out;
+  };
+  std::vector<double> a_rtt = round_trips(ea, a_from), b_rtt = round_trips(eb, b_from);
+  ASSERT_FALSE(lag.empty() || a_rtt.empty() || b_rtt.empty());
+  for (auto* v : {&lag, &a_rtt, &b_rtt}) std::sort(v->begin(), v->end());
+  // Nearest rank, of a sorted vector.
+  const auto at = [](const std::vector<double>& v, double q) {
+    return v[std::min(v.size() - 1, std::size_t(q * double(v.size())))];
   };
   std::size_t frames = watcher.frames.size();
   for (auto& c : crowd) frames += c->frames.size();
   std::printf(
-      "replica lag over %zu ops (%zu acked, %d walkers per node): p50 %.2f ms, p99 %.2f ms, max %.2f ms "
-      "(negative: the replica's client saw it first); %zu frames to the crowd\n",
-      lag.size(), ea.acked.size() - before, crowd_per_node, at(0.5), at(0.99), lag.back(), frames);
+      "replica lag over %zu ops (%d walkers per node, %zu frames to them): p50 %.2f ms, p99 %.2f ms, "
+      "max %.2f ms (negative: the replica's client saw it first)\n",
+      lag.size(), crowd_per_node, frames, at(lag, 0.5), at(lag, 0.99), lag.back());
+  std::printf(
+      "edit round trip: a client of the owner p50 %.2f ms p99 %.2f ms (%zu edits); "
+      "of the replica p50 %.2f ms p99 %.2f ms (%zu edits)\n",
+      at(a_rtt, 0.5), at(a_rtt, 0.99), a_rtt.size(), at(b_rtt, 0.5), at(b_rtt, 0.99), b_rtt.size());
 }
 
 }  // namespace
