@@ -59,8 +59,15 @@ token="fleet-bench-editor"
 declare -A node_pid
 # CPU seconds (user + system) a process has used so far.
 cpu_of() { awk -v hz="$(getconf CLK_TCK)" '{ printf "%.2f", ($14 + $15) / hz }' "/proc/$1/stat"; }
-# cpu_share PID BEFORE SECONDS: the share of one core PID used since BEFORE.
-cpu_share() { awk -v a="$2" -v b="$(cpu_of "$1")" -v s="$3" 'BEGIN { printf "%.0f%%", 100 * (b - a) / s }'; }
+# cpu_share PID BEFORE SINCE: the share of one core PID used since BEFORE
+# CPU seconds at wall-clock time SINCE ($EPOCHREALTIME).
+cpu_share() { awk -v a="$2" -v b="$(cpu_of "$1")" -v t0="$3" -v t1="$EPOCHREALTIME" 'BEGIN { printf "%.2f", (b - a) / (t1 - t0) }'; }
+# cpu_report TOTAL SHARE...: the nodes' CPU and the frames per second of CPU.
+cpu_report() {
+  awk -v total="$1" 'BEGIN {
+    for (i = 2; i < ARGC; ++i) { sum += ARGV[i]; list = list sprintf("%s%.0f%%", i > 2 ? " + " : "", 100 * ARGV[i]) }
+    printf "node CPU over the run (warm-up included): %s of a core; %.0f frames per CPU second\n", list, total / sum }' "$@"
+}
 # node NAME CORE [roomcast options...]: starts a node pinned to CORE; sets node_port.
 node() {
   local name="$1" core="$2"
@@ -95,8 +102,8 @@ run() {
   # clients,width,height,input,seconds,samples,p50_ms,p99_ms,max_ms,fps_mean,fps_min,...
   read -r total line < <(awk -F, 'NR == 2 { printf "%.1f %s\n", $1 * $10, $0 }' "$work/run.csv")
   awk -F, -v label="$label" 'NR == 2 {
-    printf "%-30s %3d clients %sx%s: %.1f fps each (slowest %.1f), %.1f frames/s in all, latency p50 %.1f ms p99 %.1f ms\n",
-      label, $1, $2, $3, $10, $11, $1 * $10, $7, $8 }' "$work/run.csv"
+    printf "%-30s %3d clients %sx%s: %.1f fps each (slowest %.1f), %.1f frames/s in all, latency p50 %.1f ms p99 %.1f ms; load client CPU %.0f%%\n",
+      label, $1, $2, $3, $10, $11, $1 * $10, $7, $8, 100 * $18 }' "$work/run.csv"
 }
 
 # Two nodes sharing the session through Redis, behind nginx.
@@ -125,7 +132,7 @@ for _ in $(seq 100); do
   (exec 3<>"/dev/tcp/127.0.0.1/$nginx_port") 2>/dev/null && break
   sleep 0.1
 done
-rc1_cpu="$(cpu_of "${node_pid[rc1]}")" rc2_cpu="$(cpu_of "${node_pid[rc2]}")" started=$SECONDS
+rc1_cpu="$(cpu_of "${node_pid[rc1]}")" rc2_cpu="$(cpu_of "${node_pid[rc2]}")" started=$EPOCHREALTIME
 # Halfway through the run: how many of the walkers each node has.
 clients_on() { curl -fsS "http://$1/metrics" | sed -n 's/^roomcast_clients \([0-9]*\)$/\1/p'; }
 (
@@ -134,17 +141,17 @@ clients_on() { curl -fsS "http://$1/metrics" | sed -n 's/^roomcast_clients \([0-
 ) &
 run "two nodes (1 core each), nginx" "ws://127.0.0.1:$nginx_port/ws?session=lobby"
 fleet_total="$total"
-took=$((SECONDS - started))
 cat "$work/spread.txt" 2>/dev/null || true
-echo "node CPU over the run (warm-up included): rc1 $(cpu_share "${node_pid[rc1]}" "$rc1_cpu" "$took"), rc2 $(cpu_share "${node_pid[rc2]}" "$rc2_cpu" "$took") of a core"
+cpu_report "$total" "$(cpu_share "${node_pid[rc1]}" "$rc1_cpu" "$started")" \
+  "$(cpu_share "${node_pid[rc2]}" "$rc2_cpu" "$started")"
 stop_all
 
 # The same walkers on one node on one core, alone (no Redis).
 node solo 0
-solo_cpu="$(cpu_of "${node_pid[solo]}")" started=$SECONDS
+solo_cpu="$(cpu_of "${node_pid[solo]}")" started=$EPOCHREALTIME
 run "one node (1 core)" "ws://127.0.0.1:$node_port/ws?session=lobby"
 solo_total="$total"
-echo "node CPU over the run (warm-up included): $(cpu_share "${node_pid[solo]}" "$solo_cpu" $((SECONDS - started))) of a core"
+cpu_report "$total" "$(cpu_share "${node_pid[solo]}" "$solo_cpu" "$started")"
 stop_all
 
 awk -v f="$fleet_total" -v s="$solo_total" 'BEGIN {
