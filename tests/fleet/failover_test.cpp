@@ -385,6 +385,7 @@ TEST_F(failover_test, a_paused_owner_is_fenced_and_never_writes_after_the_next_o
   EXPECT_TRUE(owner_becomes(*a_node, 0));
   EXPECT_EQ(owner_metric(*b_node), 1);
   EXPECT_EQ(holder(), second_lease);
+  EXPECT_NE(a_node->log().find("no longer owns"), std::string::npos) << "rc1 knows it lost the session";
   EXPECT_TRUE(ea.unanswered().empty()) << ea.unanswered().size() << " edits on rc1 got no answer";
   EXPECT_TRUE(eb.unanswered().empty()) << eb.unanswered().size() << " edits on rc2 got no answer";
   for (const auto& [seq, answer] : ea.answered)
