@@ -295,6 +295,16 @@ result<std::string> session_log::cursor() {
   return r->text;
 }
 
+result<std::vector<inbox_entry>> session_log::inbox_after(const std::string& id, std::size_t count) {
+  auto r = redis_.command({"XRANGE", keys_.inbox, "(" + id, "+", "COUNT", std::to_string(count)});
+  if (!r) return r.err();
+  if (r->is_error()) return reply_error<std::vector<inbox_entry>>(*r);
+  std::vector<inbox_entry> out;
+  for (const stream_entry& e : stream_entries(*r))
+    if (auto parsed = parse_inbox(e)) out.push_back(std::move(*parsed));
+  return out;
+}
+
 result<level::journal_record> parse_record(const std::string& text) {
   return level::parse_journal_line(text);
 }
@@ -338,6 +348,15 @@ result<inbox_entry> parse_inbox(const stream_entry& e) {
   out.op = std::move(value->as_object());
   if (const std::string* re = e.field("re")) out.re = std::uint32_t(to_count(*re));
   return out;
+}
+
+bool stream_id_after(const std::string& a, const std::string& b) {
+  const auto parts = [](const std::string& id) {
+    const auto dash = id.find('-');
+    return std::pair(to_count(id.substr(0, dash)),
+                     dash == std::string::npos ? 0 : to_count(id.substr(dash + 1)));
+  };
+  return parts(a) > parts(b);
 }
 
 outbox_entry parse_outbox(const stream_entry& e) {

@@ -117,6 +117,9 @@ class session_log {
   result<bool> push_outbox(const std::string& node, const outbox_entry& e, const std::string& inbox_id);
   // The inbox cursor (where a new owner starts), "0-0" when none.
   result<std::string> cursor();
+  // Inbox entries after entry `id` (up to `count`), in order; unreadable
+  // entries are left out.
+  result<std::vector<inbox_entry>> inbox_after(const std::string& id, std::size_t count);
 
  private:
   redis_connection& redis_;
@@ -135,6 +138,8 @@ struct stream_entry {
 };
 std::vector<stream_entry> stream_entries(const redis_reply& reply);
 result<inbox_entry> parse_inbox(const stream_entry& e);
+// Whether stream entry id `a` ("<ms>-<seq>") comes after `b`.
+bool stream_id_after(const std::string& a, const std::string& b);
 outbox_entry parse_outbox(const stream_entry& e);
 // Fleet-wide session names.
 result<std::vector<std::string>> list_sessions(redis_connection& redis);

@@ -245,7 +245,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::string node;
   };
   std::map<std::string, remote_participant> remote_;
-  std::string inbox_id_;  // the inbox entry being handled, if any
+  std::string inbox_id_;            // the inbox entry being handled, if any
+  std::string inbox_done_ = "0-0";  // the last inbox entry handled as the owner
   std::uint64_t fleet_snapshot_seq_ = 0;
 };
 

@@ -150,7 +150,9 @@ void level_session::forward_edit(participant& p, json::object op, std::optional<
 
 void level_session::on_inbox(std::vector<fleet::inbox_entry> entries) {
   for (fleet::inbox_entry& e : entries) {
-    if (!lease_ || stopped_) return;  // the next owner reads them from the cursor
+    if (!lease_ || stopped_) return;                           // the next owner reads them from the cursor
+    if (!fleet::stream_id_after(e.id, inbox_done_)) continue;  // read already, in become_owner
+    inbox_done_ = e.id;
     auto [it, added] = remote_.try_emplace(e.client);
     remote_participant& r = it->second;
     if (added) {
@@ -259,8 +261,24 @@ void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
   if (op_seq_ != op_seq) resync(false, "");
   lease_ = held;
   fleet_snapshot_seq_ = std::min(fleet_snapshot_seq_, op_seq_);
-  std::lock_guard lock(summary_mutex_);
-  summary_.owner = true;
+  {
+    std::lock_guard lock(summary_mutex_);
+    summary_.owner = true;
+  }
+  // The edits waiting in the inbox come first: this node's own clients'
+  // among them (sent there while it was a replica) would otherwise be
+  // applied after the edits those clients send from now on, which this
+  // node applies at once. The link reads them again; on_inbox skips them.
+  auto cursor = fleet_->writer().cursor();
+  if (!cursor) return;
+  inbox_done_ = *cursor;
+  for (;;) {
+    auto backlog = fleet_->writer().inbox_after(inbox_done_, 500);
+    if (!backlog || backlog->empty() || !lease_) return;
+    const std::string last = backlog->back().id;
+    on_inbox(std::move(*backlog));
+    inbox_done_ = last;  // an unreadable entry is skipped, not read again
+  }
 }
 
 void level_session::lose_ownership(const std::string& why) {

@@ -190,6 +190,31 @@ TEST_F(session_log_test, the_inbox_carries_edits_and_the_cursor_moves_with_what_
   EXPECT_EQ(*log.cursor(), *second);
 }
 
+TEST_F(session_log_test, the_inbox_is_read_after_an_entry_in_order) {
+  session_log log(*conn_, "s");
+  ASSERT_TRUE(log.create("e", "v", snapshot_at(0, "x"), 0));
+  std::vector<std::string> ids;
+  for (std::uint32_t re = 1; re <= 5; ++re)
+    ids.push_back(*log.push_inbox({"", "rc2", "rc2-c1", "Ann", json::object{{"op", "undo"}}, re}));
+  for (std::size_t i = 1; i < ids.size(); ++i) {
+    EXPECT_TRUE(stream_id_after(ids[i], ids[i - 1]));
+    EXPECT_FALSE(stream_id_after(ids[i - 1], ids[i]));
+  }
+  EXPECT_FALSE(stream_id_after(ids[0], ids[0]));
+  EXPECT_TRUE(stream_id_after("10-0", "9-5")) << "numbers, not text";
+  EXPECT_TRUE(stream_id_after(ids[0], "0-0"));
+  auto all = log.inbox_after("0-0", 100);
+  ASSERT_TRUE(all) << all.message();
+  ASSERT_EQ(all->size(), 5u);
+  auto rest = log.inbox_after(ids[1], 2);
+  ASSERT_TRUE(rest) << rest.message();
+  ASSERT_EQ(rest->size(), 2u);
+  EXPECT_EQ((*rest)[0].id, ids[2]);
+  EXPECT_EQ((*rest)[0].re, 3u);
+  EXPECT_EQ((*rest)[1].id, ids[3]);
+  EXPECT_TRUE(log.inbox_after(ids[4], 100)->empty());
+}
+
 TEST_F(session_log_test, every_acknowledged_op_survives_redis_being_killed) {
   session_log log(*conn_, "s");
   ASSERT_TRUE(log.create("e", "v", snapshot_at(0, "x"), 0));
