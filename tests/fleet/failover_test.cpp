@@ -237,6 +237,13 @@ class failover_test : public ::testing::Test {
     std::map<std::uint32_t, int> times;
     for (const auto& [seq, r] : log)
       if (r.by == e.id && r.re) ++times[*r.re];
+    std::uint32_t last_re = 0;
+    for (const auto& [seq, r] : log)
+      if (r.by == e.id && r.re) {
+        EXPECT_GT(*r.re, last_re) << "op " << seq << ": edit " << *r.re << " of " << e.id << " after edit "
+                                  << last_re;
+        last_re = std::max(last_re, *r.re);
+      }
     for (const auto& [re, n] : times)
       EXPECT_EQ(n, 1) << "edit " << re << " of " << e.id << " is in the log " << n << " times";
   }
@@ -279,9 +286,11 @@ TEST_F(failover_test, kill_of_the_owner_loses_no_acknowledged_op_and_the_replica
     if (again.join(b_node->viewer_token()) && again.next_frame()) viewer_frame = clock::now();
   });
   editing.join();
-  // Edits go on until the replica owns the session and applies them.
+  // Edits go on, faster, until the replica owns the session and applies
+  // them: those it sent to the owner's inbox meanwhile must come before the
+  // ones it applies at once as the new owner.
   const auto end = clock::now() + test::long_wait;
-  while (!ed.first_ack_after(killed) && clock::now() < end) ed.run(500ms);
+  while (!ed.first_ack_after(killed) && clock::now() < end) ed.run(500ms, 5ms);
   ed.run(1s);
   ed.drain();
   reconnect.join();
