@@ -94,7 +94,8 @@ bool level_session::fleet_journal(const participant& p, const json::object& op,
   if (!r) {
     // Whether it reached the log is not known: the log says, when it is read.
     reply_error(p, error_kind::unavailable,
-                "the fleet's shared state cannot be reached (" + r.message() + "); the edit was not applied",
+                "the fleet's shared state did not answer (" + r.message() +
+                    "); the edit may not have been applied: if it was, it comes back as applied",
                 re);
     return false;
   }
