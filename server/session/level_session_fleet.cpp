@@ -300,7 +300,11 @@ void level_session::lose_ownership(const std::string& why) {
   spdlog::warn("session {}: this node no longer owns it ({}); it follows the log from op {}", name_, why,
                op_seq_);
   lease_.reset();
-  remote_.clear();
+  // Other nodes' participants (their undo steps) go, but not before the
+  // edit being handled, which may be one of theirs, is answered.
+  asio::post(strand_, [self = shared_from_this()] {
+    if (!self->lease_) self->remote_.clear();
+  });
   fleet_->demote(op_seq_);
   std::lock_guard lock(summary_mutex_);
   summary_.owner = false;
