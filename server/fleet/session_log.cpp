@@ -182,10 +182,8 @@ result<std::optional<session_log::stored>> session_log::load() {
   if (auto parsed = level::parse_snapshot_text(r->items[1].text, "the session's snapshot", s); !parsed)
     return parsed.err();
   for (const stream_entry& e : stream_entries(r->items[2])) {
-    const std::string* text = e.field("r");
-    if (!text) return error{"log entry " + e.id + ": no record"};
-    auto record = parse_record(*text);
-    if (!record) return error{"log entry " + e.id + ": " + record.message()};
+    auto record = parse_record(e);
+    if (!record) return record.err();
     if (record->op_seq != s.op_seq + s.records.size() + 1)
       return error{"log entry " + e.id + ": op " + std::to_string(record->op_seq) + " out of order"};
     s.records.push_back(std::move(*record));
@@ -200,10 +198,8 @@ result<std::vector<level::journal_record>> session_log::read_after(std::uint64_t
   if (r->is_error()) return reply_error<std::vector<level::journal_record>>(*r);
   std::vector<level::journal_record> out;
   for (const stream_entry& e : stream_entries(*r)) {
-    const std::string* text = e.field("r");
-    if (!text) return error{"log entry " + e.id + ": no record"};
-    auto record = parse_record(*text);
-    if (!record) return error{"log entry " + e.id + ": " + record.message()};
+    auto record = parse_record(e);
+    if (!record) return record.err();
     out.push_back(std::move(*record));
   }
   return out;
@@ -310,8 +306,12 @@ result<std::vector<inbox_entry>> session_log::inbox_after(const std::string& id,
   return out;
 }
 
-result<level::journal_record> parse_record(const std::string& text) {
-  return level::parse_journal_line(text);
+result<level::journal_record> parse_record(const stream_entry& e) {
+  const std::string* text = e.field("r");
+  if (!text) return error{"log entry " + e.id + ": no record"};
+  auto record = level::parse_journal_line(*text);
+  if (!record) return error{"log entry " + e.id + ": " + record.message()};
+  return record;
 }
 
 std::string record_text(const level::journal_record& r) {

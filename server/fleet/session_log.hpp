@@ -131,8 +131,6 @@ class session_log {
   session_keys keys_;
 };
 
-// Parses what the log holds (an entry's "r" field).
-result<level::journal_record> parse_record(const std::string& text);
 std::string record_text(const level::journal_record& r);
 // Stream entries of an XRANGE/XREAD reply: (id, field -> value).
 struct stream_entry {
@@ -140,6 +138,8 @@ struct stream_entry {
   std::vector<std::pair<std::string, std::string>> fields;
   const std::string* field(const std::string& name) const;
 };
+// The journal record a log entry holds (its "r" field); errors name the entry.
+result<level::journal_record> parse_record(const stream_entry& e);
 std::vector<stream_entry> stream_entries(const redis_reply& reply);
 result<inbox_entry> parse_inbox(const stream_entry& e);
 // Whether stream entry id `a` ("<ms>-<seq>") comes after `b`.

@@ -199,10 +199,9 @@ void fleet_link::read_streams(fleet::redis_connection& reader, bool as_owner) {
     } else {
       std::vector<level::journal_record> records;
       for (const auto& e : entries) {
-        const std::string* text = e.field("r");
-        auto record = text ? fleet::parse_record(*text) : result<level::journal_record>(error{"no record"});
+        auto record = fleet::parse_record(e);
         if (!record) {
-          spdlog::warn("session {}: log entry {}: {}", session_, e.id, record.message());
+          spdlog::warn("session {}: {}", session_, record.message());
           continue;
         }
         records.push_back(std::move(*record));
