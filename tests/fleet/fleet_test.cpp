@@ -167,19 +167,21 @@ TEST_F(fleet_test, random_ops_leave_the_same_scene_on_owner_replica_and_a_cold_n
   int seq_a = 0, seq_b = 0;
   ASSERT_TRUE(edit_until_applied(b, R"({"op":"add_light","position":[0,1,0],"power":10})", seq_b));
   std::mt19937 rng(7);
-  const int ops = 300;
+  const int ops = 1000;
   for (int i = 0; i < ops; ++i) {
     peer& p = (rng() % 2) ? a : b;
     int& seq = (&p == &a) ? seq_a : seq_b;
-    const int kind = int(rng() % 5);
+    const int kind = int(rng() % 6);
+    const std::string x = std::to_string(double(rng() % 200) / 100.0 - 1.0);
     std::string op;
     if (kind == 0) op = R"({"op":"undo"})";
     if (kind == 1) op = R"({"op":"redo"})";
-    if (kind >= 2) {
-      const double x = double(rng() % 200) / 100.0 - 1.0;
-      op = R"({"op":"update_model","id":"m1","position":[)" + std::to_string(x) + ",0," +
-           std::to_string(double(kind)) + "]}";
-    }
+    if (kind == 2) op = R"({"op":"update_model","id":"m1","position":[)" + x + ",0,2]}";
+    if (kind == 3) op = R"({"op":"update_model","id":"m1","rotation":[0,)" + x + ",0]}";
+    // Refused once undo has taken the light away: refusals are part of the mix.
+    if (kind == 4) op = R"({"op":"update_light","id":"l1","power":)" + std::to_string(rng() % 50) + "}";
+    if (kind == 5)
+      op = R"({"op":"set_ambient","ambient":)" + std::to_string(double(rng() % 100) / 100.0) + "}";
     p.edit(op, ++seq);
     // One at a time: the answer (applied, or a refusal such as nothing to undo).
     for (;;) {
