@@ -6,7 +6,8 @@
 // compares it with the source. Prints one markdown row per encoder: encode ms
 // p50/p99 (wall clock), the encoding thread's CPU ms p50 (what a loaded
 // machine does not inflate much: time the thread waited for a core is not
-// in it), kB per frame, Mbit/s at 60 fps, mean and minimum SSIM, mean PSNR.
+// in it), kB per frame, Mbit/s at 60 fps, mean and minimum SSIM, mean PSNR;
+// then the RGBA to I420 conversion a video frame needs before its encode.
 //
 //   build/release/bench/roomcast-bench-encode [--frames 300] [--size 1280x720]
 //       [--kbps 4000] [--vp8-cpu-used 12] [--level levels/default.json]
@@ -139,9 +140,14 @@ int run(int argc, char** argv) {
   render::render_context ctx(2);
   render::image frame(w, h);
   render::yuv_picture source;
+  std::vector<double> convert_ms, convert_cpu_ms;  // RGBA to I420, which a video frame needs first
   for (int i = 0; i < frames; ++i) {
     render::render_frame(built->scene, bench::walk_camera(built->spawn, i, fps), {&frame, nullptr}, ctx);
+    const auto c0 = clock_type::now();
+    const double convert_cpu0 = thread_cpu_ms();
     render::rgba_to_yuv(frame, source);
+    convert_cpu_ms.push_back(thread_cpu_ms() - convert_cpu0);
+    convert_ms.push_back(ms_since(c0));
     encode_video(h264, source, i == 0);
     encode_video(vp8, source, i == 0);
     const auto t0 = clock_type::now();
@@ -164,6 +170,10 @@ int run(int argc, char** argv) {
   print_row(h264.t, fps);
   print_row(vp8.t, fps);
   print_row(jpeg, fps);
+  std::sort(convert_ms.begin(), convert_ms.end());
+  std::sort(convert_cpu_ms.begin(), convert_cpu_ms.end());
+  std::printf("\nRGBA to I420 before each video frame (libyuv): p50 %.2f ms, CPU %.2f ms\n",
+              bench::percentile(convert_ms, 0.5), bench::percentile(convert_cpu_ms, 0.5));
   return 0;
 }
 

@@ -26,7 +26,9 @@ result<bool> video_stream::encode(const render::image& rgba, bool keyframe, int 
 
 int default_bitrate_kbps(int width, int height) {
   const double pixels = double(width) * double(height);
-  return std::max(300, int(4000.0 * pixels / (1280.0 * 720.0)));
+  // 3.8 Mbit/s at 720p: with the frame headers and the encoder's overshoot a
+  // 720p60 stream stays under 4 Mbit/s on the wire.
+  return std::max(300, int(3800.0 * pixels / (1280.0 * 720.0)));
 }
 
 }  // namespace roomcast::server
