@@ -8,7 +8,8 @@ at most 90% of the lowered one ("adapted"), and from the lift to the first
 report of the stream's full bitrate and frame rate again ("full quality"),
 with the bitrates, frame rates, round trips and windows reported around
 them. The rate is the bitrate times the share of the frame rate the stream
-is held to (`max_fps`; under the floor bitrate the frame rate falls).
+is held to (`max_fps`; under the floor bitrate the frame rate falls, and
+under half of it the frames' `size` halves).
 
     bench/link_change.py STREAM_LOG LOWERED_MS LIFTED_MS LOW_MBITS
 """
@@ -35,8 +36,9 @@ def main():
     back = next((at for at, m in reports if at >= lifted and full and m['bitrate_kbps'] >= full
                  and m.get('max_fps', fps) >= fps), None)
     for at, m in reports:
+        size = 'x'.join(str(v) for v in m['size']) if 'size' in m else '-'
         print(f"{(at - lowered) / 1000:7.1f} s  bitrate {m['bitrate_kbps']:5d} kbit/s  "
-              f"max_fps {m.get('max_fps', fps):5.1f}  rtt {m['rtt_ms']:6.1f} ms  window {m['window']}")
+              f"max_fps {m.get('max_fps', fps):5.1f}  size {size:>9}  rtt {m['rtt_ms']:6.1f} ms  window {m['window']}")
     say = lambda t, since: 'never' if t is None else f'{(t - since) / 1000:.1f} s'
     print(f'full bitrate before: {full} kbit/s; link lowered to {low} Mbit/s: adapted after '
           f'{say(adapted, lowered)}; lifted: full bitrate again after {say(back, lifted)} '

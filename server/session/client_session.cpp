@@ -35,6 +35,10 @@ constexpr float min_avatar_distance = 0.6f;
 constexpr std::chrono::milliseconds still_refresh_delay{300};
 constexpr int refresh_bitrate_factor = 8;
 
+// A view is rendered at half its size on a slow link (rate_control) only
+// when the half is at least this large.
+constexpr int min_halved_width = 320, min_halved_height = 180;
+
 std::shared_ptr<const render::scene> scene_of(const std::shared_ptr<const scene_snapshot>& snap) {
   return {snap, &snap->scene};  // shares the snapshot's ownership
 }
@@ -376,7 +380,16 @@ void client_session::start_render(clock::time_point now, bool refresh) {
     job.keyframe = std::exchange(keyframe_wanted_, false) || refresh;
     const int size_kbps = default_bitrate_kbps(v.view.width, v.view.height);
     rate_.set_max(size_kbps);
+    rate_.allow_half_size(v.view.width >= min_halved_width * 2 && v.view.height >= min_halved_height * 2);
     job.bitrate_kbps = refresh ? size_kbps * refresh_bitrate_factor : rate_.bitrate_kbps();
+    if (rate_.half_size()) {
+      // Under half the floor: half the width and height (rate_control); the
+      // page scales the picture to its view, and picks are in the frame's pixels.
+      v.view.width = (v.view.width / 2) & ~1;
+      v.view.height = (v.view.height / 2) & ~1;
+      job.view = v.view;
+      if (refresh) job.bitrate_kbps /= 4;
+    }
   }
   // Everyone's selection, in their colour, and everyone else's avatar.
   for (const auto& s : scene_->selections) job.outlines.push_back(s.mark);
@@ -483,6 +496,8 @@ void client_session::report_stream(clock::time_point now) {
   if (is_video(view_)) {
     out["bitrate_kbps"] = rate_.bitrate_kbps();
     out["max_fps"] = std::round(stream_fps() * 10) / 10;
+    // The frames' size: half the view's on a link under half the floor.
+    if (sent_view_) out["size"] = json::array{sent_view_->view.width, sent_view_->view.height};
   }
   if (takes_h264_ && !format_asked_) out["format_why"] = format_pick_.why();
   link_.send_text(shared_text(json::serialize(out)));

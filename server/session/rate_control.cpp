@@ -21,9 +21,16 @@ constexpr double backoff_share = 0.85, backoff_factor = 0.8;
 // Probe up by this factor a step: about x1.5 a second, so the floor comes
 // back to 4 Mbit/s in well under ten seconds.
 constexpr double probe_factor = 1.08;
+// Under the floor the stream is a small share of the link it had: probing
+// faster brings the frame rate (and size) back in seconds, not tens of them.
+constexpr double under_floor_probe_factor = 1.2;
 // Below the floor bitrate the frame rate falls, to this share at most (7.5
 // fps of 60): a picture or so a second less than that is no stream.
 constexpr double min_frame_share = 0.125;
+// Half size under half the floor, full size again from three quarters of it,
+// and a change of size at most this often.
+constexpr double half_below = 0.5, full_from = 0.75;
+constexpr std::chrono::seconds resize_hold{3};
 
 }  // namespace
 
@@ -53,17 +60,32 @@ void rate_control::update(double srtt, double min_rtt, double delivery_bytes_per
     kbps_ = std::max(kbps_, lowest);
     last_backoff_ = now;
   } else if (now - last_backoff_ >= hold) {
-    kbps_ *= probe_factor;
+    kbps_ = kbps_ < min_kbps_ ? std::min(min_kbps_, kbps_ * under_floor_probe_factor) : kbps_ * probe_factor;
   }
   kbps_ = std::clamp(kbps_, min_kbps_ * min_frame_share, max_kbps_);
+  pick_size(now);
+}
+
+void rate_control::pick_size(clock::time_point now) {
+  const bool want = half_allowed_ && kbps_ < min_kbps_ * (half_ ? full_from : half_below);
+  if (want == half_ || (last_resize_ != clock::time_point{} && now - last_resize_ < resize_hold)) return;
+  half_ = want;
+  last_resize_ = now;
+}
+
+void rate_control::allow_half_size(bool allowed) {
+  half_allowed_ = allowed;
+  if (!allowed) half_ = false;
 }
 
 int rate_control::bitrate_kbps() const {
-  return int(std::max(kbps_, min_kbps_));
+  // At half size a quarter of the pixels: half the floor is still twice the
+  // bits a pixel of the full size gets at the floor.
+  return int(std::max(kbps_, half_ ? min_kbps_ * half_below : min_kbps_));
 }
 
 double rate_control::frame_rate_share() const {
-  return std::min(1.0, kbps_ / min_kbps_);
+  return std::min(1.0, kbps_ / (half_ ? min_kbps_ * half_below : min_kbps_));
 }
 
 }  // namespace roomcast::server

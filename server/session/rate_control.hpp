@@ -19,6 +19,14 @@ namespace roomcast::server {
 // bitrate (each frame keeps the floor's bits, so the picture stays as sharp).
 // Only the window says so: a still scene's few small frames deliver little
 // too, but none of them waits. Probing up raises the frame rate first.
+//
+// Where the view allows it (allow_half_size), once the frame rate would fall
+// under half the view's, the picture halves in width and height instead: a
+// quarter of the pixels at half the floor's bitrate (twice its bits per
+// pixel), at up to the view's full frame rate again, with the frame rate
+// falling below that half floor. It comes back to full size once the rate
+// rises to three quarters of the floor; each change of size costs a keyframe,
+// so changes are at least a few seconds apart.
 class rate_control {
  public:
   using clock = std::chrono::steady_clock;
@@ -39,11 +47,19 @@ class rate_control {
   // only while the link carries less than the floor bitrate.
   double frame_rate_share() const;
 
+  // Whether the view is large enough to be rendered at half its size.
+  void allow_half_size(bool allowed);
+  // Whether frames are rendered at half the view's width and height now.
+  bool half_size() const { return half_; }
+
  private:
   // The rate the stream is held to: the bitrate at full frame rate, or under
   // the floor the floor's bitrate at a share of the frame rate.
   double max_kbps_, min_kbps_, kbps_;
-  clock::time_point first_step_{}, last_step_{}, last_backoff_{};
+  bool half_allowed_ = false, half_ = false;
+  clock::time_point first_step_{}, last_step_{}, last_backoff_{}, last_resize_{};
+
+  void pick_size(clock::time_point now);
 };
 
 }  // namespace roomcast::server

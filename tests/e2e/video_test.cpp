@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -183,8 +184,9 @@ TEST_F(Video, AStreamMessageReportsTheWindowTheRoundTripAndTheBitrate) {
   EXPECT_LE(window, 16);
   EXPECT_GE(report->at("rtt_ms").to_number<double>(), 0.0);
   EXPECT_GE(report->at("min_rtt_ms").to_number<double>(), 0.0);
-  // 64x48 needs no more than the floor.
+  // 64x48 needs no more than the floor, and is never halved.
   EXPECT_EQ(report->at("bitrate_kbps").to_number<int>(), 300);
+  EXPECT_EQ(json::serialize(report->at("size")), "[64,48]");
 }
 
 // hello.frame_header 2: every frame, JPEG or H.264, says the camera it was
@@ -302,6 +304,93 @@ TEST(StillVideo, AfterAMoveStopsOneSharperKeyframeComesThenNothing) {
   ASSERT_TRUE(truth);
   // About 45 dB against 31 when written.
   EXPECT_GT(psnr_against(refresh_pic, *truth), psnr_against(moving_pic, *truth) + 3.0);
+}
+
+// A client that acks as a 100 kbit/s link would deliver (each frame acked
+// once its bytes would have crossed it): under half the floor, its 640x360
+// view is streamed at 320x180, starting with a keyframe; picks are in the
+// half-size frame's pixels; once it acks at once again, 640x360 comes back.
+class SlowLinkVideo : public ::testing::Test {
+ protected:
+  using clock = std::chrono::steady_clock;
+
+  // The next message, acking frames as the link would deliver them (slow) or
+  // at once, and holding the turn key so that frames keep coming.
+  std::optional<ws_client::message> pump(bool slow) {
+    const auto now = clock::now();
+    if (now >= keys_at_) {
+      c.send(R"({"type":"keys","down":["KeyL"]})");
+      keys_at_ = now + 250ms;
+    }
+    while (!acks_.empty() && (!slow || acks_.front().first <= now)) {
+      c.ack(acks_.front().second);
+      acks_.pop_front();
+    }
+    auto m = c.next(10ms);
+    if (!m || !m->binary) return m;
+    if (auto h = read_frame_header(bytes_of(m->data))) {
+      constexpr double link_bytes_per_second = 100e3 / 8;
+      link_free_ = std::max(link_free_, now) +
+                   std::chrono::duration_cast<clock::duration>(
+                       std::chrono::duration<double>(double(m->data.size()) / link_bytes_per_second));
+      acks_.emplace_back(link_free_, h->frame);
+    }
+    return m;
+  }
+
+  // Frames until one `width` wide came, within 30 s.
+  std::optional<ws_client::frame> frame_of_width(int width, bool slow) {
+    for (const auto deadline = clock::now() + 30s; clock::now() < deadline;) {
+      auto m = pump(slow);
+      if (!m || !m->binary) continue;
+      auto h = read_frame_header(bytes_of(m->data));
+      if (!h) return std::nullopt;
+      if (h->width != width) continue;
+      const auto image = bytes_of(m->data).subspan(header_bytes(*h));
+      return ws_client::frame{*h, std::string(image.begin(), image.end())};
+    }
+    return std::nullopt;
+  }
+
+  // The answer to a pick at (x, y), a picked or an error message.
+  std::optional<json::object> pick(int x, int y, int seq) {
+    c.send(json::serialize(json::object{{"type", "pick"}, {"seq", seq}, {"x", x}, {"y", y}}));
+    for (const auto deadline = clock::now() + test::long_wait; clock::now() < deadline;) {
+      auto m = pump(true);
+      if (!m || m->binary) continue;
+      json::object o = json::parse(m->data).as_object();
+      if (o.contains("re") && o.at("re").to_number<int>() == seq) return o;
+    }
+    return std::nullopt;
+  }
+
+  still_default_level site;
+  test_server srv{site.dir.path() / "levels", site.dir.path() / "web"};
+  ws_client c{srv.port()};
+  std::deque<std::pair<clock::time_point, std::uint32_t>> acks_;  // (when, frame)
+  clock::time_point link_free_ = clock::now(), keys_at_{};
+};
+
+TEST_F(SlowLinkVideo, UnderHalfTheFloorFramesComeAtHalfTheViewSizeAndComeBack) {
+  ASSERT_TRUE(c.join(srv.editor_token(), 640, 360, "lobby", video_formats));
+  c.send(R"({"type":"view","format":"h264"})");
+  auto half = frame_of_width(320, true);
+  ASSERT_TRUE(half) << "no 320-wide frame within 30 s of a 100 kbit/s link";
+  EXPECT_EQ(half->header.height, 180);
+  EXPECT_TRUE(half->header.keyframe);
+  EXPECT_EQ(decode_alone(*half), (std::pair{320, 180}));
+  // A pick is in the last frame's pixels: inside 320x180, and not past it.
+  auto picked = pick(160, 90, 1);
+  ASSERT_TRUE(picked);
+  EXPECT_EQ(picked->at("type").as_string(), "picked") << json::serialize(*picked);
+  auto refused = pick(400, 90, 2);
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->at("code").as_string(), "invalid_argument") << json::serialize(*refused);
+  // The link is fast again: the view's own size comes back.
+  auto full = frame_of_width(640, false);
+  ASSERT_TRUE(full) << "no 640-wide frame within 30 s of prompt acks";
+  EXPECT_TRUE(full->header.keyframe);
+  EXPECT_EQ(decode_alone(*full), (std::pair{640, 360}));
 }
 
 // On loopback with the render workers busy (1920x1080 of the textured level

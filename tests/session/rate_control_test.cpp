@@ -135,5 +135,95 @@ TEST(RateControl, WhenTheLinkRecoversTheFrameRateComesBackBeforeTheBitrate) {
   EXPECT_EQ(c.r.bitrate_kbps(), 4000);
 }
 
+// 100 kbit/s: under half the floor.
+constexpr double slower_link = 12500;
+
+TEST(RateControl, UnderHalfTheFloorAViewThatMayHalveIsRenderedAtHalfSizeAtMoreFrames) {
+  controlled c;
+  c.r.allow_half_size(true);
+  c.feed(6s, 0.15, 0.15, slower_link, true);
+  ASSERT_TRUE(c.r.half_size());
+  // Half the floor's bitrate for a quarter of the pixels; the frame rate takes
+  // the stream near the link (100 of 150 kbit/s), more frames than the full
+  // size at the floor's bitrate would get (a third).
+  for (int i = 0; i < 20; ++i) {
+    c.feed(250ms, 0.15, 0.15, slower_link, true);
+    EXPECT_TRUE(c.r.half_size());
+    EXPECT_EQ(c.r.bitrate_kbps(), 150);
+    EXPECT_GE(c.r.frame_rate_share(), 0.45);
+    EXPECT_LE(c.r.frame_rate_share(), 0.85);
+  }
+}
+
+TEST(RateControl, AViewThatMayNotHalveKeepsItsSizeAndLowersTheFrameRate) {
+  controlled c;
+  c.feed(6s, 0.15, 0.15, slower_link, true);
+  EXPECT_FALSE(c.r.half_size());
+  EXPECT_EQ(c.r.bitrate_kbps(), 300);
+  EXPECT_LE(c.r.frame_rate_share(), 0.45);
+  // Nor once it was half size and the view became too small to halve.
+  controlled d;
+  d.r.allow_half_size(true);
+  d.feed(6s, 0.15, 0.15, slower_link, true);
+  ASSERT_TRUE(d.r.half_size());
+  d.r.allow_half_size(false);
+  EXPECT_FALSE(d.r.half_size());
+}
+
+TEST(RateControl, TwoThirdsOfTheFloorKeepTheSizeAndTheSizeComesBackWhenTheLinkDoes) {
+  controlled c;
+  c.r.allow_half_size(true);
+  // 200 kbit/s: the frame rate falls to about two thirds at full size.
+  for (int i = 0; i < 32; ++i) {
+    c.feed(250ms, 0.15, 0.15, 25000, true);
+    EXPECT_FALSE(c.r.half_size());
+  }
+  EXPECT_EQ(c.r.bitrate_kbps(), 300);
+  EXPECT_LT(c.r.frame_rate_share(), 0.8);
+  c.feed(6s, 0.15, 0.15, slower_link, true);
+  ASSERT_TRUE(c.r.half_size());
+  // 8 Mbit/s and nothing waits: full size again, then the full bitrate.
+  int seconds_to_full_size = 0;
+  while (c.r.half_size() && seconds_to_full_size < 20) {
+    c.feed(1s, 0.15, 0.15, 1e6, false);
+    ++seconds_to_full_size;
+  }
+  EXPECT_FALSE(c.r.half_size());
+  EXPECT_LE(seconds_to_full_size, 6);
+  c.feed(20s, 0.15, 0.15, 1e6, false);
+  EXPECT_EQ(c.r.bitrate_kbps(), 4000);
+}
+
+TEST(RateControl, FromTheLowestFrameRateAtHalfSizeAFastLinkGivesFullQualityWithinTenSeconds) {
+  controlled c;
+  c.r.allow_half_size(true);
+  c.feed(10s, 0.15, 0.15, 0, true);
+  ASSERT_TRUE(c.r.half_size());
+  ASSERT_LE(c.r.frame_rate_share(), 0.25);
+  c.feed(1s, 0.15, 0.15, 1e6, false);  // the hold after the last back-off
+  int seconds = 1;
+  while (c.r.bitrate_kbps() < 4000 && seconds < 30) {
+    c.feed(1s, 0.15, 0.15, 1e6, false);
+    ++seconds;
+  }
+  EXPECT_FALSE(c.r.half_size());
+  EXPECT_EQ(c.r.frame_rate_share(), 1.0);
+  EXPECT_LE(seconds, 10);
+}
+
+TEST(RateControl, TheSizeChangesAtMostEveryFewSecondsOnALinkAtTheEdge) {
+  controlled c;
+  c.r.allow_half_size(true);
+  // The link swings around half the floor every 400 ms.
+  int changes = 0;
+  bool was = c.r.half_size();
+  for (int i = 0; i < 50; ++i) {
+    c.feed(400ms, 0.15, 0.15, i % 2 ? 12500 : 37500, true);
+    changes += c.r.half_size() != was;
+    was = c.r.half_size();
+  }
+  EXPECT_LE(changes, 7) << "20 s: one change every 3 s at most";
+}
+
 }  // namespace
 }  // namespace roomcast::server
