@@ -452,7 +452,7 @@ void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> se
                        "ack.frame: frame " + std::to_string(frame) + " was not sent", seq);
   const auto now = clock::now();
   window_.acked(frame, now);
-  rate_.update(window_.smoothed_rtt_seconds(), window_.min_rtt_seconds(),
+  rate_.update(window_.recent_min_rtt_seconds(), window_.min_rtt_seconds(),
                window_.delivery_rate_bytes_per_second(), now, std::exchange(window_blocked_, false));
   pick_format(now);
   report_stream(now);

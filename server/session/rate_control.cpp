@@ -42,13 +42,13 @@ void rate_control::set_max(int kbps) {
   kbps_ = std::min(kbps_, max_kbps_);
 }
 
-void rate_control::update(double srtt, double min_rtt, double delivery_bytes_per_second,
-                          clock::time_point now, bool window_limited) {
+void rate_control::update(double rtt, double min_rtt, double delivery_bytes_per_second, clock::time_point now,
+                          bool window_limited) {
   if (min_rtt <= 0 || now - last_step_ < step) return;
   if (first_step_ == clock::time_point{}) first_step_ = now;
   last_step_ = now;
   const double delivered_kbps = delivery_bytes_per_second * 8 / 1000;
-  const bool queueing = srtt > min_rtt * queue_factor + queue_slack_seconds;
+  const bool queueing = rtt > min_rtt * queue_factor + queue_slack_seconds;
   // Not while the window is still growing to the link at the start.
   const bool short_of_link =
       window_limited && delivered_kbps < kbps_ * short_share && now - first_step_ >= startup;

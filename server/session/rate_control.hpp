@@ -35,10 +35,12 @@ class rate_control {
 
   // The most the stream needs (from its view size); the bitrate stays under it.
   void set_max(int kbps);
-  // After an ack: the window's smoothed and minimum RTT and delivery rate,
-  // and whether frames waited for the window since the last update (then the
+  // After an ack: the window's recent and all-time minimum RTT (a queue
+  // raises the recent one: the least of the last acks, so that a client slow
+  // to ack some frames is not taken for a queue) and delivery rate, and
+  // whether frames waited for the window since the last update (then the
   // link, not the picture, sets the delivery rate).
-  void update(double srtt, double min_rtt, double delivery_bytes_per_second, clock::time_point now,
+  void update(double rtt, double min_rtt, double delivery_bytes_per_second, clock::time_point now,
               bool window_limited = false);
 
   // What the encoder is given: never under the floor.

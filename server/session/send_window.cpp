@@ -11,6 +11,8 @@ namespace {
 // this length, so one slow ack does not shrink the window and a link that
 // got slower is seen within a few seconds.
 constexpr std::chrono::seconds min_rtt_expiry{10};
+// The recent minimum RTT is kept in buckets of this long, the last two.
+constexpr std::chrono::milliseconds recent_bucket{250};
 constexpr std::chrono::milliseconds rate_round{1000};
 // No ack for this long (or four smoothed RTTs if longer): the client stalled.
 constexpr std::chrono::milliseconds min_ack_timeout{1000};
@@ -52,6 +54,10 @@ void send_window::acked(std::uint32_t frame, clock::time_point now) {
   update_window();
 }
 
+double send_window::recent_min_rtt_seconds() const {
+  return last_recent_min_ > 0 ? std::min(last_recent_min_, recent_min_) : recent_min_;
+}
+
 bool send_window::covers(std::uint32_t frame) const {
   return !flight_.empty() && frame >= flight_.front().frame && frame <= last_sent_;
 }
@@ -72,6 +78,13 @@ void send_window::sample(const record& r, std::size_t bytes, clock::time_point n
   if (min_rtt_ == 0 || rtt <= min_rtt_ || now - min_rtt_at_ > min_rtt_expiry) {
     min_rtt_ = rtt;
     min_rtt_at_ = now;
+  }
+  if (recent_min_ == 0 || now - recent_at_ >= recent_bucket) {
+    last_recent_min_ = recent_min_;
+    recent_min_ = rtt;
+    recent_at_ = now;
+  } else {
+    recent_min_ = std::min(recent_min_, rtt);
   }
   const double interval = std::max(rtt, seconds(now - r.delivered_time_at_send));
   const double rate = double(delivered_ - r.delivered_at_send) / interval;

@@ -43,6 +43,10 @@ class send_window {
   // The estimates, zero before the first ack.
   double min_rtt_seconds() const { return min_rtt_; }
   double smoothed_rtt_seconds() const { return srtt_; }
+  // The least RTT of the acks of the last quarter to half second: a queue in
+  // front of the client raises every sample, while the client's own delay in
+  // acking (its decoder, its page's other work) raises only some.
+  double recent_min_rtt_seconds() const;
   double delivery_rate_bytes_per_second() const { return max_rate_; }
   // The highest rate of one ack's frames over their round trip in the last
   // ten seconds: a lower bound of what the link carries a frame at, even
@@ -71,6 +75,8 @@ class send_window {
   clock::time_point delivered_time_{};
   double min_rtt_ = 0, srtt_ = 0;
   clock::time_point min_rtt_at_{};
+  double recent_min_ = 0, last_recent_min_ = 0;  // this quarter second's and the last's
+  clock::time_point recent_at_{};
   double max_rate_ = 0, rate_in_round_ = 0;
   double burst_rate_ = 0;
   clock::time_point burst_at_{};

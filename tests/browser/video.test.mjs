@@ -170,3 +170,71 @@ test('a video frame that does not decode brings a keyframe request and the pictu
       await context.close();
     }
   });
+
+// (The return to the view's size as the link recovers is the e2e test
+// SlowLinkVideo's: through this relay the acks' round trip varies by tens of
+// milliseconds, which the rate control takes for a queue.)
+test('on a link under half the floor the frames come at half the view size and still fill the view',
+  { timeout: 120000 }, async () => {
+    const context = await site.browser.newContext({ viewport: { width: 1280, height: 720 } });
+    const page = await context.newPage();
+    const errors = [];
+    page.on('pageerror', (e) => errors.push(String(e)));
+    // Between the page and the server, a 100 kbit/s link as the server's
+    // send window sees it: each ack goes once the bytes of its frame would
+    // have crossed the link. Frames themselves pass at once.
+    let linkFree = 0;
+    let releaser = null;
+    const frameDue = new Map(); // frame number -> when its bytes are across
+    await page.routeWebSocket(/\/ws/, (ws) => {
+      const srv = ws.connectToServer();
+      srv.onMessage((m) => {
+        if (typeof m !== 'string' && m.length >= 12) {
+          linkFree = Math.max(linkFree, Date.now()) + (m.length * 8) / 100;
+          frameDue.set(m.readUInt32LE(4), linkFree);
+        }
+        ws.send(m);
+      });
+      // Messages to the server go in order, each once its time came (an ack's).
+      const queue = [];
+      const release = () => {
+        while (queue.length && queue[0].due <= Date.now()) srv.send(queue.shift().m);
+      };
+      releaser = setInterval(release, 5);
+      ws.onMessage((m) => {
+        const ack = typeof m === 'string' && m.includes('"ack"') ? JSON.parse(m) : null;
+        queue.push({ m, due: ack ? (frameDue.get(ack.frame) ?? 0) : 0 });
+        release();
+      });
+    });
+    // The frame's size on the canvas, and the canvas's size on the page.
+    const sizes = () => page.evaluate(() => {
+      const c = document.getElementById('view');
+      const s = window.roomcast;
+      return { frame: [c.width, c.height], shown: [c.clientWidth, c.clientHeight], view: s.view, stream: s.stream };
+    });
+    try {
+      await page.goto(`${site.server.viewer}&format=h264`);
+      const first = await shownFrame(page, 'h264');
+      const view = first.view;
+      assert.ok(view.width >= 640 && view.height >= 360, `a view that may halve: ${JSON.stringify(view)}`);
+      const half = [Math.floor(view.width / 2) & ~1, Math.floor(view.height / 2) & ~1];
+      const before = await sizes();
+      assert.deepEqual(before.frame, [view.width & ~1, view.height & ~1]);
+      await page.focus('#view');
+      await page.keyboard.down('KeyL'); // turning keeps frames coming
+      const halved = await waitFor(async () => {
+        const s = await sizes();
+        const p = await canvasProbe(page);
+        // The stream message (once a second) says so too.
+        const said = s.stream?.size?.[0] === half[0] && s.stream.size[1] === half[1];
+        return s.frame[0] === half[0] && s.frame[1] === half[1] && said && p && !p.uniform ? s : null;
+      }, { timeoutMs: 60000, what: `frames of ${half.join('x')} on the canvas` });
+      assert.deepEqual(halved.shown, before.shown, 'the half-size picture fills the view as before');
+      await page.keyboard.up('KeyL');
+      assert.deepEqual(errors, []);
+    } finally {
+      clearInterval(releaser);
+      await context.close();
+    }
+  });

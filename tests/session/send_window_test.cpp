@@ -151,5 +151,31 @@ TEST(SendWindow, AcksOfFramesAlreadyAckedOrNeverSentCoverNothing) {
   EXPECT_TRUE(w.covers(2));
 }
 
+// Frames sent every 16 ms, each acked `rtt_of(i)` after it went out.
+template <class F>
+void acks_every_frame(send_window& w, clock::time_point& now, std::uint32_t& frame, int frames, F rtt_of) {
+  for (int i = 0; i < frames; ++i, now += 16ms) {
+    w.sent(++frame, 1000, now);
+    w.acked(frame, now + rtt_of(i));
+  }
+}
+
+TEST(SendWindow, TheRecentMinimumRoundTripRisesWithAQueueButNotWithAClientSlowToAckSome) {
+  send_window w(16, 16);
+  auto now = clock::now();
+  std::uint32_t frame = 0;
+  acks_every_frame(w, now, frame, 60, [](int) { return 20ms; });
+  EXPECT_NEAR(w.recent_min_rtt_seconds(), 0.020, 1e-6);
+  // A client whose decoder holds three frames in four: the smoothed round
+  // trip grows, the recent minimum stays at the link's.
+  acks_every_frame(w, now, frame, 60, [](int i) { return i % 4 ? 150ms : 20ms; });
+  EXPECT_GT(w.smoothed_rtt_seconds(), 0.08);
+  EXPECT_NEAR(w.recent_min_rtt_seconds(), 0.020, 1e-6);
+  // A queue delays every frame: within half a second the recent minimum says so.
+  acks_every_frame(w, now, frame, 32, [](int) { return 120ms; });
+  EXPECT_NEAR(w.recent_min_rtt_seconds(), 0.120, 1e-6);
+  EXPECT_NEAR(w.min_rtt_seconds(), 0.020, 1e-6);
+}
+
 }  // namespace
 }  // namespace roomcast::server
