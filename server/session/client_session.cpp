@@ -167,7 +167,7 @@ void client_session::handle(client_message&& m) {
       dirty_ = true;
     }
   } else if (auto* a = std::get_if<ack_cmd>(&c)) {
-    return on_ack(a->frame, m.seq);
+    return on_ack(a->frame, std::chrono::milliseconds(a->held_ms), m.seq);
   } else if (auto* s = std::get_if<select_cmd>(&c)) {
     return session_->select(client_id_, std::move(s->ids), m.seq);
   } else if (auto* p = std::get_if<pick_cmd>(&c)) {
@@ -446,12 +446,13 @@ void client_session::frame_written() {
   maybe_render();
 }
 
-void client_session::on_ack(std::uint32_t frame, std::optional<std::uint32_t> seq) {
+void client_session::on_ack(std::uint32_t frame, std::chrono::milliseconds held,
+                            std::optional<std::uint32_t> seq) {
   if (frame > frames_sent_)
     return reply_error(error_kind::invalid_argument,
                        "ack.frame: frame " + std::to_string(frame) + " was not sent", seq);
   const auto now = clock::now();
-  window_.acked(frame, now);
+  window_.acked(frame, now, held);
   rate_.update(window_.recent_min_rtt_seconds(), window_.min_rtt_seconds(),
                window_.delivery_rate_bytes_per_second(), now, std::exchange(window_blocked_, false));
   pick_format(now);

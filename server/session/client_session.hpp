@@ -91,7 +91,7 @@ class client_session {
   // arranges to be called when it is.
   bool refresh_due(clock::time_point now);
   void on_rendered(frame_result r, frame_view v);
-  void on_ack(std::uint32_t frame, std::optional<std::uint32_t> seq);
+  void on_ack(std::uint32_t frame, std::chrono::milliseconds held, std::optional<std::uint32_t> seq);
   // H.264 or JPEG for a client that takes both and did not ask for one.
   void pick_format(clock::time_point now);
   // At most once a second: the "stream" message (window, RTT, rates).

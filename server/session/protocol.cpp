@@ -239,8 +239,9 @@ parsed parse_view(field_reader& r) {
 
 parsed parse_ack(field_reader& r) {
   const auto f = r.integer("frame", 1, std::numeric_limits<std::uint32_t>::max(), true);
+  const auto held = r.integer("held_ms", 0, max_held_ms, false);
   if (r.failed()) return r.error();
-  return ack_cmd{std::uint32_t(*f)};
+  return ack_cmd{std::uint32_t(*f), std::uint32_t(held.value_or(0))};
 }
 
 // A list of object ids, each given once; the message's rule when it is not one.

@@ -36,8 +36,9 @@ struct view_settings {
 inline constexpr int min_view_width = 16, max_view_width = 3840;
 inline constexpr int min_view_height = 16, max_view_height = 2160;
 inline constexpr int max_max_fps = 120;
-inline constexpr double max_coordinate = 1e6;  // metres; beyond is refused as a position
-inline constexpr double max_angle = 1e6;       // degrees; beyond is refused as yaw, pitch or a delta
+inline constexpr double max_coordinate = 1e6;       // metres; beyond is refused as a position
+inline constexpr std::int64_t max_held_ms = 60000;  // ack.held_ms: a minute at most
+inline constexpr double max_angle = 1e6;            // degrees; beyond is refused as yaw, pitch or a delta
 inline constexpr std::size_t max_name_bytes = 64;
 inline constexpr std::size_t max_id_bytes = 64;
 inline constexpr std::size_t max_key_code_bytes = 64;
@@ -78,6 +79,10 @@ struct view_cmd {
 };
 struct ack_cmd {
   std::uint32_t frame = 0;
+  // How long the client held the frame between receiving it and acking it
+  // (decoding and drawing): taken off the round trip, so that a client slow
+  // to decode is not taken for a slow link.
+  std::uint32_t held_ms = 0;
 };
 struct select_cmd {
   std::optional<std::string> id;  // none: clear the selection

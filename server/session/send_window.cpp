@@ -37,7 +37,7 @@ void send_window::sent(std::uint32_t frame, std::size_t bytes, clock::time_point
   mean_frame_bytes_ = mean_frame_bytes_ == 0 ? b : mean_frame_bytes_ + (b - mean_frame_bytes_) / 8;
 }
 
-void send_window::acked(std::uint32_t frame, clock::time_point now) {
+void send_window::acked(std::uint32_t frame, clock::time_point now, clock::duration held) {
   if (!covers(frame)) return;
   std::optional<record> last;
   std::size_t bytes = 0;
@@ -47,10 +47,12 @@ void send_window::acked(std::uint32_t frame, clock::time_point now) {
     last = flight_.front();
     flight_.pop_front();
   }
-  delivered_time_ = now;
+  // When the newest frame came: no earlier than it went, nor than the last ack's.
+  const auto came = std::max({now - std::max(held, clock::duration{}), last->sent_at, delivered_time_});
+  delivered_time_ = came;
   // An ack that ends a stall says how long the client slept, not the link.
   if (last->frame <= stalled_upto_ || now < last->sent_at) return;
-  sample(*last, bytes, now);
+  sample(*last, bytes, came);
   update_window();
 }
 

@@ -26,8 +26,11 @@ class send_window {
 
   // Frame `frame` (numbered from 1, one more each time) of `bytes` went out.
   void sent(std::uint32_t frame, std::size_t bytes, clock::time_point now);
-  // The client acked every frame up to `frame`. Frames not in flight are ignored.
-  void acked(std::uint32_t frame, clock::time_point now);
+  // The client acked every frame up to `frame`, having held the newest of
+  // them `held` since it came (decoding it): the samples are taken at when
+  // it came, so a client slow to decode is not taken for a slow link; the
+  // frames stay in flight until the ack. Frames not in flight are ignored.
+  void acked(std::uint32_t frame, clock::time_point now, clock::duration held = {});
   // Whether an ack of `frame` would ack a frame in flight (else it changes nothing).
   bool covers(std::uint32_t frame) const;
   // When the oldest frame in flight has waited for its ack past the timeout

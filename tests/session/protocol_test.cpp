@@ -133,6 +133,12 @@ TEST(Protocol, AckSelectPickEdit) {
   EXPECT_EQ(error_of(R"({"type":"ack","frame":0})").message,
             "ack.frame: must be an integer in 1..4294967295");
   EXPECT_EQ(error_of(R"({"type":"ack"})").kind, error_kind::invalid_argument);
+  EXPECT_EQ(command_of<ack_cmd>(R"({"type":"ack","frame":7})").held_ms, 0u);
+  EXPECT_EQ(command_of<ack_cmd>(R"({"type":"ack","frame":7,"held_ms":35})").held_ms, 35u);
+  EXPECT_EQ(error_of(R"({"type":"ack","frame":7,"held_ms":-1})").message,
+            "ack.held_ms: must be an integer in 0..60000");
+  EXPECT_EQ(error_of(R"({"type":"ack","frame":7,"held_ms":1e300})").kind, error_kind::invalid_argument);
+  EXPECT_EQ(error_of(R"({"type":"ack","frame":7,"held_ms":2.5})").kind, error_kind::invalid_argument);
   EXPECT_EQ(command_of<select_cmd>(R"({"type":"select","id":"m3"})").id, "m3");
   EXPECT_FALSE(command_of<select_cmd>(R"({"type":"select","id":null})").id);
   EXPECT_EQ(error_of(R"({"type":"select","id":3})").kind, error_kind::invalid_argument);

@@ -151,12 +151,15 @@ TEST(SendWindow, AcksOfFramesAlreadyAckedOrNeverSentCoverNothing) {
   EXPECT_TRUE(w.covers(2));
 }
 
-// Frames sent every 16 ms, each acked `rtt_of(i)` after it went out.
+// Frames sent one at a time, each acked `rtt_of(i)` after it went out, the
+// next sent 1 ms after that ack.
 template <class F>
 void acks_every_frame(send_window& w, clock::time_point& now, std::uint32_t& frame, int frames, F rtt_of) {
-  for (int i = 0; i < frames; ++i, now += 16ms) {
+  for (int i = 0; i < frames; ++i) {
     w.sent(++frame, 1000, now);
-    w.acked(frame, now + rtt_of(i));
+    now += rtt_of(i);
+    w.acked(frame, now);
+    now += 1ms;
   }
 }
 
@@ -166,15 +169,36 @@ TEST(SendWindow, TheRecentMinimumRoundTripRisesWithAQueueButNotWithAClientSlowTo
   std::uint32_t frame = 0;
   acks_every_frame(w, now, frame, 60, [](int) { return 20ms; });
   EXPECT_NEAR(w.recent_min_rtt_seconds(), 0.020, 1e-6);
-  // A client whose decoder holds three frames in four: the smoothed round
+  // A client whose decoder holds one frame in three: the smoothed round
   // trip grows, the recent minimum stays at the link's.
-  acks_every_frame(w, now, frame, 60, [](int i) { return i % 4 ? 150ms : 20ms; });
-  EXPECT_GT(w.smoothed_rtt_seconds(), 0.08);
+  acks_every_frame(w, now, frame, 60, [](int i) { return i % 3 ? 20ms : 150ms; });
+  EXPECT_GT(w.smoothed_rtt_seconds(), 0.05);
   EXPECT_NEAR(w.recent_min_rtt_seconds(), 0.020, 1e-6);
   // A queue delays every frame: within half a second the recent minimum says so.
-  acks_every_frame(w, now, frame, 32, [](int) { return 120ms; });
+  acks_every_frame(w, now, frame, 5, [](int) { return 120ms; });
   EXPECT_NEAR(w.recent_min_rtt_seconds(), 0.120, 1e-6);
   EXPECT_NEAR(w.min_rtt_seconds(), 0.020, 1e-6);
+}
+
+TEST(SendWindow, TheTimeAClientHeldAFrameIsTakenOffItsRoundTripButNotOffTheWindow) {
+  send_window w(16, 16);
+  auto now = clock::now();
+  std::uint32_t frame = 0;
+  // 20 ms of link; the client decodes for 100 ms before it acks.
+  for (int i = 0; i < 60; ++i, now += 16ms) {
+    w.sent(++frame, 1000, now);
+    w.acked(frame, now + 120ms, 100ms);
+  }
+  EXPECT_NEAR(w.min_rtt_seconds(), 0.020, 1e-6);
+  EXPECT_NEAR(w.smoothed_rtt_seconds(), 0.020, 1e-6);
+  // A frame held is in flight until its ack.
+  w.sent(++frame, 1000, now);
+  EXPECT_EQ(w.in_flight(), 1u);
+  // A client that says it held a frame longer than since it was sent gives
+  // the shortest round trip, not a negative one.
+  w.acked(frame, now + 10ms, 1h);
+  EXPECT_EQ(w.in_flight(), 0u);
+  EXPECT_GT(w.min_rtt_seconds(), 0.0);
 }
 
 }  // namespace

@@ -59,8 +59,9 @@ function createCore(params) {
   });
   const viewer = new Viewer({
     canvas,
-    ack: (frame, generation) => {
-      if (generation === conn.generation) conn.send({ type: 'ack', frame });
+    ack: (frame, generation, heldMs) => {
+      const held = Math.min(60000, Math.max(0, Math.round(heldMs)));
+      if (generation === conn.generation) conn.send({ type: 'ack', frame, held_ms: held });
     },
     requestKeyframe: () => {
       state.decodeErrors = viewer.decodeErrors;

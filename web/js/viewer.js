@@ -73,7 +73,8 @@ export function currentViewSize(canvas) {
 // Events: drawn [{header, receivedAt}] after a frame is on the canvas;
 //         resized [{width, height}] when the view size to ask for changed.
 export class Viewer extends EventTarget {
-  // ack(frameNumber, generation) acks one frame on the connection it came on;
+  // ack(frameNumber, generation, heldMs) acks one frame on the connection it
+  // came on, held heldMs since it came;
   // requestKeyframe() asks for a keyframe after a video decode error.
   constructor({ canvas, ack, requestKeyframe }) {
     super();
@@ -97,7 +98,7 @@ export class Viewer extends EventTarget {
         this.draw_(vf, vf.displayWidth, vf.displayHeight);
         this.shown_(item);
       },
-      done: (item) => this.ack_(item.header.frame, item.generation),
+      done: (item) => this.ackItem_(item),
       failed: () => {
         this.decodeErrors += 1;
         requestKeyframe?.();
@@ -144,7 +145,7 @@ export class Viewer extends EventTarget {
     if (this.decoding_) {
       if (this.pending_) {
         this.framesSkipped += 1;
-        this.ack_(this.pending_.header.frame, this.pending_.generation);
+        this.ackItem_(this.pending_);
       }
       this.pending_ = item;
       return;
@@ -172,11 +173,17 @@ export class Viewer extends EventTarget {
       this.decodeErrors += 1;
       console.warn('roomcast: could not decode frame', header.frame, e);
     }
-    this.ack_(header.frame, item.generation);
+    this.ackItem_(item);
     this.decoding_ = false;
     const next = this.pending_;
     this.pending_ = null;
     if (next) this.decode_(next);
+  }
+
+  // Acks a frame with how long it was held here (decoding, drawing, waiting
+  // for either), which the server takes off the round trip it measures.
+  ackItem_(item) {
+    this.ack_(item.header.frame, item.generation, performance.now() - item.receivedAt);
   }
 
   shown_(item) {
