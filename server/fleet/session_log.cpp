@@ -95,6 +95,17 @@ if ARGV[3] ~= '' then redis.call('SET', KEYS[2], ARGV[3]) end
 return 1
 )";
 
+// KEYS: meta; ARGV: field token. Only the regenerated role's token is
+// written, so that two editors regenerating the two links at once on two
+// nodes both keep theirs.
+constexpr const char* regenerate_script = R"(
+if redis.call('EXISTS', KEYS[1]) == 0 then return redis.error_reply('GONE the session is not in the fleet') end
+redis.call('HSET', KEYS[1], ARGV[1], ARGV[2])
+local version = redis.call('HINCRBY', KEYS[1], 'links', 1)
+local t = redis.call('HMGET', KEYS[1], 'editor_token', 'viewer_token')
+return {t[1], t[2], version}
+)";
+
 // How long a node's outbox entries are kept: long enough for its follower.
 constexpr int inbox_max = 100000;
 
@@ -258,11 +269,30 @@ result<refusal> session_log::load_level(const lease& held, std::uint64_t op_seq,
                           {held.value(), std::to_string(op_seq), snapshot_text, record_text(marker)})));
 }
 
-result<bool> session_log::set_tokens(const std::string& editor_token, const std::string& viewer_token) {
-  auto r = redis_.command({"HSET", keys_.meta, "editor_token", editor_token, "viewer_token", viewer_token});
+namespace {
+
+// {editor, viewer, version}: the reply of regenerate_script and of tokens().
+result<link_tokens> link_tokens_of(const redis_reply& r) {
+  if (r.type != redis_reply::kind::array || r.items.size() != 3 || r.items[0].is_nil() || r.items[1].is_nil())
+    return reply_error<link_tokens>(r);
+  const redis_reply& v = r.items[2];
+  return link_tokens{r.items[0].text, r.items[1].text,
+                     v.type == redis_reply::kind::integer ? std::uint64_t(v.integer) : to_count(v.text)};
+}
+
+}  // namespace
+
+result<link_tokens> session_log::regenerate_token(bool editor, const std::string& token) {
+  auto r = redis_.command(
+      eval(regenerate_script, {keys_.meta}, {editor ? "editor_token" : "viewer_token", token}));
   if (!r) return r.err();
-  if (r->is_error()) return reply_error<bool>(*r);
-  return true;
+  return link_tokens_of(*r);
+}
+
+result<link_tokens> session_log::tokens() {
+  auto r = redis_.command({"HMGET", keys_.meta, "editor_token", "viewer_token", "links"});
+  if (!r) return r.err();
+  return link_tokens_of(*r);
 }
 
 result<std::string> session_log::push_inbox(const inbox_entry& e) {

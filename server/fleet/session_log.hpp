@@ -17,7 +17,8 @@ namespace roomcast::fleet {
 // A session's keys in Redis, all under one hash tag so that a session stays
 // in one Redis Cluster slot (docs/scale-out.md "Keys"):
 //
-//   rc:{S}:meta       hash: name, editor_token, viewer_token, clock (ms)
+//   rc:{S}:meta       hash: name, editor_token, viewer_token, clock (ms),
+//                     links (how many times a link was regenerated)
 //   rc:{S}:snap       the level at some op number: {"op_seq","level_file","level"}
 //   rc:{S}:seq        the number of the last op in the log
 //   rc:{S}:log        stream: op N is entry "N-0", field r = a journal record
@@ -50,6 +51,13 @@ constexpr auto lease_ttl = std::chrono::milliseconds(3000);
 // What the log refuses: a writer whose lease is gone (another node owns the
 // session, or nobody does), or an op that does not follow the log's last.
 enum class refusal { none, fenced, out_of_order };
+
+// A session's links as the fleet has them: the tokens, and how many times
+// one was regenerated (so that a node can tell newer tokens from older).
+struct link_tokens {
+  std::string editor, viewer;
+  std::uint64_t version = 0;
+};
 
 // An entry of the inbox: an edit a participant on `node` made.
 struct inbox_entry {
@@ -112,8 +120,11 @@ class session_log {
   // load_level record in the log that tells followers to read it.
   result<refusal> load_level(const lease& held, std::uint64_t op_seq, const std::string& snapshot_text,
                              const std::string& by);
-  // Tokens replaced (a new link).
-  result<bool> set_tokens(const std::string& editor_token, const std::string& viewer_token);
+  // A new link: the token of one role replaced, the other left as the fleet
+  // has it, and the version counted up, in one step; the tokens after it.
+  result<link_tokens> regenerate_token(bool editor, const std::string& token);
+  // The tokens and their version.
+  result<link_tokens> tokens();
 
   // An edit for the owner; returns its id.
   result<std::string> push_inbox(const inbox_entry& e);

@@ -89,6 +89,14 @@ void fleet_link::share_presence(fleet::redis_connection& conn) {
   handlers_.on_presence(std::move(others));
 }
 
+// A new link made on any node reaches this one within presence_every.
+void fleet_link::watch_tokens(fleet::session_log& log) {
+  auto t = log.tokens();
+  if (!t || t->version == tokens_version_) return;
+  tokens_version_ = t->version;
+  handlers_.on_tokens(std::move(*t));
+}
+
 void fleet_link::run() {
   fleet::redis_connection conn(settings_.redis, settings_.timeout + read_block);
   fleet::session_log log(conn, session_);
@@ -157,6 +165,7 @@ void fleet_link::run() {
     if (clock::now() >= next_presence_) {
       next_presence_ = clock::now() + presence_every;
       share_presence(conn);
+      watch_tokens(log);
     }
     read_streams(conn, lease_.has_value());
   }

@@ -46,6 +46,9 @@ class fleet_link {
     std::function<void(std::vector<fleet::outbox_entry>)> on_outbox;
     // The participants of the other nodes changed (their presence entries).
     std::function<void(boost::json::array)> on_presence;
+    // The session's tokens in Redis have a new version (a link was
+    // regenerated, on any node).
+    std::function<void(fleet::link_tokens)> on_tokens;
   };
 
   fleet_link(fleet_settings settings, std::string session, std::uint64_t op_seq, handlers h);
@@ -71,6 +74,7 @@ class fleet_link {
   void run();
   void read_streams(fleet::redis_connection& reader, bool as_owner);
   void share_presence(fleet::redis_connection& conn);
+  void watch_tokens(fleet::session_log& log);
 
   fleet_settings settings_;
   std::string session_;
@@ -93,7 +97,8 @@ class fleet_link {
   std::string inbox_pos_ = "0-0";
   std::string outbox_pos_ = "$";
   std::chrono::steady_clock::time_point next_renew_{}, next_try_{}, renewed_at_{}, next_presence_{};
-  std::string others_presence_;  // what on_presence was last given
+  std::string others_presence_;                  // what on_presence was last given
+  std::optional<std::uint64_t> tokens_version_;  // what on_tokens was last given
 };
 
 }  // namespace roomcast::server

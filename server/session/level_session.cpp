@@ -235,31 +235,31 @@ void level_session::regenerate_link(std::string client_id, participant_role role
     if (!p || self->stopped_) return;
     if (p->role != participant_role::editor)
       return self->reply_error(*p, error_kind::forbidden, "regenerate_link: viewers cannot change links", re);
+    if (self->fleet_) return self->fleet_regenerate_link(*p, role, re);
     self->tokens_.regenerate(role);
     if (auto w = self->persistence_.write_meta(self->tokens_.editor(), self->tokens_.viewer()); !w)
       spdlog::error("session {}: the new link is not saved, a restart brings the old one back: {}",
                     self->name_, w.message());
-    if (self->fleet_)
-      if (auto w = self->fleet_->writer().set_tokens(self->tokens_.editor(), self->tokens_.viewer()); !w)
-        spdlog::error("session {}: the new link is not in the fleet's shared state: {}", self->name_,
-                      w.message());
     spdlog::info("session {}: {} regenerated the {} link", self->name_, client_id, to_string(role));
-    const auto told = std::make_shared<const std::string>(
-        error_message(error_kind::unauthorized,
-                      "the " + std::string(to_string(role)) +
-                          " link of this session was regenerated; ask an editor for the new one",
-                      std::nullopt));
-    // Not kept to resume: the old link is dead.
-    for_each_client(self->participants_.drop_role(role, client_id),
-                    [&](const participant&, session_client& c) {
-                      c.deliver_text(told, false);
-                      c.disconnect(end_code::link_regenerated);
-                    });
-    self->update_summary();
+    self->revoke_link(role, client_id);
     self->send_links(client_id, re);
     self->publish_scene();
     self->broadcast_presence();
   });
+}
+
+void level_session::revoke_link(participant_role role, const std::string& keep) {
+  const auto told = std::make_shared<const std::string>(
+      error_message(error_kind::unauthorized,
+                    "the " + std::string(to_string(role)) +
+                        " link of this session was regenerated; ask an editor for the new one",
+                    std::nullopt));
+  // Not kept to resume: the old link is dead.
+  for_each_client(participants_.drop_role(role, keep), [&](const participant&, session_client& c) {
+    c.deliver_text(told, false);
+    c.disconnect(end_code::link_regenerated);
+  });
+  update_summary();
 }
 
 // Every editor gets the new links; the one who asked, as the reply.

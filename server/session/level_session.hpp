@@ -150,6 +150,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::string welcome(const participant& p, bool resumed, std::optional<std::uint32_t> re) const;
   boost::json::object links_json() const;
   void send_links(const std::string& asker, std::optional<std::uint32_t> re) const;
+  // Closes the clients that joined with `role`'s old token (all but `keep`).
+  void revoke_link(participant_role role, const std::string& keep);
+  // Fleet mode: a new link, asked of this node (`asker`) or made on another.
+  void fleet_regenerate_link(participant& p, participant_role role, std::optional<std::uint32_t> re);
+  void adopt_tokens(const fleet::link_tokens& t, const std::string& asker, std::optional<std::uint32_t> re);
   void turn_editing_off(const std::string& read_only);
 
   // The edit pipeline (level_session_edits.cpp).
@@ -248,6 +253,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::string inbox_id_;            // the inbox entry being handled, if any
   std::string inbox_done_ = "0-0";  // the last inbox entry handled as the owner
   std::uint64_t fleet_snapshot_seq_ = 0;
+  std::uint64_t tokens_version_ = 0;  // of the fleet's tokens this node has
 };
 
 }  // namespace roomcast::server

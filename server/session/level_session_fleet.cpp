@@ -64,6 +64,8 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
     s.publish_scene();  // their avatars
     s.schedule_presence();
   });
+  h.on_tokens =
+      on_strand([](level_session& s, fleet::link_tokens t) { s.adopt_tokens(t, "", std::nullopt); });
   participants_.set_id_prefix(settings.node + "-");
   op_seq_ = op_seq;
   fleet_snapshot_seq_ = op_seq;
@@ -151,6 +153,48 @@ bool level_session::fleet_load_level(const participant& p, const level::level_do
   }
   fleet_snapshot_seq_ = op_seq_ + 1;
   return true;
+}
+
+// A new link is made in Redis first, whichever node is asked (the tokens
+// are not the owner's to keep): every node, this one included, takes the
+// tokens Redis answers with, so that no node keeps a revoked one.
+void level_session::fleet_regenerate_link(participant& p, participant_role role,
+                                          std::optional<std::uint32_t> re) {
+  std::string token;
+  do token = random_token();
+  while (token == tokens_.editor() || token == tokens_.viewer());
+  auto made = fleet_->writer().regenerate_token(role == participant_role::editor, token);
+  if (!made)
+    return reply_error(p, error_kind::unavailable,
+                       "regenerate_link: the fleet's shared state did not answer (" + made.message() +
+                           "); the link is unchanged",
+                       re);
+  spdlog::info("session {}: {} regenerated the {} link", name_, p.id, to_string(role));
+  const std::string asker = p.id;  // p moves when others leave the list
+  adopt_tokens(*made, asker, re);
+}
+
+// The fleet's tokens at version t.version: a role whose token changed loses
+// its clients (except the asker), and the editors get the new links. An
+// older version (read before a newer one arrived) changes nothing.
+void level_session::adopt_tokens(const fleet::link_tokens& t, const std::string& asker,
+                                 std::optional<std::uint32_t> re) {
+  if (stopped_) return;
+  bool changed = false;
+  if (t.version > tokens_version_) {
+    tokens_version_ = t.version;
+    const bool editor_changed = t.editor != tokens_.editor();
+    const bool viewer_changed = t.viewer != tokens_.viewer();
+    tokens_.set(t.editor, t.viewer);
+    if (editor_changed) revoke_link(participant_role::editor, asker);
+    if (viewer_changed) revoke_link(participant_role::viewer, asker);
+    changed = editor_changed || viewer_changed;
+  }
+  if (!changed && asker.empty()) return;
+  if (asker.empty()) spdlog::info("session {}: a link was regenerated on another node", name_);
+  send_links(asker, re);
+  publish_scene();
+  broadcast_presence();
 }
 
 // A replica's client edits: to the owner's inbox; `applied` (or an error

@@ -83,6 +83,11 @@ void token_pair::regenerate(participant_role role) {
   while (t == old || editor_ == viewer_);
 }
 
+void token_pair::set(std::string editor, std::string viewer) {
+  editor_ = std::move(editor);
+  viewer_ = std::move(viewer);
+}
+
 std::optional<participant_role> token_pair::role_for(std::string_view token) const {
   // Both comparisons always run, so the time does not tell which role matched.
   const bool editor = tokens_equal(token, editor_);
@@ -110,6 +115,11 @@ std::string session_tokens::viewer() const {
 void session_tokens::regenerate(participant_role role) {
   std::lock_guard lock(mutex_);
   pair_.regenerate(role);
+}
+
+void session_tokens::set(std::string editor, std::string viewer) {
+  std::lock_guard lock(mutex_);
+  pair_.set(std::move(editor), std::move(viewer));
 }
 
 }  // namespace roomcast::server

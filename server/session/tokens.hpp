@@ -33,6 +33,8 @@ class token_pair {
   const std::string& viewer() const { return viewer_; }
   std::optional<participant_role> role_for(std::string_view token) const;
   void regenerate(participant_role role);
+  // Both replaced (fleet mode: another node made a new link).
+  void set(std::string editor, std::string viewer);
 
  private:
   std::string editor_;
@@ -51,6 +53,7 @@ class session_tokens {
   std::string viewer() const;
   // Replaces the token of `role` with a fresh random one.
   void regenerate(participant_role role);
+  void set(std::string editor, std::string viewer);
 
  private:
   mutable std::mutex mutex_;

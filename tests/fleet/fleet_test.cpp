@@ -1,8 +1,9 @@
 // Fleet mode end to end: real nodes sharing a real redis-server on loopback.
 // One session served by two nodes (an owner and a render replica), edits
 // from either applied in one order everywhere, a cold node built from the
-// snapshot and the log, ownership moving when the owner goes, and Redis
-// down refusing edits while frames go on.
+// snapshot and the log, ownership moving when the owner goes, Redis down
+// refusing edits while frames go on, and a regenerated link revoked on
+// every node.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -54,6 +55,21 @@ class fleet_test : public ::testing::Test {
       std::this_thread::sleep_for(100ms);
     }
     return std::nullopt;
+  }
+
+  // The token of a link ("/?session=S&token=T").
+  static std::string token_of(const json::value& link) {
+    const std::string s(link.as_string());
+    return s.substr(s.find("token=") + 6);
+  }
+
+  // `p` was told its link is dead and closed as a single node closes it.
+  static void expect_revoked(peer& p) {
+    auto told = p.next("error");
+    ASSERT_TRUE(told);
+    EXPECT_EQ(text(*told, "code"), "unauthorized");
+    EXPECT_EQ(p.wait_closed(), 1008);
+    EXPECT_EQ(p.close_reason(), "link_regenerated");
   }
 
   test::temp_dir scratch_;
@@ -214,6 +230,79 @@ TEST_F(fleet_test, random_ops_leave_the_same_scene_on_owner_replica_and_a_cold_n
   EXPECT_EQ(wc.welcome.at("op_seq"), la->at("op_seq"));
   EXPECT_EQ(json::serialize(wa.welcome.at("scene")), json::serialize(wb.welcome.at("scene")));
   EXPECT_EQ(json::serialize(wa.welcome.at("scene")), json::serialize(wc.welcome.at("scene")));
+}
+
+TEST_F(fleet_test, a_link_regenerated_on_the_owner_is_revoked_on_the_replica) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  const std::string old_viewer = a_node->viewer_token();
+  peer ann(a_node->port()), bob(b_node->port()), vic(b_node->port());
+  ASSERT_FALSE(ann.join(a_node->editor_token(), "Ann").empty());
+  ASSERT_FALSE(bob.join(b_node->editor_token(), "Bob").empty());
+  ASSERT_FALSE(vic.join(old_viewer, "Vic").empty());
+
+  ann.send(json::object{{"type", "regenerate_link"}, {"seq", 3}, {"role", "viewer"}});
+  auto mine = ann.next("links");
+  ASSERT_TRUE(mine);
+  EXPECT_EQ(mine->at("re").to_number<int>(), 3);
+  const std::string new_viewer = token_of(mine->at("viewer"));
+  EXPECT_NE(new_viewer, old_viewer);
+
+  // rc2 closes its viewer of the old link and gives its editor the new one.
+  expect_revoked(vic);
+  auto theirs = bob.next("links");
+  ASSERT_TRUE(theirs);
+  EXPECT_EQ(token_of(theirs->at("viewer")), new_viewer);
+  EXPECT_EQ(token_of(theirs->at("editor")), a_node->editor_token());
+  EXPECT_EQ(b_node->viewer_token(), new_viewer);
+
+  peer stale(b_node->port()), fresh(b_node->port());
+  EXPECT_TRUE(stale.join(old_viewer, "Old").empty()) << "rc2 refuses the old viewer link";
+  ASSERT_FALSE(fresh.join(new_viewer, "New").empty());
+  EXPECT_EQ(text(fresh.welcome, "role"), "viewer");
+  // The editors stay.
+  int seq = 10;
+  EXPECT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.5})", seq));
+}
+
+TEST_F(fleet_test, a_link_regenerated_on_the_replica_is_revoked_on_the_owner_and_on_a_later_node) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  const std::string old_editor = a_node->editor_token();
+  peer ann(a_node->port()), bob(b_node->port()), vic(a_node->port());
+  ASSERT_FALSE(ann.join(old_editor, "Ann").empty());
+  ASSERT_FALSE(bob.join(old_editor, "Bob").empty());
+  ASSERT_FALSE(vic.join(a_node->viewer_token(), "Vic").empty());
+
+  // Bob, on the replica, makes a new editor link: Ann (on the owner) joined
+  // with the old one and is closed; Bob, who asked, stays.
+  bob.send(json::object{{"type", "regenerate_link"}, {"seq", 4}, {"role", "editor"}});
+  auto mine = bob.next("links");
+  ASSERT_TRUE(mine);
+  EXPECT_EQ(mine->at("re").to_number<int>(), 4);
+  const std::string new_editor = token_of(mine->at("editor"));
+  EXPECT_NE(new_editor, old_editor);
+  expect_revoked(ann);
+  EXPECT_EQ(a_node->editor_token(), new_editor);
+
+  peer stale(a_node->port()), fresh(a_node->port());
+  EXPECT_TRUE(stale.join(old_editor, "Old").empty()) << "rc1 refuses the old editor link";
+  ASSERT_FALSE(fresh.join(new_editor, "New").empty());
+  EXPECT_EQ(text(fresh.welcome, "role"), "editor");
+  EXPECT_EQ(token_of(fresh.welcome.at("links").at("editor")), new_editor);
+  // The viewer link did not change: the viewer stays.
+  vic.send(json::object{{"type", "look"}, {"dyaw", 20}, {"dpitch", 0}});
+  EXPECT_GT(vic.frames_within(2s), 0);
+
+  // A node that opens the session afterwards has the new link only.
+  auto c_node = node("rc3");
+  peer late_stale(c_node->port()), late(c_node->port());
+  EXPECT_TRUE(late_stale.join(old_editor, "Old").empty());
+  EXPECT_FALSE(late.join(new_editor, "Cy").empty());
+
+  // Bob's edits still reach the owner.
+  int seq = 10;
+  EXPECT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.5})", seq));
 }
 
 TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_refuses_edits) {

@@ -89,6 +89,41 @@ TEST_F(session_log_test, a_session_is_made_once_and_loads_with_its_log) {
   EXPECT_FALSE(*none);
 }
 
+TEST_F(session_log_test, a_new_link_replaces_one_role_and_counts_the_version) {
+  session_log log(*conn_, "lobby");
+  auto none = log.regenerate_token(true, "x");
+  EXPECT_FALSE(none) << "no session, no link";
+  ASSERT_TRUE(log.create("ed", "vi", snapshot_at(0, "hall"), 1));
+  auto before = log.tokens();
+  ASSERT_TRUE(before) << before.message();
+  EXPECT_EQ(before->editor, "ed");
+  EXPECT_EQ(before->viewer, "vi");
+  EXPECT_EQ(before->version, 0u);
+  // Two nodes, each with the tokens it had, regenerate the two roles: both
+  // new tokens are kept.
+  redis_connection other(redis_->address(), milliseconds(2000));
+  session_log b(other, "lobby");
+  auto v = log.regenerate_token(false, "vi2");
+  ASSERT_TRUE(v) << v.message();
+  EXPECT_EQ(v->editor, "ed");
+  EXPECT_EQ(v->viewer, "vi2");
+  EXPECT_EQ(v->version, 1u);
+  auto e = b.regenerate_token(true, "ed2");
+  ASSERT_TRUE(e) << e.message();
+  EXPECT_EQ(e->editor, "ed2");
+  EXPECT_EQ(e->viewer, "vi2");
+  EXPECT_EQ(e->version, 2u);
+  auto after = log.tokens();
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->editor, "ed2");
+  EXPECT_EQ(after->viewer, "vi2");
+  EXPECT_EQ(after->version, 2u);
+  auto loaded = log.load();
+  ASSERT_TRUE(loaded && *loaded);
+  EXPECT_EQ((*loaded)->session.editor_token, "ed2");
+  EXPECT_EQ((*loaded)->session.viewer_token, "vi2");
+}
+
 TEST_F(session_log_test, ops_must_follow_each_other) {
   session_log log(*conn_, "s");
   ASSERT_TRUE(log.create("e", "v", snapshot_at(0, "x"), 0));
