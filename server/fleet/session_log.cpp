@@ -150,6 +150,7 @@ session_keys::session_keys(const std::string& session) {
   inbox = base + "inbox";
   cursor = base + "cursor";
   nodes = base + "nodes";
+  locks = base + "locks";
 }
 
 std::string session_keys::presence(const std::string& node) const {
@@ -303,6 +304,10 @@ result<std::string> session_log::push_inbox(const inbox_entry& e) {
     args.push_back("re");
     args.push_back(std::to_string(*e.re));
   }
+  if (!e.kind.empty()) {
+    args.push_back("kind");
+    args.push_back(e.kind);
+  }
   auto r = redis_.command(args);
   if (!r) return r.err();
   if (r->type != redis_reply::kind::string) return reply_error<std::string>(*r);
@@ -382,6 +387,7 @@ result<inbox_entry> parse_inbox(const stream_entry& e) {
   if (!value || !value->is_object()) return error{"inbox entry " + e.id + ": the op is not a JSON object"};
   out.op = std::move(value->as_object());
   if (const std::string* re = e.field("re")) out.re = std::uint32_t(to_count(*re));
+  if (const std::string* kind = e.field("kind")) out.kind = *kind;
   return out;
 }
 

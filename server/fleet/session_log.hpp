@@ -29,6 +29,7 @@ namespace roomcast::fleet {
 //   rc:{S}:out:<node> stream: the owner's answers to a node's clients
 //   rc:{S}:presence:<node>  a node's participants (presence entries), while it has any
 //   rc:{S}:nodes      set: the nodes that have served the session
+//   rc:{S}:locks      the owner's edit locks of other nodes' participants, PX 3000
 //
 // and one set for the fleet, rc:sessions, of every session's name.
 struct session_keys {
@@ -37,6 +38,7 @@ struct session_keys {
   std::string outbox(const std::string& node) const;
   std::string presence(const std::string& node) const;  // a node's participants, PX 3000
   std::string nodes;                                    // set: the nodes that have served the session
+  std::string locks;  // {"<client>":["m3",...]}: what the owner holds for other nodes' participants
 };
 inline const std::string sessions_key = "rc:sessions";
 
@@ -59,12 +61,14 @@ struct link_tokens {
   std::uint64_t version = 0;
 };
 
-// An entry of the inbox: an edit a participant on `node` made.
+// An entry of the inbox: an edit a participant on `node` made, or (`kind`
+// "lock" or "unlock", `op` {"ids":[...]}) an edit lock it asked for.
 struct inbox_entry {
   std::string id;  // the stream's
   std::string node, client, name;
   boost::json::object op;
   std::optional<std::uint32_t> re;
+  std::string kind;  // empty: an edit
 };
 
 // An answer to one client on another node (an error for an edit it sent).

@@ -27,6 +27,14 @@ std::optional<std::string> edit_locks::refusal(const std::vector<participant>& l
   return std::nullopt;
 }
 
+std::optional<std::string> edit_locks::refusal(const participant& holder, const std::string& by,
+                                               const std::vector<std::string>& objects) {
+  if (holder.id == by) return std::nullopt;
+  for (const std::string& object : objects)
+    if (holds(holder, object)) return object + " is being edited by " + holder.name;
+  return std::nullopt;
+}
+
 void edit_locks::lock(participant& p, const std::vector<std::string>& objects) {
   const auto now = now_();
   const std::uint64_t hold = next_hold_++;
@@ -75,19 +83,28 @@ bool edit_locks::release(std::vector<participant>& list, const std::string& obje
 }
 
 bool edit_locks::expire(std::vector<participant>& list) {
-  const auto now = now_();
   bool any = false;
-  for (participant& p : list)
-    any = std::erase_if(p.locks, [&](const held_lock& l) { return now - l.last >= idle_; }) || any;
+  for (participant& p : list) any = expire(p) || any;
   return any;
+}
+
+bool edit_locks::expire(participant& p) {
+  const auto now = now_();
+  return std::erase_if(p.locks, [&](const held_lock& l) { return now - l.last >= idle_; }) > 0;
 }
 
 std::optional<edit_locks::clock::time_point> edit_locks::next_expiry(
     const std::vector<participant>& list) const {
   std::optional<clock::time_point> first;
   for (const participant& p : list)
-    for (const held_lock& l : p.locks)
-      if (!first || l.last + idle_ < *first) first = l.last + idle_;
+    if (auto t = next_expiry(p); t && (!first || *t < *first)) first = t;
+  return first;
+}
+
+std::optional<edit_locks::clock::time_point> edit_locks::next_expiry(const participant& p) const {
+  std::optional<clock::time_point> first;
+  for (const held_lock& l : p.locks)
+    if (!first || l.last + idle_ < *first) first = l.last + idle_;
   return first;
 }
 

@@ -38,6 +38,9 @@ class edit_locks {
   // than `by` holds; nothing when `by` may change them all.
   static std::optional<std::string> refusal(const std::vector<participant>& list, const std::string& by,
                                             const std::vector<std::string>& objects);
+  // The same for one participant (fleet mode: one of another node's).
+  static std::optional<std::string> refusal(const participant& holder, const std::string& by,
+                                            const std::vector<std::string>& objects);
   // `p` takes `objects` (refusal() said yes): those already held are
   // renewed and keep their hold, the others share a new one.
   void lock(participant& p, const std::vector<std::string>& objects);
@@ -50,8 +53,10 @@ class edit_locks {
   static bool release(std::vector<participant>& list, const std::string& object);
   // Drops the locks idle for the idle time; false when none was.
   bool expire(std::vector<participant>& list);
+  bool expire(participant& p);
   // When the next lock falls idle, if any is held.
   std::optional<clock::time_point> next_expiry(const std::vector<participant>& list) const;
+  std::optional<clock::time_point> next_expiry(const participant& p) const;
 
  private:
   now_function now_;

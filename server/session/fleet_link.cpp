@@ -97,6 +97,34 @@ void fleet_link::watch_tokens(fleet::session_log& log) {
   handlers_.on_tokens(std::move(*t));
 }
 
+void fleet_link::set_remote_locks(std::string locks) {
+  std::lock_guard lock(mutex_);
+  remote_locks_ = std::move(locks);
+}
+
+// The owner writes the locks it holds for other nodes' participants; a
+// replica reads them, for its own participants.
+void fleet_link::share_locks(fleet::redis_connection& conn) {
+  if (lease_) {
+    std::string table;
+    {
+      std::lock_guard lock(mutex_);
+      table = remote_locks_;
+    }
+    (void)conn.command({"SET", keys_.locks, table, "PX", std::to_string(presence_ttl.count())});
+    others_locks_.reset();
+    return;
+  }
+  auto r = conn.command({"GET", keys_.locks});
+  if (!r || r->is_error()) return;
+  const std::string text = r->type == fleet::redis_reply::kind::string ? r->text : "{}";
+  if (text == others_locks_) return;
+  auto parsed = level::parse_json_exact(text);
+  if (!parsed || !parsed->is_object()) return;
+  others_locks_ = text;
+  handlers_.on_locks(std::move(parsed->as_object()));
+}
+
 void fleet_link::run() {
   fleet::redis_connection conn(settings_.redis, settings_.timeout + read_block);
   fleet::session_log log(conn, session_);
@@ -166,6 +194,7 @@ void fleet_link::run() {
       next_presence_ = clock::now() + presence_every;
       share_presence(conn);
       watch_tokens(log);
+      share_locks(conn);
     }
     read_streams(conn, lease_.has_value());
   }

@@ -49,6 +49,9 @@ class fleet_link {
     // The session's tokens in Redis have a new version (a link was
     // regenerated, on any node).
     std::function<void(fleet::link_tokens)> on_tokens;
+    // A replica's view of the owner's edit locks of other nodes'
+    // participants (rc:{S}:locks) changed.
+    std::function<void(boost::json::object)> on_locks;
   };
 
   fleet_link(fleet_settings settings, std::string session, std::uint64_t op_seq, handlers h);
@@ -69,12 +72,16 @@ class fleet_link {
   // This node's participants' presence entries (a JSON array), which the
   // thread shares with the other nodes.
   void set_local_presence(std::string entries);
+  // The owner's locks of other nodes' participants (a JSON object), which
+  // the thread writes while this node owns the session.
+  void set_remote_locks(std::string locks);
 
  private:
   void run();
   void read_streams(fleet::redis_connection& reader, bool as_owner);
   void share_presence(fleet::redis_connection& conn);
   void watch_tokens(fleet::session_log& log);
+  void share_locks(fleet::redis_connection& conn);
 
   fleet_settings settings_;
   std::string session_;
@@ -90,6 +97,7 @@ class fleet_link {
   std::optional<std::uint64_t> follow_from_;  // a new log position
   bool demoted_by_session_ = false;
   std::string local_presence_ = "[]";
+  std::string remote_locks_ = "{}";
 
   // The thread's own.
   std::optional<fleet::lease> lease_;
@@ -99,6 +107,7 @@ class fleet_link {
   std::chrono::steady_clock::time_point next_renew_{}, next_try_{}, renewed_at_{}, next_presence_{};
   std::string others_presence_;                  // what on_presence was last given
   std::optional<std::uint64_t> tokens_version_;  // what on_tokens was last given
+  std::optional<std::string> others_locks_;      // what on_locks was last given, as a replica
 };
 
 }  // namespace roomcast::server

@@ -302,7 +302,10 @@ void level_session::publish_scene() {
 
 void level_session::broadcast_presence() {
   presence_pace_.ran();
-  if (fleet_) fleet_->set_local_presence(json::serialize(participants_.own_json()));
+  if (fleet_) {
+    fleet_->set_local_presence(json::serialize(participants_.own_json()));
+    if (lease_) fleet_->set_remote_locks(remote_locks_json());
+  }
   participants_.send_all(std::make_shared<const std::string>(participants_.presence_message()), true);
 }
 

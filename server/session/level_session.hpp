@@ -171,6 +171,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::optional<std::string> lock_refusal(const participant& p, const level::applied_edit& a) const;
   std::uint64_t lock_hold(participant& p, const level::applied_edit& a);
   void schedule_lock_expiry();
+  void take_lock(participant& p, const std::vector<std::string>& ids, std::optional<std::uint32_t> re);
+  // Someone other than `by` holds one of `objects`: on this node or, for the
+  // owner in fleet mode, on another.
+  std::optional<std::string> held_by_other(const std::string& by,
+                                           const std::vector<std::string>& objects) const;
 
   // Level files (level_session_files.cpp).
   void do_load_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
@@ -182,8 +187,13 @@ class level_session : public std::enable_shared_from_this<level_session> {
   bool fleet_replica() const { return fleet_ && !lease_; }
   bool fleet_journal(const participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void forward_edit(participant& p, boost::json::object op, std::optional<std::uint32_t> re);
-  void on_inbox(std::vector<fleet::inbox_entry> entries);
+  void on_inbox(std::vector<fleet::inbox_entry> entries, bool backlog = false);
   void on_outbox(std::vector<fleet::outbox_entry> entries);
+  void forward_lock(participant& p, const std::string& kind, const std::vector<std::string>* ids,
+                    std::optional<std::uint32_t> re);
+  void on_others_presence(const boost::json::array& others);
+  void on_locks(const boost::json::object& table);
+  std::string remote_locks_json() const;
   void apply_logged(const level::journal_record& r);
   void resync(bool new_level, const std::string& by);
   void become_owner(fleet::lease held, std::uint64_t op_seq);
@@ -248,6 +258,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
   struct remote_participant {
     participant who;
     std::string node;
+    bool seen = false;  // in its node's presence: when it is not any more, its locks go
   };
   std::map<std::string, remote_participant> remote_;
   std::string inbox_id_;            // the inbox entry being handled, if any

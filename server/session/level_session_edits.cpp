@@ -103,7 +103,15 @@ void level_session::do_undo(participant& p, bool redo, std::optional<std::uint32
 // Why `a` may not be made by `p`: an object of it someone else holds.
 std::optional<std::string> level_session::lock_refusal(const participant& p,
                                                        const level::applied_edit& a) const {
-  return edit_locks::refusal(participants_.list(), p.id, targets_of(a));
+  return held_by_other(p.id, targets_of(a));
+}
+
+std::optional<std::string> level_session::held_by_other(const std::string& by,
+                                                        const std::vector<std::string>& objects) const {
+  if (auto held = edit_locks::refusal(participants_.list(), by, objects)) return held;
+  for (const auto& [id, r] : remote_)
+    if (auto held = edit_locks::refusal(r.who, by, objects)) return held;
+  return std::nullopt;
 }
 
 // The lock hold of p's that `a` was made under (its locks renewed), or 0.
@@ -113,24 +121,32 @@ std::uint64_t level_session::lock_hold(participant& p, const level::applied_edit
 
 void level_session::lock(std::string client_id, std::vector<std::string> ids,
                          std::optional<std::uint32_t> re) {
-  asio::post(
-      strand_, [self = shared_from_this(), client_id = std::move(client_id), ids = std::move(ids), re] {
-        participant* p = self->participants_.find(client_id);
-        if (!p || self->stopped_) return;
-        for (const std::string& id : ids)
-          if (!self->has_object(id))
-            return self->reply_error(*p, error_kind::not_found, "lock.ids: no object \"" + id + "\"", re);
-        if (auto held = edit_locks::refusal(self->participants_.list(), p->id, ids))
-          return self->reply_error(*p, error_kind::locked, *held, re);
-        self->locks_.lock(*p, ids);
-        self->schedule_presence();
-        self->schedule_lock_expiry();
-      });
+  asio::post(strand_,
+             [self = shared_from_this(), client_id = std::move(client_id), ids = std::move(ids), re] {
+               participant* p = self->participants_.find(client_id);
+               if (!p || self->stopped_) return;
+               // Fleet mode: the owner decides for everyone.
+               if (self->fleet_replica()) return self->forward_lock(*p, "lock", &ids, re);
+               self->take_lock(*p, ids, re);
+             });
+}
+
+void level_session::take_lock(participant& p, const std::vector<std::string>& ids,
+                              std::optional<std::uint32_t> re) {
+  for (const std::string& id : ids)
+    if (!has_object(id))
+      return reply_error(p, error_kind::not_found, "lock.ids: no object \"" + id + "\"", re);
+  if (auto held = held_by_other(p.id, ids)) return reply_error(p, error_kind::locked, *held, re);
+  locks_.lock(p, ids);
+  schedule_presence();
+  schedule_lock_expiry();
 }
 
 void level_session::unlock(std::string client_id, std::optional<std::vector<std::string>> ids) {
   asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), ids = std::move(ids)] {
     participant* p = self->participants_.find(client_id);
+    if (p && !self->stopped_ && self->fleet_replica())
+      return self->forward_lock(*p, "unlock", ids ? &*ids : nullptr, std::nullopt);
     if (p && edit_locks::unlock(*p, ids ? &*ids : nullptr)) self->schedule_presence();
   });
 }
@@ -139,14 +155,18 @@ void level_session::unlock(std::string client_id, std::optional<std::vector<std:
 // renewed since are found alive then and the timer set again.
 void level_session::schedule_lock_expiry() {
   if (lock_timer_armed_ || stopped_) return;
-  const auto next = locks_.next_expiry(participants_.list());
+  auto next = locks_.next_expiry(participants_.list());
+  for (const auto& [id, r] : remote_)
+    if (auto t = locks_.next_expiry(r.who); t && (!next || *t < *next)) next = t;
   if (!next) return;
   lock_timer_armed_ = true;
   lock_timer_.expires_at(*next);
   lock_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
     self->lock_timer_armed_ = false;
     if (ec || self->stopped_) return;
-    if (self->locks_.expire(self->participants_.list())) self->schedule_presence();
+    bool expired = self->locks_.expire(self->participants_.list());
+    for (auto& [id, r] : self->remote_) expired = self->locks_.expire(r.who) || expired;
+    if (expired) self->schedule_presence();
     self->schedule_lock_expiry();
   });
 }
@@ -191,7 +211,9 @@ void level_session::make_current(level::applied_edit& a, render::scene scene, co
   for (const level::edit_change& c : a.changes) {
     if (c.verb != "removed") continue;
     const bool unselected = participants_.deselect(c.target);
-    const bool unlocked = edit_locks::release(participants_.list(), c.target);
+    bool unlocked = edit_locks::release(participants_.list(), c.target);
+    const std::vector<std::string> gone{c.target};
+    for (auto& [id, r] : remote_) unlocked = edit_locks::unlock(r.who, &gone) || unlocked;
     deselected = deselected || unselected || unlocked;
   }
   if (deselected) schedule_presence();

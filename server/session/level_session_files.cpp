@@ -75,6 +75,7 @@ void level_session::replace_level(participant& p, const std::string& name, level
   ++op_seq_;
   history_.forget_changes();
   participants_.start_afresh(level_.spawn);
+  for (auto& [id, r] : remote_) r.who.locks.clear();  // fleet mode: other nodes' participants
   tracks_.clear();
   install_scene(std::move(next.scene), level::level_doc{});
   if (auto w = scene_.spawn_warning()) log_warnings({*w});

@@ -3,6 +3,8 @@
 // replica follows the log, and sends its clients' edits to the inbox.
 #include "server/session/level_session.hpp"
 
+#include <algorithm>
+
 #include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 #include <boost/json/serialize.hpp>
@@ -59,11 +61,8 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
       on_strand([](level_session& s, std::vector<fleet::inbox_entry> in) { s.on_inbox(std::move(in)); });
   h.on_outbox =
       on_strand([](level_session& s, std::vector<fleet::outbox_entry> out) { s.on_outbox(std::move(out)); });
-  h.on_presence = on_strand([](level_session& s, json::array others) {
-    s.participants_.set_guests(others);
-    s.publish_scene();  // their avatars
-    s.schedule_presence();
-  });
+  h.on_presence = on_strand([](level_session& s, json::array others) { s.on_others_presence(others); });
+  h.on_locks = on_strand([](level_session& s, json::object table) { s.on_locks(table); });
   h.on_tokens =
       on_strand([](level_session& s, fleet::link_tokens t) { s.adopt_tokens(t, "", std::nullopt); });
   participants_.set_id_prefix(settings.node + "-");
@@ -200,13 +199,46 @@ void level_session::adopt_tokens(const fleet::link_tokens& t, const std::string&
 // A replica's client edits: to the owner's inbox; `applied` (or an error
 // from the owner) comes back through the log (or this node's outbox).
 void level_session::forward_edit(participant& p, json::object op, std::optional<std::uint32_t> re) {
-  auto pushed = fleet_->writer().push_inbox({"", fleet_->settings().node, p.id, p.name, std::move(op), re});
+  auto pushed =
+      fleet_->writer().push_inbox({"", fleet_->settings().node, p.id, p.name, std::move(op), re, ""});
   if (!pushed)
     reply_error(p, error_kind::unavailable,
                 "the edit cannot reach session " + name_ + "'s owner (" + pushed.message() + ")", re);
 }
 
-void level_session::on_inbox(std::vector<fleet::inbox_entry> entries) {
+// A replica's clients' lock and unlock: to the owner's inbox, like edits.
+// What the owner holds comes back in rc:{S}:locks (on_locks), a refusal
+// through this node's outbox.
+void level_session::forward_lock(participant& p, const std::string& kind, const std::vector<std::string>* ids,
+                                 std::optional<std::uint32_t> re) {
+  json::object op;
+  if (ids) {
+    json::array& list = op["ids"].emplace_array();
+    for (const std::string& id : *ids) list.push_back(json::value(id));
+  }
+  auto pushed =
+      fleet_->writer().push_inbox({"", fleet_->settings().node, p.id, p.name, std::move(op), re, kind});
+  if (!pushed)
+    reply_error(p, error_kind::unavailable,
+                kind + ": the request cannot reach session " + name_ + "'s owner (" + pushed.message() + ")",
+                re);
+}
+
+namespace {
+
+// The ids of a forwarded lock request; none when it names none (an unlock of all).
+std::optional<std::vector<std::string>> lock_ids(const json::object& op) {
+  const json::value* v = op.if_contains("ids");
+  if (!v || !v->is_array()) return std::nullopt;
+  std::vector<std::string> ids;
+  for (const json::value& id : v->as_array())
+    if (id.is_string()) ids.emplace_back(id.get_string());
+  return ids;
+}
+
+}  // namespace
+
+void level_session::on_inbox(std::vector<fleet::inbox_entry> entries, bool backlog) {
   for (fleet::inbox_entry& e : entries) {
     if (!lease_ || stopped_) return;                           // the next owner reads them from the cursor
     if (!fleet::stream_id_after(e.id, inbox_done_)) continue;  // read already, in become_owner
@@ -220,7 +252,13 @@ void level_session::on_inbox(std::vector<fleet::inbox_entry> entries) {
     }
     r.who.name = e.name;
     inbox_id_ = e.id;
-    if (const std::string& off = persistence_.read_only(); !off.empty())
+    if (!e.kind.empty()) {
+      const auto ids = lock_ids(e.op);
+      // Lock requests sent before this node owned the session are dropped
+      // with the locks the last owner held.
+      if (e.kind == "lock" && ids && !backlog) take_lock(r.who, *ids, e.re);
+      if (e.kind == "unlock" && edit_locks::unlock(r.who, ids ? &*ids : nullptr)) schedule_presence();
+    } else if (const std::string& off = persistence_.read_only(); !off.empty())
       reply_error(r.who, error_kind::read_only, off, e.re);
     else
       dispatch_edit(r.who, e.op, e.re);
@@ -314,10 +352,60 @@ void level_session::resync(bool new_level, const std::string& by) {
   if (new_level) broadcast_presence();
 }
 
+// The other nodes' participants changed. The owner drops the locks of those
+// of its remote participants who were listed and are not any more: they
+// left, or their node's entry expired (it died).
+void level_session::on_others_presence(const json::array& others) {
+  participants_.set_guests(others);
+  publish_scene();  // their avatars
+  if (lease_)
+    for (auto& [id, r] : remote_) {
+      const bool listed = std::any_of(others.begin(), others.end(), [&](const json::value& e) {
+        const json::value* v = e.is_object() ? e.as_object().if_contains("id") : nullptr;
+        return v && v->is_string() && v->get_string() == id;
+      });
+      if (listed) r.seen = true;
+      if (!listed && r.seen) r.who.locks.clear();
+    }
+  schedule_presence();
+}
+
+// A replica shows its participants the locks the owner holds for them.
+void level_session::on_locks(const json::object& table) {
+  if (lease_ || stopped_) return;
+  bool changed = false;
+  for (participant& p : participants_.list()) {
+    std::vector<std::string> held;
+    if (const json::value* v = table.if_contains(p.id); v && v->is_array())
+      for (const json::value& id : v->as_array())
+        if (id.is_string()) held.emplace_back(id.get_string());
+    std::vector<std::string> had;
+    for (const held_lock& l : p.locks) had.push_back(l.object);
+    if (had == held) continue;
+    p.locks.clear();
+    for (std::string& id : held) p.locks.push_back(held_lock{std::move(id), 0, edit_locks::clock::now()});
+    changed = true;
+  }
+  if (changed) schedule_presence();
+}
+
+std::string level_session::remote_locks_json() const {
+  json::object table;
+  for (const auto& [id, r] : remote_) {
+    if (r.who.locks.empty()) continue;
+    json::array& list = table[id].emplace_array();
+    for (const held_lock& l : r.who.locks) list.push_back(json::value(l.object));
+  }
+  return json::serialize(table);
+}
+
 void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
   if (stopped_) return;
   if (op_seq_ != op_seq) resync(false, "");
   lease_ = held;
+  // The last owner's locks are dropped; holders take them again.
+  for (participant& p : participants_.list()) p.locks.clear();
+  schedule_presence();
   fleet_snapshot_seq_ = std::min(fleet_snapshot_seq_, op_seq_);
   {
     std::lock_guard lock(summary_mutex_);
@@ -334,7 +422,7 @@ void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
     auto backlog = fleet_->writer().inbox_after(inbox_done_, 500);
     if (!backlog || backlog->empty() || !lease_) return;
     const std::string last = backlog->back().id;
-    on_inbox(std::move(*backlog));
+    on_inbox(std::move(*backlog), true);
     inbox_done_ = last;  // an unreadable entry is skipped, not read again
   }
 }

@@ -2,8 +2,8 @@
 // One session served by two nodes (an owner and a render replica), edits
 // from either applied in one order everywhere, a cold node built from the
 // snapshot and the log, ownership moving when the owner goes, Redis down
-// refusing edits while frames go on, and a regenerated link revoked on
-// every node.
+// refusing edits while frames go on, a regenerated link revoked on every
+// node, and an edit lock taken on one node holding on all.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -31,10 +31,12 @@ class fleet_test : public ::testing::Test {
     redis_ = std::make_unique<test::redis_process>(scratch_.path() / "redis");
   }
 
-  std::unique_ptr<test_server> node(const std::string& id) {
+  std::unique_ptr<test_server> node(const std::string& id,
+                                    const std::function<void(server_options&)>& more = {}) {
     return std::make_unique<test_server>(site_, [&](server_options& o) {
       o.redis = redis_->url();
       o.node_id = id;
+      if (more) more(o);
     });
   }
 
@@ -303,6 +305,96 @@ TEST_F(fleet_test, a_link_regenerated_on_the_replica_is_revoked_on_the_owner_and
   // Bob's edits still reach the owner.
   int seq = 10;
   EXPECT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.5})", seq));
+}
+
+// Sends `op` as participant `id` until an answer other than `locked` comes:
+// the applied message, or none.
+std::optional<json::object> edit_until_unlocked(peer& p, const std::string& id, const std::string& op,
+                                                int& seq) {
+  const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+  while (std::chrono::steady_clock::now() < deadline) {
+    p.edit(op, ++seq);
+    for (;;) {
+      auto m = p.next_text(5s);
+      if (!m) return std::nullopt;
+      if (!m->contains("re") || m->at("re").to_number<int>() != seq) continue;
+      if (text(*m, "type") == "applied" && text(*m, "by") == id) return m;
+      if (text(*m, "type") != "error") continue;
+      if (text(*m, "code") != "locked") return std::nullopt;
+      break;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  return std::nullopt;
+}
+
+// `p` is shown, in presence, that participant `id` holds `object`.
+bool shows_lock(peer& p, const std::string& id, const std::string& object) {
+  const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto m = p.next("presence", 2s);
+    if (!m) continue;
+    for (const auto& e : m->at("participants").as_array())
+      if (text(e.as_object(), "id") == id && e.at("locks") == json::array{json::value(object)}) return true;
+  }
+  return false;
+}
+
+TEST_F(fleet_test, an_edit_lock_taken_on_one_node_holds_on_every_node) {
+  // Locks that never fall idle here: what lets them go is the test's.
+  const auto no_idle = [](server_options& o) { o.lock_idle = std::chrono::hours(1); };
+  auto a_node = node("rc1", no_idle);
+  auto b_node = node("rc2", no_idle);
+  peer ann(a_node->port()), bob(b_node->port());
+  const std::string ann_id = ann.join(a_node->editor_token(), "Ann");
+  const std::string bob_id = bob.join(b_node->editor_token(), "Bob");
+  ASSERT_FALSE(ann_id.empty() || bob_id.empty());
+  int seq_a = 0, seq_b = 0;
+  ASSERT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.4})", seq_b)) << "rc1 owns it";
+
+  // Bob, on the replica, locks m1: both nodes show it, and the owner
+  // refuses Ann's edit and Ann's lock of it, as a single node does.
+  bob.send(json::object{{"type", "lock"}, {"seq", ++seq_b}, {"ids", json::array{"m1"}}});
+  EXPECT_TRUE(shows_lock(ann, bob_id, "m1")) << "rc1's presence shows Bob's lock";
+  EXPECT_TRUE(shows_lock(bob, bob_id, "m1")) << "rc2's presence shows Bob's lock";
+  ann.edit(R"({"op":"update_model","id":"m1","position":[2,0,0]})", ++seq_a);
+  auto refused = ann.next("error");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(text(*refused, "code"), "locked");
+  EXPECT_EQ(text(*refused, "message"), "m1 is being edited by Bob");
+  ann.send(json::object{{"type", "lock"}, {"seq", ++seq_a}, {"ids", json::array{"m1"}}});
+  auto lock_refused = ann.next("error");
+  ASSERT_TRUE(lock_refused);
+  EXPECT_EQ(text(*lock_refused, "code"), "locked");
+  // The holder edits it.
+  bob.edit(R"({"op":"update_model","id":"m1","position":[1,0,0]})", ++seq_b);
+  auto held = bob.next("applied");
+  ASSERT_TRUE(held);
+  EXPECT_EQ(text(*held, "by"), bob_id);
+
+  // Unlocked on rc2, Ann's edit is applied.
+  bob.send(json::object{{"type", "unlock"}});
+  auto applied =
+      edit_until_unlocked(ann, ann_id, R"({"op":"update_model","id":"m1","position":[3,0,0]})", seq_a);
+  ASSERT_TRUE(applied);
+  EXPECT_EQ(text(*applied, "by"), ann_id);
+
+  // Ann's lock, on the owner, holds against Bob's edit from the replica.
+  ann.send(json::object{{"type", "lock"}, {"seq", ++seq_a}, {"ids", json::array{"m1"}}});
+  EXPECT_TRUE(shows_lock(bob, ann_id, "m1"));
+  bob.edit(R"({"op":"update_model","id":"m1","position":[4,0,0]})", ++seq_b);
+  auto bob_refused = bob.next("error");
+  ASSERT_TRUE(bob_refused);
+  EXPECT_EQ(text(*bob_refused, "code"), "locked");
+  EXPECT_EQ(text(*bob_refused, "message"), "m1 is being edited by Ann");
+  ann.send(json::object{{"type", "unlock"}});
+
+  // A lock of a node that stops goes with it.
+  bob.send(json::object{{"type", "lock"}, {"seq", ++seq_b}, {"ids", json::array{"m1"}}});
+  ASSERT_TRUE(shows_lock(ann, bob_id, "m1"));
+  b_node.reset();
+  EXPECT_TRUE(
+      edit_until_unlocked(ann, ann_id, R"({"op":"update_model","id":"m1","position":[5,0,0]})", seq_a));
 }
 
 TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_refuses_edits) {

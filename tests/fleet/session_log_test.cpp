@@ -204,7 +204,7 @@ TEST_F(session_log_test, the_inbox_carries_edits_and_the_cursor_moves_with_what_
   session_log log(*conn_, "s");
   ASSERT_TRUE(log.create("e", "v", snapshot_at(0, "x"), 0));
   auto l = **log.acquire("rc1");
-  inbox_entry e{"", "rc2", "rc2-c4", "Ann", json::object{{"op", "add_light"}}, 17};
+  inbox_entry e{"", "rc2", "rc2-c4", "Ann", json::object{{"op", "add_light"}}, 17, ""};
   auto id = log.push_inbox(e);
   ASSERT_TRUE(id) << id.message();
   auto read = conn_->command({"XRANGE", session_keys("s").inbox, "-", "+"});
@@ -230,7 +230,7 @@ TEST_F(session_log_test, the_inbox_is_read_after_an_entry_in_order) {
   ASSERT_TRUE(log.create("e", "v", snapshot_at(0, "x"), 0));
   std::vector<std::string> ids;
   for (std::uint32_t re = 1; re <= 5; ++re)
-    ids.push_back(*log.push_inbox({"", "rc2", "rc2-c1", "Ann", json::object{{"op", "undo"}}, re}));
+    ids.push_back(*log.push_inbox({"", "rc2", "rc2-c1", "Ann", json::object{{"op", "undo"}}, re, ""}));
   for (std::size_t i = 1; i < ids.size(); ++i) {
     EXPECT_TRUE(stream_id_after(ids[i], ids[i - 1]));
     EXPECT_FALSE(stream_id_after(ids[i - 1], ids[i]));
