@@ -419,6 +419,14 @@ TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_re
   EXPECT_EQ(text(*refused, "code"), "unavailable");
   b.send(json::object{{"type", "look"}, {"dyaw", 20}, {"dpitch", 0}});
   EXPECT_GT(b.frames_within(2s), 0) << "frames go on without Redis";
+  // A new link cannot be made for the fleet: nothing changes.
+  const std::string viewer = b_node->viewer_token();
+  b.send(json::object{{"type", "regenerate_link"}, {"seq", ++seq}, {"role", "viewer"}});
+  auto no_link = b.next("error");
+  ASSERT_TRUE(no_link);
+  EXPECT_EQ(text(*no_link, "code"), "unavailable");
+  EXPECT_EQ(no_link->at("re").to_number<int>(), seq);
+  EXPECT_EQ(b_node->viewer_token(), viewer);
 }
 
 }  // namespace
