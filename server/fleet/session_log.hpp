@@ -17,7 +17,8 @@ namespace roomcast::fleet {
 // A session's keys in Redis, all under one hash tag so that a session stays
 // in one Redis Cluster slot (docs/scale-out.md "Keys"):
 //
-//   rc:{S}:meta       hash: name, editor_token, viewer_token, clock (ms)
+//   rc:{S}:meta       hash: name, editor_token, viewer_token, clock (ms),
+//                     links (how many times a link was regenerated)
 //   rc:{S}:snap       the level at some op number: {"op_seq","level_file","level"}
 //   rc:{S}:seq        the number of the last op in the log
 //   rc:{S}:log        stream: op N is entry "N-0", field r = a journal record
@@ -28,6 +29,7 @@ namespace roomcast::fleet {
 //   rc:{S}:out:<node> stream: the owner's answers to a node's clients
 //   rc:{S}:presence:<node>  a node's participants (presence entries), while it has any
 //   rc:{S}:nodes      set: the nodes that have served the session
+//   rc:{S}:locks      the owner's edit locks of other nodes' participants, PX 3000
 //
 // and one set for the fleet, rc:sessions, of every session's name.
 struct session_keys {
@@ -36,6 +38,7 @@ struct session_keys {
   std::string outbox(const std::string& node) const;
   std::string presence(const std::string& node) const;  // a node's participants, PX 3000
   std::string nodes;                                    // set: the nodes that have served the session
+  std::string locks;  // {"<client>":["m3",...]}: what the owner holds for other nodes' participants
 };
 inline const std::string sessions_key = "rc:sessions";
 
@@ -51,12 +54,21 @@ constexpr auto lease_ttl = std::chrono::milliseconds(3000);
 // session, or nobody does), or an op that does not follow the log's last.
 enum class refusal { none, fenced, out_of_order };
 
-// An entry of the inbox: an edit a participant on `node` made.
+// A session's links as the fleet has them: the tokens, and how many times
+// one was regenerated (so that a node can tell newer tokens from older).
+struct link_tokens {
+  std::string editor, viewer;
+  std::uint64_t version = 0;
+};
+
+// An entry of the inbox: an edit a participant on `node` made, or (`kind`
+// "lock" or "unlock", `op` {"ids":[...]}) an edit lock it asked for.
 struct inbox_entry {
   std::string id;  // the stream's
   std::string node, client, name;
   boost::json::object op;
   std::optional<std::uint32_t> re;
+  std::string kind;  // empty: an edit
 };
 
 // An answer to one client on another node (an error for an edit it sent).
@@ -112,8 +124,11 @@ class session_log {
   // load_level record in the log that tells followers to read it.
   result<refusal> load_level(const lease& held, std::uint64_t op_seq, const std::string& snapshot_text,
                              const std::string& by);
-  // Tokens replaced (a new link).
-  result<bool> set_tokens(const std::string& editor_token, const std::string& viewer_token);
+  // A new link: the token of one role replaced, the other left as the fleet
+  // has it, and the version counted up, in one step; the tokens after it.
+  result<link_tokens> regenerate_token(bool editor, const std::string& token);
+  // The tokens and their version.
+  result<link_tokens> tokens();
 
   // An edit for the owner; returns its id.
   result<std::string> push_inbox(const inbox_entry& e);

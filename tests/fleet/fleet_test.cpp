@@ -1,8 +1,9 @@
 // Fleet mode end to end: real nodes sharing a real redis-server on loopback.
 // One session served by two nodes (an owner and a render replica), edits
 // from either applied in one order everywhere, a cold node built from the
-// snapshot and the log, ownership moving when the owner goes, and Redis
-// down refusing edits while frames go on.
+// snapshot and the log, ownership moving when the owner goes, Redis down
+// refusing edits while frames go on, a regenerated link revoked on every
+// node, and an edit lock taken on one node holding on all.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -30,10 +31,12 @@ class fleet_test : public ::testing::Test {
     redis_ = std::make_unique<test::redis_process>(scratch_.path() / "redis");
   }
 
-  std::unique_ptr<test_server> node(const std::string& id) {
+  std::unique_ptr<test_server> node(const std::string& id,
+                                    const std::function<void(server_options&)>& more = {}) {
     return std::make_unique<test_server>(site_, [&](server_options& o) {
       o.redis = redis_->url();
       o.node_id = id;
+      if (more) more(o);
     });
   }
 
@@ -54,6 +57,21 @@ class fleet_test : public ::testing::Test {
       std::this_thread::sleep_for(100ms);
     }
     return std::nullopt;
+  }
+
+  // The token of a link ("/?session=S&token=T").
+  static std::string token_of(const json::value& link) {
+    const std::string s(link.as_string());
+    return s.substr(s.find("token=") + 6);
+  }
+
+  // `p` was told its link is dead and closed as a single node closes it.
+  static void expect_revoked(peer& p) {
+    auto told = p.next("error");
+    ASSERT_TRUE(told);
+    EXPECT_EQ(text(*told, "code"), "unauthorized");
+    EXPECT_EQ(p.wait_closed(), 1008);
+    EXPECT_EQ(p.close_reason(), "link_regenerated");
   }
 
   test::temp_dir scratch_;
@@ -216,6 +234,169 @@ TEST_F(fleet_test, random_ops_leave_the_same_scene_on_owner_replica_and_a_cold_n
   EXPECT_EQ(json::serialize(wa.welcome.at("scene")), json::serialize(wc.welcome.at("scene")));
 }
 
+TEST_F(fleet_test, a_link_regenerated_on_the_owner_is_revoked_on_the_replica) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  const std::string old_viewer = a_node->viewer_token();
+  peer ann(a_node->port()), bob(b_node->port()), vic(b_node->port());
+  ASSERT_FALSE(ann.join(a_node->editor_token(), "Ann").empty());
+  ASSERT_FALSE(bob.join(b_node->editor_token(), "Bob").empty());
+  ASSERT_FALSE(vic.join(old_viewer, "Vic").empty());
+
+  ann.send(json::object{{"type", "regenerate_link"}, {"seq", 3}, {"role", "viewer"}});
+  auto mine = ann.next("links");
+  ASSERT_TRUE(mine);
+  EXPECT_EQ(mine->at("re").to_number<int>(), 3);
+  const std::string new_viewer = token_of(mine->at("viewer"));
+  EXPECT_NE(new_viewer, old_viewer);
+
+  // rc2 closes its viewer of the old link and gives its editor the new one.
+  expect_revoked(vic);
+  auto theirs = bob.next("links");
+  ASSERT_TRUE(theirs);
+  EXPECT_EQ(token_of(theirs->at("viewer")), new_viewer);
+  EXPECT_EQ(token_of(theirs->at("editor")), a_node->editor_token());
+  EXPECT_EQ(b_node->viewer_token(), new_viewer);
+
+  peer stale(b_node->port()), fresh(b_node->port());
+  EXPECT_TRUE(stale.join(old_viewer, "Old").empty()) << "rc2 refuses the old viewer link";
+  ASSERT_FALSE(fresh.join(new_viewer, "New").empty());
+  EXPECT_EQ(text(fresh.welcome, "role"), "viewer");
+  // The editors stay.
+  int seq = 10;
+  EXPECT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.5})", seq));
+}
+
+TEST_F(fleet_test, a_link_regenerated_on_the_replica_is_revoked_on_the_owner_and_on_a_later_node) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  const std::string old_editor = a_node->editor_token();
+  peer ann(a_node->port()), bob(b_node->port()), vic(a_node->port());
+  ASSERT_FALSE(ann.join(old_editor, "Ann").empty());
+  ASSERT_FALSE(bob.join(old_editor, "Bob").empty());
+  ASSERT_FALSE(vic.join(a_node->viewer_token(), "Vic").empty());
+
+  // Bob, on the replica, makes a new editor link: Ann (on the owner) joined
+  // with the old one and is closed; Bob, who asked, stays.
+  bob.send(json::object{{"type", "regenerate_link"}, {"seq", 4}, {"role", "editor"}});
+  auto mine = bob.next("links");
+  ASSERT_TRUE(mine);
+  EXPECT_EQ(mine->at("re").to_number<int>(), 4);
+  const std::string new_editor = token_of(mine->at("editor"));
+  EXPECT_NE(new_editor, old_editor);
+  expect_revoked(ann);
+  EXPECT_EQ(a_node->editor_token(), new_editor);
+
+  peer stale(a_node->port()), fresh(a_node->port());
+  EXPECT_TRUE(stale.join(old_editor, "Old").empty()) << "rc1 refuses the old editor link";
+  ASSERT_FALSE(fresh.join(new_editor, "New").empty());
+  EXPECT_EQ(text(fresh.welcome, "role"), "editor");
+  EXPECT_EQ(token_of(fresh.welcome.at("links").at("editor")), new_editor);
+  // The viewer link did not change: the viewer stays.
+  vic.send(json::object{{"type", "look"}, {"dyaw", 20}, {"dpitch", 0}});
+  EXPECT_GT(vic.frames_within(2s), 0);
+
+  // A node that opens the session afterwards has the new link only.
+  auto c_node = node("rc3");
+  peer late_stale(c_node->port()), late(c_node->port());
+  EXPECT_TRUE(late_stale.join(old_editor, "Old").empty());
+  EXPECT_FALSE(late.join(new_editor, "Cy").empty());
+
+  // Bob's edits still reach the owner.
+  int seq = 10;
+  EXPECT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.5})", seq));
+}
+
+// Sends `op` as participant `id` until an answer other than `locked` comes:
+// the applied message, or none.
+std::optional<json::object> edit_until_unlocked(peer& p, const std::string& id, const std::string& op,
+                                                int& seq) {
+  const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+  while (std::chrono::steady_clock::now() < deadline) {
+    p.edit(op, ++seq);
+    for (;;) {
+      auto m = p.next_text(5s);
+      if (!m) return std::nullopt;
+      if (!m->contains("re") || m->at("re").to_number<int>() != seq) continue;
+      if (text(*m, "type") == "applied" && text(*m, "by") == id) return m;
+      if (text(*m, "type") != "error") continue;
+      if (text(*m, "code") != "locked") return std::nullopt;
+      break;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  return std::nullopt;
+}
+
+// `p` is shown, in presence, that participant `id` holds `object`.
+bool shows_lock(peer& p, const std::string& id, const std::string& object) {
+  const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+  while (std::chrono::steady_clock::now() < deadline) {
+    auto m = p.next("presence", 2s);
+    if (!m) continue;
+    for (const auto& e : m->at("participants").as_array())
+      if (text(e.as_object(), "id") == id && e.at("locks") == json::array{json::value(object)}) return true;
+  }
+  return false;
+}
+
+TEST_F(fleet_test, an_edit_lock_taken_on_one_node_holds_on_every_node) {
+  // Locks that never fall idle here: what lets them go is the test's.
+  const auto no_idle = [](server_options& o) { o.lock_idle = std::chrono::hours(1); };
+  auto a_node = node("rc1", no_idle);
+  auto b_node = node("rc2", no_idle);
+  peer ann(a_node->port()), bob(b_node->port());
+  const std::string ann_id = ann.join(a_node->editor_token(), "Ann");
+  const std::string bob_id = bob.join(b_node->editor_token(), "Bob");
+  ASSERT_FALSE(ann_id.empty() || bob_id.empty());
+  int seq_a = 0, seq_b = 0;
+  ASSERT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.4})", seq_b)) << "rc1 owns it";
+
+  // Bob, on the replica, locks m1: both nodes show it, and the owner
+  // refuses Ann's edit and Ann's lock of it, as a single node does.
+  bob.send(json::object{{"type", "lock"}, {"seq", ++seq_b}, {"ids", json::array{"m1"}}});
+  EXPECT_TRUE(shows_lock(ann, bob_id, "m1")) << "rc1's presence shows Bob's lock";
+  EXPECT_TRUE(shows_lock(bob, bob_id, "m1")) << "rc2's presence shows Bob's lock";
+  ann.edit(R"({"op":"update_model","id":"m1","position":[2,0,0]})", ++seq_a);
+  auto refused = ann.next("error");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(text(*refused, "code"), "locked");
+  EXPECT_EQ(text(*refused, "message"), "m1 is being edited by Bob");
+  ann.send(json::object{{"type", "lock"}, {"seq", ++seq_a}, {"ids", json::array{"m1"}}});
+  auto lock_refused = ann.next("error");
+  ASSERT_TRUE(lock_refused);
+  EXPECT_EQ(text(*lock_refused, "code"), "locked");
+  // The holder edits it.
+  bob.edit(R"({"op":"update_model","id":"m1","position":[1,0,0]})", ++seq_b);
+  auto held = bob.next("applied");
+  ASSERT_TRUE(held);
+  EXPECT_EQ(text(*held, "by"), bob_id);
+
+  // Unlocked on rc2, Ann's edit is applied.
+  bob.send(json::object{{"type", "unlock"}});
+  auto applied =
+      edit_until_unlocked(ann, ann_id, R"({"op":"update_model","id":"m1","position":[3,0,0]})", seq_a);
+  ASSERT_TRUE(applied);
+  EXPECT_EQ(text(*applied, "by"), ann_id);
+
+  // Ann's lock, on the owner, holds against Bob's edit from the replica.
+  ann.send(json::object{{"type", "lock"}, {"seq", ++seq_a}, {"ids", json::array{"m1"}}});
+  EXPECT_TRUE(shows_lock(bob, ann_id, "m1"));
+  bob.edit(R"({"op":"update_model","id":"m1","position":[4,0,0]})", ++seq_b);
+  auto bob_refused = bob.next("error");
+  ASSERT_TRUE(bob_refused);
+  EXPECT_EQ(text(*bob_refused, "code"), "locked");
+  EXPECT_EQ(text(*bob_refused, "message"), "m1 is being edited by Ann");
+  ann.send(json::object{{"type", "unlock"}});
+
+  // A lock of a node that stops goes with it.
+  bob.send(json::object{{"type", "lock"}, {"seq", ++seq_b}, {"ids", json::array{"m1"}}});
+  ASSERT_TRUE(shows_lock(ann, bob_id, "m1"));
+  b_node.reset();
+  EXPECT_TRUE(
+      edit_until_unlocked(ann, ann_id, R"({"op":"update_model","id":"m1","position":[5,0,0]})", seq_a));
+}
+
 TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_refuses_edits) {
   auto a_node = node("rc1");
   auto b_node = node("rc2");
@@ -238,6 +419,14 @@ TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_re
   EXPECT_EQ(text(*refused, "code"), "unavailable");
   b.send(json::object{{"type", "look"}, {"dyaw", 20}, {"dpitch", 0}});
   EXPECT_GT(b.frames_within(2s), 0) << "frames go on without Redis";
+  // A new link cannot be made for the fleet: nothing changes.
+  const std::string viewer = b_node->viewer_token();
+  b.send(json::object{{"type", "regenerate_link"}, {"seq", ++seq}, {"role", "viewer"}});
+  auto no_link = b.next("error");
+  ASSERT_TRUE(no_link);
+  EXPECT_EQ(text(*no_link, "code"), "unavailable");
+  EXPECT_EQ(no_link->at("re").to_number<int>(), seq);
+  EXPECT_EQ(b_node->viewer_token(), viewer);
 }
 
 }  // namespace
