@@ -359,7 +359,10 @@ void level_session::on_others_presence(const json::array& others) {
   participants_.set_guests(others);
   publish_scene();  // their avatars
   if (lease_)
-    for (auto& [id, r] : remote_) {
+    for (auto& entry : remote_) {
+      // A name, not a structured binding: clang 14 lets no lambda capture one.
+      const std::string& id = entry.first;
+      auto& r = entry.second;
       const bool listed = std::any_of(others.begin(), others.end(), [&](const json::value& e) {
         const json::value* v = e.is_object() ? e.as_object().if_contains("id") : nullptr;
         return v && v->is_string() && v->get_string() == id;
