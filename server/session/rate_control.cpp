@@ -78,14 +78,18 @@ void rate_control::allow_half_size(bool allowed) {
   if (!allowed) half_ = false;
 }
 
-int rate_control::bitrate_kbps() const {
+double rate_control::size_floor_kbps() const {
   // At half size a quarter of the pixels: half the floor is still twice the
   // bits a pixel of the full size gets at the floor.
-  return int(std::max(kbps_, half_ ? min_kbps_ * half_below : min_kbps_));
+  return half_ ? min_kbps_ * half_below : min_kbps_;
+}
+
+int rate_control::bitrate_kbps() const {
+  return int(std::max(kbps_, size_floor_kbps()));
 }
 
 double rate_control::frame_rate_share() const {
-  return std::min(1.0, kbps_ / (half_ ? min_kbps_ * half_below : min_kbps_));
+  return std::min(1.0, kbps_ / size_floor_kbps());
 }
 
 }  // namespace roomcast::server

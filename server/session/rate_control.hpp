@@ -62,6 +62,8 @@ class rate_control {
   clock::time_point first_step_{}, last_step_{}, last_backoff_{}, last_resize_{};
 
   void pick_size(clock::time_point now);
+  // The floor for the size frames are rendered at: under it the frame rate falls.
+  double size_floor_kbps() const;
 };
 
 }  // namespace roomcast::server

@@ -65,6 +65,16 @@ class fleet_test : public ::testing::Test {
     return s.substr(s.find("token=") + 6);
   }
 
+  // `p` asks for a new `role` link: the token its `links` answer gives, "" without one.
+  static std::string regenerate(peer& p, const std::string& role, int seq) {
+    p.send(json::object{{"type", "regenerate_link"}, {"seq", seq}, {"role", role}});
+    auto mine = p.next("links");
+    EXPECT_TRUE(mine);
+    if (!mine) return "";
+    EXPECT_EQ(mine->at("re").to_number<int>(), seq);
+    return token_of(mine->at(role));
+  }
+
   // `p` was told its link is dead and closed as a single node closes it.
   static void expect_revoked(peer& p) {
     auto told = p.next("error");
@@ -243,11 +253,8 @@ TEST_F(fleet_test, a_link_regenerated_on_the_owner_is_revoked_on_the_replica) {
   ASSERT_FALSE(bob.join(b_node->editor_token(), "Bob").empty());
   ASSERT_FALSE(vic.join(old_viewer, "Vic").empty());
 
-  ann.send(json::object{{"type", "regenerate_link"}, {"seq", 3}, {"role", "viewer"}});
-  auto mine = ann.next("links");
-  ASSERT_TRUE(mine);
-  EXPECT_EQ(mine->at("re").to_number<int>(), 3);
-  const std::string new_viewer = token_of(mine->at("viewer"));
+  const std::string new_viewer = regenerate(ann, "viewer", 3);
+  ASSERT_FALSE(new_viewer.empty());
   EXPECT_NE(new_viewer, old_viewer);
 
   // rc2 closes its viewer of the old link and gives its editor the new one.
@@ -278,11 +285,8 @@ TEST_F(fleet_test, a_link_regenerated_on_the_replica_is_revoked_on_the_owner_and
 
   // Bob, on the replica, makes a new editor link: Ann (on the owner) joined
   // with the old one and is closed; Bob, who asked, stays.
-  bob.send(json::object{{"type", "regenerate_link"}, {"seq", 4}, {"role", "editor"}});
-  auto mine = bob.next("links");
-  ASSERT_TRUE(mine);
-  EXPECT_EQ(mine->at("re").to_number<int>(), 4);
-  const std::string new_editor = token_of(mine->at("editor"));
+  const std::string new_editor = regenerate(bob, "editor", 4);
+  ASSERT_FALSE(new_editor.empty());
   EXPECT_NE(new_editor, old_editor);
   expect_revoked(ann);
   EXPECT_EQ(a_node->editor_token(), new_editor);
