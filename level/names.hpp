@@ -13,7 +13,7 @@ namespace roomcast::level {
 // used by every entry point that takes one:
 // - level names: load_level, save_level, --level and POST /api/sessions take
 //   exactly the names GET /api/levels lists (list_levels lists only files
-//   whose names pass); the page checks the same rule (web/js/levels.js
+//   whose names pass); the page checks the same rule (web/js/editor/levels.js
 //   LEVEL_NAME: keep the two in step);
 // - session names: --session, POST /api/sessions and the session folders the
 //   server recovers;

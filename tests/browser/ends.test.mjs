@@ -5,8 +5,8 @@
 
 import assert from 'node:assert/strict';
 import { after, before, test } from 'node:test';
-import { Connection, endOf } from '../../web/js/connection.js';
-import { endedMessage } from '../../web/js/ended.js';
+import { Connection, endOf } from '../../web/js/net/connection.js';
+import { endedMessage } from '../../web/js/page/ended.js';
 import { launchBrowser, pageState, startServer, waitFor } from './harness.mjs';
 
 // A stand-in for the browser's WebSocket: the test opens it, speaks as the

@@ -8,27 +8,27 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { setTimeout as sleep } from 'node:timers/promises';
-import { uploadOrder } from '../../web/js/api.js';
-import { objectsInBox } from '../../web/js/box_select.js';
-import { ChangeLog, agoText, verbOf } from '../../web/js/changes.js';
-import { socketUrl } from '../../web/js/connection.js';
-import { labelPlacement, projectToView } from '../../web/js/labels.js';
-import { cleanName, readName } from '../../web/js/name.js';
-import { Follower } from '../../web/js/people.js';
-import { absoluteLink, tokenOf } from '../../web/js/share.js';
-import { Throttle, formatNumber } from '../../web/js/fields.js';
+import { uploadOrder } from '../../web/js/net/api.js';
+import { objectsInBox } from '../../web/js/editor/box_select.js';
+import { ChangeLog, agoText, verbOf } from '../../web/js/editor/changes.js';
+import { socketUrl } from '../../web/js/net/connection.js';
+import { labelPlacement, projectToView } from '../../web/js/people/labels.js';
+import { cleanName, readName } from '../../web/js/people/name.js';
+import { Follower } from '../../web/js/people/people.js';
+import { absoluteLink, tokenOf } from '../../web/js/people/share.js';
+import { Throttle, formatNumber } from '../../web/js/ui/fields.js';
 import {
   alongLine, dragResult, frameRay, framePixel, groupOps, ringStep, snapped,
-} from '../../web/js/handle_math.js';
-import { DEFAULT_SNAP, readSnap } from '../../web/js/handles.js';
-import { pointAhead } from '../../web/js/picker.js';
-import { Requests } from '../../web/js/requests.js';
-import { SceneStore, kindOf } from '../../web/js/scene.js';
-import { readTurnAhead } from '../../web/js/turn_ahead.js';
-import { parseHeader } from '../../web/js/viewer.js';
+} from '../../web/js/editor/handle_math.js';
+import { DEFAULT_SNAP, readSnap } from '../../web/js/editor/handles.js';
+import { pointAhead } from '../../web/js/input/picker.js';
+import { Requests } from '../../web/js/net/requests.js';
+import { SceneStore, kindOf } from '../../web/js/editor/scene.js';
+import { readTurnAhead } from '../../web/js/view/turn_ahead.js';
+import { parseHeader } from '../../web/js/view/viewer.js';
 import {
   PITCH_LIMIT, TURN_DEG_PER_S, TurnEstimate, angleDelta, applyWarp, turnRates, warpMatrix,
-} from '../../web/js/warp.js';
+} from '../../web/js/view/warp.js';
 import fs from 'node:fs';
 import { repoRoot } from './harness.mjs';
 

@@ -4,30 +4,30 @@
 // page's state for tests and the console, window.roomcast, is described in
 // page_state.js.
 
-import { Connection, socketUrl } from './connection.js';
-import { Editor } from './editor.js';
+import { Connection, socketUrl } from '../net/connection.js';
+import { Editor } from '../editor/editor.js';
 import { EndedCard, endedMessage } from './ended.js';
-import { Feedback } from './feedback.js';
-import { Following } from './following.js';
-import { Input, MOVEMENT_KEYS } from './input.js';
-import { NameLabels } from './labels.js';
-import { LatencyMeter } from './latency.js';
-import { ModeSwitch } from './mode.js';
-import { Movement } from './movement.js';
-import { NamePrompt, browserStorage, readName, rememberName } from './name.js';
-import { Notices } from './notice.js';
-import { Overlay, describeError } from './overlay.js';
-import { OwnCamera } from './own_camera.js';
+import { Feedback } from '../ui/feedback.js';
+import { Following } from '../people/following.js';
+import { Input, MOVEMENT_KEYS } from '../input/input.js';
+import { NameLabels } from '../people/labels.js';
+import { LatencyMeter } from '../view/latency.js';
+import { ModeSwitch } from '../input/mode.js';
+import { Movement } from '../input/movement.js';
+import { NamePrompt, browserStorage, readName, rememberName } from '../people/name.js';
+import { Notices } from '../ui/notice.js';
+import { Overlay, describeError } from '../view/overlay.js';
+import { OwnCamera } from '../people/own_camera.js';
 import { createPageState } from './page_state.js';
-import { PeoplePanel } from './people.js';
-import { Picker } from './picker.js';
-import { Requests } from './requests.js';
-import { SceneStore } from './scene.js';
-import { SharePanel, tokenOf } from './share.js';
-import { TurnAhead } from './turn_ahead.js';
-import { FORMAT_NAMES, videoFormats } from './video.js';
-import { Viewer } from './viewer.js';
-import { WarpView } from './warp_view.js';
+import { PeoplePanel } from '../people/people.js';
+import { Picker } from '../input/picker.js';
+import { Requests } from '../net/requests.js';
+import { SceneStore } from '../editor/scene.js';
+import { SharePanel, tokenOf } from '../people/share.js';
+import { TurnAhead } from '../view/turn_ahead.js';
+import { FORMAT_NAMES, videoFormats } from '../view/video.js';
+import { Viewer } from '../view/viewer.js';
+import { WarpView } from '../view/warp_view.js';
 
 const $ = (id) => document.getElementById(id);
 

@@ -5,7 +5,7 @@
 // camera the frame on the view was rendered from, as the server projects
 // them, so what the box covers in the picture is what it selects.
 
-import { projectToView } from './labels.js';
+import { projectToView } from '../people/labels.js';
 
 // A shorter drag is a click.
 const MIN_DRAG_PX = 5;

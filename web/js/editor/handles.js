@@ -9,7 +9,7 @@
 // Geometry in handle_math.js.
 
 import { dragResult, frameRay, groupOps, ringStep } from './handle_math.js';
-import { isFormField } from './input.js';
+import { isFormField } from '../input/input.js';
 import { kindOf } from './scene.js';
 
 export const HANDLE_KINDS = ['translate', 'rotate', 'scale'];

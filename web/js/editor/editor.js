@@ -6,9 +6,9 @@
 
 import { BoxSelect } from './box_select.js';
 import { ChangeLog } from './changes.js';
-import { errorText } from './feedback.js';
+import { errorText } from '../ui/feedback.js';
 import { Inspector } from './inspector.js';
-import { isFormField } from './input.js';
+import { isFormField } from '../input/input.js';
 import { Levels } from './levels.js';
 import { Library } from './library.js';
 import { HandleTool } from './handles.js';
@@ -60,7 +60,19 @@ export class Editor {
     this.nameOfParticipant_ = nameOf;
     this.changes_ = new ChangeLog({ nameOf, selfId: () => state.clientId });
 
-    const edit = (op, origin) => this.edit(op, origin);
+    this.createPanel_({ scene, requests, feedback });
+    this.createSections_({ feedback, token });
+    this.bindButtons_(feedback);
+    this.followSession_({ scene, requests, mode });
+    this.bindView_(canvas);
+    this.dropTarget_();
+    this.createHandles_({ canvas, picker, scene, storage, state, looking, requests, mode });
+    this.createBoxSelect_({ canvas, picker, scene, mode });
+    this.exposeState_(state, feedback);
+  }
+
+  // The outliner and the inspector.
+  createPanel_({ scene, requests, feedback }) {
     this.outliner_ = new Outliner({
       root: $('outliner'), filter: $('outliner-filter'), scene,
       select: (id, add) => this.select(id, { add }),
@@ -76,6 +88,10 @@ export class Editor {
       },
       assets: () => this.library_.assets,
     });
+  }
+
+  // The panel's Add and Level sections.
+  createSections_({ feedback, token }) {
     this.library_ = new Library({
       token,
       add: (kind, asset) => this.add(kind, asset),
@@ -89,13 +105,18 @@ export class Editor {
       },
     });
     this.levels_ = new Levels({
-      edit, feedback, objAssets: () => this.library_.assets.models,
+      edit: (op, origin) => this.edit(op, origin),
+      feedback,
+      objAssets: () => this.library_.assets.models,
       elements: {
         select: $('level-select'), load: $('level-load'), save: $('level-save'),
         saveAs: $('level-save-as'), name: $('level-name'), status: $('levels-status'),
       },
     });
+  }
 
+  // The error lines beside the controls, and the panel's own buttons.
+  bindButtons_(feedback) {
     for (const line of document.querySelectorAll('[data-error-for]')) {
       feedback.bind(line.dataset.errorFor, line);
     }
@@ -104,7 +125,10 @@ export class Editor {
     $('delete').addEventListener('click', () => this.removeSelected_());
     $('duplicate').addEventListener('click', () => this.duplicate());
     this.lockWhileEditing_($('inspector'));
+  }
 
+  // Answers to our requests, the scene's changes and resets, and the mode.
+  followSession_({ scene, requests, mode }) {
     requests.addEventListener('settled', (e) => this.onSettled_(e.detail));
     scene.addEventListener('change', (e) => {
       if (e.detail.action === 'remove' && this.selected_.includes(e.detail.id)) {
@@ -119,7 +143,11 @@ export class Editor {
       this.setSelection_(keep, { rebuild: true });
     });
     mode.addEventListener('change', (e) => this.onMode_(e.detail.mode));
+  }
 
+  // Clicks in the view, the editing shortcuts, and the keyboard's way back
+  // to the view.
+  bindView_(canvas) {
     canvas.addEventListener('click', (e) => this.onViewClick_(e));
     window.addEventListener('keydown', (e) => this.onKey_(e));
     // A button clicked with the mouse gives the keyboard back to the view,
@@ -132,11 +160,14 @@ export class Editor {
       const moved = document.activeElement !== control && isFormField(document.activeElement);
       if (!moved) canvas.focus({ preventScroll: true });
     });
-    this.dropTarget_();
+  }
+
+  // The handles at the selection, and dragging them (handles.js).
+  createHandles_({ canvas, picker, scene, storage, state, looking, requests, mode }) {
     this.handles_ = new HandleTool({
       canvas, picker, scene, storage, state, looking,
       send: (m, origin = 'handles') => requests.send(m, origin),
-      edit,
+      edit: (op, origin) => this.edit(op, origin),
       selection: () => this.selected_.filter(isObject),
       holder: (id) => this.holderOf_(id),
       refused: (text) => {
@@ -150,7 +181,10 @@ export class Editor {
         label: $('drag-value'),
       },
     });
+  }
 
+  // Box select over the view (box_select.js).
+  createBoxSelect_({ canvas, picker, scene, mode }) {
     this.box_ = new BoxSelect({
       canvas, picker,
       frame: () => this.handles_.frame,
@@ -159,7 +193,10 @@ export class Editor {
       objects: () => [...scene.data.models, ...scene.data.lights, ...scene.data.sprites],
       select: (ids, add) => this.selectMany_(ids, add),
     });
+  }
 
+  // What window.roomcast shows of constructor mode (page_state.js).
+  exposeState_(state, feedback) {
     Object.defineProperty(state, 'selection', { enumerable: true, get: () => this.selection_ });
     Object.defineProperty(state, 'selections', { enumerable: true, get: () => [...this.selected_] });
     Object.defineProperty(state, 'errors', { enumerable: true, get: () => feedback.toJSON() });

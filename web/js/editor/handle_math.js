@@ -3,7 +3,7 @@
 // the handle's axis line, plane or ring. Pure functions, so tests and the
 // page share them. Vectors are [x, y, z] arrays in world metres.
 
-import { rotation } from './warp.js';
+import { rotation } from '../view/warp.js';
 
 const RAD = Math.PI / 180;
 

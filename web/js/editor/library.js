@@ -3,8 +3,8 @@
 // light at the camera, and uploads of OBJ, MTL and PNG files (picked or
 // dropped), each file's result shown in words.
 
-import { listAssets, uploadAsset, uploadOrder } from './api.js';
-import { el } from './fields.js';
+import { listAssets, uploadAsset, uploadOrder } from '../net/api.js';
+import { el } from '../ui/fields.js';
 
 export class Library {
   // elements: {models, textures (selects), addModel, addSprite, addLight,

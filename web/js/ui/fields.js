@@ -2,7 +2,8 @@
 // choices. A field lives as long as the inspector shows its object. It
 // sends what the user is doing while they do it (throttled), and a final
 // value when they are done (Enter, leaving the field, letting go of a drag);
-// Escape puts back the value it had before the user started.
+// Escape puts back the value it had before the user started. `el`, which
+// builds an element, is every panel's (the outliner, People, Add, Level).
 
 // At most one update per field this often while a value is being changed.
 export const THROTTLE_MS = 80;

@@ -4,7 +4,7 @@
 // lock on marked with a lock and the holder's name. A click selects;
 // Shift- or Ctrl-click adds to the selection or takes out.
 
-import { el } from './fields.js';
+import { el } from '../ui/fields.js';
 
 const basename = (path) => String(path || '').split('/').pop().replace(/\.[^.]+$/, '');
 

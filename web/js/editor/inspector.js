@@ -6,7 +6,7 @@
 
 import {
   CheckField, ChoiceField, ColorField, NumberField, OptionalChoiceField, ReadOnlyField, VectorField, el,
-} from './fields.js';
+} from '../ui/fields.js';
 import { kindOf } from './scene.js';
 
 // How often "5 s ago" is brought up to date.

@@ -1,8 +1,8 @@
 // The panel's "Level" section, for the page's lifetime: load a level (or
 // an OBJ as a whole level) and save the scene, under its name or a new one.
 
-import { listLevels } from './api.js';
-import { el } from './fields.js';
+import { listLevels } from '../net/api.js';
+import { el } from '../ui/fields.js';
 
 // A level name as save_level, load_level and the level list take it: 1..64 of
 // A-Z a-z 0-9 _ -, optionally with ".json". The server's rule is

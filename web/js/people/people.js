@@ -3,7 +3,7 @@
 // camera on someone's, "Follow" keeps it there as they move, until we move
 // or look ourselves.
 
-import { el } from './fields.js';
+import { el } from '../ui/fields.js';
 
 export function copyCamera(c) {
   if (!c || !Array.isArray(c.position) || c.position.length !== 3) return null;
