@@ -100,7 +100,7 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
   };
 }
 
-// The project's link emulator (bench/link_proxy.cpp), built beside the
+// The project's link emulator (bench/latency/link_proxy.cpp), built beside the
 // server: ROOMCAST_LINK, else build/.../bench/roomcast-link next to
 // ROOMCAST_BIN's build.
 export const linkBin = process.env.ROOMCAST_LINK
