@@ -2,8 +2,6 @@
 
 #include <algorithm>
 
-#include "server/session/participants.hpp"
-
 namespace roomcast::server {
 namespace {
 

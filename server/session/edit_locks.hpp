@@ -7,16 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "server/session/participants.hpp"
+
 namespace roomcast::server {
-
-struct participant;
-
-// One object an editor holds (docs/editing.md "Edit locks").
-struct held_lock {
-  std::string object;      // an object's id
-  std::uint64_t hold = 0;  // the lock request that took it: edits under one hold are one undo step
-  std::chrono::steady_clock::time_point last{};  // taken, renewed or edited by the holder
-};
 
 // Edit locks: while an editor holds an object, nobody else's edit may change
 // it. The locks live in each participant (`participant::locks`, so presence

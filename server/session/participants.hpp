@@ -12,7 +12,7 @@
 
 #include "level/edit_history.hpp"
 #include "level/level.hpp"
-#include "server/session/edit_locks.hpp"
+#include "server/session/held_lock.hpp"
 #include "server/session/session_client.hpp"
 #include "server/session/tokens.hpp"
 
