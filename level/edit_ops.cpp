@@ -7,6 +7,7 @@
 #include <span>
 #include <utility>
 
+#include "level/edit_op_functions.hpp"
 #include "level/level_reader.hpp"
 #include "level/level_writer.hpp"
 
@@ -252,21 +253,22 @@ edit_result remove_op(const object_kind<Doc>& kind, const level_doc& level, std:
   return out;
 }
 
-// The op `name` ("add_model", "update_light", ...) on objects of `kind`, or
-// nothing when it is not one of that kind's three.
+// An update or a remove of the object of `kind` that the op's "id" names.
+template <class Doc, class F>
+edit_result on_target(const object_kind<Doc>& kind, const op_call& c, F&& f) {
+  auto found = find_target(kind, c.level, c.op);
+  if (auto* failure = std::get_if<edit_failure>(&found)) return *failure;
+  return f(std::get<std::size_t>(found));
+}
+
 template <class Doc>
-std::optional<edit_result> object_op(const object_kind<Doc>& kind, std::string_view name,
-                                     const level_doc& level, const json::object& op, id_counters& ids,
-                                     const edit_context& ctx, bool trusted) {
-  const std::size_t underscore = name.find('_');
-  if (underscore == std::string_view::npos || name.substr(underscore + 1) != kind.noun) return std::nullopt;
-  const std::string_view verb = name.substr(0, underscore);
-  if (verb == "add") return add_op(kind, level, op, ids, ctx, trusted);
-  if (verb != "update" && verb != "remove") return std::nullopt;
-  auto found = find_target(kind, level, op);
-  if (auto* f = std::get_if<edit_failure>(&found)) return *f;
-  const std::size_t index = std::get<std::size_t>(found);
-  return verb == "update" ? update_op(kind, level, op, index, ctx) : remove_op(kind, level, index);
+edit_result update_object(const object_kind<Doc>& kind, const op_call& c) {
+  return on_target(kind, c, [&](std::size_t i) { return update_op(kind, c.level, c.op, i, c.ctx); });
+}
+
+template <class Doc>
+edit_result remove_object(const object_kind<Doc>& kind, const op_call& c) {
+  return on_target(kind, c, [&](std::size_t i) { return remove_op(kind, c.level, i); });
 }
 
 edit_result set_sun_op(const level_doc& level, const json::object& op, bool trusted) {
@@ -329,26 +331,50 @@ std::uint64_t& id_counters::counter(char letter) {
   return letter == 'm' ? model_ : letter == 'l' ? light_ : sprite_;
 }
 
-namespace {
-
-std::optional<std::string_view> op_name(const json::object& op) {
-  const json::value* v = present(op, "op");
-  if (!v || !v->is_string()) return std::nullopt;
-  return std::string_view(v->get_string().data(), v->get_string().size());
+edit_result add_model(const op_call& c) {
+  return add_op(model_kind, c.level, c.op, c.ids, c.ctx, c.trusted);
+}
+edit_result update_model(const op_call& c) {
+  return update_object(model_kind, c);
+}
+edit_result remove_model(const op_call& c) {
+  return remove_object(model_kind, c);
+}
+edit_result add_light(const op_call& c) {
+  return add_op(light_kind, c.level, c.op, c.ids, c.ctx, c.trusted);
+}
+edit_result update_light(const op_call& c) {
+  return update_object(light_kind, c);
+}
+edit_result remove_light(const op_call& c) {
+  return remove_object(light_kind, c);
+}
+edit_result add_sprite(const op_call& c) {
+  return add_op(sprite_kind, c.level, c.op, c.ids, c.ctx, c.trusted);
+}
+edit_result update_sprite(const op_call& c) {
+  return update_object(sprite_kind, c);
+}
+edit_result remove_sprite(const op_call& c) {
+  return remove_object(sprite_kind, c);
+}
+edit_result set_sun(const op_call& c) {
+  return set_sun_op(c.level, c.op, c.trusted);
+}
+edit_result set_ambient(const op_call& c) {
+  return set_ambient_op(c.level, c.op);
 }
 
-// Any op but a batch; `name` is its "op".
-edit_result apply_single(std::string_view name, const level_doc& level, const json::object& op,
-                         id_counters& ids, const edit_context& ctx, bool trusted) {
-  std::optional<edit_result> r = object_op(model_kind, name, level, op, ids, ctx, trusted);
-  if (!r) r = object_op(light_kind, name, level, op, ids, ctx, trusted);
-  if (!r) r = object_op(sprite_kind, name, level, op, ids, ctx, trusted);
-  if (!r && name == "set_sun") r = set_sun_op(level, op, trusted);
-  if (!r && name == "set_ambient") r = set_ambient_op(level, op);
-  if (!r && (name == "load_level" || name == "save_level"))
-    r = invalid("op: \"" + std::string(name) + "\" is not available yet");
-  if (!r) r = invalid("op: unknown op \"" + std::string(name) + "\"");
-  return std::move(*r);
+namespace {
+
+// The op `name` names, applied; ops the session handles are refused here.
+edit_result apply_named(std::string_view name, const op_call& c) {
+  const op_spec* spec = find_op(name);
+  if (!spec) return invalid("op: unknown op \"" + std::string(name) + "\"");
+  if (spec->handling != op_handling::document)
+    return invalid("op: \"" + std::string(name) +
+                   "\" is not an edit of the document: the session handles it");
+  return spec->apply(c);
 }
 
 // How a failing member is named: "ops[3] (update_model m7)".
@@ -362,15 +388,15 @@ std::string member_label(std::size_t i, const json::object& member) {
   return label + ")";
 }
 
-// Why a member may not be in a batch, or nothing: the ops that are not
-// edits of the document (or are batches themselves) stay out.
+// Why a member may not be in a batch, or nothing: the ops the table says
+// may not (those that are not edits of the document, and batches) stay out.
 std::optional<edit_failure> check_member(const json::value& v) {
   const json::object* member = v.if_object();
   if (!member) return invalid("expected an object");
   const auto name = op_name(*member);
   if (!name) return invalid(present(*member, "op") ? "op: expected a string" : "op: required");
-  for (std::string_view no : {"batch", "undo", "redo", "load_level", "save_level"})
-    if (*name == no) return invalid("op: \"" + std::string(no) + "\" cannot be in a batch");
+  if (const op_spec* spec = find_op(*name); spec && !spec->batchable)
+    return invalid("op: \"" + std::string(*name) + "\" cannot be in a batch");
   return std::nullopt;
 }
 
@@ -388,10 +414,11 @@ std::variant<const json::array*, edit_failure> batch_members(const json::object&
   return ops;
 }
 
-// Each member applied to the document the one before it left; the first
-// refusal refuses the whole batch, named by its member.
-edit_result batch_op(const level_doc& level, const json::object& op, id_counters& ids,
-                     const edit_context& ctx, bool trusted) {
+}  // namespace
+
+// The first refusal of a member refuses the whole batch, named by its member.
+edit_result batch(const op_call& c) {
+  const auto& [level, op, ids, ctx, trusted] = c;
   auto members = batch_members(op, trusted);
   if (auto* f = std::get_if<edit_failure>(&members)) return *f;
   const json::array& ops = *std::get<const json::array*>(members);
@@ -403,7 +430,7 @@ edit_result batch_op(const level_doc& level, const json::object& op, id_counters
     std::optional<edit_failure> bad = check_member(ops[i]);
     edit_result r =
         bad ? edit_result(*bad)
-            : apply_single(*op_name(ops[i].get_object()), out.level, ops[i].get_object(), ids, ctx, trusted);
+            : apply_named(*op_name(ops[i].get_object()), {out.level, ops[i].get_object(), ids, ctx, trusted});
     if (auto* f = std::get_if<edit_failure>(&r)) {
       const std::string label =
           ops[i].is_object() ? member_label(i, ops[i].get_object()) : member_label(i, {});
@@ -423,8 +450,6 @@ edit_result batch_op(const level_doc& level, const json::object& op, id_counters
   return out;
 }
 
-}  // namespace
-
 edit_result apply_edit(const level_doc& level, const json::object& op, id_counters& ids,
                        const edit_context& ctx, bool trusted) {
   const json::value* name_value = present(op, "op");
@@ -433,8 +458,7 @@ edit_result apply_edit(const level_doc& level, const json::object& op, id_counte
   if (!name) return invalid("op: expected a string");
   // Work on a copy of the counters so that a refused op uses up no id.
   id_counters next = ids;
-  edit_result r = *name == "batch" ? batch_op(level, op, next, ctx, trusted)
-                                   : apply_single(*name, level, op, next, ctx, trusted);
+  edit_result r = apply_named(*name, {level, op, next, ctx, trusted});
   if (std::holds_alternative<applied_edit>(r)) ids = next;
   return r;
 }

@@ -74,7 +74,9 @@ inline constexpr std::size_t max_batch_ops = 1000;
 
 using edit_result = std::variant<applied_edit, edit_failure>;
 
-// Applies `op` (an "edit" message or an op made here) to `level`; on failure
+// Applies `op` (an "edit" message or an op made here) to `level`, by the
+// function the op table (level/op_table.hpp) names for it; an op the
+// session handles (undo, load_level, ...) is refused. On failure
 // nothing changes, `ids` included. `trusted` marks an inverse this module
 // made (undo and redo): only then may an add carry the "id" and "index" that
 // put a removed object back where it was, and set_sun carry "remove": true.

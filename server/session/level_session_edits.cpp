@@ -7,6 +7,7 @@
 #include <boost/asio/post.hpp>
 #include <boost/json/serialize.hpp>
 
+#include "level/op_table.hpp"
 #include "level/scene_builder.hpp"
 #include "level/scene_update.hpp"
 #include "server/session/messages.hpp"
@@ -57,11 +58,22 @@ void level_session::edit(std::string client_id, json::object op, std::optional<s
   });
 }
 
+// The op table says who carries an op out; an unknown op goes to
+// apply_edit too, which names it in its refusal.
 void level_session::dispatch_edit(participant& p, const json::object& op, std::optional<std::uint32_t> re) {
-  const json::value* name = op.if_contains("op");
-  if (name && (*name == "undo" || *name == "redo")) return do_undo(p, *name == "redo", re);
-  if (name && *name == "load_level") return do_load_level(p, op, re);
-  if (name && *name == "save_level") return do_save_level(p, op, re);
+  const level::op_spec* spec = level::op_of(op);
+  switch (spec ? spec->handling : level::op_handling::document) {
+    case level::op_handling::undo:
+      return do_undo(p, false, re);
+    case level::op_handling::redo:
+      return do_undo(p, true, re);
+    case level::op_handling::load_level:
+      return do_load_level(p, op, re);
+    case level::op_handling::save_level:
+      return do_save_level(p, op, re);
+    case level::op_handling::document:
+      break;
+  }
   do_edit(p, op, re);
 }
 
@@ -186,9 +198,8 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
   auto over = level::over_level_triangles(built->scene, max_level_triangles_);
   if (!over) over = level::over_level_textures(built->scene);
   if (over) {
-    const json::value* op = a.op.if_contains("op");
-    const std::string name = op && op->is_string() ? std::string(op->get_string()) : "edit";
-    reply_error(p, error_kind::too_large, name + ": " + *over, re);
+    reply_error(p, error_kind::too_large, std::string(level::op_name(a.op).value_or("edit")) + ": " + *over,
+                re);
     return std::nullopt;
   }
   if (!journal(p, a.op, re)) return std::nullopt;

@@ -11,6 +11,7 @@
 
 #include "level/level_files.hpp"
 #include "level/level_writer.hpp"
+#include "level/op_table.hpp"
 #include "level/scene_builder.hpp"
 #include "level/scene_update.hpp"
 #include "level/session_store.hpp"
@@ -25,11 +26,6 @@ namespace asio = boost::asio;
 // Ops between the owner's snapshots: a node that comes cold reads one
 // snapshot and at most this many ops.
 constexpr std::uint64_t fleet_snapshot_every = 1000;
-
-std::string op_name(const json::object& op) {
-  const json::value* v = op.if_contains("op");
-  return v && v->is_string() ? std::string(v->get_string()) : std::string();
-}
 
 }  // namespace
 
@@ -96,7 +92,8 @@ bool level_session::fleet_journal(const participant& p, const json::object& op,
     // Whether it reached the log is not known: the log says, when it is read.
     reply_error(p, error_kind::unavailable,
                 "the fleet's shared state did not answer (" + r.message() +
-                    "); the edit may not have been applied: if it was, it comes back as applied",
+                    "); the edit may not have been applied: if it was, it "
+                    "comes back as applied",
                 re);
     return false;
   }
@@ -226,7 +223,8 @@ void level_session::forward_lock(participant& p, const std::string& kind, const 
 
 namespace {
 
-// The ids of a forwarded lock request; none when it names none (an unlock of all).
+// The ids of a forwarded lock request; none when it names none (an unlock of
+// all).
 std::optional<std::vector<std::string>> lock_ids(const json::object& op) {
   const json::value* v = op.if_contains("ids");
   if (!v || !v->is_array()) return std::nullopt;
@@ -247,7 +245,8 @@ void level_session::on_inbox(std::vector<fleet::inbox_entry> entries, bool backl
     remote_participant& r = it->second;
     if (added) {
       r.who.id = e.client;
-      r.who.role = participant_role::editor;  // the node it came from let an editor send it
+      r.who.role = participant_role::editor;  // the node it came from let an
+                                              // editor send it
       r.node = e.node;
     }
     r.who.name = e.name;
@@ -275,9 +274,11 @@ void level_session::on_outbox(std::vector<fleet::outbox_entry> entries) {
 // A replica's step: op r.op_seq from the log, applied as the owner did.
 void level_session::apply_logged(const level::journal_record& r) {
   if (lease_ || stopped_ || r.op_seq <= op_seq_) return;
-  const std::string name = op_name(r.op);
-  if (r.op_seq != op_seq_ + 1 || name == "load_level") return resync(name == "load_level", r.by);
-  if (name == "save_level") {
+  const level::op_spec* spec = level::op_of(r.op);
+  const auto handling = spec ? spec->handling : level::op_handling::document;
+  const bool new_level = handling == level::op_handling::load_level;
+  if (r.op_seq != op_seq_ + 1 || new_level) return resync(new_level, r.by);
+  if (handling == level::op_handling::save_level) {
     level_.name = r.op.contains("level") && r.op.at("level").is_string()
                       ? std::string(r.op.at("level").get_string())
                       : level_.name;
@@ -432,8 +433,10 @@ void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
 
 void level_session::lose_ownership(const std::string& why) {
   if (!lease_) return;
-  spdlog::warn("session {}: this node no longer owns it ({}); it follows the log from op {}", name_, why,
-               op_seq_);
+  spdlog::warn(
+      "session {}: this node no longer owns it ({}); it follows the "
+      "log from op {}",
+      name_, why, op_seq_);
   lease_.reset();
   // Other nodes' participants (their undo steps) go, but not before the
   // edit being handled, which may be one of theirs, is answered.

@@ -2,6 +2,8 @@
 // (docs/sessions.md), then every applied op, so the inspector can say
 // "moved by Ann, 5 s ago".
 
+import { opInfo } from './ops.js';
+
 const same = (a, b) => JSON.stringify(a) === JSON.stringify(b);
 
 // What an applied op did to the object it names, in the server's words:
@@ -9,11 +11,11 @@ const same = (a, b) => JSON.stringify(a) === JSON.stringify(b);
 // object's full new values, so what changed is read against `before`, the
 // object as it was (null if the page did not have it).
 export function verbOf(op, before) {
-  const name = op?.op || '';
-  if (name.startsWith('add_')) return 'added';
-  if (name.startsWith('remove_')) return 'removed';
-  if (name === 'set_sun') return op.remove ? 'removed' : before ? 'changed' : 'added';
-  if (!name.startsWith('update_')) return 'changed';
+  const info = opInfo(op?.op);
+  if (info?.action === 'add') return 'added';
+  if (info?.action === 'remove') return 'removed';
+  if (info?.target === 'sun') return op.remove ? 'removed' : before ? 'changed' : 'added';
+  if (info?.action !== 'update') return 'changed';
   const differs = (key) => key in op && (before ? !same(op[key], before[key]) : true);
   if (differs('position') || differs('target')) return 'moved';
   if (differs('rotation')) return 'rotated';
@@ -23,9 +25,9 @@ export function verbOf(op, before) {
 
 // The id an op changes ("m3", "sun", "ambient"), or null.
 export function changedId(op) {
-  if (op?.op === 'set_sun') return 'sun';
-  if (op?.op === 'set_ambient') return 'ambient';
-  return /^(add|update|remove)_(model|light|sprite)$/.test(op?.op) && typeof op.id === 'string' ? op.id : null;
+  const target = opInfo(op?.op)?.target;
+  if (target === 'sun' || target === 'ambient') return target;
+  return target && typeof op.id === 'string' ? op.id : null;
 }
 
 // How long ago, as a person says it: "just now", "5 s ago", "3 min ago".

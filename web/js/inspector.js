@@ -7,6 +7,7 @@
 import {
   CheckField, ChoiceField, ColorField, NumberField, OptionalChoiceField, ReadOnlyField, VectorField, el,
 } from './fields.js';
+import { updateOpName } from './ops.js';
 import { kindOf } from './scene.js';
 
 // How often "5 s ago" is brought up to date.
@@ -59,9 +60,10 @@ const TITLES = { model: 'Model', light: 'Light', sprite: 'Sprite', sun: 'Sun', a
 // The edit that sets one field of an object.
 export function updateOp(id, key, value) {
   const kind = kindOf(id);
-  if (kind === 'sun') return { op: 'set_sun', [key]: value };
-  if (kind === 'ambient') return { op: 'set_ambient', ambient: value };
-  return { op: `update_${kind}`, id, [key]: value };
+  const op = updateOpName(kind);
+  if (kind === 'sun') return { op, [key]: value };
+  if (kind === 'ambient') return { op, ambient: value };
+  return { op, id, [key]: value };
 }
 
 export class Inspector {

@@ -16,6 +16,8 @@ export function kindOf(id) {
   return KIND_OF_LETTER[id[0]] || null;
 }
 
+import { opInfo } from './ops.js';
+
 const copy = (v) => (v === undefined ? undefined : JSON.parse(JSON.stringify(v)));
 
 // A scene object with the protocol's defaults filled in, so readers never
@@ -97,17 +99,17 @@ export class SceneStore extends EventTarget {
       if (op.scene) this.reset(op.scene, 'load_level');
       return null;
     }
+    const info = opInfo(name);
     let change = null;
-    if (name === 'set_sun') {
+    if (info?.target === 'sun') {
       this.data.sun = op.remove ? null : normalizeScene({ sun: objectOf(op) }).sun;
       change = { kind: 'sun', id: 'sun', action: op.remove ? 'remove' : 'update' };
-    } else if (name === 'set_ambient') {
+    } else if (info?.target === 'ambient') {
       if (Number.isFinite(op.ambient)) this.data.ambient = op.ambient;
       change = { kind: 'ambient', id: 'ambient', action: 'update' };
     } else {
-      const m = /^(add|update|remove)_(model|sprite|light)$/.exec(name);
-      if (!m || typeof op.id !== 'string') return null;
-      change = this.applyToList_(m[1], m[2], op);
+      if (!info?.target || typeof op.id !== 'string') return null;
+      change = this.applyToList_(info.action, info.target, op);
     }
     this.dispatchEvent(new CustomEvent('change', { detail: change }));
     return change;
