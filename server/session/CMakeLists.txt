@@ -6,8 +6,10 @@ add_library(roomcast_session STATIC
   client_session.cpp
   edit_locks.cpp
   fleet_link.cpp
+  fleet_op_log.cpp
   format_pick.cpp
   frame_header.cpp
+  journal_op_log.cpp
   level_session.cpp
   level_session_edits.cpp
   level_session_files.cpp

@@ -38,6 +38,7 @@ level_session::level_session(asio::io_context& ioc, std::string name, level::ses
       level_file_(std::move(level_file)),
       tokens_(std::move(tokens)),
       persistence_(name_, assets.root(), [this](const std::string& why) { turn_editing_off(why); }),
+      log_(std::make_unique<journal_op_log>(persistence_, [this] { schedule_sync(); })),
       scene_(std::move(opened.scene), level_),
       tracks_(tracks_of(level_)),
       sprite_timer_(strand_),
@@ -96,14 +97,7 @@ void level_session::stop() {
     self->avatar_pace_.cancel();
     self->sync_timer_.cancel();
     self->lock_timer_.cancel();
-    self->persistence_.at_stop(self->op_seq_, self->level_, self->level_file_);
-    if (self->fleet_) {
-      if (self->lease_ && self->op_seq_ > self->fleet_snapshot_seq_)
-        (void)self->fleet_->writer().snapshot(
-            *self->lease_, self->op_seq_,
-            level::snapshot_text(self->op_seq_, self->relative_level_file(self->level_file_), self->level_));
-      self->fleet_->stop();  // lets the lease go
-    }
+    self->log_->at_stop(self->op_seq_, self->level_, self->level_file_);
     self->participants_.for_each_client(
         [](const participant&, session_client& c) { c.disconnect(end_code::stopping); });
   });
@@ -151,8 +145,8 @@ std::string level_session::welcome(const participant& p, bool resumed,
   w["resume"] = p.resume_token;
   w["resumed"] = resumed;
   w["changes"] = history_.changes_json();
-  if (!persistence_.read_only().empty()) w["read_only"] = persistence_.read_only();
-  if (fleet_) w["owner"] = lease_.has_value();  // fleet mode: whether this node owns the session
+  if (!log_->read_only().empty()) w["read_only"] = log_->read_only();
+  if (fleet_) w["owner"] = fleet_->owner();  // fleet mode: whether this node owns the session
   if (p.role == participant_role::editor) w["links"] = links_json();
   return json::serialize(w);
 }
@@ -200,11 +194,8 @@ void level_session::reply_error(const participant& p, error_kind kind, const std
   if (auto c = p.client.lock())
     return c->deliver_text(std::make_shared<const std::string>(error_message(kind, message, re)), false);
   // A participant of another node (fleet mode): the answer goes to its node.
-  if (auto it = remote_.find(p.id); it != remote_.end() && &it->second.who == &p) {
-    auto sent = fleet_->writer().push_outbox(it->second.node, {"", p.id, error_message(kind, message, re)},
-                                             inbox_id_);
-    if (!sent) spdlog::warn("session {}: an answer to {} is lost: {}", name_, p.id, sent.message());
-  }
+  if (auto it = remote_.find(p.id); it != remote_.end() && &it->second.who == &p)
+    fleet_->answer(it->second.node, p.id, error_message(kind, message, re));
 }
 
 bool level_session::has_object(const std::string& id) const {
@@ -303,8 +294,8 @@ void level_session::publish_scene() {
 void level_session::broadcast_presence() {
   presence_pace_.ran();
   if (fleet_) {
-    fleet_->set_local_presence(json::serialize(participants_.own_json()));
-    if (lease_) fleet_->set_remote_locks(remote_locks_json());
+    fleet_->link().set_local_presence(json::serialize(participants_.own_json()));
+    if (fleet_->owner()) fleet_->link().set_remote_locks(remote_locks_json());
   }
   participants_.send_all(std::make_shared<const std::string>(participants_.presence_message()), true);
 }

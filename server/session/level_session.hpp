@@ -23,7 +23,8 @@
 #include "level/session_level.hpp"
 #include "level/session_store.hpp"
 #include "server/session/edit_locks.hpp"
-#include "server/session/fleet_link.hpp"
+#include "server/session/fleet_op_log.hpp"
+#include "server/session/journal_op_log.hpp"
 #include "server/session/metrics.hpp"
 #include "server/session/paced_timer.hpp"
 #include "server/session/participants.hpp"
@@ -45,8 +46,10 @@ namespace roomcast::server {
 // from any thread. Lives as long as the server; participants are held weakly.
 //
 // level_session.cpp holds the coordination (joining, cameras, selections,
-// links, timers), level_session_edits.cpp the edit pipeline and
-// level_session_files.cpp loading and saving level files.
+// links, timers), level_session_edits.cpp the edit pipeline, which commits
+// through the op log (op_log.hpp: the local journal, or the fleet's log),
+// level_session_files.cpp loading and saving level files and
+// level_session_fleet.cpp what a fleet's owner and replicas do besides.
 class level_session : public std::enable_shared_from_this<level_session> {
  public:
   using clock = std::chrono::steady_clock;
@@ -126,7 +129,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // Selects `ids` (none: nothing). An unknown id is answered with not_found
   // and changes nothing.
   void select(std::string client_id, std::vector<std::string> ids, std::optional<std::uint32_t> re);
-  // An edit message (docs/protocol.md "Editing"), undo and redo included. An
+  // An edit message (docs/protocol.md "Editing"), undo and redo included,
+  // from an editor (the client session refuses a viewer's; a participant of
+  // another node is an editor, or its node would not have sent it). An
   // accepted one is numbered and broadcast as "applied" to everyone, the
   // sender included; a refused one is answered to the sender alone.
   void edit(std::string client_id, boost::json::object op, std::optional<std::uint32_t> re);
@@ -162,7 +167,15 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void do_undo(participant& p, bool redo, std::optional<std::uint32_t> re);
   std::optional<std::uint64_t> commit(participant& p, level::applied_edit& a,
                                       std::optional<std::uint32_t> re);
+  // What commits an op whose scene is built: the owner's limits and op log,
+  // or, for an op already in the log (a replica's), nothing to refuse.
+  using commit_step = std::function<std::optional<op_refusal>(const render::scene& built)>;
+  std::optional<op_refusal> apply_and_publish(level::applied_edit& a, const std::string& by,
+                                              std::optional<std::uint32_t> re, const commit_step& commit);
   bool journal(const participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  // p's request to the node that decides (a fleet replica's).
+  void forward(const participant& p, boost::json::object request, std::optional<std::uint32_t> re,
+               const std::string& kind);
   void broadcast_applied(const std::string& by, boost::json::object op, std::optional<std::uint32_t> re);
   void make_current(level::applied_edit& a, render::scene scene, const std::string& by,
                     std::optional<std::uint32_t> re);
@@ -184,13 +197,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
                      std::optional<std::filesystem::path> level_file, std::optional<std::uint32_t> re);
 
   // Fleet mode (level_session_fleet.cpp).
-  bool fleet_replica() const { return fleet_ && !lease_; }
-  bool fleet_journal(const participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
-  void forward_edit(participant& p, boost::json::object op, std::optional<std::uint32_t> re);
   void on_inbox(std::vector<fleet::inbox_entry> entries, bool backlog = false);
   void on_outbox(std::vector<fleet::outbox_entry> entries);
-  void forward_lock(participant& p, const std::string& kind, const std::vector<std::string>* ids,
-                    std::optional<std::uint32_t> re);
   void on_others_presence(const boost::json::array& others);
   void on_locks(const boost::json::object& table);
   std::string remote_locks_json() const;
@@ -198,11 +206,6 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void resync(bool new_level, const std::string& by);
   void become_owner(fleet::lease held, std::uint64_t op_seq);
   void lose_ownership(const std::string& why);
-  void fleet_snapshot_if_due();
-  bool fleet_load_level(const participant& p, const level::level_doc& next,
-                        const std::optional<std::filesystem::path>& level_file,
-                        std::optional<std::uint32_t> re);
-  std::optional<std::string> relative_level_file(const std::optional<std::filesystem::path>& file) const;
 
   // What clients see.
   void install_scene(render::scene scene, const level::level_doc& before);
@@ -223,6 +226,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
   level::edit_history history_;
   edit_locks locks_;
   session_persistence persistence_;
+  // Where ops are committed: a journal_op_log on persistence_, or in fleet
+  // mode a fleet_op_log, which fleet_ then points to.
+  std::unique_ptr<op_log> log_;
+  fleet_op_log* fleet_ = nullptr;
   scene_publisher scene_;
   std::vector<sprite_track> tracks_;
   mutable std::mutex summary_mutex_;
@@ -251,19 +258,14 @@ class level_session : public std::enable_shared_from_this<level_session> {
   paced_timer presence_pace_;
   paced_timer avatar_pace_;
 
-  // Fleet mode: none when the node runs alone.
-  std::unique_ptr<fleet_link> fleet_;
-  std::optional<fleet::lease> lease_;  // while this node owns the session
-  // The owner's participants of other nodes (their undo steps), by client id.
+  // Fleet mode: the owner's participants of other nodes (their undo steps), by client id.
   struct remote_participant {
     participant who;
     std::string node;
     bool seen = false;  // in its node's presence: when it is not any more, its locks go
   };
   std::map<std::string, remote_participant> remote_;
-  std::string inbox_id_;            // the inbox entry being handled, if any
-  std::string inbox_done_ = "0-0";  // the last inbox entry handled as the owner
-  std::uint64_t fleet_snapshot_seq_ = 0;
+  std::string inbox_done_ = "0-0";    // the last inbox entry handled as the owner
   std::uint64_t tokens_version_ = 0;  // of the fleet's tokens this node has
 };
 

@@ -1,6 +1,6 @@
-// The edit pipeline of a level_session: an edit message is applied to the
-// level, its scene built, journalled, numbered and announced, and the edit
-// history told (see level_session.hpp).
+// The edit pipeline of a level_session: an edit message is looked up in the
+// op table, applied to the level, its scene built, committed to the op log,
+// numbered and announced, and the edit history told (see level_session.hpp).
 #include "server/session/level_session.hpp"
 
 #include <spdlog/spdlog.h>
@@ -24,6 +24,16 @@ std::vector<std::string> targets_of(const level::applied_edit& a) {
   return out;
 }
 
+// A lock or unlock request as it goes to the owner: its "ids", if any.
+json::object lock_request(const std::vector<std::string>* ids) {
+  json::object request;
+  if (ids) {
+    json::array& list = request["ids"].emplace_array();
+    for (const std::string& id : *ids) list.push_back(json::value(id));
+  }
+  return request;
+}
+
 error_kind to_kind(level::edit_error e) {
   switch (e) {
     case level::edit_error::not_found:
@@ -42,9 +52,7 @@ void level_session::edit(std::string client_id, json::object op, std::optional<s
   asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), op = std::move(op), re] {
     participant* p = self->participants_.find(client_id);
     if (!p || self->stopped_) return;
-    if (p->role != participant_role::editor)
-      return self->reply_error(*p, error_kind::forbidden, "edit: viewers cannot edit", re);
-    if (const std::string& off = self->persistence_.read_only(); !off.empty())
+    if (const std::string& off = self->log_->read_only(); !off.empty())
       return self->reply_error(*p, error_kind::read_only, off, re);
     // A retry of an edit sent before a reconnect is not applied twice.
     if (re) {
@@ -53,7 +61,7 @@ void level_session::edit(std::string client_id, json::object op, std::optional<s
                                  "edit seq " + std::to_string(*re) + " was already handled", re);
       p->last_edit_seq = *re;
     }
-    if (self->fleet_replica()) return self->forward_edit(*p, std::move(op), re);
+    if (!self->log_->decides_here()) return self->forward(*p, std::move(op), re, "");
     self->dispatch_edit(*p, op, re);
   });
 }
@@ -138,7 +146,7 @@ void level_session::lock(std::string client_id, std::vector<std::string> ids,
                participant* p = self->participants_.find(client_id);
                if (!p || self->stopped_) return;
                // Fleet mode: the owner decides for everyone.
-               if (self->fleet_replica()) return self->forward_lock(*p, "lock", &ids, re);
+               if (!self->log_->decides_here()) return self->forward(*p, lock_request(&ids), re, "lock");
                self->take_lock(*p, ids, re);
              });
 }
@@ -157,8 +165,8 @@ void level_session::take_lock(participant& p, const std::vector<std::string>& id
 void level_session::unlock(std::string client_id, std::optional<std::vector<std::string>> ids) {
   asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), ids = std::move(ids)] {
     participant* p = self->participants_.find(client_id);
-    if (p && !self->stopped_ && self->fleet_replica())
-      return self->forward_lock(*p, "unlock", ids ? &*ids : nullptr, std::nullopt);
+    if (p && !self->stopped_ && !self->log_->decides_here())
+      return self->forward(*p, lock_request(ids ? &*ids : nullptr), std::nullopt, "unlock");
     if (p && edit_locks::unlock(*p, ids ? &*ids : nullptr)) self->schedule_presence();
   });
 }
@@ -183,30 +191,41 @@ void level_session::schedule_lock_expiry() {
   });
 }
 
-// Makes `a` the session's state: builds the scene (meshes come from the
-// asset store's cache), journals and numbers the op and tells everyone.
-// Returns the op's number, or nothing when it was refused (then nothing
-// changed, and the sender was told). `a.level` is moved away.
+// Makes `a`, made by p, the session's state (apply_and_publish), checked
+// against the level's limits and committed to the op log. Returns the op's
+// number, or nothing when it was refused (then nothing changed, and the
+// sender was told). `a.level` is moved away.
 std::optional<std::uint64_t> level_session::commit(participant& p, level::applied_edit& a,
                                                    std::optional<std::uint32_t> re) {
+  const auto refused =
+      apply_and_publish(a, p.id, re, [&](const render::scene& built) -> std::optional<op_refusal> {
+        auto over = level::over_level_triangles(built, max_level_triangles_);
+        if (!over) over = level::over_level_textures(built);
+        if (over)
+          return op_refusal{error_kind::too_large,
+                            std::string(level::op_name(a.op).value_or("edit")) + ": " + *over};
+        return log_->append({op_seq_ + 1, p.id, a.op, re});
+      });
+  if (!refused) return op_seq_;
+  reply_error(p, refused->kind, refused->message, re);
+  return std::nullopt;
+}
+
+// The one road of an op that changes the document, the owner's and a fleet
+// replica's alike: its scene is built (meshes come from the asset store's
+// cache), `commit` may refuse it, then it becomes op op_seq_ + 1, everyone
+// is told, and the op log snapshots when one is due. On a refusal nothing
+// changed. `a.level` is moved away.
+std::optional<op_refusal> level_session::apply_and_publish(level::applied_edit& a, const std::string& by,
+                                                           std::optional<std::uint32_t> re,
+                                                           const commit_step& commit) {
   auto built = level::update_scene(level_, scene_.current()->scene, a.level, assets_);
-  if (!built) {
-    reply_error(p, error_kind::asset_error, built.message(), re);
-    return std::nullopt;
-  }
+  if (!built) return op_refusal{error_kind::asset_error, built.message()};
   log_warnings(built->warnings);
-  auto over = level::over_level_triangles(built->scene, max_level_triangles_);
-  if (!over) over = level::over_level_textures(built->scene);
-  if (over) {
-    reply_error(p, error_kind::too_large, std::string(level::op_name(a.op).value_or("edit")) + ": " + *over,
-                re);
-    return std::nullopt;
-  }
-  if (!journal(p, a.op, re)) return std::nullopt;
-  make_current(a, std::move(built->scene), p.id, re);
-  persistence_.after_op(op_seq_, level_, level_file_);
-  if (lease_) fleet_snapshot_if_due();
-  return op_seq_;
+  if (auto refused = commit(built->scene)) return refused;
+  make_current(a, std::move(built->scene), by, re);
+  log_->after_op(op_seq_, level_, level_file_);
+  return std::nullopt;
 }
 
 // The level after `a` (moved away) with its scene becomes the session's, as
@@ -232,16 +251,18 @@ void level_session::make_current(level::applied_edit& a, render::scene scene, co
   broadcast_applied(by, a.op, re);
 }
 
-// Writes op number op_seq_ + 1 to the journal; false (editing is then off,
-// and the sender told) when it cannot be written.
+// Commits op number op_seq_ + 1 to the op log; false (the sender told)
+// when it is refused.
 bool level_session::journal(const participant& p, const json::object& op, std::optional<std::uint32_t> re) {
-  if (fleet_) return fleet_journal(p, op, re);
-  if (!persistence_.append({op_seq_ + 1, p.id, op, std::nullopt})) {
-    reply_error(p, error_kind::read_only, persistence_.read_only(), re);
-    return false;
-  }
-  if (persistence_.stored()) schedule_sync();
-  return true;
+  auto refused = log_->append({op_seq_ + 1, p.id, op, re});
+  if (refused) reply_error(p, refused->kind, refused->message, re);
+  return !refused;
+}
+
+void level_session::forward(const participant& p, json::object request, std::optional<std::uint32_t> re,
+                            const std::string& kind) {
+  if (auto refused = log_->forward(p, std::move(request), re, kind))
+    reply_error(p, refused->kind, refused->message, re);
 }
 
 // Journal records reach the disk within sync_every_ of being written (a

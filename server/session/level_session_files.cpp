@@ -63,11 +63,8 @@ void level_session::replace_level(participant& p, const std::string& name, level
                                   std::optional<std::uint32_t> re) {
   log_warnings(next.warnings);
   // The journal holds ops, not whole levels: a load starts a new snapshot.
-  if (fleet_) {
-    if (!fleet_load_level(p, next.level, level_file, re)) return;
-  } else if (!persistence_.write_snapshot(op_seq_ + 1, next.level, level_file)) {
-    return reply_error(p, error_kind::read_only, persistence_.read_only(), re);
-  }
+  if (auto refused = log_->new_level(op_seq_ + 1, next.level, level_file, p.id))
+    return reply_error(p, refused->kind, refused->message, re);
   level_ = std::move(next.level);
   level_file_ = std::move(level_file);
   ids_.observe(level_);

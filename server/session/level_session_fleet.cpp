@@ -1,6 +1,7 @@
-// Fleet mode of a level_session (docs/scale-out.md): the owner journals to
-// the op log in Redis and applies edits other nodes send to its inbox; a
-// replica follows the log, and sends its clients' edits to the inbox.
+// Fleet mode of a level_session (docs/scale-out.md): the owner commits to
+// the op log in Redis (fleet_op_log) and applies edits other nodes send to
+// its inbox; a replica follows the log, applying each op as the owner did,
+// and sends its clients' edits to the inbox.
 #include "server/session/level_session.hpp"
 
 #include <algorithm>
@@ -13,7 +14,6 @@
 #include "level/level_writer.hpp"
 #include "level/op_table.hpp"
 #include "level/scene_builder.hpp"
-#include "level/scene_update.hpp"
 #include "level/session_store.hpp"
 #include "server/session/messages.hpp"
 
@@ -22,10 +22,6 @@ namespace {
 
 namespace json = boost::json;
 namespace asio = boost::asio;
-
-// Ops between the owner's snapshots: a node that comes cold reads one
-// snapshot and at most this many ops.
-constexpr std::uint64_t fleet_snapshot_every = 1000;
 
 }  // namespace
 
@@ -63,92 +59,19 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
       on_strand([](level_session& s, fleet::link_tokens t) { s.adopt_tokens(t, "", std::nullopt); });
   participants_.set_id_prefix(settings.node + "-");
   op_seq_ = op_seq;
-  fleet_snapshot_seq_ = op_seq;
-  fleet_ = std::make_unique<fleet_link>(std::move(settings), name_, op_seq, std::move(h));
+  fleet_op_log::host host;
+  host.lost = [this](const std::string& why) { lose_ownership(why); };
+  host.apply_logged = [this](const level::journal_record& r) { apply_logged(r); };
+  auto log = std::make_unique<fleet_op_log>(
+      std::make_unique<fleet_link>(std::move(settings), name_, op_seq, std::move(h)), name_, assets_.root(),
+      op_seq, std::move(host));
+  fleet_ = log.get();
+  log_ = std::move(log);
   {
     std::lock_guard lock(summary_mutex_);
     summary_.fleet = true;
   }
-  fleet_->start();
-}
-
-std::optional<std::string> level_session::relative_level_file(
-    const std::optional<std::filesystem::path>& file) const {
-  if (!file) return std::nullopt;
-  return file->lexically_relative(assets_.root()).generic_string();
-}
-
-// The owner's journal: op op_seq_ + 1 appended to the log, fenced by the
-// lease; false (the sender told) when it is not there.
-bool level_session::fleet_journal(const participant& p, const json::object& op,
-                                  std::optional<std::uint32_t> re) {
-  if (!lease_) {
-    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again",
-                re);
-    return false;
-  }
-  auto r = fleet_->writer().append(*lease_, {op_seq_ + 1, p.id, op, re}, inbox_id_);
-  if (!r) {
-    // Whether it reached the log is not known: the log says, when it is read.
-    reply_error(p, error_kind::unavailable,
-                "the fleet's shared state did not answer (" + r.message() +
-                    "); the edit may not have been applied: if it was, it "
-                    "comes back as applied",
-                re);
-    return false;
-  }
-  if (*r == fleet::refusal::fenced) {
-    lose_ownership("another node owns it now");
-    reply_error(p, error_kind::unavailable, "this node no longer owns session " + name_ + "; send it again",
-                re);
-    return false;
-  }
-  if (*r == fleet::refusal::out_of_order) {
-    // The log has ops this node does not (an append that timed out got
-    // there after all): take them, then the sender may try again.
-    if (auto more = fleet_->writer().read_after(op_seq_, 1000); more) {
-      const auto held = lease_;
-      lease_.reset();
-      for (const auto& rec : *more) apply_logged(rec);
-      lease_ = held;
-    }
-    reply_error(p, error_kind::unavailable, "the session moved on meanwhile; send it again", re);
-    return false;
-  }
-  return true;
-}
-
-void level_session::fleet_snapshot_if_due() {
-  if (op_seq_ - fleet_snapshot_seq_ < fleet_snapshot_every) return;
-  const std::string text = level::snapshot_text(op_seq_, relative_level_file(level_file_), level_);
-  auto r = fleet_->writer().snapshot(*lease_, op_seq_, text);
-  if (r && *r == fleet::refusal::none)
-    fleet_snapshot_seq_ = op_seq_;
-  else
-    spdlog::warn("session {}: the snapshot at op {} was not written ({})", name_, op_seq_,
-                 r ? "refused" : r.message());
-}
-
-bool level_session::fleet_load_level(const participant& p, const level::level_doc& next,
-                                     const std::optional<std::filesystem::path>& level_file,
-                                     std::optional<std::uint32_t> re) {
-  if (!lease_) {
-    reply_error(p, error_kind::unavailable, "session " + name_ + " has no owner at the moment; send it again",
-                re);
-    return false;
-  }
-  const std::string text = level::snapshot_text(op_seq_ + 1, relative_level_file(level_file), next);
-  auto r = fleet_->writer().load_level(*lease_, op_seq_ + 1, text, p.id);
-  if (!r || *r != fleet::refusal::none) {
-    if (r && *r == fleet::refusal::fenced) lose_ownership("another node owns it now");
-    reply_error(p, error_kind::unavailable,
-                "the new level could not be written to the fleet's shared state (" +
-                    (r ? std::string("refused") : r.message()) + ")",
-                re);
-    return false;
-  }
-  fleet_snapshot_seq_ = op_seq_ + 1;
-  return true;
+  fleet_->link().start();
 }
 
 // A new link is made in Redis first, whichever node is asked (the tokens
@@ -159,7 +82,7 @@ void level_session::fleet_regenerate_link(participant& p, participant_role role,
   std::string token;
   do token = random_token();
   while (token == tokens_.editor() || token == tokens_.viewer());
-  auto made = fleet_->writer().regenerate_token(role == participant_role::editor, token);
+  auto made = fleet_->link().writer().regenerate_token(role == participant_role::editor, token);
   if (!made)
     return reply_error(p, error_kind::unavailable,
                        "regenerate_link: the fleet's shared state did not answer (" + made.message() +
@@ -193,38 +116,9 @@ void level_session::adopt_tokens(const fleet::link_tokens& t, const std::string&
   broadcast_presence();
 }
 
-// A replica's client edits: to the owner's inbox; `applied` (or an error
-// from the owner) comes back through the log (or this node's outbox).
-void level_session::forward_edit(participant& p, json::object op, std::optional<std::uint32_t> re) {
-  auto pushed =
-      fleet_->writer().push_inbox({"", fleet_->settings().node, p.id, p.name, std::move(op), re, ""});
-  if (!pushed)
-    reply_error(p, error_kind::unavailable,
-                "the edit cannot reach session " + name_ + "'s owner (" + pushed.message() + ")", re);
-}
-
-// A replica's clients' lock and unlock: to the owner's inbox, like edits.
-// What the owner holds comes back in rc:{S}:locks (on_locks), a refusal
-// through this node's outbox.
-void level_session::forward_lock(participant& p, const std::string& kind, const std::vector<std::string>* ids,
-                                 std::optional<std::uint32_t> re) {
-  json::object op;
-  if (ids) {
-    json::array& list = op["ids"].emplace_array();
-    for (const std::string& id : *ids) list.push_back(json::value(id));
-  }
-  auto pushed =
-      fleet_->writer().push_inbox({"", fleet_->settings().node, p.id, p.name, std::move(op), re, kind});
-  if (!pushed)
-    reply_error(p, error_kind::unavailable,
-                kind + ": the request cannot reach session " + name_ + "'s owner (" + pushed.message() + ")",
-                re);
-}
-
 namespace {
 
-// The ids of a forwarded lock request; none when it names none (an unlock of
-// all).
+// The ids of a forwarded lock request; none when it names none (an unlock of all).
 std::optional<std::vector<std::string>> lock_ids(const json::object& op) {
   const json::value* v = op.if_contains("ids");
   if (!v || !v->is_array()) return std::nullopt;
@@ -238,30 +132,29 @@ std::optional<std::vector<std::string>> lock_ids(const json::object& op) {
 
 void level_session::on_inbox(std::vector<fleet::inbox_entry> entries, bool backlog) {
   for (fleet::inbox_entry& e : entries) {
-    if (!lease_ || stopped_) return;                           // the next owner reads them from the cursor
+    if (!fleet_->owner() || stopped_) return;                  // the next owner reads them from the cursor
     if (!fleet::stream_id_after(e.id, inbox_done_)) continue;  // read already, in become_owner
     inbox_done_ = e.id;
     auto [it, added] = remote_.try_emplace(e.client);
     remote_participant& r = it->second;
     if (added) {
       r.who.id = e.client;
-      r.who.role = participant_role::editor;  // the node it came from let an
-                                              // editor send it
+      r.who.role = participant_role::editor;  // the node it came from let an editor send it
       r.node = e.node;
     }
     r.who.name = e.name;
-    inbox_id_ = e.id;
+    fleet_->handling_inbox(e.id);
     if (!e.kind.empty()) {
       const auto ids = lock_ids(e.op);
       // Lock requests sent before this node owned the session are dropped
       // with the locks the last owner held.
       if (e.kind == "lock" && ids && !backlog) take_lock(r.who, *ids, e.re);
       if (e.kind == "unlock" && edit_locks::unlock(r.who, ids ? &*ids : nullptr)) schedule_presence();
-    } else if (const std::string& off = persistence_.read_only(); !off.empty())
+    } else if (const std::string& off = log_->read_only(); !off.empty())
       reply_error(r.who, error_kind::read_only, off, e.re);
     else
       dispatch_edit(r.who, e.op, e.re);
-    inbox_id_.clear();
+    fleet_->handling_inbox("");
   }
 }
 
@@ -273,7 +166,7 @@ void level_session::on_outbox(std::vector<fleet::outbox_entry> entries) {
 
 // A replica's step: op r.op_seq from the log, applied as the owner did.
 void level_session::apply_logged(const level::journal_record& r) {
-  if (lease_ || stopped_ || r.op_seq <= op_seq_) return;
+  if (fleet_->owner() || stopped_ || r.op_seq <= op_seq_) return;
   const level::op_spec* spec = level::op_of(r.op);
   const auto handling = spec ? spec->handling : level::op_handling::document;
   const bool new_level = handling == level::op_handling::load_level;
@@ -296,22 +189,23 @@ void level_session::apply_logged(const level::journal_record& r) {
     return resync(false, r.by);
   }
   auto& a = std::get<level::applied_edit>(e);
-  auto built = level::update_scene(level_, scene_.current()->scene, a.level, assets_);
-  if (!built) {
+  // The op is in the log already: committing it is taking the ids it used.
+  const auto refused = apply_and_publish(a, r.by, r.re, [&](const render::scene&) {
+    ids_ = std::move(ids);
+    return std::optional<op_refusal>();
+  });
+  if (refused) {
     spdlog::error("session {}: op {} from the log cannot be shown here: {}", name_, r.op_seq,
-                  built.message());
-    return resync(false, r.by);
+                  refused->message);
+    resync(false, r.by);
   }
-  log_warnings(built->warnings);
-  ids_ = std::move(ids);
-  make_current(a, std::move(built->scene), r.by, r.re);
 }
 
 // The session's state read again from Redis: after a gap in the log (a
 // snapshot overtook this replica) or a new level. Everyone is sent the
 // whole scene, as for a loaded level.
 void level_session::resync(bool new_level, const std::string& by) {
-  auto loaded = fleet_->writer().load();
+  auto loaded = fleet_->link().writer().load();
   if (!loaded || !*loaded) {
     spdlog::error("session {}: cannot read its state from the fleet ({})", name_,
                   loaded ? "it is gone" : loaded.message());
@@ -335,7 +229,7 @@ void level_session::resync(bool new_level, const std::string& by) {
     if (auto f = level::resolve_under_root(assets_.root(), assets_.root(), *r.level_file)) level_file_ = *f;
   ids_ = ids;
   op_seq_ = r.op_seq;
-  fleet_->followed_to(op_seq_);
+  fleet_->link().followed_to(op_seq_);
   if (new_level) {
     ++level_generation_;
     history_.forget_changes();
@@ -359,7 +253,7 @@ void level_session::resync(bool new_level, const std::string& by) {
 void level_session::on_others_presence(const json::array& others) {
   participants_.set_guests(others);
   publish_scene();  // their avatars
-  if (lease_)
+  if (fleet_->owner())
     for (auto& entry : remote_) {
       // A name, not a structured binding: clang 14 lets no lambda capture one.
       const std::string& id = entry.first;
@@ -376,7 +270,7 @@ void level_session::on_others_presence(const json::array& others) {
 
 // A replica shows its participants the locks the owner holds for them.
 void level_session::on_locks(const json::object& table) {
-  if (lease_ || stopped_) return;
+  if (fleet_->owner() || stopped_) return;
   bool changed = false;
   for (participant& p : participants_.list()) {
     std::vector<std::string> held;
@@ -406,11 +300,10 @@ std::string level_session::remote_locks_json() const {
 void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
   if (stopped_) return;
   if (op_seq_ != op_seq) resync(false, "");
-  lease_ = held;
+  fleet_->own(held, op_seq_);
   // The last owner's locks are dropped; holders take them again.
   for (participant& p : participants_.list()) p.locks.clear();
   schedule_presence();
-  fleet_snapshot_seq_ = std::min(fleet_snapshot_seq_, op_seq_);
   {
     std::lock_guard lock(summary_mutex_);
     summary_.owner = true;
@@ -419,12 +312,12 @@ void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
   // among them (sent there while it was a replica) would otherwise be
   // applied after the edits those clients send from now on, which this
   // node applies at once. The link reads them again; on_inbox skips them.
-  auto cursor = fleet_->writer().cursor();
+  auto cursor = fleet_->link().writer().cursor();
   if (!cursor) return;
   inbox_done_ = *cursor;
   for (;;) {
-    auto backlog = fleet_->writer().inbox_after(inbox_done_, 500);
-    if (!backlog || backlog->empty() || !lease_) return;
+    auto backlog = fleet_->link().writer().inbox_after(inbox_done_, 500);
+    if (!backlog || backlog->empty() || !fleet_->owner()) return;
     const std::string last = backlog->back().id;
     on_inbox(std::move(*backlog), true);
     inbox_done_ = last;  // an unreadable entry is skipped, not read again
@@ -432,18 +325,15 @@ void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
 }
 
 void level_session::lose_ownership(const std::string& why) {
-  if (!lease_) return;
-  spdlog::warn(
-      "session {}: this node no longer owns it ({}); it follows the "
-      "log from op {}",
-      name_, why, op_seq_);
-  lease_.reset();
+  if (!fleet_->owner()) return;
+  spdlog::warn("session {}: this node no longer owns it ({}); it follows the log from op {}", name_, why,
+               op_seq_);
+  fleet_->disown(op_seq_);
   // Other nodes' participants (their undo steps) go, but not before the
   // edit being handled, which may be one of theirs, is answered.
   asio::post(strand_, [self = shared_from_this()] {
-    if (!self->lease_) self->remote_.clear();
+    if (!self->fleet_->owner()) self->remote_.clear();
   });
-  fleet_->demote(op_seq_);
   std::lock_guard lock(summary_mutex_);
   summary_.owner = false;
 }

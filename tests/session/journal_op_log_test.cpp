@@ -1,0 +1,73 @@
+#include "server/session/journal_op_log.hpp"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "tests/test_support.hpp"
+
+namespace roomcast::server {
+namespace {
+
+namespace fs = std::filesystem;
+using roomcast::test::temp_dir;
+
+// The op log of a session alone, on a journal in a temporary folder; counts
+// the records it says were appended.
+class JournalOpLog : public ::testing::Test {
+ protected:
+  JournalOpLog() : persistence_("lobby", dir_.path(), nullptr), log_(persistence_, [this] { ++appended_; }) {}
+
+  void attach() {
+    auto store = level::session_store::open(folder());
+    ASSERT_TRUE(store) << store.message();
+    persistence_.attach(std::move(*store), 1000, "");
+  }
+  fs::path folder() const { return dir_.path() / "state" / "lobby"; }
+  std::string journal() const {
+    std::ifstream in(folder() / "journal", std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+  static level::journal_record record(std::uint64_t op_seq, std::optional<std::uint32_t> re) {
+    return {op_seq, "c1", boost::json::object{{"op", "set_ambient"}, {"ambient", 0.5}}, re};
+  }
+
+  temp_dir dir_;
+  session_persistence persistence_;
+  journal_op_log log_;
+  int appended_ = 0;
+};
+
+TEST_F(JournalOpLog, DecidesHereAndWritesEachOpWithoutTheClientsSeq) {
+  attach();
+  EXPECT_TRUE(log_.decides_here());
+  EXPECT_FALSE(log_.append(record(1, 12)));
+  EXPECT_EQ(appended_, 1);
+  // After a restart nobody waits for an answer: the journal keeps no seq.
+  EXPECT_EQ(journal(), level::journal_line(record(1, std::nullopt)));
+  EXPECT_TRUE(log_.read_only().empty());
+}
+
+TEST_F(JournalOpLog, WithoutAStoreOpsLiveInMemory) {
+  EXPECT_FALSE(log_.append(record(1, std::nullopt)));
+  EXPECT_FALSE(log_.new_level(2, level::level_doc{}, std::nullopt, "c1"));
+  EXPECT_EQ(appended_, 0);  // nothing to flush
+}
+
+TEST_F(JournalOpLog, AStoreThatCannotBeHadRefusesEveryOpAsReadOnly) {
+  persistence_.attach(nullptr, 1000, "the state folder is not writable");
+  const auto refused = log_.append(record(1, std::nullopt));
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->kind, error_kind::read_only);
+  EXPECT_EQ(refused->message, log_.read_only());
+  EXPECT_NE(refused->message.find("the state folder is not writable"), std::string::npos);
+  const auto level_refused = log_.new_level(2, level::level_doc{}, std::nullopt, "c1");
+  ASSERT_TRUE(level_refused);
+  EXPECT_EQ(level_refused->kind, error_kind::read_only);
+}
+
+}  // namespace
+}  // namespace roomcast::server
