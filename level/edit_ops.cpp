@@ -261,16 +261,6 @@ edit_result on_target(const object_kind<Doc>& kind, const op_call& c, F&& f) {
   return f(std::get<std::size_t>(found));
 }
 
-template <class Doc>
-edit_result update_object(const object_kind<Doc>& kind, const op_call& c) {
-  return on_target(kind, c, [&](std::size_t i) { return update_op(kind, c.level, c.op, i, c.ctx); });
-}
-
-template <class Doc>
-edit_result remove_object(const object_kind<Doc>& kind, const op_call& c) {
-  return on_target(kind, c, [&](std::size_t i) { return remove_op(kind, c.level, i); });
-}
-
 edit_result set_sun_op(const level_doc& level, const json::object& op, bool trusted) {
   applied_edit out = edit_of(level, "sun", "changed");
   out.inverse = level.sun ? with_op("set_sun", sun_to_json(*level.sun))
@@ -331,32 +321,37 @@ std::uint64_t& id_counters::counter(char letter) {
   return letter == 'm' ? model_ : letter == 'l' ? light_ : sprite_;
 }
 
-edit_result add_model(const op_call& c) {
-  return add_op(model_kind, c.level, c.op, c.ids, c.ctx, c.trusted);
+namespace {
+
+// f(the object_kind of `noun`).
+template <class F>
+edit_result with_kind(object_noun noun, F&& f) {
+  switch (noun) {
+    case object_noun::model:
+      return f(model_kind);
+    case object_noun::light:
+      return f(light_kind);
+    case object_noun::sprite:
+      break;
+  }
+  return f(sprite_kind);
 }
-edit_result update_model(const op_call& c) {
-  return update_object(model_kind, c);
+
+}  // namespace
+
+edit_result add_object(object_noun noun, const op_call& c) {
+  return with_kind(noun,
+                   [&](const auto& kind) { return add_op(kind, c.level, c.op, c.ids, c.ctx, c.trusted); });
 }
-edit_result remove_model(const op_call& c) {
-  return remove_object(model_kind, c);
+edit_result update_object(object_noun noun, const op_call& c) {
+  return with_kind(noun, [&](const auto& kind) {
+    return on_target(kind, c, [&](std::size_t i) { return update_op(kind, c.level, c.op, i, c.ctx); });
+  });
 }
-edit_result add_light(const op_call& c) {
-  return add_op(light_kind, c.level, c.op, c.ids, c.ctx, c.trusted);
-}
-edit_result update_light(const op_call& c) {
-  return update_object(light_kind, c);
-}
-edit_result remove_light(const op_call& c) {
-  return remove_object(light_kind, c);
-}
-edit_result add_sprite(const op_call& c) {
-  return add_op(sprite_kind, c.level, c.op, c.ids, c.ctx, c.trusted);
-}
-edit_result update_sprite(const op_call& c) {
-  return update_object(sprite_kind, c);
-}
-edit_result remove_sprite(const op_call& c) {
-  return remove_object(sprite_kind, c);
+edit_result remove_object(object_noun noun, const op_call& c) {
+  return with_kind(noun, [&](const auto& kind) {
+    return on_target(kind, c, [&](std::size_t i) { return remove_op(kind, c.level, i); });
+  });
 }
 edit_result set_sun(const op_call& c) {
   return set_sun_op(c.level, c.op, c.trusted);

@@ -9,20 +9,21 @@ namespace roomcast::level {
 namespace {
 
 using h = op_handling;
+using o = object_noun;
 
 // docs/protocol.md "Editing" lists them in this order (a test compares).
 constexpr std::array<op_spec, 16> ops{{
-    {"add_model", h::document, true, "model", "add", add_model},
-    {"update_model", h::document, true, "model", "update", update_model},
-    {"remove_model", h::document, true, "model", "remove", remove_model},
-    {"add_light", h::document, true, "light", "add", add_light},
-    {"update_light", h::document, true, "light", "update", update_light},
-    {"remove_light", h::document, true, "light", "remove", remove_light},
+    {"add_model", h::document, true, "model", "add", object_add<o::model>},
+    {"update_model", h::document, true, "model", "update", object_update<o::model>},
+    {"remove_model", h::document, true, "model", "remove", object_remove<o::model>},
+    {"add_light", h::document, true, "light", "add", object_add<o::light>},
+    {"update_light", h::document, true, "light", "update", object_update<o::light>},
+    {"remove_light", h::document, true, "light", "remove", object_remove<o::light>},
     {"set_sun", h::document, true, "sun", "set", set_sun},
     {"set_ambient", h::document, true, "ambient", "set", set_ambient},
-    {"add_sprite", h::document, true, "sprite", "add", add_sprite},
-    {"update_sprite", h::document, true, "sprite", "update", update_sprite},
-    {"remove_sprite", h::document, true, "sprite", "remove", remove_sprite},
+    {"add_sprite", h::document, true, "sprite", "add", object_add<o::sprite>},
+    {"update_sprite", h::document, true, "sprite", "update", object_update<o::sprite>},
+    {"remove_sprite", h::document, true, "sprite", "remove", object_remove<o::sprite>},
     {"load_level", h::load_level, false, "", "", nullptr},
     {"save_level", h::save_level, false, "", "", nullptr},
     {"undo", h::undo, false, "", "", nullptr},
