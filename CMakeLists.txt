@@ -82,6 +82,18 @@ target_include_directories(roomcast_libyuv SYSTEM INTERFACE ${LIBYUV_INCLUDE_DIR
 # not link fails to build, so the layers depend one way only.
 function(roomcast_include_root target path)
   set(root "${CMAKE_BINARY_DIR}/include/${target}")
+  # A build tree configured before a folder was split holds a link where a
+  # folder of links now goes (bench/ where bench/support/ is): remove such a
+  # link, never follow it, or the new links would land in the sources.
+  set(prefix "${root}")
+  string(REPLACE "/" ";" parts "${path}")
+  list(POP_BACK parts)
+  foreach(part IN LISTS parts)
+    set(prefix "${prefix}/${part}")
+    if(IS_SYMLINK "${prefix}")
+      file(REMOVE "${prefix}")
+    endif()
+  endforeach()
   get_filename_component(parent "${root}/${path}" DIRECTORY)
   file(MAKE_DIRECTORY "${parent}")
   file(CREATE_LINK "${PROJECT_SOURCE_DIR}/${path}" "${root}/${path}" SYMBOLIC)
