@@ -90,6 +90,7 @@ endfunction()
 
 add_subdirectory(common)
 add_subdirectory(renderer)
+add_subdirectory(codecs)
 add_subdirectory(level)
 add_subdirectory(collision)
 add_subdirectory(server)

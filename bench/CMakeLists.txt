@@ -1,6 +1,6 @@
 # Micro-benchmarks of the renderer's stages (Google Benchmark). See README.md.
 add_executable(roomcast-bench-stages render_stages.cpp)
-target_link_libraries(roomcast-bench-stages PRIVATE roomcast_level roomcast_renderer PkgConfig::TURBOJPEG benchmark::benchmark)
+target_link_libraries(roomcast-bench-stages PRIVATE roomcast_level roomcast_codecs PkgConfig::TURBOJPEG benchmark::benchmark)
 target_compile_definitions(roomcast-bench-stages PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # What TLS costs per 720p frame: OpenSSL encrypting a frame's bytes with the

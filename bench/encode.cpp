@@ -24,10 +24,11 @@
 #include <CLI/CLI.hpp>
 
 #include "bench_support.hpp"
+#include "codecs/image_encoders.hpp"
+#include "codecs/video_codec.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/rasterizer.hpp"
-#include "renderer/video_codec.hpp"
 #include "walk_path.hpp"
 
 namespace {

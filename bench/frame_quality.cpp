@@ -6,10 +6,10 @@
 #include <string>
 
 #include "bench/bench_support.hpp"
+#include "codecs/video_codec.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/rasterizer.hpp"
-#include "renderer/video_codec.hpp"
 
 namespace roomcast::bench {
 namespace {

@@ -23,9 +23,9 @@
 #include <glm/geometric.hpp>
 #include <glm/gtc/type_ptr.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/handles.hpp"
-#include "renderer/image_io.hpp"
 #include "renderer/lighting.hpp"
 #include "renderer/outline.hpp"
 #include "renderer/rasterizer.hpp"

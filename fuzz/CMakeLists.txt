@@ -14,7 +14,7 @@ target_compile_options(roomcast_fuzz_tinyobj PRIVATE -w)
 # What each input goes through; the regression tests (tests/fuzz) share it.
 add_library(roomcast_fuzz_drivers STATIC drivers.cpp)
 roomcast_include_root(roomcast_fuzz_drivers fuzz)
-target_link_libraries(roomcast_fuzz_drivers PUBLIC roomcast_session roomcast_level roomcast_renderer)
+target_link_libraries(roomcast_fuzz_drivers PUBLIC roomcast_session roomcast_level roomcast_renderer roomcast_codecs)
 
 function(roomcast_fuzz_target name)
   add_executable(${name} ${name}.cpp)

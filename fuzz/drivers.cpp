@@ -13,13 +13,13 @@
 #include <boost/json/parse.hpp>
 #include <boost/json/serialize.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "level/asset_store.hpp"
 #include "level/edit_ops.hpp"
 #include "level/level.hpp"
 #include "level/level_reader.hpp"
 #include "level/level_writer.hpp"
 #include "renderer/image.hpp"
-#include "renderer/image_io.hpp"
 #include "renderer/obj_loader.hpp"
 #include "renderer/rasterizer.hpp"
 #include "renderer/scene.hpp"

@@ -1,4 +1,5 @@
-# The renderer: maths, meshes, OBJ/MTL, images, the rasterizer. No sockets, no JSON.
+# The renderer: maths, meshes, OBJ/MTL, images (decoding textures), the
+# rasterizer: pixels only. No sockets, no JSON, no encoders (codecs/).
 add_library(roomcast_renderer STATIC
   clipper.cpp
   image_compare.cpp
@@ -18,15 +19,11 @@ add_library(roomcast_renderer STATIC
   vertex_avx2.cpp
   vertex_generic.cpp
   vertex_stage.cpp
-  video_codec.cpp
-  openh264_codec.cpp
-  vpx_codec.cpp
 )
 roomcast_include_root(roomcast_renderer renderer)
 target_link_libraries(roomcast_renderer
   PUBLIC roomcast_common glm::glm
-  PRIVATE TBB::tbb PNG::PNG PkgConfig::TURBOJPEG tinyobjloader::tinyobjloader Threads::Threads
-          PkgConfig::OPENH264 PkgConfig::VPX roomcast_libyuv)
+  PRIVATE TBB::tbb PNG::PNG PkgConfig::TURBOJPEG tinyobjloader::tinyobjloader Threads::Threads)
 # glm's experimental extensions (quaternions, matrix decompositions) are used.
 target_compile_definitions(roomcast_renderer PUBLIC GLM_ENABLE_EXPERIMENTAL)
 # The AVX2 kernels; no FMA contraction, so both kernel sets give the same pixels.

@@ -22,28 +22,8 @@ struct image_limits {
 result<image> read_png(const std::filesystem::path& path, const image_limits& limits = {});
 result<image> decode_png(std::span<const std::uint8_t> bytes, const image_limits& limits = {});
 
-// An 8-bit RGB PNG (alpha dropped), no gamma or colour-space chunk, as glref writes.
-// `compression` is zlib's level: 1 is fast (frames), 6 is small (files).
-result<std::vector<std::uint8_t>> encode_png(const image& img, int compression = 1);
-
-// Baseline JPEG, 4:2:0, quality 1..100, through TurboJPEG. Holds a TurboJPEG
-// handle: one encoder per thread; reuse it, since creating one costs.
-class jpeg_encoder {
- public:
-  jpeg_encoder();
-  ~jpeg_encoder();
-  jpeg_encoder(const jpeg_encoder&) = delete;
-  jpeg_encoder& operator=(const jpeg_encoder&) = delete;
-
-  // Encodes into `out` (resized to the JPEG's size; its capacity is reused).
-  result<bool> encode(const image& img, int quality, std::vector<std::uint8_t>& out);
-
- private:
-  void* handle_;
-};
-
 // Decodes a JPEG to RGBA (tests and tools read frames back with it; model
-// textures and uploads are JPEGs too).
+// textures and uploads are JPEGs too). The encoders are in codecs/image_encoders.hpp.
 result<image> decode_jpeg(std::span<const std::uint8_t> bytes, const image_limits& limits = {});
 
 // Whether a file name ends in .png, .jpg or .jpeg (any case): the images
@@ -59,8 +39,5 @@ result<image> read_image(const std::filesystem::path& path, const image_limits& 
 // (common::read_bounded).
 result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path, std::uint64_t max_bytes);
 result<bool> write_file(const std::filesystem::path& path, std::span<const std::uint8_t> bytes);
-
-// Writes `img` as PNG or JPEG, chosen by the extension (.png, .jpg, .jpeg).
-result<bool> write_image(const std::filesystem::path& path, const image& img, int jpeg_quality = 90);
 
 }  // namespace roomcast::render

@@ -13,8 +13,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "level/scene_builder.hpp"
-#include "renderer/image_io.hpp"
 #include "renderer/rasterizer.hpp"
 
 namespace roomcast::tools {

@@ -28,5 +28,5 @@ add_library(roomcast_session STATIC
 )
 roomcast_include_root(roomcast_session server/session)
 target_link_libraries(roomcast_session
-  PUBLIC roomcast_level roomcast_collision roomcast_fleet Boost::headers Boost::json Threads::Threads
+  PUBLIC roomcast_level roomcast_codecs roomcast_collision roomcast_fleet Boost::headers Boost::json Threads::Threads
   PRIVATE spdlog::spdlog)

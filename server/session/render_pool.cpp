@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
-#include "renderer/image_io.hpp"
+#include "codecs/image_encoders.hpp"
 #include "renderer/rasterizer.hpp"
 #include "server/session/frame_header.hpp"
 

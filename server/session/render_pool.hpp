@@ -11,10 +11,10 @@
 #include <thread>
 #include <vector>
 
+#include "codecs/image_encoders.hpp"
 #include "common/result.hpp"
 #include "renderer/handles.hpp"
 #include "renderer/image.hpp"
-#include "renderer/image_io.hpp"
 #include "renderer/outline.hpp"
 #include "renderer/rasterizer.hpp"
 #include "renderer/scene.hpp"

@@ -4,9 +4,9 @@
 #include <memory>
 #include <vector>
 
+#include "codecs/video_codec.hpp"
 #include "common/result.hpp"
 #include "renderer/image.hpp"
-#include "renderer/video_codec.hpp"
 
 namespace roomcast::server {
 

@@ -13,8 +13,8 @@
 #include <boost/beast/http.hpp>
 #include <boost/json.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "level/asset_upload.hpp"
-#include "renderer/image_io.hpp"
 #include "tests/e2e/server_test_support.hpp"
 
 namespace roomcast::server {

@@ -11,6 +11,7 @@
 
 #include <boost/json.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "level/level.hpp"
 #include "level/level_files.hpp"
 #include "level/level_reader.hpp"

@@ -20,9 +20,9 @@
 
 #include <boost/json.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "level/names.hpp"
 #include "renderer/image.hpp"
-#include "renderer/image_io.hpp"
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/server_test_support.hpp"
 

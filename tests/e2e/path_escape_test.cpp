@@ -15,6 +15,7 @@
 
 #include <boost/json.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
 #include "tests/e2e/peer.hpp"

@@ -12,6 +12,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/json.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "renderer/image_io.hpp"
 
 namespace roomcast::test {

@@ -7,6 +7,7 @@
 #include <string>
 #include <tuple>
 
+#include "codecs/image_encoders.hpp"
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
 #include "tests/e2e/peer.hpp"

@@ -7,8 +7,8 @@
 
 #include <boost/json.hpp>
 
+#include "codecs/video_codec.hpp"
 #include "renderer/image_io.hpp"
-#include "renderer/video_codec.hpp"
 #include "tests/e2e/server_test_support.hpp"
 
 // The video stream seen by a real client: the format the hello asks for, the

@@ -7,6 +7,7 @@
 #include <thread>
 #include <vector>
 
+#include "codecs/image_encoders.hpp"
 #include "tests/test_support.hpp"
 
 namespace roomcast::level {

@@ -7,6 +7,7 @@
 
 #include <boost/json.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
 #include "tests/test_support.hpp"

@@ -10,6 +10,7 @@
 
 #include <boost/json.hpp>
 
+#include "codecs/image_encoders.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/obj_loader.hpp"
 #include "tests/test_support.hpp"

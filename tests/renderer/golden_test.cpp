@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "codecs/image_encoders.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/image_compare.hpp"
 #include "renderer/image_io.hpp"

@@ -1,4 +1,5 @@
 #include "renderer/image_io.hpp"
+#include "codecs/image_encoders.hpp"
 
 #include <gtest/gtest.h>
 #include <png.h>

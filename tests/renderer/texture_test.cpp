@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "codecs/image_encoders.hpp"
 #include "level/scene_builder.hpp"
-#include "renderer/image_io.hpp"
 #include "renderer/obj_loader.hpp"
 #include "renderer/rasterizer.hpp"
 #include "renderer/tile_raster.hpp"

@@ -1,4 +1,4 @@
-#include "renderer/video_codec.hpp"
+#include "codecs/video_codec.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,7 +2,7 @@
 
 #include <wels/codec_api.h>
 
-#include "renderer/video_codec.hpp"
+#include "codecs/video_codec.hpp"
 
 // H.264 through OpenH264 (Cisco's BSD encoder): baseline profile, CAVLC, one
 // reference frame, realtime mode without frame skipping, one thread.

@@ -5,7 +5,7 @@
 #include <vpx/vpx_decoder.h>
 #include <vpx/vpx_encoder.h>
 
-#include "renderer/video_codec.hpp"
+#include "codecs/video_codec.hpp"
 
 // VP8 through libvpx: realtime deadline, no lookahead, error resilient, CBR
 // without dropped frames, one thread.

@@ -1,14 +1,10 @@
-#include "renderer/video_codec.hpp"
+#include "codecs/yuv.hpp"
 
 #include <libyuv/compare.h>
 #include <libyuv/convert.h>
 #include <libyuv/convert_argb.h>
 
 namespace roomcast::render {
-
-std::string_view codec_name(video_codec c) {
-  return c == video_codec::h264 ? "h264" : "vp8";
-}
 
 void yuv_picture::resize(int w, int h) {
   width = w;
@@ -42,17 +38,6 @@ double yuv_psnr(const yuv_picture& a, const yuv_picture& b) {
   const int half = a.width / 2;
   return libyuv::I420Psnr(a.y(), a.width, a.u(), half, a.v(), half, b.y(), b.width, b.u(), half, b.v(), half,
                           a.width, a.height);
-}
-
-result<std::unique_ptr<video_encoder>> make_video_encoder(video_codec codec, const video_settings& settings) {
-  if (settings.width < 16 || settings.height < 16 || settings.width % 2 || settings.height % 2)
-    return error{"video: the picture must be at least 16x16 with an even width and height, not " +
-                 std::to_string(settings.width) + "x" + std::to_string(settings.height)};
-  return codec == video_codec::h264 ? make_openh264_encoder(settings) : make_vp8_encoder(settings);
-}
-
-result<std::unique_ptr<video_decoder>> make_video_decoder(video_codec codec) {
-  return codec == video_codec::h264 ? make_openh264_decoder() : make_vp8_decoder();
 }
 
 }  // namespace roomcast::render
