@@ -11,7 +11,7 @@
 #include <span>
 #include <string>
 
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 
 namespace roomcast::bench {
 

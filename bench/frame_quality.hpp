@@ -15,7 +15,7 @@
 #include <filesystem>
 #include <vector>
 
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 
 namespace roomcast::bench {
 

@@ -72,7 +72,8 @@ std::string check_image(const image& img) {
     return "the image is empty (" + std::to_string(img.width) + "x" + std::to_string(img.height) + ")";
   if (img.rgba.size() != img.pixel_count() * 4) {
     return "the image's pixel buffer holds " + std::to_string(img.rgba.size()) + " bytes, not " +
-           std::to_string(img.pixel_count() * 4) + " for " + std::to_string(img.width) + "x" + std::to_string(img.height);
+           std::to_string(img.pixel_count() * 4) + " for " + std::to_string(img.width) + "x" +
+           std::to_string(img.height);
   }
   return {};
 }

@@ -1,5 +1,6 @@
 find_package(spdlog REQUIRED)
 add_subdirectory(fleet)
+add_subdirectory(stream)
 add_subdirectory(session)
 add_subdirectory(net)
 

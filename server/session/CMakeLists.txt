@@ -6,27 +6,23 @@ add_library(roomcast_session STATIC
   client_session.cpp
   edit_locks.cpp
   fleet_link.cpp
-  format_pick.cpp
-  frame_header.cpp
   level_session.cpp
   level_session_edits.cpp
   level_session_files.cpp
   level_session_fleet.cpp
+  message_rate_limit.cpp
   messages.cpp
   metrics.cpp
   participants.cpp
   picking.cpp
   protocol.cpp
-  rate_control.cpp
   render_pool.cpp
   scene_publisher.cpp
-  send_window.cpp
   session_persistence.cpp
   sprite_motion.cpp
   tokens.cpp
-  video_stream.cpp
 )
 roomcast_include_root(roomcast_session server/session)
 target_link_libraries(roomcast_session
-  PUBLIC roomcast_level roomcast_codecs roomcast_collision roomcast_fleet Boost::headers Boost::json Threads::Threads
+  PUBLIC roomcast_level roomcast_stream roomcast_codecs roomcast_collision roomcast_fleet Boost::headers Boost::json Threads::Threads
   PRIVATE spdlog::spdlog)

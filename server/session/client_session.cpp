@@ -1,15 +1,15 @@
 #include "server/session/client_session.hpp"
 
 #include <algorithm>
-#include <cmath>
+#include <type_traits>
 #include <utility>
+#include <variant>
 
 #include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 #include <boost/json/serialize.hpp>
 #include <glm/geometric.hpp>
 
-#include "server/session/frame_header.hpp"
 #include "server/session/messages.hpp"
 
 namespace roomcast::server {
@@ -21,23 +21,48 @@ namespace json = boost::json;
 // Messages that arrive between hello and welcome wait; beyond this many they are refused.
 constexpr std::size_t max_early_messages = 64;
 
-std::shared_ptr<const std::string> shared_text(std::string s) {
-  return std::make_shared<const std::string>(std::move(s));
-}
-
 // Metres; see start_render.
 constexpr float min_avatar_distance = 0.6f;
 
-// A video view still this long (no camera, view or scene change) gets its
-// picture again once as a keyframe at refresh_bitrate_factor times its
-// size's bitrate: a low QP, so the still picture is sharp, then nothing
-// until something changes.
-constexpr std::chrono::milliseconds still_refresh_delay{300};
-constexpr int refresh_bitrate_factor = 8;
+// The message table: what client_session::handle checks before it calls a
+// command's handler (the on overloads). A command a viewer may not send has
+// its refusal here, the one place the role is checked (the session checks an
+// edit's role again, for its own callers); an input command (it moves the
+// camera or changes the view) has its seq written into the next frame's
+// header. A command not listed is open to viewers and not input.
+struct message_rule {
+  std::string_view viewer_refusal{};  // empty: viewers may send it
+  bool input = false;
+};
+template <class Command>
+constexpr message_rule rule_for{};
+template <>
+constexpr message_rule rule_for<key_cmd>{.input = true};
+template <>
+constexpr message_rule rule_for<keys_cmd>{.input = true};
+template <>
+constexpr message_rule rule_for<look_cmd>{.input = true};
+template <>
+constexpr message_rule rule_for<set_camera_cmd>{.input = true};
+template <>
+constexpr message_rule rule_for<view_cmd>{.input = true};
+template <>
+constexpr message_rule rule_for<mode_cmd>{.input = true};
+template <>
+constexpr message_rule rule_for<regenerate_link_cmd>{.viewer_refusal =
+                                                         "regenerate_link: viewers cannot change links"};
+template <>
+constexpr message_rule rule_for<handles_cmd>{.viewer_refusal = "handles: viewers cannot edit"};
+template <>
+constexpr message_rule rule_for<edit_cmd>{.viewer_refusal = "edit: viewers cannot edit"};
+template <>
+constexpr message_rule rule_for<lock_cmd>{.viewer_refusal = "lock: viewers cannot edit"};
+template <>
+constexpr message_rule rule_for<unlock_cmd>{.viewer_refusal = "unlock: viewers cannot edit"};
 
-// A view is rendered at half its size on a slow link (rate_control) only
-// when the half is at least this large.
-constexpr int min_halved_width = 320, min_halved_height = 180;
+std::shared_ptr<const std::string> shared_text(std::string s) {
+  return std::make_shared<const std::string>(std::move(s));
+}
 
 std::shared_ptr<const render::scene> scene_of(const std::shared_ptr<const scene_snapshot>& snap) {
   return {snap, &snap->scene};  // shares the snapshot's ownership
@@ -73,9 +98,8 @@ client_session::client_session(asio::any_io_executor strand, client_link& link, 
     : strand_(strand),
       link_(link),
       state_(state),
-      view_(state.default_view),
-      window_(state.max_unacked_frames, std::max(state.max_unacked_frames, state.max_send_window)),
-      rate_(default_bitrate_kbps(view_.width, view_.height)),
+      rate_limit_(state.messages_per_second),
+      stream_(state.default_view, state.max_unacked_frames, state.max_send_window),
       wake_timer_(strand) {}
 
 void client_session::on_text(std::string_view text) {
@@ -90,9 +114,10 @@ void client_session::on_text(std::string_view text) {
   // client's frames for good. One that acks nothing (again, or a frame never
   // sent) counts like any other message, so a flood of them is bounded.
   const auto* ack = std::get_if<ack_cmd>(&m.cmd);
-  if (!(ack && window_.covers(ack->frame)) && !take_rate_token(m.seq)) return;
-  if (!joined_ && !std::holds_alternative<hello_cmd>(m.cmd)) {
-    if (!joining_) return reply_error(error_kind::not_joined, "the first message must be hello", m.seq);
+  if (!(ack && stream_.covers(ack->frame)) && !take_rate_token(m.seq)) return;
+  if (phase_ != phase::joined && !std::holds_alternative<hello_cmd>(m.cmd)) {
+    if (phase_ != phase::joining)
+      return reply_error(error_kind::not_joined, "the first message must be hello", m.seq);
     if (early_.size() >= max_early_messages)
       return reply_error(error_kind::rate_limited, "too many messages before welcome", m.seq);
     early_.push_back(std::move(m));
@@ -101,125 +126,149 @@ void client_session::on_text(std::string_view text) {
   handle(std::move(m));
 }
 
-// A client may send messages_per_second on average and twice that in a
-// burst; beyond, messages are dropped. One with a seq (an edit, a pick) is
-// answered with rate_limited, so its sender knows it was not done; the rest
-// (keys, look) are told of at most once a second.
 bool client_session::take_rate_token(std::optional<std::uint32_t> seq) {
-  const double rate = state_.messages_per_second, burst = 2 * rate;
-  const auto now = clock::now();
-  if (rate_tokens_ < 0) rate_tokens_ = burst;
-  rate_tokens_ = std::min(burst, rate_tokens_ + rate * std::chrono::duration<double>(now - rate_at_).count());
-  rate_at_ = now;
-  if (rate_tokens_ >= 1) {
-    rate_tokens_ -= 1;
-    return true;
-  }
-  ++rate_dropped_;
+  bool reply = false;
+  if (rate_limit_.take(clock::now(), seq.has_value(), reply)) return true;
   state_.stats.messages_rate_limited.fetch_add(1);
-  if (seq || now - last_rate_reply_ >= std::chrono::seconds(1)) {
-    last_rate_reply_ = now;
-    reply_error(error_kind::rate_limited,
-                "more than " + std::to_string(int(rate)) +
-                    " messages a second: " + std::to_string(rate_dropped_) + " dropped so far",
-                seq);
-  }
+  if (reply) reply_error(error_kind::rate_limited, rate_limit_.refusal(), seq);
   return false;
 }
 
 void client_session::handle(client_message&& m) {
-  const auto now = clock::now();
   const level::camera_doc before = rig_.camera();
-  command& c = m.cmd;
-  const bool input = std::holds_alternative<key_cmd>(c) || std::holds_alternative<keys_cmd>(c) ||
-                     std::holds_alternative<look_cmd>(c) || std::holds_alternative<set_camera_cmd>(c) ||
-                     std::holds_alternative<view_cmd>(c) || std::holds_alternative<mode_cmd>(c);
-  if (auto* h = std::get_if<hello_cmd>(&c)) {
-    return do_hello(std::move(*h), m.seq);
-  } else if (auto* k = std::get_if<key_cmd>(&c)) {
-    rig_.key(k->code, k->down, now);
-  } else if (auto* ks = std::get_if<keys_cmd>(&c)) {
-    rig_.keys(ks->down, now);
-  } else if (auto* l = std::get_if<look_cmd>(&c)) {
-    rig_.advance(now);
-    rig_.look(l->dyaw, l->dpitch);
-  } else if (auto* sc = std::get_if<set_camera_cmd>(&c)) {
-    rig_.advance(now);
-    rig_.teleport(sc->position, sc->yaw, sc->pitch);
-  } else if (auto* md = std::get_if<mode_cmd>(&c)) {
-    const move_mode was = rig_.mode();
-    rig_.set_mode(md->fly ? move_mode::fly : move_mode::walk, now);
-    if (rig_.mode() != was) camera_changed();
-  } else if (auto* v = std::get_if<view_cmd>(&c)) {
-    if (auto over = over_view_limit("view", v->width, v->height))
-      return reply_error(error_kind::invalid_argument, *over, m.seq);
-    if (auto refused = refuse_format(*v)) return reply_error(error_kind::invalid_argument, *refused, m.seq);
-    if (v->format) format_asked_ = true;
-    const view_settings next = apply(view_, *v);
-    if (next != view_) dirty_ = true;
-    // A new size or a return to the stream starts it again from a keyframe.
-    if (next.width != view_.width || next.height != view_.height || next.format != view_.format)
-      keyframe_wanted_ = true;
-    view_ = next;
-  } else if (std::holds_alternative<keyframe_cmd>(c)) {
-    if (is_video(view_)) {
-      keyframe_wanted_ = true;
-      dirty_ = true;
-    }
-  } else if (auto* a = std::get_if<ack_cmd>(&c)) {
-    return on_ack(a->frame, std::chrono::milliseconds(a->held_ms), m.seq);
-  } else if (auto* s = std::get_if<select_cmd>(&c)) {
-    return session_->select(client_id_, std::move(s->ids), m.seq);
-  } else if (auto* p = std::get_if<pick_cmd>(&c)) {
-    return do_pick(*p, m.seq);
-  } else if (auto* g = std::get_if<regenerate_link_cmd>(&c)) {
-    if (role_ == participant_role::viewer)
-      return reply_error(error_kind::forbidden, "regenerate_link: viewers cannot change links", m.seq);
-    return session_->regenerate_link(client_id_, g->role, m.seq);
-  } else if (auto* hc = std::get_if<handles_cmd>(&c)) {
-    if (role_ == participant_role::viewer)
-      return reply_error(error_kind::forbidden, "handles: viewers cannot edit", m.seq);
-    if (hc->kind != handles_) dirty_ = true;
-    handles_ = hc->kind;
-  } else if (auto* e = std::get_if<edit_cmd>(&c)) {
-    if (role_ == participant_role::viewer)
-      return reply_error(error_kind::forbidden, "edit: viewers cannot edit", m.seq);
-    return session_->edit(client_id_, std::move(e->op), m.seq);
-  } else if (auto* l = std::get_if<lock_cmd>(&c)) {
-    if (role_ == participant_role::viewer)
-      return reply_error(error_kind::forbidden, "lock: viewers cannot edit", m.seq);
-    return session_->lock(client_id_, std::move(l->ids), m.seq);
-  } else if (auto* u = std::get_if<unlock_cmd>(&c)) {
-    if (role_ == participant_role::viewer)
-      return reply_error(error_kind::forbidden, "unlock: viewers cannot edit", m.seq);
-    return session_->unlock(client_id_, std::move(u->ids));
-  }
-  if (input && m.seq) last_input_seq_ = *m.seq;
+  const bool shown = std::visit(
+      [&](auto& cmd) {
+        constexpr message_rule rule = rule_for<std::decay_t<decltype(cmd)>>;
+        if (!rule.viewer_refusal.empty() && role_ == participant_role::viewer) {
+          reply_error(error_kind::forbidden, std::string(rule.viewer_refusal), m.seq);
+          return false;
+        }
+        if (!on(cmd, m.seq)) return false;
+        if (rule.input && m.seq) last_input_seq_ = *m.seq;
+        return true;
+      },
+      m.cmd);
+  if (!shown) return;
   if (rig_.camera() != before) camera_changed();
   maybe_render();
 }
 
-void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
-  if (joining_ || joined_) return reply_error(error_kind::invalid_argument, "hello: already joined", seq);
+bool client_session::on(key_cmd& k, std::optional<std::uint32_t>) {
+  rig_.key(k.code, k.down, clock::now());
+  return true;
+}
+
+bool client_session::on(keys_cmd& k, std::optional<std::uint32_t>) {
+  rig_.keys(k.down, clock::now());
+  return true;
+}
+
+bool client_session::on(look_cmd& l, std::optional<std::uint32_t>) {
+  rig_.advance(clock::now());
+  rig_.look(l.dyaw, l.dpitch);
+  return true;
+}
+
+bool client_session::on(set_camera_cmd& c, std::optional<std::uint32_t>) {
+  rig_.advance(clock::now());
+  rig_.teleport(c.position, c.yaw, c.pitch);
+  return true;
+}
+
+bool client_session::on(mode_cmd& m, std::optional<std::uint32_t>) {
+  const move_mode was = rig_.mode();
+  rig_.set_mode(m.fly ? move_mode::fly : move_mode::walk, clock::now());
+  if (rig_.mode() != was) camera_changed();
+  return true;
+}
+
+bool client_session::on(view_cmd& v, std::optional<std::uint32_t> seq) {
+  if (auto over = over_view_limit("view", v.width, v.height)) {
+    reply_error(error_kind::invalid_argument, *over, seq);
+    return false;
+  }
+  if (auto refused = refuse_format(v)) {
+    reply_error(error_kind::invalid_argument, *refused, seq);
+    return false;
+  }
+  stream_.set_view(apply(stream_.view(), v), v.format.has_value());
+  return true;
+}
+
+bool client_session::on(keyframe_cmd&, std::optional<std::uint32_t>) {
+  stream_.keyframe_asked();
+  return true;
+}
+
+bool client_session::on(handles_cmd& h, std::optional<std::uint32_t>) {
+  if (h.kind != handles_) stream_.changed();
+  handles_ = h.kind;
+  return true;
+}
+
+bool client_session::on(ack_cmd& a, std::optional<std::uint32_t> seq) {
+  const auto out = stream_.acked(a.frame, std::chrono::milliseconds(a.held_ms), clock::now());
+  if (!out.error.empty()) {
+    reply_error(error_kind::invalid_argument, out.error, seq);
+    return false;
+  }
+  if (!out.format_change.empty()) spdlog::info("{}: frames now {}", client_id_, out.format_change);
+  if (!out.report.empty()) link_.send_text(shared_text(out.report));
+  if (out.replaced) state_.stats.frames_replaced.fetch_add(1);
+  link_.frame_ready();
+  maybe_render();
+  return false;
+}
+
+bool client_session::on(select_cmd& s, std::optional<std::uint32_t> seq) {
+  session_->select(client_id_, std::move(s.ids), seq);
+  return false;
+}
+
+bool client_session::on(regenerate_link_cmd& g, std::optional<std::uint32_t> seq) {
+  session_->regenerate_link(client_id_, g.role, seq);
+  return false;
+}
+
+bool client_session::on(edit_cmd& e, std::optional<std::uint32_t> seq) {
+  session_->edit(client_id_, std::move(e.op), seq);
+  return false;
+}
+
+bool client_session::on(lock_cmd& l, std::optional<std::uint32_t> seq) {
+  session_->lock(client_id_, std::move(l.ids), seq);
+  return false;
+}
+
+bool client_session::on(unlock_cmd& u, std::optional<std::uint32_t>) {
+  session_->unlock(client_id_, std::move(u.ids));
+  return false;
+}
+
+bool client_session::on(hello_cmd& h, std::optional<std::uint32_t> seq) {
+  if (phase_ != phase::before_hello) {
+    reply_error(error_kind::invalid_argument, "hello: already joined", seq);
+    return false;
+  }
   auto session = state_.find_session(h.session);
   if (!session && state_.open_shared_session) session = state_.open_shared_session(h.session);
-  if (!session)
-    return reply_error(error_kind::not_found, "hello.session: no session \"" + h.session + "\"", seq);
+  if (!session) {
+    reply_error(error_kind::not_found, "hello.session: no session \"" + h.session + "\"", seq);
+    return false;
+  }
   const auto role = session->tokens().role_for(h.token);
   if (!role) {
     spdlog::info("ws: refused a hello with a wrong token");
-    return end(end_code::unauthorized, error_kind::unauthorized, "hello.token: not a valid token", seq);
+    end(end_code::unauthorized, error_kind::unauthorized, "hello.token: not a valid token", seq);
+    return false;
   }
-  if (auto over = over_view_limit("hello", h.width, h.height))
-    return reply_error(error_kind::invalid_argument, *over, seq);
-  if (h.width) view_.width = *h.width;
-  if (h.height) view_.height = *h.height;
-  // Video when the client decodes it and the server sends it; else JPEG.
-  takes_h264_ = h.takes_h264 && state_.video;
-  if (takes_h264_) view_.format = frame_format::h264;
-  header_camera_ = h.frame_header >= 2;
+  if (auto over = over_view_limit("hello", h.width, h.height)) {
+    reply_error(error_kind::invalid_argument, *over, seq);
+    return false;
+  }
+  stream_.start(h.width, h.height, h.takes_h264 && state_.video, h.frame_header >= 2);
   role_ = *role;
-  joining_ = true;
+  phase_ = phase::joining;
   session_ = std::move(session);
   session_->join({std::move(h.name), role_, link_.self(), std::move(h.resume)}, seq,
                  [self = link_.self(), this, strand = strand_](level_session::joined j) mutable {
@@ -227,16 +276,16 @@ void client_session::do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq) {
                      on_joined(std::move(j));
                    });
                  });
+  return false;
 }
 
 void client_session::on_joined(level_session::joined j) {
   if (!j.refused.empty()) {
-    joining_ = false;
+    phase_ = phase::before_hello;
     return end(end_code::full, error_kind::full, std::move(j.refused), std::nullopt);
   }
   if (closed_) return session_->leave(j.client_id);
-  joining_ = false;
-  joined_ = true;
+  phase_ = phase::joined;
   client_id_ = std::move(j.client_id);
   link_.send_text(std::move(j.welcome));
   const auto now = clock::now();
@@ -245,7 +294,7 @@ void client_session::on_joined(level_session::joined j) {
   scene_ = std::move(j.scene);
   rig_.attach(scene_->collision, now);
   if (rig_.camera() != j.camera) camera_changed();
-  dirty_ = true;
+  stream_.changed();
   std::vector<client_message> early = std::move(early_);
   early_.clear();
   for (client_message& m : early) handle(std::move(m));
@@ -253,7 +302,7 @@ void client_session::on_joined(level_session::joined j) {
 }
 
 void client_session::on_scene(std::shared_ptr<const scene_snapshot> scene) {
-  if (closed_ || !joined_) return;
+  if (closed_ || phase_ != phase::joined) return;
   // A new level (load_level): start at its spawn.
   const bool new_level = scene_ && scene->level_generation != scene_->level_generation;
   scene_ = std::move(scene);
@@ -268,16 +317,16 @@ void client_session::on_scene(std::shared_ptr<const scene_snapshot> scene) {
     camera_changed();
   }
   if (scene_->collision) settled_revision_ = scene_->collision->revision();
-  dirty_ = true;
+  stream_.changed();
   maybe_render();
 }
 
 void client_session::on_closed() {
-  if (closed_ && !joined_) return;
+  if (closed_ && phase_ != phase::joined) return;
   closed_ = true;
   wake_timer_.cancel();
-  if (joined_) {
-    joined_ = false;
+  if (phase_ == phase::joined) {
+    phase_ = phase::left;
     session_->leave(client_id_);
   }
 }
@@ -307,201 +356,71 @@ std::optional<std::string> client_session::over_view_limit(std::string_view type
 }
 
 std::optional<std::string> client_session::refuse_format(const view_cmd& v) const {
-  if (v.format != frame_format::h264 || takes_h264_) return std::nullopt;
+  if (v.format != frame_format::h264 || stream_.takes_video()) return std::nullopt;
   return state_.video ? "view.format: h264 needs \"h264\" in hello.formats"
                       : "view.format: this server sends no video (--no-video)";
 }
 
 void client_session::camera_changed() {
-  dirty_ = true;
+  stream_.changed();
   session_->update_camera(client_id_, rig_.camera(), rig_.mode() == move_mode::fly);
 }
 
-// Longer for video while the link carries less than its floor bitrate (rate_control).
-client_session::clock::duration client_session::frame_period() const {
-  return std::chrono::duration_cast<clock::duration>(std::chrono::duration<double>(1.0 / stream_fps()));
-}
-
-double client_session::stream_fps() const {
-  return view_.max_fps * (is_video(view_) ? rate_.frame_rate_share() : 1.0);
-}
-
-// Starts a frame when the view changed, none is rendering, the client is not
-// too far behind and max_fps allows; otherwise arranges to be called again.
 void client_session::maybe_render() {
-  if (!joined_ || closed_) return;
+  if (phase_ != phase::joined || closed_) return;
   const auto now = clock::now();
-  window_.check_stall(now);
   if (rig_.advance(now)) camera_changed();
   // While keys are held the camera keeps moving: come back every frame period.
-  if (rig_.moving()) schedule_wake(now + frame_period());
-  if (rendering_) return;
-  if (!dirty_) {
-    // Still: the one sharper frame, once the window has room for it (an ack calls again).
-    if (!pending_ && !behind() && !frame_in_write_ && refresh_due(now)) start_render(now, true);
-    return;
-  }
-  // A frame already waits and cannot go yet: the client's send window is full
-  // (an ack calls again), or its socket is still taking the previous frame
-  // (frame_written calls again). Rendering more would only replace it, so a
-  // client that stops reading costs no render time.
-  // A video frame that waits is never replaced: the next is rendered once it is sent.
-  if (pending_ && (behind() || frame_in_write_ || is_video(pending_view_.view))) return;
-  const auto earliest = last_render_ + frame_period();
-  if (now < earliest) return schedule_wake(earliest);
-  start_render(now);
-}
-
-bool client_session::refresh_due(clock::time_point now) {
-  if (!refresh_at_ || !is_video(view_)) return false;
-  if (now < *refresh_at_) {
-    schedule_wake(*refresh_at_);
-    return false;
-  }
-  return true;
+  if (rig_.moving()) schedule_wake(now + stream_.frame_period());
+  const client_stream::decision d = stream_.next(now);
+  if (d.wake) schedule_wake(*d.wake);
+  if (d.next != client_stream::step::wait) start_render(now, d.next == client_stream::step::refresh);
 }
 
 void client_session::start_render(clock::time_point now, bool refresh) {
-  dirty_ = false;
-  rendering_ = true;
-  last_render_ = now;
-  // A frame of a change owes a sharper one once the view stays still.
-  refresh_at_ = refresh ? std::nullopt : std::optional(now + still_refresh_delay);
-  frame_view v{to_render_camera(rig_.camera()), view_};
-  frame_job job{scene_of(scene_), v.camera, v.view, last_input_seq_, std::nullopt, {}, {},
-                nullptr,          false,    0,      header_camera_,  {},           {}};
-  if (is_video(v.view)) {
-    // H.264 pictures have an even width and height: an odd view loses a column or row.
-    v.view.width &= ~1;
-    v.view.height &= ~1;
-    job.view = v.view;
-    if (!video_) video_ = std::make_shared<video_stream>();
-    job.video = video_;
-    job.keyframe = std::exchange(keyframe_wanted_, false) || refresh;
-    const int size_kbps = default_bitrate_kbps(v.view.width, v.view.height);
-    rate_.set_max(size_kbps);
-    rate_.allow_half_size(v.view.width >= min_halved_width * 2 && v.view.height >= min_halved_height * 2);
-    job.bitrate_kbps = refresh ? size_kbps * refresh_bitrate_factor : rate_.bitrate_kbps();
-    if (rate_.half_size()) {
-      // Under half the floor: half the width and height (rate_control); the
-      // page scales the picture to its view, and picks are in the frame's pixels.
-      v.view.width = (v.view.width / 2) & ~1;
-      v.view.height = (v.view.height / 2) & ~1;
-      job.view = v.view;
-      if (refresh) job.bitrate_kbps /= 4;
-    }
-  }
+  const stream_frame f = stream_.begin_frame(now, to_render_camera(rig_.camera()), refresh);
+  frame_job job{.scene = scene_of(scene_),
+                .camera = f.shown.camera,
+                .view = f.shown.view,
+                .seq = last_input_seq_,
+                .video = f.video,
+                .keyframe = f.keyframe,
+                .bitrate_kbps = f.bitrate_kbps,
+                .header_camera = f.header_camera};
   // Everyone's selection, in their colour, and everyone else's avatar.
   for (const auto& s : scene_->selections) job.outlines.push_back(s.mark);
   // One standing where this camera is (everyone starts at the spawn) would
   // fill the view from inside: avatars that close are left out.
   for (const auto& a : scene_->avatars) {
     const render::camera cam = to_render_camera(a.camera);
-    if (a.client_id == client_id_ || glm::distance(cam.position, v.camera.position) < min_avatar_distance)
+    if (a.client_id == client_id_ || glm::distance(cam.position, job.camera.position) < min_avatar_distance)
       continue;
     job.avatars.push_back({cam, a.color.r, a.color.g, a.color.b});
   }
   add_overlay(job);
-  state_.renderer->submit(std::move(job),
-                          [self = link_.self(), this, strand = strand_, v](frame_result r) mutable {
-                            asio::post(strand, [self = std::move(self), this, r = std::move(r), v]() mutable {
-                              on_rendered(std::move(r), v);
-                            });
-                          });
+  state_.renderer->submit(
+      std::move(job), [self = link_.self(), this, strand = strand_](frame_result r) mutable {
+        asio::post(strand,
+                   [self = std::move(self), this, r = std::move(r)]() mutable { on_rendered(std::move(r)); });
+      });
 }
 
-void client_session::on_rendered(frame_result r, frame_view v) {
-  rendering_ = false;
-  const double took = std::chrono::duration<double>(clock::now() - last_render_).count();
-  render_seconds_ = render_seconds_ == 0 ? took : render_seconds_ + (took - render_seconds_) / 8;
+void client_session::on_rendered(frame_result r) {
   if (closed_) return;
-  if (!r.message) {
-    spdlog::warn("{}: a frame failed: {}", client_id_, r.error);
-    if (is_video(v.view)) keyframe_wanted_ = true;
-  } else {
-    if (pending_) state_.stats.frames_replaced.fetch_add(1);
-    pending_ = std::move(r.message);
-    pending_view_ = v;
-    link_.frame_ready();
-  }
+  if (!r.message) spdlog::warn("{}: a frame failed: {}", client_id_, r.error);
+  const auto out = stream_.rendered(clock::now(), std::move(r.message));
+  if (out.replaced) state_.stats.frames_replaced.fetch_add(1);
+  if (out.ready) link_.frame_ready();
   maybe_render();
 }
 
 std::shared_ptr<std::vector<std::uint8_t>> client_session::take_frame() {
-  if (!pending_) return nullptr;
-  if (behind()) {
-    window_blocked_ = true;  // the link sets the pace; see rate_control
-    return nullptr;
-  }
-  ++frames_sent_;
-  window_.sent(frames_sent_, pending_->size(), clock::now());
-  set_frame_number(*pending_, frames_sent_);
-  sent_view_ = pending_view_;
-  frame_in_write_ = true;
-  return std::exchange(pending_, nullptr);
+  return stream_.take_frame(clock::now());
 }
 
 void client_session::frame_written() {
-  frame_in_write_ = false;
+  stream_.frame_written();
   maybe_render();
-}
-
-void client_session::on_ack(std::uint32_t frame, std::chrono::milliseconds held,
-                            std::optional<std::uint32_t> seq) {
-  if (frame > frames_sent_)
-    return reply_error(error_kind::invalid_argument,
-                       "ack.frame: frame " + std::to_string(frame) + " was not sent", seq);
-  const auto now = clock::now();
-  window_.acked(frame, now, held);
-  rate_.update(window_.recent_min_rtt_seconds(), window_.min_rtt_seconds(),
-               window_.delivery_rate_bytes_per_second(), now, std::exchange(window_blocked_, false));
-  pick_format(now);
-  report_stream(now);
-  // A frame that waited while the client was behind is stale once the view has
-  // changed since it was rendered: the newest picture wins, so render afresh
-  // rather than send the old one.
-  if (pending_ && dirty_ && !rendering_ && !frame_in_write_ && !is_video(pending_view_.view)) {
-    pending_.reset();
-    state_.stats.frames_replaced.fetch_add(1);
-  }
-  link_.frame_ready();
-  maybe_render();
-}
-
-void client_session::pick_format(clock::time_point now) {
-  if (!takes_h264_ || format_asked_) return;
-  const format_inputs in{window_.min_rtt_seconds(), window_.burst_rate_bytes_per_second(),
-                         jpeg_bytes_per_second(view_.width, view_.height, view_.max_fps), render_seconds_,
-                         std::chrono::duration<double>(frame_period()).count()};
-  const frame_format was = view_.format;
-  view_.format = format_pick_.update(in, now);
-  if (view_.format == was) return;
-  spdlog::info("{}: frames now {}", client_id_, format_pick_.why());
-  // A return to video starts the stream again; the stream message says so at once.
-  if (is_video(view_)) keyframe_wanted_ = true;
-  dirty_ = true;
-  last_report_ = {};
-}
-
-void client_session::report_stream(clock::time_point now) {
-  if (now - last_report_ < std::chrono::seconds(1) || window_.min_rtt_seconds() <= 0) return;
-  last_report_ = now;
-  json::object out{{"type", "stream"},
-                   {"format", is_video(view_)                     ? "h264"
-                              : view_.format == frame_format::png ? "png"
-                                                                  : "jpeg"},
-                   {"window", window_.frames()},
-                   {"rtt_ms", std::round(window_.smoothed_rtt_seconds() * 10000) / 10},
-                   {"min_rtt_ms", std::round(window_.min_rtt_seconds() * 10000) / 10},
-                   {"delivery_kbps", std::round(window_.delivery_rate_bytes_per_second() * 8 / 1000)}};
-  if (is_video(view_)) {
-    out["bitrate_kbps"] = rate_.bitrate_kbps();
-    out["max_fps"] = std::round(stream_fps() * 10) / 10;
-    // The frames' size: half the view's on a link under half the floor.
-    if (sent_view_) out["size"] = json::array{sent_view_->view.width, sent_view_->view.height};
-  }
-  if (takes_h264_ && !format_asked_) out["format_why"] = format_pick_.why();
-  link_.send_text(shared_text(json::serialize(out)));
 }
 
 void client_session::schedule_wake(clock::time_point at) {
@@ -516,33 +435,28 @@ void client_session::schedule_wake(clock::time_point at) {
   });
 }
 
-void client_session::do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq) {
-  if (!sent_view_) {
+bool client_session::on(pick_cmd& p, std::optional<std::uint32_t> seq) {
+  const auto& sent = stream_.sent_view();
+  if (!sent) {
     json::object out{{"type", "picked"}, {"object", nullptr}, {"position", nullptr}};
     set_re(out, seq);
-    return link_.send_text(shared_text(json::serialize(out)));
+    link_.send_text(shared_text(json::serialize(out)));
+    return false;
   }
-  const view_settings& v = sent_view_->view;
-  if (p.x >= v.width || p.y >= v.height)
-    return reply_error(error_kind::invalid_argument,
-                       "pick: (x, y) must lie in the last frame, " + std::to_string(v.width) + "x" +
-                           std::to_string(v.height),
-                       seq);
-  if (picking_) return reply_error(error_kind::rate_limited, "pick: one pick at a time", seq);
+  const view_settings& v = sent->view;
+  if (p.x >= v.width || p.y >= v.height) {
+    reply_error(error_kind::invalid_argument,
+                "pick: (x, y) must lie in the last frame, " + std::to_string(v.width) + "x" +
+                    std::to_string(v.height),
+                seq);
+    return false;
+  }
+  if (picking_) {
+    reply_error(error_kind::rate_limited, "pick: one pick at a time", seq);
+    return false;
+  }
   picking_ = true;
-  frame_job job{scene_of(scene_),
-                sent_view_->camera,
-                v,
-                0,
-                std::pair{p.x, p.y},
-                {},
-                {},
-                nullptr,
-                false,
-                0,
-                false,
-                {},
-                {}};
+  frame_job job{.scene = scene_of(scene_), .camera = sent->camera, .view = v, .pick = std::pair{p.x, p.y}};
   add_overlay(job);
   state_.renderer->submit(std::move(job), [self = link_.self(), this, strand = strand_, snap = scene_,
                                            seq](frame_result r) mutable {
@@ -550,6 +464,7 @@ void client_session::do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq
       on_picked(r, *snap, seq);
     });
   });
+  return false;
 }
 
 void client_session::add_overlay(frame_job& job) const {

@@ -12,14 +12,12 @@
 #include <boost/asio/steady_timer.hpp>
 
 #include "server/session/camera_rig.hpp"
-#include "server/session/format_pick.hpp"
+#include "server/session/message_rate_limit.hpp"
 #include "server/session/protocol.hpp"
-#include "server/session/rate_control.hpp"
 #include "server/session/scene_snapshot.hpp"
-#include "server/session/send_window.hpp"
 #include "server/session/server_state.hpp"
 #include "server/session/session_client.hpp"
-#include "server/session/video_stream.hpp"
+#include "server/stream/client_stream.hpp"
 
 namespace roomcast::server {
 
@@ -36,9 +34,11 @@ class client_link {
   virtual std::shared_ptr<session_client> self() = 0;
 };
 
-// One client's side of the protocol: joining, its camera and held keys, its
-// view, and its frames (pacing, flow control, the newest-frame slot). Lives
-// inside its websocket_session and runs on that connection's strand only.
+// One client's side of the protocol, as a coordinator of small parts: the
+// rate limit on its messages, joining its session, its camera and held keys
+// (camera_rig), its stream of frames (client_stream), picks and the editor's
+// handles. Lives inside its websocket_session and runs on that connection's
+// strand only.
 class client_session {
  public:
   using clock = std::chrono::steady_clock;
@@ -56,15 +56,32 @@ class client_session {
   void on_closed();
 
  private:
-  struct frame_view {
-    render::camera camera;
-    view_settings view;
-  };
+  // Where the client is in joining: a hello went to the session and messages
+  // after it wait for welcome; once the connection is gone, it has left.
+  enum class phase { before_hello, joining, joined, left };
 
+  // The dispatch of client_session.cpp's message table: one role check, then
+  // the command's handler. A handler returns true when the command may have
+  // changed what the client sees (then its camera and frames are looked at).
   void handle(client_message&& m);
-  void do_hello(hello_cmd&& h, std::optional<std::uint32_t> seq);
+  bool on(hello_cmd& h, std::optional<std::uint32_t> seq);
+  bool on(key_cmd& k, std::optional<std::uint32_t> seq);
+  bool on(keys_cmd& k, std::optional<std::uint32_t> seq);
+  bool on(look_cmd& l, std::optional<std::uint32_t> seq);
+  bool on(set_camera_cmd& c, std::optional<std::uint32_t> seq);
+  bool on(mode_cmd& m, std::optional<std::uint32_t> seq);
+  bool on(view_cmd& v, std::optional<std::uint32_t> seq);
+  bool on(keyframe_cmd& k, std::optional<std::uint32_t> seq);
+  bool on(ack_cmd& a, std::optional<std::uint32_t> seq);
+  bool on(select_cmd& s, std::optional<std::uint32_t> seq);
+  bool on(pick_cmd& p, std::optional<std::uint32_t> seq);
+  bool on(regenerate_link_cmd& g, std::optional<std::uint32_t> seq);
+  bool on(handles_cmd& h, std::optional<std::uint32_t> seq);
+  bool on(edit_cmd& e, std::optional<std::uint32_t> seq);
+  bool on(lock_cmd& l, std::optional<std::uint32_t> seq);
+  bool on(unlock_cmd& u, std::optional<std::uint32_t> seq);
+
   void on_joined(level_session::joined j);
-  void do_pick(const pick_cmd& p, std::optional<std::uint32_t> seq);
   void on_picked(const frame_result& r, const scene_snapshot& scene, std::optional<std::uint32_t> seq);
   // With handles on: the lights' markers and the handles at this client's selection.
   void add_overlay(frame_job& job) const;
@@ -75,39 +92,23 @@ class client_session {
   // Why a width or height asked for is over the server's limit, or none.
   std::optional<std::string> over_view_limit(std::string_view type, std::optional<int> width,
                                              std::optional<int> height) const;
-  bool behind() const { return window_.full(); }
-
-  // Whether the view is the video stream, whose frames are never replaced or
-  // dropped once encoded (each refers to the one before).
-  static bool is_video(const view_settings& v) { return v.format == frame_format::h264; }
   std::optional<std::string> refuse_format(const view_cmd& v) const;
+  bool take_rate_token(std::optional<std::uint32_t> seq);
 
   void camera_changed();
-  bool take_rate_token(std::optional<std::uint32_t> seq);
+  // Starts a frame when the stream says so; otherwise arranges to be called again.
   void maybe_render();
-  // `refresh`: the still view again, as one sharper keyframe (see maybe_refresh).
-  void start_render(clock::time_point now, bool refresh = false);
-  // Whether the one sharper frame of a still video view is due now; else
-  // arranges to be called when it is.
-  bool refresh_due(clock::time_point now);
-  void on_rendered(frame_result r, frame_view v);
-  void on_ack(std::uint32_t frame, std::chrono::milliseconds held, std::optional<std::uint32_t> seq);
-  // H.264 or JPEG for a client that takes both and did not ask for one.
-  void pick_format(clock::time_point now);
-  // At most once a second: the "stream" message (window, RTT, rates).
-  void report_stream(clock::time_point now);
+  // `refresh`: the still view again, as one sharper keyframe (client_stream).
+  void start_render(clock::time_point now, bool refresh);
+  void on_rendered(frame_result r);
   void schedule_wake(clock::time_point at);
-  clock::duration frame_period() const;
-  // The frame rate frames are rendered at most: the view's, or a share of it for video.
-  double stream_fps() const;
 
   boost::asio::any_io_executor strand_;
   client_link& link_;
   server_state& state_;
+  message_rate_limit rate_limit_;
 
-  // Joining: a hello went to the session; messages after it wait for welcome.
-  bool joining_ = false;
-  bool joined_ = false;
+  phase phase_ = phase::before_hello;
   bool closed_ = false;
   std::vector<client_message> early_;
   std::shared_ptr<level_session> session_;
@@ -115,44 +116,13 @@ class client_session {
   participant_role role_ = participant_role::viewer;
 
   camera_rig rig_;
-  view_settings view_;
   std::shared_ptr<const scene_snapshot> scene_;
   std::uint32_t last_input_seq_ = 0;
   std::uint64_t settled_revision_ = 0;  // of the collision world the camera last settled in
 
-  // Frames: at most one rendering and one waiting (pending_) per client.
-  bool dirty_ = false;
-  bool rendering_ = false;
-  bool picking_ = false;
-  clock::time_point last_render_{};
-  // The message rate limit: a token bucket refilled at messages_per_second.
-  double rate_tokens_ = -1;  // negative: full, not yet used
-  clock::time_point rate_at_{};
-  clock::time_point last_rate_reply_{};
-  std::uint64_t rate_dropped_ = 0;
-  std::shared_ptr<std::vector<std::uint8_t>> pending_;
-  frame_view pending_view_{};
-  std::optional<frame_view> sent_view_;  // of the last frame sent, for picking
-  bool frame_in_write_ = false;
-  std::uint32_t frames_sent_ = 0;
-  send_window window_;           // how many frames may be un-acked, from the acks
-  rate_control rate_;            // the video bitrate, from what the window measures
-  bool window_blocked_ = false;  // a frame waited for the window since the last rate update
-  clock::time_point last_report_{};
-  // The video stream: whether the client takes it (hello.formats), its
-  // encoder, and whether the next frame must be a keyframe.
-  bool takes_h264_ = false;
-  bool header_camera_ = false;  // hello.frame_header 2: frames carry their camera
+  client_stream stream_;
+  bool picking_ = false;                                     // a pick job is out: one at a time
   render::handle_kind handles_ = render::handle_kind::none;  // the "handles" message
-  std::shared_ptr<video_stream> video_;
-  bool keyframe_wanted_ = true;
-  // The server picks the format (format_pick) until the client asks for one.
-  bool format_asked_ = false;
-  format_pick format_pick_;
-  double render_seconds_ = 0;  // smoothed, from start_render to on_rendered
-  // When the view last changed, while the frame after a stop is owed: a
-  // video view that stays still this long gets one sharper frame.
-  std::optional<clock::time_point> refresh_at_;
 
   boost::asio::steady_timer wake_timer_;
   bool wake_armed_ = false;

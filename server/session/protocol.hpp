@@ -12,25 +12,12 @@
 #include "level/level.hpp"
 #include "renderer/handles.hpp"
 #include "server/session/tokens.hpp"
+#include "server/stream/view_settings.hpp"
 
 namespace roomcast::server {
 
 // The client messages of docs/protocol.md, parsed into typed commands. Parsing never
 // throws: any text gives either a command or a protocol error naming the field.
-
-// How a frame's picture is encoded: one image per frame (JPEG, PNG), or the
-// next frame of the client's H.264 stream (docs/protocol.md "Video").
-enum class frame_format : std::uint8_t { jpeg = 1, png = 2, h264 = 3 };
-
-// What a client's frames look like ("view"); every client starts with these.
-struct view_settings {
-  int width = 1280;
-  int height = 720;
-  frame_format format = frame_format::jpeg;
-  int quality = 75;
-  int max_fps = 60;
-  bool operator==(const view_settings&) const = default;
-};
 
 // Limits of docs/protocol.md "Camera and input" and of this server.
 inline constexpr int min_view_width = 16, max_view_width = 3840;

@@ -5,7 +5,7 @@
 
 #include "codecs/image_encoders.hpp"
 #include "renderer/rasterizer.hpp"
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 
 namespace roomcast::server {
 namespace {

@@ -22,35 +22,37 @@
 #include "server/session/metrics.hpp"
 #include "server/session/picking.hpp"
 #include "server/session/protocol.hpp"
-#include "server/session/video_stream.hpp"
+#include "server/stream/video_stream.hpp"
 
 namespace roomcast::server {
 
 // One frame to render: an immutable scene snapshot and a copy of the camera,
-// so nothing it reads changes while it runs.
+// so nothing it reads changes while it runs. Call sites build it with
+// designated initializers (frame_job{.scene = ..., .camera = ...}), naming
+// each field they set; the rest keep their defaults.
 struct frame_job {
-  std::shared_ptr<const render::scene> scene;
-  render::camera camera;
-  view_settings view;
+  std::shared_ptr<const render::scene> scene{};
+  render::camera camera{};
+  view_settings view{};
   std::uint32_t seq = 0;  // written into the frame header
   // With a pick point, the job renders the id buffer and reports what the
   // point shows (frame_result::picked) instead of encoding a frame.
-  std::optional<std::pair<int, int>> pick;
+  std::optional<std::pair<int, int>> pick{};
   // Objects to outline (selections), by their id in the frame's id buffer.
-  std::vector<render::outline_mark> outlines;
+  std::vector<render::outline_mark> outlines{};
   // Other participants, drawn as avatars at their cameras (not in pick jobs).
-  std::vector<avatar_mark> avatars;
+  std::vector<avatar_mark> avatars{};
   // For an H.264 view: the client's stream, whether this frame must be a
   // keyframe, and the bitrate to encode at.
-  std::shared_ptr<video_stream> video;
+  std::shared_ptr<video_stream> video{};
   bool keyframe = false;
   int bitrate_kbps = 0;
   // The header carries the camera (version 2) for a client whose hello asked for it.
   bool header_camera = false;
   // Drawn over the scene, in frames and pick jobs alike, so a pick finds
   // what the frame showed: the editor's handles and the lights' markers.
-  render::handle_set handles;
-  std::vector<render::light_marker> lights;
+  render::handle_set handles{};
+  std::vector<render::light_marker> lights{};
 };
 
 struct frame_result {

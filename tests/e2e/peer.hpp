@@ -15,7 +15,7 @@
 
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 #include "tests/e2e/server_test_support.hpp"
 
 namespace roomcast::test {

@@ -22,7 +22,7 @@
 
 #include "server/net/flex_stream.hpp"
 #include "server/server.hpp"
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 #include "tests/test_support.hpp"
 
 namespace roomcast::test {

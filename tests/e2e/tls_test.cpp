@@ -16,7 +16,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/json.hpp>
 
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 #include "tests/e2e/child_server.hpp"
 #include "tests/e2e/server_test_support.hpp"
 #include "tests/e2e/test_ca.hpp"

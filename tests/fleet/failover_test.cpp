@@ -22,7 +22,7 @@
 #include <boost/json.hpp>
 
 #include "server/fleet/session_log.hpp"
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 #include "tests/e2e/child_server.hpp"
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/server_test_support.hpp"

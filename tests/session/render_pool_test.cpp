@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "renderer/image_io.hpp"
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 
 namespace roomcast::server {
 namespace {

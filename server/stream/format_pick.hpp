@@ -4,7 +4,7 @@
 #include <optional>
 #include <string>
 
-#include "server/session/protocol.hpp"
+#include "server/stream/view_settings.hpp"
 
 namespace roomcast::server {
 

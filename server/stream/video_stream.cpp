@@ -1,4 +1,4 @@
-#include "server/session/video_stream.hpp"
+#include "server/stream/video_stream.hpp"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "server/session/format_pick.hpp"
+#include "server/stream/format_pick.hpp"
 
 #include <cmath>
 

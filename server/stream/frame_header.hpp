@@ -7,7 +7,7 @@
 
 #include <glm/vec3.hpp>
 
-#include "server/session/protocol.hpp"
+#include "server/stream/view_settings.hpp"
 
 namespace roomcast::server {
 

@@ -1,4 +1,4 @@
-#include "server/session/rate_control.hpp"
+#include "server/stream/rate_control.hpp"
 
 #include <gtest/gtest.h>
 

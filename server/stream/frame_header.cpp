@@ -1,4 +1,4 @@
-#include "server/session/frame_header.hpp"
+#include "server/stream/frame_header.hpp"
 
 #include <bit>
 #include <cassert>

@@ -1,4 +1,4 @@
-#include "server/session/send_window.hpp"
+#include "server/stream/send_window.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,0 +1,180 @@
+#include "server/stream/client_stream.hpp"
+
+#include <gtest/gtest.h>
+
+#include "server/stream/frame_header.hpp"
+
+namespace roomcast::server {
+namespace {
+
+using namespace std::chrono_literals;
+using clock = client_stream::clock;
+using step = client_stream::step;
+
+// A rendered frame's message: a header and `bytes` of picture.
+std::shared_ptr<std::vector<std::uint8_t>> message(std::size_t bytes = 1000) {
+  auto m = std::make_shared<std::vector<std::uint8_t>>(frame_header_size + bytes, 0);
+  write_frame_header(frame_header{}, *m);
+  return m;
+}
+
+// A stream of 640x360 frames (2 un-acked at first, at most 16), on video or JPEG.
+client_stream make_stream(bool video) {
+  client_stream s(view_settings{}, 2, 16);
+  s.start(640, 360, video, false);
+  return s;
+}
+
+// The view changes, the stream renders a frame of `bytes` (rendering takes
+// `took`) and it waits to be sent; what the stream planned for it.
+stream_frame render_one(client_stream& s, clock::time_point now, clock::duration took = 5ms,
+                        std::size_t bytes = 1000) {
+  s.changed();
+  EXPECT_EQ(s.next(now).next, step::render);
+  stream_frame f = s.begin_frame(now, {}, false);
+  EXPECT_TRUE(s.rendered(now + took, message(bytes)).ready);
+  return f;
+}
+
+TEST(ClientStream, AVideoFrameThatWaitsIsNeverReplaced) {
+  client_stream s = make_stream(true);
+  const auto t0 = clock::now();
+  render_one(s, t0);
+  // The view changes again while the frame waits to be written: a video
+  // frame refers to the one before, so no newer one replaces it.
+  s.changed();
+  EXPECT_EQ(s.next(t0 + 100ms).next, step::wait);
+  ASSERT_NE(s.take_frame(t0 + 100ms), nullptr);
+  s.frame_written();
+  EXPECT_EQ(s.next(t0 + 100ms).next, step::render);
+}
+
+TEST(ClientStream, AJpegFrameThatWaitsIsReplacedByANewerOne) {
+  client_stream s = make_stream(false);
+  const auto t0 = clock::now();
+  render_one(s, t0);
+  s.changed();
+  EXPECT_EQ(s.next(t0 + 100ms).next, step::render);
+  s.begin_frame(t0 + 100ms, {}, false);
+  const auto out = s.rendered(t0 + 105ms, message());
+  EXPECT_TRUE(out.ready);
+  EXPECT_TRUE(out.replaced);
+}
+
+TEST(ClientStream, TheSharperFrameOfAStillVideoViewIsDueAfterTheDelay) {
+  client_stream s = make_stream(true);
+  const auto t0 = clock::now();
+  render_one(s, t0);
+  ASSERT_NE(s.take_frame(t0 + 5ms), nullptr);
+  s.frame_written();
+  EXPECT_TRUE(s.acked(1, 0ms, t0 + 20ms).error.empty());
+  // Still since t0: nothing yet, but a wake for when the refresh is due.
+  const auto early = s.next(t0 + 100ms);
+  EXPECT_EQ(early.next, step::wait);
+  ASSERT_TRUE(early.wake);
+  EXPECT_EQ(*early.wake, t0 + 300ms);
+  EXPECT_EQ(s.next(t0 + 300ms).next, step::refresh);
+  const stream_frame f = s.begin_frame(t0 + 300ms, {}, true);
+  EXPECT_TRUE(f.keyframe);
+  EXPECT_EQ(f.bitrate_kbps, 8 * default_bitrate_kbps(640, 360));
+  // Once only: the refresh owes nothing.
+  s.rendered(t0 + 305ms, message());
+  ASSERT_NE(s.take_frame(t0 + 305ms), nullptr);
+  s.frame_written();
+  s.acked(2, 0ms, t0 + 320ms);
+  const auto later = s.next(t0 + 2s);
+  EXPECT_EQ(later.next, step::wait);
+  EXPECT_FALSE(later.wake);
+}
+
+TEST(ClientStream, AStillJpegViewGetsNoRefresh) {
+  client_stream s = make_stream(false);
+  const auto t0 = clock::now();
+  render_one(s, t0);
+  ASSERT_NE(s.take_frame(t0 + 5ms), nullptr);
+  s.frame_written();
+  EXPECT_EQ(s.next(t0 + 1s).next, step::wait);
+}
+
+// Sends two frames, unacked: the first window (2) is full.
+void fill_window(client_stream& s, clock::time_point& now) {
+  for (int i = 0; i < 2; ++i, now += 20ms) {
+    render_one(s, now);
+    ASSERT_NE(s.take_frame(now + 5ms), nullptr);
+    s.frame_written();
+  }
+}
+
+TEST(ClientStream, AFullWindowBlocksTakeFrame) {
+  client_stream s = make_stream(false);
+  auto now = clock::now();
+  fill_window(s, now);
+  // The third frame waits for an ack, and nothing newer is rendered meanwhile.
+  render_one(s, now);
+  EXPECT_EQ(s.take_frame(now + 5ms), nullptr);
+  EXPECT_EQ(s.next(now + 50ms).next, step::wait);
+  s.acked(2, 0ms, now + 60ms);
+  const auto sent = s.take_frame(now + 60ms);
+  ASSERT_NE(sent, nullptr);
+  const auto header = read_frame_header(*sent);
+  ASSERT_TRUE(header);
+  EXPECT_EQ(header->frame, 3u);
+}
+
+TEST(ClientStream, AJpegFrameThatWaitedForTheWindowIsDroppedOnTheAckWhenTheViewChanged) {
+  client_stream s = make_stream(false);
+  auto now = clock::now();
+  fill_window(s, now);
+  render_one(s, now);
+  EXPECT_EQ(s.take_frame(now + 5ms), nullptr);
+  s.changed();
+  EXPECT_EQ(s.next(now + 50ms).next, step::wait);
+  EXPECT_TRUE(s.acked(2, 0ms, now + 60ms).replaced);
+  EXPECT_EQ(s.take_frame(now + 60ms), nullptr);
+  EXPECT_EQ(s.next(now + 60ms).next, step::render);
+}
+
+TEST(ClientStream, AnAckOfAFrameNeverSentIsRefused) {
+  client_stream s = make_stream(false);
+  EXPECT_EQ(s.acked(1, 0ms, clock::now()).error, "ack.frame: frame 1 was not sent");
+}
+
+TEST(ClientStream, AReturnToVideoFromTheFormatPickStartsWithAKeyframe) {
+  // A near link (1 ms) too slow for JPEG's bytes, with render workers slower
+  // than the frame rate: the pick tries JPEG, then comes back to video.
+  client_stream s = make_stream(true);
+  auto now = clock::now();
+  std::uint32_t sent = 0;
+  bool saw_jpeg = false, back_to_video = false;
+  for (int i = 0; i < 100 && !back_to_video; ++i, now += 100ms) {
+    const stream_frame f = render_one(s, now, 25ms, 100);
+    if (f.shown.view.format == frame_format::jpeg) saw_jpeg = true;
+    if (saw_jpeg && is_video(f.shown.view)) {
+      back_to_video = true;
+      EXPECT_TRUE(f.keyframe);
+    }
+    ASSERT_NE(s.take_frame(now + 25ms), nullptr);
+    s.frame_written();
+    s.acked(++sent, 0ms, now + 26ms);
+  }
+  EXPECT_TRUE(saw_jpeg);
+  EXPECT_TRUE(back_to_video);
+}
+
+TEST(ClientStream, AFormatTheClientAskedForStopsThePick) {
+  client_stream s = make_stream(true);
+  view_settings jpeg = s.view();
+  jpeg.format = frame_format::jpeg;
+  s.set_view(jpeg, true);
+  auto now = clock::now();
+  std::uint32_t sent = 0;
+  for (int i = 0; i < 60; ++i, now += 100ms) {
+    EXPECT_EQ(render_one(s, now, 25ms).shown.view.format, frame_format::jpeg);
+    ASSERT_NE(s.take_frame(now + 25ms), nullptr);
+    s.frame_written();
+    EXPECT_EQ(s.acked(++sent, 0ms, now + 26ms).format_change, "");
+  }
+}
+
+}  // namespace
+}  // namespace roomcast::server
