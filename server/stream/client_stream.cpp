@@ -27,7 +27,8 @@ constexpr int min_halved_width = 320, min_halved_height = 180;
 
 }  // namespace
 
-client_stream::client_stream(const view_settings& view, std::uint32_t initial_window, std::uint32_t max_window)
+client_stream::client_stream(const view_settings& view, std::uint32_t initial_window,
+                             std::uint32_t max_window)
     : view_(view),
       window_(initial_window, std::max(initial_window, max_window)),
       rate_(default_bitrate_kbps(view.width, view.height)) {}
