@@ -1,7 +1,8 @@
 # The level model: the level document and its JSON form, validation, names and
 # paths, edit ops and the edit history, the asset store, the durable session
-# store, building the renderer's scene and opening a level for a session. No
-# sockets, no threads of its own.
+# store, building the renderer's scene, picking (what a pixel of a frame
+# shows, the editor's handles at a selection) and opening a level for a
+# session. No sockets, no threads of its own.
 add_library(roomcast_level STATIC
   asset_listing.cpp
   asset_store.cpp
@@ -14,6 +15,7 @@ add_library(roomcast_level STATIC
   level_reader.cpp
   level_writer.cpp
   names.cpp
+  picking.cpp
   scene_builder.cpp
   scene_update.cpp
   session_level.cpp

@@ -1,6 +1,7 @@
 # The renderer: maths, meshes, OBJ/MTL, images (decoding textures), the
 # rasterizer: pixels only. No sockets, no JSON, no encoders (codecs/).
 add_library(roomcast_renderer STATIC
+  avatar.cpp
   clipper.cpp
   image_compare.cpp
   image_io.cpp

@@ -1,7 +1,6 @@
 # A running session: participants, cameras, edits applied in order, the
 # journal, scene publication, the render pool and frames. No HTTP.
 add_library(roomcast_session STATIC
-  avatar.cpp
   camera_rig.cpp
   client_session.cpp
   edit_locks.cpp
@@ -14,7 +13,6 @@ add_library(roomcast_session STATIC
   messages.cpp
   metrics.cpp
   participants.cpp
-  picking.cpp
   protocol.cpp
   render_pool.cpp
   scene_publisher.cpp

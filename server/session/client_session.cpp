@@ -74,7 +74,8 @@ json::array json_dvec3(const glm::dvec3& v) {
 
 // What a pick found, as "picked" names it (docs/protocol.md "Picking"). A
 // handle carries its centre and axes, so the page drags along what was drawn.
-json::value picked_object(const pick_hit& hit, const scene_snapshot& scene, const render::handle_set& h) {
+json::value picked_object(const level::pick_hit& hit, const scene_snapshot& scene,
+                          const render::handle_set& h) {
   if (hit.handle) {
     json::object out{
         {"kind", "handle"},
@@ -483,7 +484,7 @@ render::handle_set client_session::handles_of(const scene_snapshot& snap) const 
   std::vector<std::uint32_t> ids;
   for (const auto& sel : snap.selections)
     if (sel.client_id == client_id_) ids.push_back(sel.mark.id);
-  return handles_around(snap.scene, ids, handles_);
+  return level::handles_around(snap.scene, ids, handles_);
 }
 
 void client_session::on_picked(const frame_result& r, const scene_snapshot& scene,

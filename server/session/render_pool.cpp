@@ -77,7 +77,7 @@ frame_result render_pool::run_job(const frame_job& job, worker& w) {
     const render::image& color = w.color;
     if (x >= 0 && y >= 0 && x < color.width && y < color.height && w.ids.size() == color.pixel_count()) {
       const std::uint32_t id = w.ids[std::size_t(y) * std::size_t(color.width) + std::size_t(x)];
-      result.picked = pick(*job.scene, job.camera, color.width, color.height, x, y, id, job.handles);
+      result.picked = level::pick(*job.scene, job.camera, color.width, color.height, x, y, id, job.handles);
     }
     return result;
   }
@@ -117,7 +117,7 @@ void render_pool::draw(const frame_job& job, worker& w) {
   if (!job.pick && !job.avatars.empty()) {
     // A copy of the instance lists (meshes are shared): a few microseconds.
     with_avatars = *job.scene;
-    add_avatars(with_avatars, job.avatars, outlines);
+    render::add_avatars(with_avatars, job.avatars, outlines);
     scene = &with_avatars;
   }
   render::render_frame(*scene, job.camera, {&w.color, job.pick || marked ? &w.ids : nullptr}, w.context);

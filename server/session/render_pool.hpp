@@ -13,14 +13,14 @@
 
 #include "codecs/image_encoders.hpp"
 #include "common/result.hpp"
+#include "level/picking.hpp"
+#include "renderer/avatar.hpp"
 #include "renderer/handles.hpp"
 #include "renderer/image.hpp"
 #include "renderer/outline.hpp"
 #include "renderer/rasterizer.hpp"
 #include "renderer/scene.hpp"
-#include "server/session/avatar.hpp"
 #include "server/session/metrics.hpp"
-#include "server/session/picking.hpp"
 #include "server/session/protocol.hpp"
 #include "server/stream/video_stream.hpp"
 
@@ -41,7 +41,7 @@ struct frame_job {
   // Objects to outline (selections), by their id in the frame's id buffer.
   std::vector<render::outline_mark> outlines{};
   // Other participants, drawn as avatars at their cameras (not in pick jobs).
-  std::vector<avatar_mark> avatars{};
+  std::vector<render::avatar_mark> avatars{};
   // For an H.264 view: the client's stream, whether this frame must be a
   // keyframe, and the bitrate to encode at.
   std::shared_ptr<video_stream> video{};
@@ -59,7 +59,7 @@ struct frame_result {
   // The whole binary message: header (frame number still 0) and image. Empty on failure.
   std::shared_ptr<std::vector<std::uint8_t>> message;
   std::string error;
-  std::optional<pick_hit> picked;  // for a pick job: what the pick point shows
+  std::optional<level::pick_hit> picked;  // for a pick job: what the pick point shows
 };
 
 // The render threads, shared by every client. Jobs run in the order they

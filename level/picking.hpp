@@ -9,7 +9,7 @@
 #include "renderer/handles.hpp"
 #include "renderer/scene.hpp"
 
-namespace roomcast::server {
+namespace roomcast::level {
 
 // What a pixel of a frame shows.
 struct pick_hit {
@@ -43,4 +43,4 @@ render::handle_set handles_around(const render::scene& s, std::span<const std::u
 std::optional<pick_hit> pick(const render::scene& s, const render::camera& cam, int width, int height, int x,
                              int y, std::uint32_t id, const render::handle_set& handles = {});
 
-}  // namespace roomcast::server
+}  // namespace roomcast::level

@@ -1,4 +1,4 @@
-#include "server/session/picking.hpp"
+#include "level/picking.hpp"
 
 #include <cmath>
 #include <limits>
@@ -11,7 +11,7 @@
 #include "level/scene_builder.hpp"
 #include "renderer/transform.hpp"
 
-namespace roomcast::server {
+namespace roomcast::level {
 namespace {
 
 struct ray {
@@ -200,4 +200,4 @@ std::optional<pick_hit> pick(const render::scene& s, const render::camera& cam, 
   return hit;
 }
 
-}  // namespace roomcast::server
+}  // namespace roomcast::level

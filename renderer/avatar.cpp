@@ -1,11 +1,11 @@
-#include "server/session/avatar.hpp"
+#include "renderer/avatar.hpp"
 
 #include <memory>
 #include <string>
 
 #include "renderer/obj_loader.hpp"
 
-namespace roomcast::server {
+namespace roomcast::render {
 namespace {
 
 // An axis-aligned box as OBJ text: 8 vertices from `base` on, 6 quads.
@@ -72,4 +72,4 @@ void add_avatars(render::scene& scene, std::span<const avatar_mark> avatars,
   }
 }
 
-}  // namespace roomcast::server
+}  // namespace roomcast::render

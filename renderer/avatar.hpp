@@ -7,7 +7,7 @@
 #include "renderer/outline.hpp"
 #include "renderer/scene.hpp"
 
-namespace roomcast::server {
+namespace roomcast::render {
 
 // Another participant as a frame shows them: where their camera is and their colour.
 struct avatar_mark {
@@ -25,4 +25,4 @@ inline constexpr std::uint32_t avatar_id_bit = 0x40000000u;
 void add_avatars(render::scene& scene, std::span<const avatar_mark> avatars,
                  std::vector<render::outline_mark>& outlines);
 
-}  // namespace roomcast::server
+}  // namespace roomcast::render
