@@ -3,7 +3,7 @@
 # received frames against a render of the level in process. See latency.md.
 add_executable(roomcast-latency latency.cpp latency_client.cpp latency_run.cpp frame_quality.cpp)
 roomcast_include_root(roomcast-latency bench/latency)
-target_link_libraries(roomcast-latency PRIVATE roomcast_bench_support roomcast_level)
+target_link_libraries(roomcast-latency PRIVATE roomcast_bench_support roomcast_level roomcast_codecs)
 
 # roomcast-link: a TCP proxy adding one-way delay and a rate limit per direction,
 # for measuring the stream over a slower, longer link. See ../README.md.

@@ -2,7 +2,7 @@
 # along the scripted walk: encode time on one thread, size, SSIM. See ../README.md.
 add_executable(roomcast-bench-encode encode.cpp walk_path.cpp)
 roomcast_include_root(roomcast-bench-encode bench/stream)
-target_link_libraries(roomcast-bench-encode PRIVATE roomcast_bench_support roomcast_level)
+target_link_libraries(roomcast-bench-encode PRIVATE roomcast_bench_support roomcast_level roomcast_codecs)
 target_compile_definitions(roomcast-bench-encode PRIVATE ROOMCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # What TLS costs per 720p frame: OpenSSL encrypting a frame's bytes with the

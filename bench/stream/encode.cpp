@@ -25,10 +25,11 @@
 
 #include "bench/stream/walk_path.hpp"
 #include "bench/support/bench_support.hpp"
+#include "codecs/image_encoders.hpp"
+#include "codecs/video_codec.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/rasterizer.hpp"
-#include "renderer/video_codec.hpp"
 
 namespace {
 
