@@ -8,6 +8,8 @@
 #include <boost/json/parse.hpp>
 #include <boost/json/value.hpp>
 
+#include "server/stream/frame_formats.hpp"
+
 namespace roomcast::server {
 namespace {
 
@@ -27,6 +29,17 @@ std::optional<std::int64_t> as_integer(const json::value& v) {
     return std::int64_t(d);
   }
   return std::nullopt;
+}
+
+// The frame formats' names as a rule says them: "\"jpeg\", \"png\" or \"h264\"".
+std::string format_names() {
+  std::string out;
+  const auto formats = frame_formats();
+  for (std::size_t i = 0; i < formats.size(); ++i) {
+    if (i > 0) out += i + 1 == formats.size() ? " or " : ", ";
+    out += "\"" + std::string(formats[i].name) + "\"";
+  }
+  return out;
 }
 
 std::optional<double> as_finite(const json::value& v) {
@@ -224,14 +237,11 @@ parsed parse_view(field_reader& r) {
   v.quality = to_int(r.integer("quality", 1, 100, false));
   v.max_fps = to_int(r.integer("max_fps", 1, max_max_fps, false));
   if (const json::value* f = r.find("format")) {
-    if (f->is_string() && f->get_string() == "jpeg")
-      v.format = frame_format::jpeg;
-    else if (f->is_string() && f->get_string() == "png")
-      v.format = frame_format::png;
-    else if (f->is_string() && f->get_string() == "h264")
-      v.format = frame_format::h264;
+    const frame_format_spec* spec = f->is_string() ? find_frame_format(f->get_string()) : nullptr;
+    if (spec)
+      v.format = spec->format;
     else
-      r.fail("format", "must be \"jpeg\", \"png\" or \"h264\"");
+      r.fail("format", "must be " + format_names());
   }
   if (r.failed()) return r.error();
   return v;

@@ -5,6 +5,7 @@
 
 #include "codecs/image_encoders.hpp"
 #include "renderer/rasterizer.hpp"
+#include "server/stream/frame_formats.hpp"
 #include "server/stream/frame_header.hpp"
 
 namespace roomcast::server {
@@ -129,19 +130,8 @@ void render_pool::draw(const frame_job& job, worker& w) {
 }
 
 result<bool> render_pool::encode(const frame_job& job, worker& w) {
-  if (job.view.format == frame_format::png) {
-    auto png = render::encode_png(w.color, 1);
-    if (!png) return png.err();
-    w.encoded = std::move(*png);
-    return false;
-  }
-  if (job.view.format == frame_format::h264) {
-    if (!job.video) return error{"an H.264 frame without its stream"};
-    return job.video->encode(w.color, job.keyframe, job.bitrate_kbps, w.encoded);
-  }
-  auto jpeg = w.jpeg.encode(w.color, job.view.quality, w.encoded);
-  if (!jpeg) return jpeg.err();
-  return false;
+  const frame_encoding in{w.color, job.view, w.jpeg, job.video.get(), job.keyframe, job.bitrate_kbps};
+  return spec_of(job.view.format).encode(in, w.encoded);
 }
 
 }  // namespace roomcast::server

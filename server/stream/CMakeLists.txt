@@ -5,6 +5,7 @@
 add_library(roomcast_stream STATIC
   client_stream.cpp
   format_pick.cpp
+  frame_formats.cpp
   frame_header.cpp
   rate_control.cpp
   send_window.cpp

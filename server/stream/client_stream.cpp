@@ -7,6 +7,7 @@
 #include <boost/json/object.hpp>
 #include <boost/json/serialize.hpp>
 
+#include "server/stream/frame_formats.hpp"
 #include "server/stream/frame_header.hpp"
 
 namespace roomcast::server {
@@ -205,9 +206,7 @@ std::string client_stream::report(clock::time_point now) {
   if (now - last_report_ < std::chrono::seconds(1) || window_.min_rtt_seconds() <= 0) return {};
   last_report_ = now;
   json::object out{{"type", "stream"},
-                   {"format", is_video(view_)                     ? "h264"
-                              : view_.format == frame_format::png ? "png"
-                                                                  : "jpeg"},
+                   {"format", spec_of(view_.format).name},
                    {"window", window_.frames()},
                    {"rtt_ms", std::round(window_.smoothed_rtt_seconds() * 10000) / 10},
                    {"min_rtt_ms", std::round(window_.min_rtt_seconds() * 10000) / 10},

@@ -20,8 +20,7 @@ struct view_settings {
 
 // Whether the view is the video stream, whose frames are never replaced or
 // dropped once encoded (each refers to the one before).
-inline bool is_video(const view_settings& v) {
-  return v.format == frame_format::h264;
-}
+// (frame_formats.cpp: the format's entry says.)
+bool is_video(const view_settings& v);
 
 }  // namespace roomcast::server
