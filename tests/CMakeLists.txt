@@ -5,7 +5,8 @@ include(GoogleTest)
 # server on loopback and talk to it over real sockets. Each folder mirrors the
 # source folder its tests are about.
 file(GLOB ROOMCAST_UNIT_TEST_SOURCES CONFIGURE_DEPENDS
-  common/*.cpp renderer/*.cpp codecs/*.cpp level/*.cpp collision/*.cpp stream/*.cpp session/*.cpp net/*.cpp tools/*.cpp fuzz/*.cpp)
+  common/*.cpp renderer/*.cpp codecs/*.cpp level/*.cpp collision/*.cpp stream/*.cpp session/*.cpp net/*.cpp tools/*.cpp
+  fuzz/*.cpp docs/*.cpp)
 file(GLOB ROOMCAST_E2E_TEST_SOURCES CONFIGURE_DEPENDS e2e/*.cpp fleet/*.cpp)
 
 # What both suites share: the checkout's paths, temporary folders.
