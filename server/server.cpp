@@ -75,11 +75,11 @@ std::string node_id_of(const server_options& o) {
 }
 
 // GET /api/sessions in fleet mode: every session's name, tokens and owner.
-result<std::vector<server_state::shared_session>> list_fleet_sessions(const fleet_settings& f) {
+result<std::vector<net_state::shared_session>> list_fleet_sessions(const fleet_settings& f) {
   fleet::redis_connection redis(f.redis, f.timeout);
   auto names = fleet::list_sessions(redis);
   if (!names) return names.err();
-  std::vector<server_state::shared_session> out;
+  std::vector<net_state::shared_session> out;
   for (const std::string& name : *names) {
     const fleet::session_keys keys(name);
     auto meta = redis.command({"HMGET", keys.meta, "editor_token", "viewer_token"});
@@ -338,7 +338,7 @@ void server::recover_sessions() {
 
 server::server(server_options options)
     : options_(std::move(options)),
-      state_(options_.admin_token),
+      net_(state_, options_.admin_token),
       work_(ioc_.get_executor()),
       signals_(ioc_),
       stop_timer_(ioc_) {}
@@ -423,35 +423,37 @@ result<bool> server::open_first_session() {
 }
 
 void server::share_settings() {
-  std::error_code fec;
-  if (fs::is_directory(options_.web_dir, fec))
-    state_.web_root = fs::canonical(options_.web_dir, fec);
-  else
-    spdlog::warn("--web: {} is not a folder; no page is served", options_.web_dir.string());
+  // What the sessions read: the limits on each client.
   state_.default_view = options_.default_view;
-  state_.allowed_origins = options_.allowed_origins;
-  // Pages served under the public URL open sessions with it as their Origin.
-  if (!options_.public_url.empty()) state_.allowed_origins.push_back(options_.public_url);
-  state_.public_url = options_.public_url;
-  state_.trusted_proxies = options_.trusted_proxies;
   state_.messages_per_second = options_.messages_per_second;
-  state_.max_message_bytes = options_.max_message_bytes;
   state_.max_view_width = options_.max_view_width;
   state_.max_view_height = options_.max_view_height;
   state_.max_unacked_frames = options_.max_unacked_frames;
   state_.video = options_.video;
   state_.max_send_window = options_.max_send_window;
-  state_.max_upload_bytes = options_.max_upload_bytes;
   // Clients that ask for no size get the default view, which must fit too.
   state_.default_view.width = std::min(state_.default_view.width, options_.max_view_width);
   state_.default_view.height = std::min(state_.default_view.height, options_.max_view_height);
+  // What the network reads: the page, the origins and addresses, the sizes it accepts.
+  std::error_code fec;
+  if (fs::is_directory(options_.web_dir, fec))
+    net_.web_root = fs::canonical(options_.web_dir, fec);
+  else
+    spdlog::warn("--web: {} is not a folder; no page is served", options_.web_dir.string());
+  net_.allowed_origins = options_.allowed_origins;
+  // Pages served under the public URL open sessions with it as their Origin.
+  if (!options_.public_url.empty()) net_.allowed_origins.push_back(options_.public_url);
+  net_.public_url = options_.public_url;
+  net_.trusted_proxies = options_.trusted_proxies;
+  net_.max_message_bytes = options_.max_message_bytes;
+  net_.max_upload_bytes = options_.max_upload_bytes;
 }
 
 result<bool> server::listen() {
   boost::system::error_code ec;
   const auto address = asio::ip::make_address(options_.host, ec);
   if (ec) return error{"--host: " + options_.host + ": " + ec.message()};
-  listener_ = std::make_shared<listener>(ioc_, state_, tls_);
+  listener_ = std::make_shared<listener>(ioc_, net_, tls_);
   ec = listener_->open({address, options_.port});
   if (ec)
     return error{"cannot listen on " + options_.host + ":" + std::to_string(options_.port) + ": " +
@@ -468,8 +470,8 @@ result<bool> server::start() {
   obj_limits.max_triangles = options_.max_asset_triangles;
   obj_limits.max_triangles_name = "the server's --max-asset-triangles";
   assets_ = std::make_unique<level::asset_store>(options_.levels_dir, obj_limits);
-  state_.levels_root = assets_->root();
-  state_.obj_limits = obj_limits;
+  net_.levels_root = assets_->root();
+  net_.obj_limits = obj_limits;
   state_.node_id = node_id_of(options_);
   state_.stats.node = state_.node_id;
   if (auto fleet = fleet_options(); !fleet) return fleet.err();
@@ -478,8 +480,8 @@ result<bool> server::start() {
   if (auto opened = open_first_session(); !opened) return opened;
   if (fleet_)
     state_.open_shared_session = [this](const std::string& name) { return open_shared_session(name); };
-  if (fleet_) state_.fleet_sessions = [f = *fleet_] { return list_fleet_sessions(f); };
-  state_.create_session = [this](std::string level, std::optional<std::string> name) {
+  if (fleet_) net_.fleet_sessions = [f = *fleet_] { return list_fleet_sessions(f); };
+  net_.create_session = [this](std::string level, std::optional<std::string> name) {
     return create_session(std::move(level), std::move(name));
   };
   share_settings();

@@ -20,6 +20,7 @@
 #include "level/asset_store.hpp"
 #include "level/asset_upload.hpp"
 #include "level/level_files.hpp"
+#include "server/net/net_state.hpp"
 #include "server/session/protocol.hpp"
 #include "server/session/server_state.hpp"
 
@@ -72,7 +73,7 @@ struct server_options {
   // HTTPS and WSS on the port (PEM files, the chain after the certificate);
   // both empty: plain HTTP. SIGHUP reads them again when handle_signals.
   std::filesystem::path tls_cert, tls_key;
-  // The address people reach the server by (see server_state::public_url);
+  // The address people reach the server by (see net_state::public_url);
   // empty: links name the address each request came to.
   std::string public_url;
   // Reverse proxies whose X-Forwarded-Proto and X-Forwarded-Host count.
@@ -116,7 +117,7 @@ class server {
   // The first session's tokens (they change when an editor regenerates them).
   std::string editor_token() const;
   std::string viewer_token() const;
-  const std::string& admin_token() const { return state_.admin_token; }
+  const std::string& admin_token() const { return net_.admin_token; }
   const std::string& session_name() const { return options_.session; }
   // --node-id, or the machine's host name when it was not given.
   const std::string& node_id() const { return state_.node_id; }
@@ -163,7 +164,8 @@ class server {
 
   server_options options_;
   std::optional<fleet_settings> fleet_;  // fleet mode
-  server_state state_;
+  server_state state_;                   // what the sessions share
+  net_state net_;  // what the connections share besides; refers to state_, so comes after it
   std::unique_ptr<level::asset_store> assets_;
   boost::asio::io_context ioc_;
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_;

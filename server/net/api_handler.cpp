@@ -12,8 +12,8 @@
 #include "level/asset_listing.hpp"
 #include "level/asset_upload.hpp"
 #include "server/net/boost_names.hpp"
+#include "server/net/net_state.hpp"
 #include "server/net/request_target.hpp"
-#include "server/session/server_state.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -58,7 +58,7 @@ std::optional<http::message_generator> check_editor(const http_request_header& r
   const std::string token = bearer_token(req);
   std::optional<participant_role> role;
   if (!token.empty() && api.state) {
-    role = api.state->role_in_any_session(token);
+    role = api.state->shared.role_in_any_session(token);
     if (tokens_equal(token, api.state->admin_token)) role = participant_role::editor;
   }
   if (!role)
@@ -83,7 +83,7 @@ std::optional<http::message_generator> check_admin(const http_request_header& re
                                                    bool keep_alive) {
   const std::string token = bearer_token(req);
   if (!token.empty() && api.state && tokens_equal(token, api.state->admin_token)) return std::nullopt;
-  if (!token.empty() && api.state && api.state->role_in_any_session(token))
+  if (!token.empty() && api.state && api.state->shared.role_in_any_session(token))
     return error_response(req, http::status::forbidden, "forbidden", "only the admin token manages sessions",
                           keep_alive);
   return error_response(req, http::status::unauthorized, "unauthorized",
@@ -95,7 +95,7 @@ json::object session_json(const level_session& s, const api_context& api) {
   const auto& tokens = s.tokens();
   const std::string& link_base = api.link_base;
   return json::object{{"session", s.name()},
-                      {"node", api.state->node_id},
+                      {"node", api.state->shared.node_id},
                       {"level", info.level},
                       {"participants", info.participants},
                       {"editor_link", link_base + session_link(s.name(), tokens.editor())},
@@ -107,7 +107,7 @@ http::message_generator sessions_response(const request& req, const api_context&
   if (auto refused = check_admin(req, api, keep_alive)) return std::move(*refused);
   json::array list;
   if (!api.state->fleet_sessions) {
-    for (const auto& s : api.state->sessions()) list.push_back(session_json(*s, api));
+    for (const auto& s : api.state->shared.sessions()) list.push_back(session_json(*s, api));
     return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
   }
   // Fleet mode: every session of the fleet; those open here with this node's figures.
@@ -117,7 +117,7 @@ http::message_generator sessions_response(const request& req, const api_context&
                           keep_alive);
   for (const auto& f : *shared) {
     json::object o;
-    if (auto here = api.state->find_session(f.name)) {
+    if (auto here = api.state->shared.find_session(f.name)) {
       o = session_json(*here, api);
     } else {
       o = json::object{{"session", f.name},

@@ -31,10 +31,10 @@ namespace roomcast::server {
 //        400 invalid_argument, 401, 403 (a session's token), 404 not_found (level), 409 conflict
 //        (name) or full (--max-sessions), 422 too_large (over --max-level-triangles) or asset_error
 // Errors are {"error":{"code":..,"message":..}}; other paths 404, other methods 405.
-struct server_state;
+struct net_state;
 struct api_context {
   std::filesystem::path levels_root;  // canonical
-  server_state* state = nullptr;      // tokens and sessions
+  net_state* state = nullptr;         // tokens and sessions
   std::uint64_t max_upload_bytes = level::default_max_upload_bytes;
   render::obj_limits obj_limits;  // what an uploaded OBJ may hold
   // What session links start with ("https://host:port", see link_base); empty: relative.

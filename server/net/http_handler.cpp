@@ -7,8 +7,8 @@
 #include <boost/beast/version.hpp>
 
 #include "server/net/boost_names.hpp"
+#include "server/net/net_state.hpp"
 #include "server/net/static_files.hpp"
-#include "server/session/server_state.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -60,7 +60,7 @@ std::string metrics_text(const metrics& stats, const api_context& api) {
   std::string out = stats.exposition();
   if (!api.state) return out;
   bool described = false;
-  for (const auto& s : api.state->sessions()) {
+  for (const auto& s : api.state->shared.sessions()) {
     const auto info = s->info();
     if (!info.fleet) continue;
     if (!described) {

@@ -23,7 +23,7 @@ constexpr auto http_timeout = std::chrono::seconds(30);
 
 }  // namespace
 
-http_session::http_session(flex_stream&& stream, beast::flat_buffer&& buffer, server_state& state)
+http_session::http_session(flex_stream&& stream, beast::flat_buffer&& buffer, net_state& state)
     : stream_(std::move(stream)), buffer_(std::move(buffer)), state_(state) {
   beast::error_code ec;
   const auto peer = beast::get_lowest_layer(stream_).socket().remote_endpoint(ec);
@@ -94,7 +94,7 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
       ec != http::error::partial_message)
     return refuse(http::status::bad_request);
   if (ec) return fail(ec, "read");
-  state_.stats.http_requests.fetch_add(1);
+  state_.shared.stats.http_requests.fetch_add(1);
   auto& req = parser_->get();
   if (websocket::is_upgrade(req)) {
     const std::string_view target = req.target();
@@ -112,7 +112,8 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
   spdlog::debug("http: {} {}", std::string(req.method_string()),
                 std::string(req.target().substr(0, req.target().find('?'))));
   const bool keep_alive = req.keep_alive();
-  beast::async_write(stream_, handle_http_request(parser_->release(), state_.web_root, state_.stats, api()),
+  beast::async_write(stream_,
+                     handle_http_request(parser_->release(), state_.web_root, state_.shared.stats, api()),
                      beast::bind_front_handler(&http_session::on_write, shared_from_this(), keep_alive));
 }
 

@@ -11,7 +11,7 @@
 #include "server/net/api_handler.hpp"
 #include "server/net/flex_stream.hpp"
 #include "server/net/forwarded.hpp"
-#include "server/session/server_state.hpp"
+#include "server/net/net_state.hpp"
 
 namespace roomcast::server {
 
@@ -25,7 +25,7 @@ class http_session : public std::enable_shared_from_this<http_session> {
   static constexpr std::uint64_t body_limit = 1024 * 1024;
 
   // `buffer` holds what was read before (a TLS handshake's leftovers).
-  http_session(flex_stream&& stream, boost::beast::flat_buffer&& buffer, server_state& state);
+  http_session(flex_stream&& stream, boost::beast::flat_buffer&& buffer, net_state& state);
   void run();
 
  private:
@@ -44,7 +44,7 @@ class http_session : public std::enable_shared_from_this<http_session> {
 
   flex_stream stream_;
   boost::beast::flat_buffer buffer_;
-  server_state& state_;
+  net_state& state_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   bool api_request_ = false;         // the request being read is for /api/: errors are JSON
   bool from_trusted_proxy_ = false;  // the peer is a --trusted-proxy

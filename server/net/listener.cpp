@@ -13,7 +13,7 @@ namespace roomcast::server {
 
 using tcp = asio::ip::tcp;
 
-listener::listener(asio::io_context& ioc, server_state& state, std::shared_ptr<tls_files> tls)
+listener::listener(asio::io_context& ioc, net_state& state, std::shared_ptr<tls_files> tls)
     : ioc_(ioc),
       acceptor_(asio::make_strand(ioc)),
       retry_timer_(acceptor_.get_executor()),

@@ -6,8 +6,8 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 
+#include "server/net/net_state.hpp"
 #include "server/net/tls_context.hpp"
-#include "server/session/server_state.hpp"
 
 namespace roomcast::server {
 
@@ -17,7 +17,7 @@ namespace roomcast::server {
 class listener : public std::enable_shared_from_this<listener> {
  public:
   // tls: null for plain HTTP.
-  listener(boost::asio::io_context& ioc, server_state& state, std::shared_ptr<tls_files> tls = nullptr);
+  listener(boost::asio::io_context& ioc, net_state& state, std::shared_ptr<tls_files> tls = nullptr);
 
   // Binds and listens; port 0 picks a free one.
   boost::system::error_code open(const boost::asio::ip::tcp::endpoint& endpoint);
@@ -33,7 +33,7 @@ class listener : public std::enable_shared_from_this<listener> {
   boost::asio::io_context& ioc_;
   boost::asio::ip::tcp::acceptor acceptor_;
   boost::asio::steady_timer retry_timer_;  // after an accept error such as EMFILE
-  server_state& state_;
+  net_state& state_;
   std::shared_ptr<tls_files> tls_;
 };
 

@@ -45,7 +45,7 @@ http::response<http::string_body> plain_http_answer(const http::request_header<>
 
 }  // namespace
 
-tls_session::tls_session(asio::ip::tcp::socket&& socket, std::shared_ptr<tls_files> tls, server_state& state)
+tls_session::tls_session(asio::ip::tcp::socket&& socket, std::shared_ptr<tls_files> tls, net_state& state)
     : stream_(std::move(socket)), tls_(std::move(tls)), state_(state) {}
 
 void tls_session::run() {

@@ -10,8 +10,8 @@
 #include <boost/beast/http/parser.hpp>
 
 #include "server/net/flex_stream.hpp"
+#include "server/net/net_state.hpp"
 #include "server/net/tls_context.hpp"
-#include "server/session/server_state.hpp"
 
 namespace roomcast::server {
 
@@ -22,7 +22,7 @@ namespace roomcast::server {
 // timeout. Lives while an operation holds shared_from_this().
 class tls_session : public std::enable_shared_from_this<tls_session> {
  public:
-  tls_session(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<tls_files> tls, server_state& state);
+  tls_session(boost::asio::ip::tcp::socket&& socket, std::shared_ptr<tls_files> tls, net_state& state);
   void run();
 
  private:
@@ -33,7 +33,7 @@ class tls_session : public std::enable_shared_from_this<tls_session> {
   boost::beast::tcp_stream stream_;
   boost::beast::flat_buffer buffer_;
   std::shared_ptr<tls_files> tls_;
-  server_state& state_;
+  net_state& state_;
   std::optional<flex_stream> encrypted_;  // during the handshake
   std::optional<boost::beast::http::request_parser<boost::beast::http::empty_body>> plain_;
 };

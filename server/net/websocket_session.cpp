@@ -52,14 +52,14 @@ std::string peer_of(const asio::ip::tcp::socket& s) {
 
 }  // namespace
 
-websocket_session::websocket_session(flex_stream&& stream, server_state& state)
+websocket_session::websocket_session(flex_stream&& stream, net_state& state)
     : ws_(std::move(stream)),
       state_(state),
-      client_(ws_.get_executor(), *this, state),
+      client_(ws_.get_executor(), *this, state.shared),
       peer_(peer_of(beast::get_lowest_layer(ws_).socket())) {}
 
 websocket_session::~websocket_session() {
-  if (accepted_) state_.stats.clients.fetch_sub(1);
+  if (accepted_) state_.shared.stats.clients.fetch_sub(1);
 }
 
 void websocket_session::fail(beast::error_code ec, const char* what) {
@@ -84,7 +84,7 @@ void websocket_session::run(http::request<http::string_body> req) {
 void websocket_session::on_accept(beast::error_code ec) {
   if (ec) return fail(ec, "accept");
   accepted_ = open_ = true;
-  state_.stats.clients.fetch_add(1);
+  state_.shared.stats.clients.fetch_add(1);
   spdlog::info("ws {}: connected", peer_);
   do_read();
   do_write();
@@ -104,7 +104,7 @@ void websocket_session::on_read(beast::error_code ec, std::size_t) {
     // Read no further: the close handshake reads and drops the rest.
     spdlog::info("ws {}: a message over {} bytes, closing", peer_, state_.max_message_bytes);
     buffer_.clear();
-    state_.stats.ws_messages_received.fetch_add(1);
+    state_.shared.stats.ws_messages_received.fetch_add(1);
     send_text(std::make_shared<const std::string>(
         error_message(error_kind::too_large,
                       "a message over " + std::to_string(state_.max_message_bytes) +
@@ -113,7 +113,7 @@ void websocket_session::on_read(beast::error_code ec, std::size_t) {
     return close(end_code::too_large);
   }
   if (!ws_.is_message_done()) return do_read();
-  state_.stats.ws_messages_received.fetch_add(1);
+  state_.shared.stats.ws_messages_received.fetch_add(1);
   if (!ws_.got_text()) {
     send_text(std::make_shared<const std::string>(
         error_message(error_kind::bad_json, "expected a text message holding JSON", std::nullopt)));
@@ -204,11 +204,11 @@ void websocket_session::on_write(beast::error_code ec, std::size_t bytes) {
     fail(ec, "write");
     return shut_down();
   }
-  state_.stats.bytes_sent.fetch_add(bytes);
+  state_.shared.stats.bytes_sent.fetch_add(bytes);
   text_.reset();
   if (frame_) {
     frame_.reset();
-    state_.stats.frames_sent.fetch_add(1);
+    state_.shared.stats.frames_sent.fetch_add(1);
     client_.frame_written();  // may offer the next frame: do_write below sends it
   }
   do_write();

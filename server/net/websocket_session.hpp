@@ -13,8 +13,8 @@
 #include <boost/beast/websocket/stream.hpp>
 
 #include "server/net/flex_stream.hpp"
+#include "server/net/net_state.hpp"
 #include "server/session/client_session.hpp"
-#include "server/session/server_state.hpp"
 #include "server/session/session_client.hpp"
 
 namespace roomcast::server {
@@ -27,7 +27,7 @@ class websocket_session : public session_client,
                           public client_link,
                           public std::enable_shared_from_this<websocket_session> {
  public:
-  websocket_session(flex_stream&& stream, server_state& state);
+  websocket_session(flex_stream&& stream, net_state& state);
   ~websocket_session() override;
 
   void run(boost::beast::http::request<boost::beast::http::string_body> req);
@@ -62,7 +62,7 @@ class websocket_session : public session_client,
 
   boost::beast::websocket::stream<flex_stream> ws_;
   boost::beast::flat_buffer buffer_;
-  server_state& state_;
+  net_state& state_;
   client_session client_;
   std::string peer_;
 
