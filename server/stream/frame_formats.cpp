@@ -48,8 +48,8 @@ bool is_video(const view_settings& v) {
 }
 
 const frame_format_spec* find_frame_format(std::string_view name) {
-  const auto it =
-      std::find_if(formats.begin(), formats.end(), [&](const frame_format_spec& s) { return s.name == name; });
+  const auto it = std::find_if(formats.begin(), formats.end(),
+                               [&](const frame_format_spec& s) { return s.name == name; });
   return it == formats.end() ? nullptr : &*it;
 }
 
