@@ -5,7 +5,7 @@ add_subdirectory(session)
 add_subdirectory(net)
 
 # The application: the server object that wires the layers together, and main.
-add_library(roomcast_server STATIC server.cpp)
+add_library(roomcast_server STATIC server.cpp server_fleet.cpp)
 roomcast_include_root(roomcast_server server/server.hpp)
 target_link_libraries(roomcast_server PUBLIC roomcast_net PRIVATE spdlog::spdlog)
 

@@ -1,0 +1,111 @@
+// Fleet mode's part of the server (docs/scale-out.md): sessions made in,
+// or read from, the fleet's shared state in Redis, and the --redis option.
+#include "server/server.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include "level/names.hpp"
+#include "level/session_store.hpp"
+
+namespace roomcast::server {
+
+// Fleet mode: Redis has the session (a replica or the owner builds it from
+// there), or it is made there from `level` at op 0.
+result<std::shared_ptr<level_session>> server::fleet_session(
+    const std::string& name, const std::optional<level::level_location>& level, token_pair tokens,
+    error_kind& code) {
+  code = error_kind::unavailable;
+  fleet::redis_connection redis(fleet_->redis, fleet_->timeout);
+  fleet::session_log log(redis, name);
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    auto stored = log.load();
+    if (!stored) return error{"the fleet's shared state: " + stored.message()};
+    if (*stored) {
+      const std::int64_t clock_ms = (*stored)->clock_ms;
+      level::stored_session& st = (*stored)->session;
+      token_pair kept(st.editor_token, st.viewer_token);
+      auto built = rebuild_session(std::move(st), std::move(kept));
+      if (!built) {
+        code = error_kind::invalid_argument;
+        return built.err();
+      }
+      built->session->join_fleet(*fleet_, built->op_seq, clock_ms);
+      spdlog::info("session {} from the fleet at op {}", name, built->op_seq);
+      return built->session;
+    }
+    if (!level) {
+      code = error_kind::not_found;
+      return error{"no session \"" + name + "\" in the fleet"};
+    }
+    auto s = load_session(name, *level, tokens, code);
+    if (!s) return s;
+    std::optional<std::string> relative;
+    if (!level->bare_obj) relative = level->file.lexically_relative(assets_->root()).generic_string();
+    const std::int64_t now_ms = std::chrono::duration_cast<std::chrono::milliseconds>(
+                                    std::chrono::system_clock::now().time_since_epoch())
+                                    .count();
+    auto made = log.create((*s)->tokens().editor(), (*s)->tokens().viewer(),
+                           level::snapshot_text(0, relative, (*s)->initial_level()), now_ms);
+    if (!made) return error{"the fleet's shared state: " + made.message()};
+    if (*made) {
+      (*s)->join_fleet(*fleet_, 0, now_ms);
+      return s;
+    }
+    // Another node made it meanwhile: take theirs.
+  }
+  return error{"session \"" + name + "\" could not be made in the fleet"};
+}
+
+// POST /api/sessions in fleet mode: a name no node of the fleet has.
+result<std::shared_ptr<level_session>> server::fleet_new_session(const std::string& name,
+                                                                 const level::level_location& where,
+                                                                 bool named, error_kind& code) {
+  fleet::redis_connection redis(fleet_->redis, fleet_->timeout);
+  auto taken = fleet::session_log(redis, name).load();
+  if (!taken) {
+    code = error_kind::unavailable;
+    return error{"the fleet's shared state: " + taken.message()};
+  }
+  if (*taken) {
+    code = error_kind::conflict;
+    return error{"\"" + name + "\" exists in the fleet" + (named ? "" : "; name the session")};
+  }
+  return fleet_session(name, where, token_pair{}, code);
+}
+
+// --redis and --node-id: fleet mode's settings.
+result<bool> server::fleet_options() {
+  if (options_.redis.empty()) return true;
+  auto address = fleet::parse_redis_url(options_.redis);
+  if (!address) return address.err();
+  fleet_settings f;
+  f.redis = *address;
+  f.node = state_.node_id;
+  fleet::redis_connection probe(f.redis, f.timeout);
+  if (auto pong = probe.command({"PING"}); !pong || pong->is_error())
+    return error{"--redis " + options_.redis + ": " + (pong ? pong->text : pong.message())};
+  spdlog::info("fleet mode: node {}, shared state in {}", f.node, f.redis.url());
+  fleet_ = f;
+  return true;
+}
+
+// A session another node made (fleet mode), the first time a client of it
+// comes here; none when the fleet has no such session.
+std::shared_ptr<level_session> server::open_shared_session(const std::string& name) {
+  if (!fleet_ || !level::is_session_name(name)) return nullptr;
+  std::lock_guard lock(create_mutex_);
+  if (auto s = state_.find_session(name)) return s;
+  if (stopping_) return nullptr;
+  error_kind code{};
+  auto s = fleet_session(name, std::nullopt, token_pair{}, code);
+  if (!s) {
+    if (code != error_kind::not_found) spdlog::warn("session {}: {}", name, s.message());
+    return nullptr;
+  }
+  (*s)->set_max_participants(options_.max_clients_per_session);
+  state_.add_session(*s);
+  (*s)->start();
+  return *s;
+}
+
+}  // namespace roomcast::server
