@@ -26,8 +26,9 @@ constexpr float min_avatar_distance = 0.6f;
 
 // The message table: what client_session::handle checks before it calls a
 // command's handler (the on overloads). A command a viewer may not send has
-// its refusal here, the one place the role is checked (the session checks an
-// edit's role again, for its own callers); an input command (it moves the
+// its refusal here, the one place the role is checked (level_session takes
+// an edit from a client_session, or from the owner's inbox, whose entries an
+// editor's node sent); an input command (it moves the
 // camera or changes the view) has its seq written into the next frame's
 // header. A command not listed is open to viewers and not input.
 struct message_rule {
