@@ -2,6 +2,7 @@
 
 #include <fstream>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 namespace roomcast::test {
@@ -11,6 +12,13 @@ std::filesystem::path source_dir() {
 }
 std::filesystem::path models_dir() {
   return source_dir() / "tests" / "models";
+}
+
+std::string read_file(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
 }
 
 temp_dir::temp_dir() {

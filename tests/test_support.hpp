@@ -9,6 +9,9 @@ namespace roomcast::test {
 std::filesystem::path source_dir();
 std::filesystem::path models_dir();
 
+// The whole of a file's bytes; empty when it cannot be read.
+std::string read_file(const std::filesystem::path& file);
+
 // A fresh, empty folder for one test, removed when the object goes.
 class temp_dir {
  public:

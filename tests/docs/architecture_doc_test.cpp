@@ -55,21 +55,14 @@ std::set<std::string> code_folders(const fs::path& root) {
   return out;
 }
 
-std::string read_text(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 TEST(ArchitectureDoc, NamesEveryFolderThatHoldsCode) {
-  const std::set<std::string> named = folders_in_tables(read_text(source_dir() / "docs/architecture.md"));
+  const std::set<std::string> named = folders_in_tables(read_file(source_dir() / "docs/architecture.md"));
   for (const std::string& folder : code_folders(source_dir()))
     EXPECT_TRUE(named.count(folder)) << folder << " holds code but docs/architecture.md has no row for it";
 }
 
 TEST(ArchitectureDoc, NamesNoFolderThatIsGone) {
-  const std::set<std::string> named = folders_in_tables(read_text(source_dir() / "docs/architecture.md"));
+  const std::set<std::string> named = folders_in_tables(read_file(source_dir() / "docs/architecture.md"));
   for (const std::string& folder : named)
     EXPECT_TRUE(fs::is_directory(source_dir() / folder))
         << "docs/architecture.md has a row for " << folder << ", which is not in the tree";

@@ -19,13 +19,6 @@ namespace {
 
 namespace json = boost::json;
 
-std::string read_text(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
-
 std::set<std::string> table_names() {
   std::set<std::string> names;
   for (const op_spec& s : op_table()) names.emplace(s.name);
@@ -44,7 +37,7 @@ std::vector<std::string> code_names(const std::string& text) {
 // Each "| `op` | fields |" row of docs/protocol.md's table of edit ops:
 // the op names of its first cell, and its second cell.
 std::vector<std::pair<std::vector<std::string>, std::string>> protocol_doc_rows() {
-  std::istringstream doc(read_text(test::source_dir() / "docs/protocol.md"));
+  std::istringstream doc(test::read_file(test::source_dir() / "docs/protocol.md"));
   std::vector<std::pair<std::vector<std::string>, std::string>> rows;
   std::string line;
   bool editing = false, table = false;
@@ -119,7 +112,7 @@ TEST(OpTable, ProtocolDocListsEveryOp) {
 // The fuzz target's dictionary (fuzz/dict/protocol.dict) holds every op
 // name, so that the fuzzer reaches every op.
 TEST(OpTable, FuzzDictionaryHoldsEveryOp) {
-  const std::string dict = read_text(test::source_dir() / "fuzz/dict/protocol.dict");
+  const std::string dict = test::read_file(test::source_dir() / "fuzz/dict/protocol.dict");
   ASSERT_FALSE(dict.empty());
   for (const op_spec& s : op_table())
     EXPECT_NE(dict.find("\"\\\"" + std::string(s.name) + "\\\"\""), std::string::npos)
@@ -129,7 +122,7 @@ TEST(OpTable, FuzzDictionaryHoldsEveryOp) {
 // The page's copy of the table (web/js/editor/ops.js) is the table: the same ops
 // in the same order, each with the same batchable, target and action.
 TEST(OpTable, PageOpListIsTheTable) {
-  const std::string js = read_text(test::source_dir() / "web/js/editor/ops.js");
+  const std::string js = test::read_file(test::source_dir() / "web/js/editor/ops.js");
   static const std::regex entry(
       R"(\{ name: '([a-z_]+)', batchable: (true|false), target: (null|'[a-z]+'), action: (null|'[a-z]+') \})");
   const auto unquote = [](const std::string& v) {

@@ -11,6 +11,7 @@ namespace roomcast::server {
 namespace {
 
 namespace fs = std::filesystem;
+using roomcast::test::read_file;
 using roomcast::test::temp_dir;
 
 // The op log of a session alone, on a journal in a temporary folder; counts
@@ -25,12 +26,7 @@ class JournalOpLog : public ::testing::Test {
     persistence_.attach(std::move(*store), 1000, "");
   }
   fs::path folder() const { return dir_.path() / "state" / "lobby"; }
-  std::string journal() const {
-    std::ifstream in(folder() / "journal", std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
+  std::string journal() const { return read_file(folder() / "journal"); }
   static level::journal_record record(std::uint64_t op_seq, std::optional<std::uint32_t> re) {
     return {op_seq, "c1", boost::json::object{{"op", "set_ambient"}, {"ambient", 0.5}}, re};
   }
