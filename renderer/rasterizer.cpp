@@ -31,13 +31,33 @@ using detail::tile_bins;
 using detail::viewport;
 
 // ThreadSanitizer cannot see how libtbb, which is not instrumented, hands tasks
-// and their memory between threads, and takes the work of every frame for
-// races: in a build with it, frames use the calling thread only.
+// and their memory between threads (its arenas come from tbbmalloc, which
+// recycles memory unseen), and takes the work of every frame for races: in a
+// build with it, frames run on the calling thread alone, without libtbb.
 #if defined(__SANITIZE_THREAD__)
 constexpr bool frames_on_one_thread = true;
 #else
 constexpr bool frames_on_one_thread = false;
 #endif
+
+// f() in the context's arena (directly, on one thread).
+template <class Arena, class F>
+void in_arena(Arena& arena, F&& f) {
+  if constexpr (frames_on_one_thread)
+    f();
+  else
+    arena.execute(f);
+}
+
+// f(i) for every i in [first, last), in parallel (in order, on one thread).
+template <class Index, class F>
+void for_each_index(Index first, Index last, F&& f) {
+  if constexpr (frames_on_one_thread) {
+    for (Index i = first; i < last; ++i) f(i);
+  } else {
+    tbb::parallel_for(first, last, f);
+  }
+}
 
 // Triangles per front-end task: large enough to amortise the task, small
 // enough to balance two cores on a single big model.
@@ -330,7 +350,7 @@ void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp
 
 // Vertex stage: every vertex of every visible model, once. Runs in the arena.
 void transform_models(const light_rig& rig, const viewport& vp, render_context::impl& ctx) {
-  tbb::parallel_for(std::size_t(0), ctx.models.size(), [&](std::size_t mi) {
+  for_each_index(std::size_t(0), ctx.models.size(), [&](std::size_t mi) {
     const model_work& w = ctx.models[mi];
     const std::size_t n = w.model->mesh->vertex_count();
     detail::vertex_job job;
@@ -345,16 +365,20 @@ void transform_models(const light_rig& rig, const viewport& vp, render_context::
     job.snap_y = vp.snap_y;
     job.hot = ctx.hot.data() + w.first_vertex;
     job.cold = ctx.cold.data() + w.first_vertex;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, vertices_per_task),
-                      [&](const tbb::blocked_range<std::size_t>& r) {
-                        detail::transform_vertices(job, r.begin(), r.end());
-                      });
+    if constexpr (frames_on_one_thread) {
+      detail::transform_vertices(job, 0, n);
+    } else {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, vertices_per_task),
+                        [&](const tbb::blocked_range<std::size_t>& r) {
+                          detail::transform_vertices(job, r.begin(), r.end());
+                        });
+    }
   });
 }
 
 // Triangle setup and binning, chunk by chunk. Runs in the arena.
 void setup_chunks(const viewport& vp, render_context::impl& ctx) {
-  tbb::parallel_for(std::size_t(0), ctx.chunk_count, [&](std::size_t ci) {
+  for_each_index(std::size_t(0), ctx.chunk_count, [&](std::size_t ci) {
     chunk& c = ctx.chunks[ci];
     const model_work& w = ctx.models[c.model];
     setup_chunk(c, w, ctx.hot.data() + w.first_vertex, ctx.cold.data() + w.first_vertex, vp);
@@ -368,7 +392,7 @@ void raster_tiles(const scene& s, const viewport& vp, const detail::frame_buffer
   const std::uint32_t background = pack_color(s.background);
   const float far_inv_w = float(1.0 / far_plane);
   const std::size_t tile_count = std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y);
-  tbb::parallel_for(std::size_t(0), tile_count, [&](std::size_t ti) {
+  for_each_index(std::size_t(0), tile_count, [&](std::size_t ti) {
     const int tx = int(ti % std::size_t(vp.tiles_x)), ty = int(ti / std::size_t(vp.tiles_x));
     const detail::pixel_rect rect{tx * detail::tile_size, ty * detail::tile_size,
                                   std::min(vp.width, (tx + 1) * detail::tile_size),
@@ -394,8 +418,8 @@ void raster_tiles(const scene& s, const viewport& vp, const detail::frame_buffer
 // the arena), and ids.
 void copy_out(const detail::frame_buffers& fb, const viewport& vp, frame_target target,
               render_context::impl& ctx) {
-  ctx.arena.execute([&] {
-    tbb::parallel_for(0, vp.height, [&](int y) {
+  in_arena(ctx.arena, [&] {
+    for_each_index(0, vp.height, [&](int y) {
       std::memcpy(target.color->pixel(0, y), fb.color + std::size_t(y) * fb.stride,
                   std::size_t(vp.width) * 4);
     });
@@ -425,7 +449,7 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   plan_models(s, view_proj_d, vp, ctx, stats);
 
   std::chrono::steady_clock::time_point t_stage;
-  ctx.arena.execute([&] {
+  in_arena(ctx.arena, [&] {
     transform_models(rig, vp, ctx);
     stats.vertex_ms = ms_since(t0);
     t_stage = std::chrono::steady_clock::now();
@@ -435,7 +459,7 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   stats.setup_ms = ms_since(t_stage);
 
   t_stage = std::chrono::steady_clock::now();
-  ctx.arena.execute([&] { raster_tiles(s, vp, fb, ctx); });
+  in_arena(ctx.arena, [&] { raster_tiles(s, vp, fb, ctx); });
   copy_out(fb, vp, target, ctx);
   stats.raster_ms = ms_since(t_stage);
   for (std::size_t ci = 0; ci < ctx.chunk_count; ++ci) stats.triangles_drawn += ctx.chunks[ci].drawn;
