@@ -16,7 +16,7 @@ RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       g++ cmake make pkg-config \
       libboost1.81-dev libboost-json1.81-dev \
-      libtinyobjloader-dev libpng-dev libturbojpeg0-dev \
+      libtinyobjloader-dev libtinygltf-dev libpng-dev libturbojpeg0-dev \
       libglm-dev libtbb-dev libcli11-dev libspdlog-dev \
       libssl-dev \
  && rm -rf /var/lib/apt/lists/*
@@ -31,7 +31,7 @@ FROM debian:bookworm-slim
 # libc6 comes with the base image.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libboost-json1.81.0 libtbb12 libpng16-16 libturbojpeg0 libtinyobjloader2rc10 \
+      libboost-json1.81.0 libtbb12 libpng16-16 libturbojpeg0 libtinyobjloader2rc10 libtinygltf2d \
       libspdlog1.10 libfmt9 libstdc++6 libgcc-s1 zlib1g libssl3 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --user-group --uid 10001 --home-dir /opt/roomcast --no-create-home \

@@ -11,6 +11,14 @@ target_link_libraries(roomcast_fuzz_tinyobj PUBLIC tinyobjloader::tinyobjloader)
 # Third-party code: its warnings are not ours to fix.
 target_compile_options(roomcast_fuzz_tinyobj PRIVATE -w)
 
+# tinygltf the same way, for the glTF target: the header and the shared
+# library come from one Debian package. Its JSON parser is nlohmann's
+# (nlohmann-json3-dev, FUZZ_PACKAGES in scripts/lib.sh); images go through
+# the renderer's decoders, so stb_image is not compiled in.
+add_library(roomcast_fuzz_tinygltf OBJECT tinygltf_implementation.cpp)
+target_link_libraries(roomcast_fuzz_tinygltf PUBLIC TinyGLTF::TinyGLTF)
+target_compile_options(roomcast_fuzz_tinygltf PRIVATE -w)
+
 # What each input goes through; the regression tests (tests/fuzz) share it.
 add_library(roomcast_fuzz_drivers STATIC drivers.cpp)
 roomcast_include_root(roomcast_fuzz_drivers fuzz)
@@ -25,3 +33,4 @@ endfunction()
 roomcast_fuzz_target(protocol_fuzz roomcast_fuzz_tinyobj)
 roomcast_fuzz_target(level_fuzz)
 roomcast_fuzz_target(obj_fuzz roomcast_fuzz_tinyobj)
+roomcast_fuzz_target(gltf_fuzz roomcast_fuzz_tinyobj roomcast_fuzz_tinygltf)

@@ -19,6 +19,7 @@
 #include "level/level.hpp"
 #include "level/level_reader.hpp"
 #include "level/level_writer.hpp"
+#include "renderer/gltf_loader.hpp"
 #include "renderer/image.hpp"
 #include "renderer/obj_loader.hpp"
 #include "renderer/rasterizer.hpp"
@@ -216,6 +217,12 @@ const scratch_dir& texture_dir() {
     dir.write("good.jpg", bytes_of(jpg));
     dir.write("broken.png", bytes_of(*png).substr(0, png->size() / 2));
     dir.write("big.png", bytes_of(*big));
+    // A buffer for a glTF's "uri": "buf.bin": one triangle, then indices 0 1 2.
+    const float corners[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const std::uint16_t indices[4] = {0, 1, 2, 0};
+    std::string buffer(reinterpret_cast<const char*>(corners), sizeof corners);
+    buffer.append(reinterpret_cast<const char*>(indices), sizeof indices);
+    dir.write("buf.bin", buffer);
     return true;
   }();
   (void)written;
@@ -250,6 +257,37 @@ void draw_textured(const std::shared_ptr<const render::mesh>& m) {
   render::render_frame(s, render::camera{{0.0f, 0.5f, 3.0f}, 0.0f, 0.0f}, {&frame, nullptr}, ctx);
 }
 
+// What the OBJ and glTF loaders promise of a mesh they give.
+void check_mesh(const std::shared_ptr<const render::mesh>& mesh, const render::obj_limits& limits) {
+  const render::mesh& m = *mesh;
+  expect(m.triangle_count() > 0, "a mesh without triangles");
+  expect(m.indices.size() % 3 == 0, "indices not in threes");
+  expect(m.normals.size() == m.positions.size(), "not one normal per vertex");
+  expect(m.triangle_material.size() == m.triangle_count(), "not one material per triangle");
+  expect(!m.materials.empty(), "no default material");
+  for (std::uint32_t i : m.indices) expect(i < m.positions.size(), "an index past the vertices");
+  for (std::uint32_t i : m.triangle_material)
+    expect(i < m.materials.size(), "a material index past the materials");
+  for (const auto& p : m.positions)
+    expect(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z), "a vertex that is not finite");
+  expect(m.material_textures.size() == m.materials.size(), "not one texture slot per material");
+  expect(m.material_texture_names.size() == m.materials.size(), "not one texture name per material");
+  expect(m.uvs.empty() || m.uvs.size() == m.positions.size(), "not one (u, v) per vertex");
+  for (const auto& t : m.material_textures) {
+    if (!t) continue;
+    expect(!t->levels.empty() && t->width() >= 1 && t->height() >= 1, "an empty texture");
+    expect(std::uint64_t(t->width()) * std::uint64_t(t->height()) <= limits.max_texture_pixels,
+           "a texture over the limit");
+    const auto& last = t->levels.back();
+    expect(last.width == 1 && last.height == 1, "a mip chain that does not end at 1x1");
+    expect(std::size_t(last.offset) + 1 == t->texels.size(), "texels past the mip chain");
+  }
+  if (m.textured()) {
+    expect(!m.uvs.empty(), "a textured mesh without (u, v)");
+    draw_textured(mesh);
+  }
+}
+
 }  // namespace
 
 outcome run_obj(std::string_view input) {
@@ -282,33 +320,22 @@ outcome run_obj(std::string_view input) {
     expect(!r.message().empty(), "an OBJ error without a message");
     return {false, r.message()};
   }
-  const render::mesh& m = *r->mesh;
-  expect(m.triangle_count() > 0, "a mesh without triangles");
-  expect(m.indices.size() % 3 == 0, "indices not in threes");
-  expect(m.normals.size() == m.positions.size(), "not one normal per vertex");
-  expect(m.triangle_material.size() == m.triangle_count(), "not one material per triangle");
-  expect(!m.materials.empty(), "no default material");
-  for (std::uint32_t i : m.indices) expect(i < m.positions.size(), "an index past the vertices");
-  for (std::uint32_t i : m.triangle_material)
-    expect(i < m.materials.size(), "a material index past the materials");
-  for (const auto& p : m.positions)
-    expect(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z), "a vertex that is not finite");
-  expect(m.material_textures.size() == m.materials.size(), "not one texture slot per material");
-  expect(m.material_texture_names.size() == m.materials.size(), "not one texture name per material");
-  expect(m.uvs.empty() || m.uvs.size() == m.positions.size(), "not one (u, v) per vertex");
-  for (const auto& t : m.material_textures) {
-    if (!t) continue;
-    expect(!t->levels.empty() && t->width() >= 1 && t->height() >= 1, "an empty texture");
-    expect(std::uint64_t(t->width()) * std::uint64_t(t->height()) <= limits.max_texture_pixels,
-           "a texture over the limit");
-    const auto& last = t->levels.back();
-    expect(last.width == 1 && last.height == 1, "a mip chain that does not end at 1x1");
-    expect(std::size_t(last.offset) + 1 == t->texels.size(), "texels past the mip chain");
+  check_mesh(r->mesh, limits);
+  return {true, {}};
+}
+
+outcome run_gltf(std::string_view input) {
+  const scratch_dir& dir = texture_dir();
+  render::obj_limits limits;
+  limits.max_texture_pixels = 64 * 64;
+  limits.max_triangles = 1'000'000;
+  const bool binary = input.size() >= 4 && input.substr(0, 4) == "glTF";
+  auto r = render::load_gltf_from_memory(input, binary ? "fuzz.glb" : "fuzz.gltf", dir.path(), limits);
+  if (!r) {
+    expect(!r.message().empty(), "a glTF error without a message");
+    return {false, r.message()};
   }
-  if (m.textured()) {
-    expect(!m.uvs.empty(), "a textured mesh without (u, v)");
-    draw_textured(r->mesh);
-  }
+  check_mesh(r->mesh, limits);
   return {true, {}};
 }
 

@@ -33,6 +33,12 @@ outcome run_level(std::string_view input);
 // small, so the textured kernels see what the loader made of the input.
 outcome run_obj(std::string_view input);
 
+// A glTF file (load_gltf_from_memory): binary when it starts with "glTF",
+// else JSON. Its URIs are looked for in run_obj's folder, which also holds
+// buf.bin (one triangle's three float positions, then the 16-bit indices
+// 0 1 2 0); the mesh is checked as run_obj checks one.
+outcome run_gltf(std::string_view input);
+
 // The lines that separate an OBJ from its MTL, and the MTL from an image, in run_obj's input.
 inline constexpr std::string_view obj_mtl_separator = "\n#mtl\n";
 inline constexpr std::string_view mtl_image_separator = "\n#img\n";

@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "level/level_files.hpp"
+#include "renderer/gltf_loader.hpp"
 
 namespace roomcast::level {
 
@@ -48,7 +49,7 @@ result<std::shared_ptr<const render::mesh>> asset_store::mesh(const std::filesys
   return load_once(meshes_, file,
                    [&](const std::filesystem::path& key,
                        std::vector<std::string>& warnings) -> result<std::shared_ptr<const render::mesh>> {
-                     auto loaded = render::load_obj(key, obj_limits_);
+                     auto loaded = render::load_model(key, obj_limits_);
                      if (!loaded) return loaded.err();
                      warnings = std::move(loaded->warnings);
                      return std::move(loaded->mesh);

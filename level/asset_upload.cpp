@@ -10,6 +10,7 @@
 #include "common/files.hpp"
 #include "level/level.hpp"
 #include "level/level_files.hpp"
+#include "renderer/gltf_loader.hpp"
 #include "renderer/image_io.hpp"
 #include "renderer/obj_loader.hpp"
 
@@ -38,8 +39,10 @@ upload_outcome validate(std::string_view name, const std::string& bytes, const f
   const std::string shown(name);
   const asset_kind kind = asset_kind_of(name);
   if (kind == asset_kind::model) {
-    // The uploads folder is where a previously uploaded MTL would be.
-    auto loaded = render::load_obj_from_string(bytes, shown, uploads_dir, obj_limits);
+    // The uploads folder is where a previously uploaded MTL (or glTF buffer) would be.
+    auto loaded = render::is_gltf_name(shown)
+                      ? render::load_gltf_from_memory(bytes, shown, uploads_dir, obj_limits)
+                      : render::load_obj_from_string(bytes, shown, uploads_dir, obj_limits);
     if (!loaded) {
       out.message = loaded.message();
       return out;

@@ -25,7 +25,7 @@ result<std::filesystem::path> resolve_under_root(const std::filesystem::path& ro
 // Where the level a user names lies under root, for load_level, --level and
 // POST /api/sessions alike: a level name ("lab" or "lab.json", the rule of
 // level_name_of, as GET /api/levels lists them) is the file root/lab.json; a
-// path ending in ".obj" in any case (names_obj_level) is an OBJ to open as a
+// path ending in ".obj", ".glb" or ".gltf" in any case (names_obj_level) is a model to open as a
 // bare level, checked like any asset path. Either is then checked with
 // resolve_under_root, so a symlink out is refused. Messages start with the
 // quoted name: `"my level" is not a level name (...)`, `"../x.obj" leaves the

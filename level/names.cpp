@@ -45,7 +45,9 @@ std::optional<std::string> check_session_name(std::string_view name) {
 }
 
 asset_kind asset_kind_of(std::string_view file_name) {
-  if (common::ends_with_icase(file_name, ".obj")) return asset_kind::model;
+  if (common::ends_with_icase(file_name, ".obj") || common::ends_with_icase(file_name, ".glb") ||
+      common::ends_with_icase(file_name, ".gltf"))
+    return asset_kind::model;
   if (common::ends_with_icase(file_name, ".mtl")) return asset_kind::material;
   if (common::ends_with_icase(file_name, ".png") || common::ends_with_icase(file_name, ".jpg") ||
       common::ends_with_icase(file_name, ".jpeg"))
@@ -63,7 +65,7 @@ std::optional<std::string> check_upload_name(std::string_view name) {
     return refuse("it may hold only letters, digits, '.', '_' and '-' (no folders)");
   if (name.front() == '.') return refuse("it may not start with '.'");
   if (asset_kind_of(name) == asset_kind::other)
-    return refuse("it must end in .obj, .mtl, .png, .jpg or .jpeg (in any case)");
+    return refuse("it must end in .obj, .glb, .gltf, .mtl, .png, .jpg or .jpeg (in any case)");
   return std::nullopt;
 }
 

@@ -33,8 +33,8 @@ bool is_level_name(std::string_view name);
 // rule in the message.
 result<std::string> level_name_of(std::string_view given);
 
-// Whether `given` names an OBJ to open as a bare level instead: a path ending
-// in ".obj" in any case, checked like any asset path (resolve_under_root), as
+// Whether `given` names a model to open as a bare level instead: a path ending
+// in ".obj", ".glb" or ".gltf" in any case, checked like any asset path (resolve_under_root), as
 // GET /api/assets lists the models.
 bool names_obj_level(std::string_view given);
 
@@ -47,7 +47,7 @@ std::optional<std::string> check_session_name(std::string_view name);
 
 // What an asset file is, by its extension in any case: the one table behind
 // the asset listing and the upload check.
-enum class asset_kind { other, model, material, texture };  // .obj, .mtl, .png/.jpg/.jpeg
+enum class asset_kind { other, model, material, texture };  // .obj/.glb/.gltf, .mtl, .png/.jpg/.jpeg
 asset_kind asset_kind_of(std::string_view file_name);
 
 // An upload name: a plain file name, 1..100 of A-Z a-z 0-9 . _ -, not

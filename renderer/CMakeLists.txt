@@ -1,9 +1,11 @@
-# The renderer: maths, meshes, OBJ/MTL, images (decoding textures), the
+# The renderer: maths, meshes, OBJ/MTL and glTF, images (decoding textures), the
 # rasterizer: pixels only. No sockets, no JSON, no encoders (codecs/).
 add_library(roomcast_renderer STATIC
   avatar.cpp
   clipper.cpp
   image_compare.cpp
+  gltf_loader.cpp
+  gltf_mesh.cpp
   image_io.cpp
   material_textures.cpp
   mesh.cpp
@@ -24,7 +26,7 @@ add_library(roomcast_renderer STATIC
 roomcast_include_root(roomcast_renderer renderer)
 target_link_libraries(roomcast_renderer
   PUBLIC roomcast_common glm::glm
-  PRIVATE TBB::tbb PNG::PNG PkgConfig::TURBOJPEG tinyobjloader::tinyobjloader Threads::Threads)
+  PRIVATE TBB::tbb PNG::PNG PkgConfig::TURBOJPEG tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF Threads::Threads)
 # glm's experimental extensions (quaternions, matrix decompositions) are used.
 target_compile_definitions(roomcast_renderer PUBLIC GLM_ENABLE_EXPERIMENTAL)
 # The AVX2 kernels; no FMA contraction, so both kernel sets give the same pixels.

@@ -7,7 +7,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_PACKAGES=(
   g++ cmake make pkg-config
   libboost1.81-dev libboost-json1.81-dev
-  libtinyobjloader-dev libpng-dev libturbojpeg0-dev
+  libtinyobjloader-dev libtinygltf-dev libpng-dev libturbojpeg0-dev
   libglm-dev libtbb-dev libcli11-dev libspdlog-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libssl-dev
@@ -23,8 +23,9 @@ BUILD_PACKAGES=(
 # redis-server holds a fleet's shared state.
 TEST_TOOL_PACKAGES=(openssl nginx redis-server)
 
-# What scripts/fuzz needs besides: clang and its libFuzzer and sanitizer runtimes.
-FUZZ_PACKAGES=(clang libclang-rt-14-dev)
+# What scripts/fuzz needs besides: clang and its libFuzzer and sanitizer
+# runtimes, and the JSON header tinygltf's implementation is compiled with.
+FUZZ_PACKAGES=(clang libclang-rt-14-dev nlohmann-json3-dev)
 
 # The browser tests: Debian's chromium (never a downloaded browser); Node and
 # npm for playwright-core, from Debian where the machine has none of its own.

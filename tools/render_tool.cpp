@@ -255,10 +255,10 @@ int render(const options& opt, std::ostream& out, std::ostream& err) {
 }  // namespace
 
 int run_render_tool(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  CLI::App app{"Renders a roomcast level (or an OBJ, as the bare-OBJ level) to an image and times it.",
+  CLI::App app{"Renders a roomcast level (or a model, as the bare-model level) to an image and times it.",
                "roomcast-render"};
   options opt;
-  app.add_option("level", opt.level, "level file (.json) or model (.obj)")->required();
+  app.add_option("level", opt.level, "level file (.json) or model (.obj, .glb, .gltf)")->required();
   app.add_option("--size", opt.size, "image size WxH (default 1280x720)");
   app.add_option("--camera", opt.camera, "camera x,y,z,yaw,pitch (replaces the level's spawn)");
   app.add_option("--frames", opt.frames, "timed frames, after 3 untimed warm-up frames")

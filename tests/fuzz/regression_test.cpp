@@ -72,6 +72,16 @@ TEST(FuzzRegression, Level) {
   EXPECT_LT(ok, total);
 }
 
+TEST(FuzzRegression, Gltf) {
+  std::size_t total = 0;
+  const std::size_t ok = run_all("gltf", run_gltf, total);
+  EXPECT_GT(total, 5u);
+  EXPECT_GE(ok, 3u);  // crate.glb, triangle.gltf, external_buffer.gltf, image_uri.gltf
+  EXPECT_LT(ok, total);
+  EXPECT_TRUE(run_gltf(read_all(test::source_dir() / "fuzz" / "corpus" / "gltf" / "image_uri.gltf")).ok);
+  EXPECT_FALSE(run_gltf(read_all(test::source_dir() / "fuzz" / "corpus" / "gltf" / "climbs_out.gltf")).ok);
+}
+
 TEST(FuzzRegression, Obj) {
   std::size_t total = 0;
   const std::size_t ok = run_all("obj", run_obj, total);

@@ -41,6 +41,8 @@ TEST(LevelNames, TakeTheFileNameTooAndSayTheRule) {
 TEST(LevelNames, AnObjPathInAnyCaseIsABareLevel) {
   EXPECT_TRUE(names_obj_level("cube.obj"));
   EXPECT_TRUE(names_obj_level("assets/X.OBJ"));
+  EXPECT_TRUE(names_obj_level("crate.glb"));
+  EXPECT_TRUE(names_obj_level("assets/Tower.GLTF"));
   EXPECT_FALSE(names_obj_level("cube"));
   EXPECT_FALSE(names_obj_level("cube.obj.json"));
 }
@@ -82,7 +84,8 @@ TEST(UploadNames, ArePlainFileNamesOfAssets) {
             "folders)");
   EXPECT_EQ(check_upload_name(".obj"), "\".obj\" is not an upload name: it may not start with '.'");
   EXPECT_EQ(check_upload_name("a.gif"),
-            "\"a.gif\" is not an upload name: it must end in .obj, .mtl, .png, .jpg or .jpeg (in any case)");
+            "\"a.gif\" is not an upload name: it must end in .obj, .glb, .gltf, .mtl, .png, .jpg or .jpeg "
+            "(in any case)");
 }
 
 // resolve_level is the one reading of a level name for load_level, --level

@@ -250,6 +250,21 @@ TEST(SceneBuilder, BareObjOpensAsTheBareObjLevel) {
   EXPECT_EQ(*again, s.models[0].mesh);
 }
 
+TEST(SceneBuilder, BareGlbOpensAsTheBareModelLevel) {
+  temp_dir dir;
+  fs::copy_file(roomcast::test::models_dir() / "gltf" / "crate.glb", dir.path() / "crate.glb");
+  opened_and_built b(dir.path(), dir.path() / "crate.glb");
+  ASSERT_TRUE(b.opened.ok()) << b.opened.message();
+  ASSERT_TRUE(b.built.ok()) << b.built.message();
+  // The cube from (-0.5, -0.5, -0.5) to (0.5, 0.5, 0.5).
+  level_doc want = bare_obj_level("crate.glb", {-0.5, -0.5, -0.5}, {0.5, 0.5, 0.5});
+  want.name = "crate";
+  EXPECT_EQ(b.opened->level, want);
+  ASSERT_EQ(b.built->scene.models.size(), 1u);
+  EXPECT_EQ(b.built->scene.models[0].mesh->triangle_count(), 12u);
+  EXPECT_TRUE(b.built->scene.models[0].mesh->textured());
+}
+
 TEST(SceneBuilder, BrokenBareObjIsAnErrorNamingTheFile) {
   temp_dir dir;
   asset_store assets(dir.path());
