@@ -3,6 +3,7 @@
 #include <utility>
 
 #include "level/level_files.hpp"
+#include "level/names.hpp"
 #include "renderer/gltf_loader.hpp"
 
 namespace roomcast::level {
@@ -114,6 +115,17 @@ std::string asset_store::relative(std::string message) const {
   for (std::size_t at = message.find(prefix); at != std::string::npos; at = message.find(prefix, at))
     message.erase(at, prefix.size());
   return message;
+}
+
+void asset_store::forget(const std::filesystem::path& file) {
+  const auto key = canonical_or_self(file);
+  std::lock_guard lock(mutex_);
+  textures_.erase(key);
+  model_textures_.erase(key);
+  if (asset_kind_of(key.filename().string()) == asset_kind::model)
+    meshes_.erase(key);
+  else
+    meshes_.clear();
 }
 
 std::vector<std::string> asset_store::take_warnings() {

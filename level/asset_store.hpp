@@ -52,6 +52,12 @@ class asset_store {
   named_asset<render::texture> level_model_texture(const std::filesystem::path& level_dir,
                                                    std::string_view name);
 
+  // Drops what was loaded from `file` (resolved under the root), so that the
+  // next use reads it again: an upload replaced or deleted it. A file that is
+  // no model (an image, an MTL, a glTF's buffer) may be part of any mesh, so
+  // every mesh is dropped too. Frames in flight keep what they hold.
+  void forget(const std::filesystem::path& file);
+
   // The loaders' warnings since the last call, each naming its file.
   std::vector<std::string> take_warnings();
 

@@ -56,6 +56,8 @@ upload_outcome validate(std::string_view name, const std::string& bytes, const f
       out.message = shown + ": " + decoded.message();
       return out;
     }
+  } else if (kind == asset_kind::buffer) {
+    // A glTF's buffer is any bytes; the .gltf naming it is checked against it.
   } else if (auto e = check_mtl_text(bytes, shown, out.warnings)) {
     out.message = *e;
     return out;
@@ -92,24 +94,47 @@ std::optional<std::string> check_mtl_text(const std::string& text, const std::st
   return std::nullopt;
 }
 
-upload_outcome store_upload(const fs::path& root, std::string_view name, const std::string& bytes,
-                            const render::obj_limits& obj_limits) {
+namespace {
+
+// Where an upload of `name` goes: the uploads folder and the file, both
+// resolved under the root (so a symlinked assets/ or uploads/ folder cannot
+// lead a lookup or a write out of it); the outcome's status is `failed` when
+// both are had.
+upload_outcome place_of(const fs::path& root, std::string_view name, fs::path& dir, fs::path& file) {
   upload_outcome out;
   if (auto e = check_upload_name(name)) {
     out.result = upload_outcome::status::invalid_name;
     out.message = *e;
     return out;
   }
-  const std::string asset = std::string(uploads_folder) + "/" + std::string(name);
-  // Both resolved under the root, so a symlinked assets/ or uploads/ folder
-  // cannot lead the MTL lookup or the write out of it.
-  auto dir = resolve_under_root(root, root, uploads_folder);
-  auto file = resolve_under_root(root, root, asset);
-  if (!dir || !file) {
+  out.asset = std::string(uploads_folder) + "/" + std::string(name);
+  auto d = resolve_under_root(root, root, uploads_folder);
+  auto f = resolve_under_root(root, root, out.asset);
+  if (!d || !f) {
     out.result = upload_outcome::status::outside;
-    out.message = !dir ? dir.message() : file.message();
+    out.message = !d ? d.message() : f.message();
     return out;
   }
+  dir = *d;
+  file = *f;
+  return out;
+}
+
+// The uploaded file itself: a regular file (not a symlink) in the uploads folder.
+bool is_stored_upload(const fs::path& dir, const fs::path& file) {
+  std::error_code ec;
+  return file.parent_path() == dir && fs::symlink_status(file, ec).type() == fs::file_type::regular;
+}
+
+}  // namespace
+
+upload_outcome store_upload(const fs::path& root, std::string_view name, const std::string& bytes,
+                            const render::obj_limits& obj_limits) {
+  fs::path dir_path, file_path;
+  upload_outcome out = place_of(root, name, dir_path, file_path);
+  if (out.result != upload_outcome::status::failed) return out;
+  const std::string asset = out.asset;
+  const fs::path* dir = &dir_path;
   out = validate(name, bytes, *dir, obj_limits);
   if (out.result != upload_outcome::status::stored) return out;
 
@@ -129,7 +154,7 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
   }
   if (fs::symlink_status(*real, ec).type() != fs::file_type::not_found) {
     out.result = upload_outcome::status::exists;
-    out.message = asset + " exists already; upload under another name";
+    out.message = asset + " exists already; replace it (PUT) or upload under another name";
     return out;
   }
   auto written = common::write_temporary(*dir, std::string(name), bytes);
@@ -145,14 +170,57 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
   fs::remove(tmp, ec);
   if (linked != 0) {
     out.result = link_errno == EEXIST ? upload_outcome::status::exists : upload_outcome::status::failed;
-    out.message = link_errno == EEXIST ? asset + " exists already; upload under another name"
-                                       : asset + ": cannot store: " + common::errno_text(link_errno);
+    out.message = link_errno == EEXIST
+                      ? asset + " exists already; replace it (PUT) or upload under another name"
+                      : asset + ": cannot store: " + common::errno_text(link_errno);
     return out;
   }
   // The new name must survive a crash as well as the bytes.
   common::sync_folder(*dir);
   out.result = upload_outcome::status::stored;
   out.asset = asset;
+  return out;
+}
+
+upload_outcome replace_upload(const fs::path& root, std::string_view name, const std::string& bytes,
+                              const render::obj_limits& obj_limits) {
+  fs::path dir, file;
+  upload_outcome out = place_of(root, name, dir, file);
+  if (out.result != upload_outcome::status::failed) return out;
+  const std::string asset = out.asset;
+  if (!is_stored_upload(dir, file)) {
+    out.result = upload_outcome::status::not_found;
+    out.message = asset + " is not an uploaded file; upload it first";
+    return out;
+  }
+  out = validate(name, bytes, dir, obj_limits);
+  if (out.result != upload_outcome::status::stored) return out;
+  auto written = common::replace_file(dir, std::string(name), bytes);
+  if (!written) {
+    out.result = upload_outcome::status::failed;
+    out.message = asset + ": " + written.message();
+    return out;
+  }
+  out.asset = asset;
+  return out;
+}
+
+upload_outcome delete_upload(const fs::path& root, std::string_view name) {
+  fs::path dir, file;
+  upload_outcome out = place_of(root, name, dir, file);
+  if (out.result != upload_outcome::status::failed) return out;
+  if (!is_stored_upload(dir, file)) {
+    out.result = upload_outcome::status::not_found;
+    out.message = out.asset + " is not an uploaded file";
+    return out;
+  }
+  std::error_code ec;
+  if (!fs::remove(file, ec) || ec) {
+    out.message = out.asset + ": cannot delete: " + (ec ? ec.message() : std::string("it is gone"));
+    return out;
+  }
+  common::sync_folder(dir);
+  out.result = upload_outcome::status::stored;
   return out;
 }
 

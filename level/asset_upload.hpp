@@ -25,7 +25,8 @@ inline constexpr std::string_view uploads_folder = "assets/uploads";
 struct upload_outcome {
   // outside: the uploads folder or the file's name leads out of the levels
   // folder (a symlink), so nothing may be written there.
-  enum class status { stored, invalid_name, invalid_file, exists, outside, failed };
+  // not_found: a replace or delete of a file that is not there.
+  enum class status { stored, invalid_name, invalid_file, exists, not_found, outside, failed };
   status result = status::failed;
   std::string message;                // why, when not stored
   std::string asset;                  // "assets/uploads/<name>", when stored
@@ -40,6 +41,17 @@ struct upload_outcome {
 // an OBJ is checked against `obj_limits` (the server's triangles per asset).
 upload_outcome store_upload(const std::filesystem::path& root, std::string_view name,
                             const std::string& bytes, const render::obj_limits& obj_limits = {});
+
+// The same check, then the bytes replace an uploaded file of that name in one
+// step (a temporary renamed over it, fsync of the folder): a reader sees the
+// old file or the new, never a part. A name with no file is not_found. The
+// caller makes the asset store forget what it loaded from the file.
+upload_outcome replace_upload(const std::filesystem::path& root, std::string_view name,
+                              const std::string& bytes, const render::obj_limits& obj_limits = {});
+
+// Removes an uploaded file (`asset` in the outcome names it); not_found when
+// there is none. Whether a session uses it is the caller's to check first.
+upload_outcome delete_upload(const std::filesystem::path& root, std::string_view name);
 
 // The MTL check: text without NUL or other control bytes, every statement one
 // tinyobjloader knows. Errors and warnings name the file and line.

@@ -49,6 +49,7 @@ asset_kind asset_kind_of(std::string_view file_name) {
       common::ends_with_icase(file_name, ".gltf"))
     return asset_kind::model;
   if (common::ends_with_icase(file_name, ".mtl")) return asset_kind::material;
+  if (common::ends_with_icase(file_name, ".bin")) return asset_kind::buffer;
   if (common::ends_with_icase(file_name, ".png") || common::ends_with_icase(file_name, ".jpg") ||
       common::ends_with_icase(file_name, ".jpeg"))
     return asset_kind::texture;
@@ -65,7 +66,7 @@ std::optional<std::string> check_upload_name(std::string_view name) {
     return refuse("it may hold only letters, digits, '.', '_' and '-' (no folders)");
   if (name.front() == '.') return refuse("it may not start with '.'");
   if (asset_kind_of(name) == asset_kind::other)
-    return refuse("it must end in .obj, .glb, .gltf, .mtl, .png, .jpg or .jpeg (in any case)");
+    return refuse("it must end in .obj, .glb, .gltf, .bin, .mtl, .png, .jpg or .jpeg (in any case)");
   return std::nullopt;
 }
 

@@ -47,7 +47,8 @@ std::optional<std::string> check_session_name(std::string_view name);
 
 // What an asset file is, by its extension in any case: the one table behind
 // the asset listing and the upload check.
-enum class asset_kind { other, model, material, texture };  // .obj/.glb/.gltf, .mtl, .png/.jpg/.jpeg
+// .obj/.glb/.gltf, .mtl, .png/.jpg/.jpeg, .bin (a glTF's buffer)
+enum class asset_kind { other, model, material, texture, buffer };
 asset_kind asset_kind_of(std::string_view file_name);
 
 // An upload name: a plain file name, 1..100 of A-Z a-z 0-9 . _ -, not

@@ -44,7 +44,10 @@ struct load_context {
   std::vector<std::string> warnings;
 
   std::string shown(const std::string& path) const {
-    return dir.empty() ? path : fs::path(path).lexically_relative(dir).generic_string();
+    if (dir.empty()) return path;
+    const std::string inside =
+        fs::path(path).lexically_normal().lexically_relative(dir.lexically_normal()).generic_string();
+    return inside.empty() ? path : inside;
   }
 };
 
@@ -53,15 +56,22 @@ struct load_context {
 bool file_exists(const std::string& path, void* user) {
   auto& ctx = *static_cast<load_context*>(user);
   if (ctx.dir.empty()) {
-    if (!ctx.fatal) ctx.fatal = ctx.prefix + "it names the file '" + path + "', and a file on its own may name none";
+    if (!ctx.fatal)
+      ctx.fatal = ctx.prefix + "it names the file '" + path + "', and a file on its own may name none";
     return false;
   }
-  if (!common::resolves_within(ctx.root, path)) {
-    if (!ctx.fatal) ctx.fatal = ctx.prefix + "the URI '" + ctx.shown(path) + "' leads out of the levels folder";
-    return false;
-  }
+  // Lexically first (the file need not exist for its name to lead out),
+  // then through symlinks for a file that does.
+  const fs::path normal = fs::path(path).lexically_normal();
+  const fs::path inside = normal.lexically_relative(ctx.root.lexically_normal());
   std::error_code ec;
-  return fs::is_regular_file(path, ec);
+  const bool exists = fs::is_regular_file(normal, ec);
+  if (inside.empty() || *inside.begin() == ".." || (exists && !common::resolves_within(ctx.root, normal))) {
+    if (!ctx.fatal)
+      ctx.fatal = ctx.prefix + "the URI '" + ctx.shown(path) + "' leads out of the levels folder";
+    return false;
+  }
+  return exists;
 }
 
 // glTF URIs are not shell words: no expansion (tinygltf's own does none either).
@@ -102,8 +112,9 @@ bool load_image(tinygltf::Image* image, int index, std::string*, std::string*, i
   const image_limits il{ctx.limits->max_texture_file_bytes, ctx.limits->max_texture_pixels};
   const bool png = data.size() >= 4 && std::memcmp(data.data(), "\x89PNG", 4) == 0;
   const bool jpeg = data.size() >= 2 && data[0] == 0xff && data[1] == 0xd8;
-  const std::string what = ctx.prefix + "image " + std::to_string(index) +
-                           (image->uri.empty() || tinygltf::IsDataURI(image->uri) ? "" : " '" + image->uri + "'");
+  const std::string what =
+      ctx.prefix + "image " + std::to_string(index) +
+      (image->uri.empty() || tinygltf::IsDataURI(image->uri) ? "" : " '" + image->uri + "'");
   if (!png && !jpeg) {
     ctx.warnings.push_back(what + " not loaded: it is neither a PNG nor a JPEG; drawn untextured");
     return true;
@@ -161,8 +172,8 @@ glm::dmat4 local_matrix(const tinygltf::Node& node) {
   if (node.translation.size() == 3)
     m = glm::translate(m, glm::dvec3(node.translation[0], node.translation[1], node.translation[2]));
   if (node.rotation.size() == 4)
-    m *= glm::mat4_cast(glm::normalize(
-        glm::dquat(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2])));
+    m *= glm::mat4_cast(
+        glm::normalize(glm::dquat(node.rotation[3], node.rotation[0], node.rotation[1], node.rotation[2])));
   if (node.scale.size() == 3) m = glm::scale(m, glm::dvec3(node.scale[0], node.scale[1], node.scale[2]));
   return m;
 }
@@ -200,13 +211,15 @@ result<std::vector<instance>> walk_nodes(const tinygltf::Model& model, const std
     if (index < 0 || std::size_t(index) >= model.nodes.size())
       return error{prefix + "node " + std::to_string(index) + " does not exist"};
     if (seen[std::size_t(index)])
-      return error{prefix + "node " + std::to_string(index) + " is reached twice: the node hierarchy must be a tree"};
+      return error{prefix + "node " + std::to_string(index) +
+                   " is reached twice: the node hierarchy must be a tree"};
     seen[std::size_t(index)] = true;
     const tinygltf::Node& node = model.nodes[std::size_t(index)];
     const glm::dmat4 world = parent * local_matrix(node);
     if (node.mesh >= 0) {
       if (std::size_t(node.mesh) >= model.meshes.size())
-        return error{prefix + "node " + std::to_string(index) + " names mesh " + std::to_string(node.mesh) + ", which does not exist"};
+        return error{prefix + "node " + std::to_string(index) + " names mesh " + std::to_string(node.mesh) +
+                     ", which does not exist"};
       out.push_back({node.mesh, world});
     }
     for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) stack.emplace_back(*c, world);
@@ -216,14 +229,17 @@ result<std::vector<instance>> walk_nodes(const tinygltf::Model& model, const std
 
 std::string primitive_name(const tinygltf::Model& model, int mesh, std::size_t p) {
   const std::string& name = model.meshes[std::size_t(mesh)].name;
-  return "primitive " + std::to_string(p) + " of mesh " + std::to_string(mesh) + (name.empty() ? "" : " '" + name + "'");
+  return "primitive " + std::to_string(p) + " of mesh " + std::to_string(mesh) +
+         (name.empty() ? "" : " '" + name + "'");
 }
 
 // Every drawn primitive must be triangles, and all of them together within
 // the triangle limit; both are checked before anything is built.
 std::optional<error> check_primitives(const tinygltf::Model& model, const std::vector<instance>& instances,
                                       const std::string& prefix, const obj_limits& limits) {
-  static const std::map<int, std::string> modes = {{0, "POINTS"}, {1, "LINES"}, {2, "LINE_LOOP"}, {3, "LINE_STRIP"}, {5, "TRIANGLE_STRIP"}, {6, "TRIANGLE_FAN"}};
+  static const std::map<int, std::string> modes = {{0, "POINTS"},         {1, "LINES"},
+                                                   {2, "LINE_LOOP"},      {3, "LINE_STRIP"},
+                                                   {5, "TRIANGLE_STRIP"}, {6, "TRIANGLE_FAN"}};
   std::uint64_t triangles = 0;
   for (const instance& in : instances) {
     const auto& prims = model.meshes[std::size_t(in.mesh)].primitives;
@@ -231,17 +247,23 @@ std::optional<error> check_primitives(const tinygltf::Model& model, const std::v
       const int mode = prims[p].mode < 0 ? TINYGLTF_MODE_TRIANGLES : prims[p].mode;
       if (mode != TINYGLTF_MODE_TRIANGLES) {
         const auto name = modes.find(mode);
-        return error{prefix + primitive_name(model, in.mesh, p) + " is in mode " + (name == modes.end() ? std::to_string(mode) : name->second) + "; only TRIANGLES are supported"};
+        return error{prefix + primitive_name(model, in.mesh, p) + " is in mode " +
+                     (name == modes.end() ? std::to_string(mode) : name->second) +
+                     "; only TRIANGLES are supported"};
       }
       const auto pos = prims[p].attributes.find("POSITION");
-      const int counted = prims[p].indices >= 0 ? prims[p].indices : (pos == prims[p].attributes.end() ? -1 : pos->second);
-      if (counted >= 0 && std::size_t(counted) < model.accessors.size()) triangles += model.accessors[std::size_t(counted)].count / 3;
+      const int counted =
+          prims[p].indices >= 0 ? prims[p].indices : (pos == prims[p].attributes.end() ? -1 : pos->second);
+      if (counted >= 0 && std::size_t(counted) < model.accessors.size())
+        triangles += model.accessors[std::size_t(counted)].count / 3;
     }
   }
-  const std::uint64_t limit = std::min<std::uint64_t>(limits.max_triangles, std::numeric_limits<std::uint32_t>::max() / 3);
+  const std::uint64_t limit =
+      std::min<std::uint64_t>(limits.max_triangles, std::numeric_limits<std::uint32_t>::max() / 3);
   if (triangles > limit)
-    return error{prefix + std::to_string(triangles) + " triangles, over the limit of " + std::to_string(limit) +
-                 " triangles" + (limits.max_triangles_name.empty() ? "" : " (" + limits.max_triangles_name + ")")};
+    return error{prefix + std::to_string(triangles) + " triangles, over the limit of " +
+                 std::to_string(limit) + " triangles" +
+                 (limits.max_triangles_name.empty() ? "" : " (" + limits.max_triangles_name + ")")};
   if (triangles == 0) return error{prefix + "no triangles to draw (the scene's nodes hold no mesh with any)"};
   return std::nullopt;
 }
@@ -251,14 +273,18 @@ std::string ignored_features(const tinygltf::Model& model, const std::vector<ins
   std::set<std::string> found;
   for (const auto& m : model.materials) {
     const auto& pbr = m.pbrMetallicRoughness;
-    if (pbr.metallicFactor != 1.0 || pbr.roughnessFactor != 1.0 || pbr.metallicRoughnessTexture.index >= 0) found.insert("metallic/roughness");
+    if (pbr.metallicFactor != 1.0 || pbr.roughnessFactor != 1.0 || pbr.metallicRoughnessTexture.index >= 0)
+      found.insert("metallic/roughness");
     if (m.normalTexture.index >= 0) found.insert("normal textures");
     if (m.occlusionTexture.index >= 0) found.insert("occlusion textures");
-    if (m.emissiveTexture.index >= 0 || std::any_of(m.emissiveFactor.begin(), m.emissiveFactor.end(), [](double v) { return v != 0.0; })) found.insert("emission");
+    if (m.emissiveTexture.index >= 0 ||
+        std::any_of(m.emissiveFactor.begin(), m.emissiveFactor.end(), [](double v) { return v != 0.0; }))
+      found.insert("emission");
     if (!m.alphaMode.empty() && m.alphaMode != "OPAQUE") found.insert("alphaMode " + m.alphaMode);
     if (pbr.baseColorFactor.size() == 4 && pbr.baseColorFactor[3] != 1.0) found.insert("base colour alpha");
     if (m.doubleSided) found.insert("doubleSided");
-    if (pbr.baseColorTexture.index >= 0 && pbr.baseColorTexture.texCoord != 0) found.insert("texCoord other than 0");
+    if (pbr.baseColorTexture.index >= 0 && pbr.baseColorTexture.texCoord != 0)
+      found.insert("texCoord other than 0");
   }
   for (const instance& in : instances)
     for (const auto& p : model.meshes[std::size_t(in.mesh)].primitives) {
@@ -269,7 +295,8 @@ std::string ignored_features(const tinygltf::Model& model, const std::vector<ins
   if (!model.animations.empty()) found.insert("animations");
   if (!model.skins.empty()) found.insert("skins");
   if (!model.cameras.empty()) found.insert("cameras");
-  if (!model.samplers.empty()) found.insert("samplers (textures always repeat, filtered as docs/rendering.md says)");
+  if (!model.samplers.empty())
+    found.insert("samplers (textures always repeat, filtered as docs/rendering.md says)");
   for (const auto& e : model.extensionsUsed) found.insert(e);
   std::string out;
   for (const auto& f : found) out += (out.empty() ? "" : ", ") + f;
@@ -281,7 +308,8 @@ std::string ignored_features(const tinygltf::Model& model, const std::vector<ins
 void add_materials(const tinygltf::Model& model, const load_context& ctx, mesh& m) {
   for (const auto& gm : model.materials) {
     const auto& f = gm.pbrMetallicRoughness.baseColorFactor;
-    m.materials.emplace_back(f.size() >= 3 ? glm::vec3(float(f[0]), float(f[1]), float(f[2])) : glm::vec3(1.0f));
+    m.materials.emplace_back(f.size() >= 3 ? glm::vec3(float(f[0]), float(f[1]), float(f[2]))
+                                           : glm::vec3(1.0f));
     std::shared_ptr<const texture> tex;
     std::string name;
     const int t = gm.pbrMetallicRoughness.baseColorTexture.index;
@@ -290,7 +318,8 @@ void add_materials(const tinygltf::Model& model, const load_context& ctx, mesh& 
       if (source >= 0 && std::size_t(source) < ctx.images.size()) tex = ctx.images[std::size_t(source)];
       if (source >= 0 && std::size_t(source) < model.images.size()) {
         const auto& img = model.images[std::size_t(source)];
-        name = !img.uri.empty() && !tinygltf::IsDataURI(img.uri) ? img.uri : "image " + std::to_string(source);
+        name =
+            !img.uri.empty() && !tinygltf::IsDataURI(img.uri) ? img.uri : "image " + std::to_string(source);
       }
     }
     m.material_textures.push_back(std::move(tex));
@@ -299,7 +328,8 @@ void add_materials(const tinygltf::Model& model, const load_context& ctx, mesh& 
 }
 
 std::uint32_t material_of(const tinygltf::Primitive& p, const tinygltf::Model& model) {
-  return p.material >= 0 && std::size_t(p.material) < model.materials.size() ? std::uint32_t(p.material) + 1 : 0;
+  return p.material >= 0 && std::size_t(p.material) < model.materials.size() ? std::uint32_t(p.material) + 1
+                                                                             : 0;
 }
 
 // The mesh of every instance's primitives, in node order.
@@ -318,7 +348,8 @@ result<loaded_mesh> build(const tinygltf::Model& model, const std::string& name,
   add_materials(model, ctx, *m);
   bool with_uvs = m->textured();
   for (const instance& in : *instances)
-    for (const auto& p : model.meshes[std::size_t(in.mesh)].primitives) with_uvs = with_uvs || p.attributes.count("TEXCOORD_0");
+    for (const auto& p : model.meshes[std::size_t(in.mesh)].primitives)
+      with_uvs = with_uvs || p.attributes.count("TEXCOORD_0");
   gltf::primitive_counts counts;
   for (const instance& in : *instances) {
     const auto& prims = model.meshes[std::size_t(in.mesh)].primitives;
@@ -328,19 +359,23 @@ result<loaded_mesh> build(const tinygltf::Model& model, const std::string& name,
         return *e;
   }
   if (counts.bad_triangles)
-    out.warnings.push_back(prefix + "skipped " + std::to_string(counts.bad_triangles) + " triangle(s) with an out-of-range vertex index");
+    out.warnings.push_back(prefix + "skipped " + std::to_string(counts.bad_triangles) +
+                           " triangle(s) with an out-of-range vertex index");
   if (counts.left_over_indices)
-    out.warnings.push_back(prefix + "ignored " + std::to_string(counts.left_over_indices) + " index(es) past the last whole triangle");
+    out.warnings.push_back(prefix + "ignored " + std::to_string(counts.left_over_indices) +
+                           " index(es) past the last whole triangle");
   if (m->indices.empty()) return error{prefix + "no usable triangles"};
   out.mesh = std::move(m);
   return out;
 }
 
-result<loaded_mesh> load(std::string_view bytes, const std::string& name, const fs::path& dir, const obj_limits& limits) {
+result<loaded_mesh> load(std::string_view bytes, const std::string& name, const fs::path& dir,
+                         const obj_limits& limits) {
   load_context ctx;
   ctx.prefix = name + ": ";
   if (bytes.size() > limits.max_bytes)
-    return error{ctx.prefix + "file is " + std::to_string(bytes.size()) + " bytes, over the limit of " + std::to_string(limits.max_bytes) + " bytes"};
+    return error{ctx.prefix + "file is " + std::to_string(bytes.size()) + " bytes, over the limit of " +
+                 std::to_string(limits.max_bytes) + " bytes"};
   if (bytes.size() > std::numeric_limits<unsigned>::max()) return error{ctx.prefix + "file is too large"};
   ctx.dir = dir;
   ctx.root = limits.texture_root.empty() ? dir : limits.texture_root;
@@ -364,8 +399,8 @@ result<loaded_mesh> load_gltf(const fs::path& path, const obj_limits& limits) {
   return load(*bytes, path.string(), path.has_parent_path() ? path.parent_path() : fs::path("."), limits);
 }
 
-result<loaded_mesh> load_gltf_from_memory(std::string_view bytes, const std::string& name, const fs::path& dir,
-                                          const obj_limits& limits) {
+result<loaded_mesh> load_gltf_from_memory(std::string_view bytes, const std::string& name,
+                                          const fs::path& dir, const obj_limits& limits) {
   return load(bytes, name, dir, limits);
 }
 

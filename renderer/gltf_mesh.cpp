@@ -47,7 +47,8 @@ int type_components(int type) {
 
 // Component c of element i, as a float; memcpy since glTF data need not be aligned.
 float component(const accessor_data& a, std::size_t i, int c) {
-  const unsigned char* p = a.base + i * a.stride + std::size_t(c) * std::size_t(component_bytes(a.component_type));
+  const unsigned char* p =
+      a.base + i * a.stride + std::size_t(c) * std::size_t(component_bytes(a.component_type));
   switch (a.component_type) {
     case TINYGLTF_COMPONENT_TYPE_FLOAT: {
       float f;
@@ -125,7 +126,8 @@ result<std::vector<std::uint32_t>> corner_indices(const tinygltf::Model& model, 
 // of the primitive standing for a position index, over the kept triangles as placed.
 result<std::vector<glm::vec3>> vertex_normals(const tinygltf::Model& model, const tinygltf::Primitive& p,
                                               const glm::dmat4& world, const std::vector<glm::dvec3>& placed,
-                                              const std::vector<std::uint32_t>& kept, const std::string& prefix) {
+                                              const std::vector<std::uint32_t>& kept,
+                                              const std::string& prefix) {
   const std::size_t n = placed.size();
   std::vector<glm::vec3> normals(n);
   if (p.attributes.count("NORMAL")) {
@@ -169,9 +171,12 @@ result<accessor_data> read_accessor(const tinygltf::Model& model, int index, con
   a.count = acc.count;
   const std::size_t element = std::size_t(component_bytes(acc.componentType)) * std::size_t(a.components);
   a.stride = view.byteStride != 0 ? view.byteStride : element;
-  const auto outside = [&] { return error{what + ": accessor " + std::to_string(index) + " lies outside its buffer"}; };
+  const auto outside = [&] {
+    return error{what + ": accessor " + std::to_string(index) + " lies outside its buffer"};
+  };
   if (element == 0) return error{what + ": accessor " + std::to_string(index) + " has an unknown type"};
-  if (a.stride < element) return error{what + ": accessor " + std::to_string(index) + "'s stride is below its element size"};
+  if (a.stride < element)
+    return error{what + ": accessor " + std::to_string(index) + "'s stride is below its element size"};
   if (view.byteOffset > buffer_size || view.byteLength > buffer_size - view.byteOffset) return outside();
   if (a.count > 0) {
     // Each step is checked before it is multiplied, so no sum wraps.
@@ -194,7 +199,8 @@ std::optional<error> add_primitive(const tinygltf::Model& model, const tinygltf:
   if (n > std::numeric_limits<std::uint32_t>::max() - first) return error{prefix + " has too many vertices"};
   std::vector<glm::dvec3> placed(n);
   for (std::size_t i = 0; i < n; ++i) {
-    const glm::dvec4 local(component(*positions, i, 0), component(*positions, i, 1), component(*positions, i, 2), 1.0);
+    const glm::dvec4 local(component(*positions, i, 0), component(*positions, i, 1),
+                           component(*positions, i, 2), 1.0);
     placed[i] = glm::dvec3(world * local);
     if (!std::isfinite(placed[i].x) || !std::isfinite(placed[i].y) || !std::isfinite(placed[i].z))
       return error{prefix + ": vertex " + std::to_string(i) + " has a position that is not a finite number"};

@@ -5,8 +5,8 @@
 #include <optional>
 #include <string>
 
-#include <glm/mat4x4.hpp>
 #include <tiny_gltf.h>
+#include <glm/mat4x4.hpp>
 
 #include "common/result.hpp"
 #include "renderer/mesh.hpp"
@@ -31,7 +31,7 @@ result<accessor_data> read_accessor(const tinygltf::Model& model, int index, con
 
 // What add_primitive left out, for the loader's one warning of each kind.
 struct primitive_counts {
-  std::size_t bad_triangles = 0;    // an index past the primitive's vertices
+  std::size_t bad_triangles = 0;      // an index past the primitive's vertices
   std::size_t left_over_indices = 0;  // a count not a multiple of 3
 };
 

@@ -382,6 +382,11 @@ result<bool> server::start() {
   net_.create_session = [this](std::string level, std::optional<std::string> name) {
     return create_session(std::move(level), std::move(name));
   };
+  // Every session, not only those naming the file: an image or MTL is used through the models.
+  net_.asset_changed = [this](const fs::path& file) {
+    assets_->forget(file);
+    for (const auto& session : state_.sessions()) session->reload_assets();
+  };
   share_settings();
 
   const int render_threads = options_.render_threads > 0 ? options_.render_threads : cores();

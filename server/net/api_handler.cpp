@@ -1,5 +1,6 @@
 #include "server/net/api_handler.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <string>
 
@@ -189,6 +190,8 @@ http::message_generator assets_response(const request& req, const api_context& a
                        req.keep_alive());
 }
 
+http::message_generator upload_error(const request& req, const level::upload_outcome& out, bool keep_alive);
+
 http::message_generator upload_response(const request& req, const api_context& api) {
   const bool keep_alive = req.keep_alive();
   if (auto refused = check_editor(req, api, keep_alive)) return std::move(*refused);
@@ -198,21 +201,69 @@ http::message_generator upload_response(const request& req, const api_context& a
     return error_response(req, http::status::bad_request, "invalid_argument",
                           "name the file in the query: /api/assets?name=<file name>", keep_alive);
   using status = level::upload_outcome::status;
-  const level::upload_outcome out = level::store_upload(api.levels_root, *name, req.body(), api.obj_limits);
+  const bool replace = req.method() == http::verb::put;
+  const level::upload_outcome out =
+      replace ? level::replace_upload(api.levels_root, *name, req.body(), api.obj_limits)
+              : level::store_upload(api.levels_root, *name, req.body(), api.obj_limits);
+  if (out.result == status::stored) {
+    if (replace && api.state && api.state->asset_changed)
+      api.state->asset_changed(api.levels_root / out.asset);
+    json::array warnings(out.warnings.begin(), out.warnings.end());
+    return json_response(req, replace ? http::status::ok : http::status::created,
+                         json::object{{"asset", out.asset}, {"warnings", std::move(warnings)}}, keep_alive);
+  }
+  return upload_error(req, out, keep_alive);
+}
+
+// What a session's level of this node that names `asset` is, for the
+// refusal of its delete: "the level "lab" of the session "lobby"", and so on.
+std::string users_of(const std::string& asset, const api_context& api) {
+  std::string users;
+  if (!api.state) return users;
+  for (const auto& s : api.state->shared.sessions()) {
+    const auto info = s->info();
+    if (std::find(info.assets.begin(), info.assets.end(), asset) == info.assets.end()) continue;
+    users += std::string(users.empty() ? "" : ", ") + "the level \"" + info.level + "\" of the session \"" +
+             s->name() + "\"";
+  }
+  return users;
+}
+
+http::message_generator delete_response(const request& req, const api_context& api) {
+  const bool keep_alive = req.keep_alive();
+  if (auto refused = check_editor(req, api, keep_alive)) return std::move(*refused);
+  const auto name = query_param(req.target(), "name");
+  if (!name)
+    return error_response(req, http::status::bad_request, "invalid_argument",
+                          "name the file in the query: /api/assets?name=<file name>", keep_alive);
+  const std::string asset = std::string(level::uploads_folder) + "/" + *name;
+  if (!level::check_upload_name(*name)) {
+    if (auto users = users_of(asset, api); !users.empty())
+      return error_response(req, http::status::conflict, "conflict",
+                            asset + " is in use by " + users + "; take it out of the level first",
+                            keep_alive);
+  }
+  const level::upload_outcome out = level::delete_upload(api.levels_root, *name);
+  if (out.result != level::upload_outcome::status::stored) return upload_error(req, out, keep_alive);
+  if (api.state && api.state->asset_changed) api.state->asset_changed(api.levels_root / out.asset);
+  return json_response(req, http::status::ok, json::object{{"deleted", out.asset}}, keep_alive);
+}
+
+// The answer to an upload, replace or delete that was not carried out.
+http::message_generator upload_error(const request& req, const level::upload_outcome& out, bool keep_alive) {
+  using status = level::upload_outcome::status;
   switch (out.result) {
-    case status::stored: {
-      json::array warnings(out.warnings.begin(), out.warnings.end());
-      return json_response(req, http::status::created,
-                           json::object{{"asset", out.asset}, {"warnings", std::move(warnings)}}, keep_alive);
-    }
     case status::invalid_name:
       return error_response(req, http::status::bad_request, "invalid_argument", out.message, keep_alive);
     case status::invalid_file:
       return error_response(req, http::status::unprocessable_entity, "asset_error", out.message, keep_alive);
     case status::exists:
       return error_response(req, http::status::conflict, "conflict", out.message, keep_alive);
+    case status::not_found:
+      return error_response(req, http::status::not_found, "not_found", out.message, keep_alive);
     case status::outside:
       return error_response(req, http::status::forbidden, "forbidden", out.message, keep_alive);
+    case status::stored:
     case status::failed:
       break;
   }
@@ -226,7 +277,8 @@ bool is_api_target(std::string_view target) {
 }
 
 bool is_upload_request(const http_request_header& req) {
-  return req.method() == http::verb::post && target_path(req.target()) == "/api/assets";
+  return (req.method() == http::verb::post || req.method() == http::verb::put) &&
+         target_path(req.target()) == "/api/assets";
 }
 
 std::uint64_t body_limit_for(const http_request_header& req, const api_context& api,
@@ -260,12 +312,16 @@ http::message_generator handle_api_request(request&& req, const api_context& api
   if (path == "/api/levels" && read) return levels_response(req, api);
   if (path == "/api/assets" && read) return assets_response(req, api);
   if (path == "/api/assets" && req.method() == http::verb::post) return upload_response(req, api);
+  if (path == "/api/assets" && req.method() == http::verb::put) return upload_response(req, api);
+  if (path == "/api/assets" && req.method() == http::verb::delete_) return delete_response(req, api);
   if (path == "/api/sessions" && read) return sessions_response(req, api);
   if (path == "/api/sessions" && req.method() == http::verb::post) return create_session_response(req, api);
   if (path == "/api/levels" || path == "/api/assets" || path == "/api/sessions") {
     http::response<http::string_body> res{http::status::method_not_allowed, req.version()};
     res.set(http::field::server, "roomcast");
-    res.set(http::field::allow, path != "/api/levels" ? "GET, HEAD, POST" : "GET, HEAD");
+    res.set(http::field::allow, path == "/api/assets"   ? "GET, HEAD, POST, PUT, DELETE"
+                                : path != "/api/levels" ? "GET, HEAD, POST"
+                                                        : "GET, HEAD");
     res.set(http::field::content_type, "application/json");
     res.body() = R"({"error":{"code":"invalid_argument","message":"method not allowed"}})";
     res.keep_alive(req.keep_alive());

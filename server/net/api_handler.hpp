@@ -23,6 +23,9 @@ namespace roomcast::server {
 //        400 invalid_argument (name), 401 unauthorized, 403 forbidden (a viewer, or the
 //        uploads folder leads out of the levels folder), 409 conflict (exists),
 //        413 too_large (over max_upload_bytes), 422 asset_error (does not load)
+//   PUT  /api/assets?name=<file> the same, replacing an uploaded file: 200, or 404 not_found (none)
+//   DELETE /api/assets?name=<file> the editor token: 200 {"deleted":"assets/uploads/<file>"},
+//        404 not_found, 409 conflict (a running session's level uses it, named)
 //   GET  /api/sessions           Authorization: Bearer <admin token>
 //        200 {"sessions":[{"session","node","level","participants","editor_link","viewer_link"},...]}
 //   POST /api/sessions[?session=<name>] body {"level":..., "session": optional}; the admin
@@ -45,7 +48,7 @@ using http_request_header = boost::beast::http::request_header<>;
 
 bool is_api_target(std::string_view target);
 
-// True for POST /api/assets, the one route whose body may be large.
+// True for POST and PUT /api/assets, the routes whose body may be large.
 bool is_upload_request(const http_request_header& req);
 
 // The body limit for a request, decided from its header: api.max_upload_bytes

@@ -55,6 +55,11 @@ struct net_state {
       std::string level, std::optional<std::string> name)>
       create_session;
 
+  // An uploaded file was replaced or deleted (its path under the levels
+  // root): the asset store forgets it and every session of this node builds
+  // its scene again, so everyone sees the new file. Set by the server.
+  std::function<void(const std::filesystem::path& file)> asset_changed;
+
   // Fleet mode: every session of the fleet, as Redis has them (an error
   // when it cannot be read). Set by the server; empty when alone.
   struct shared_session {

@@ -1,12 +1,15 @@
 #include "server/session/level_session.hpp"
 
 #include <algorithm>
+#include <filesystem>
+#include <set>
 
 #include <spdlog/spdlog.h>
 #include <boost/asio/post.hpp>
 #include <boost/json/serialize.hpp>
 
 #include "level/level_writer.hpp"
+#include "level/scene_builder.hpp"
 #include "server/session/messages.hpp"
 
 namespace roomcast::server {
@@ -67,9 +70,33 @@ level_session::summary level_session::info() const {
 }
 
 void level_session::update_summary() {
+  std::set<std::string> assets;
+  const auto add = [&](const std::string& name) {
+    if (!name.empty()) assets.insert(std::filesystem::path(name).lexically_normal().generic_string());
+  };
+  for (const auto& m : level_.models) {
+    add(m.asset);
+    add(m.texture);
+  }
+  for (const auto& s : level_.sprites) add(s.texture);
   std::lock_guard lock(summary_mutex_);
   summary_.level = level_.name;
   summary_.participants = participants_.size();
+  summary_.assets.assign(assets.begin(), assets.end());
+}
+
+void level_session::reload_assets() {
+  asio::post(strand_, [self = shared_from_this()] {
+    if (self->stopped_) return;
+    auto built = level::build_scene(self->level_, self->assets_.root(), self->assets_);
+    if (!built) {
+      spdlog::warn("session {}: the level's assets could not be loaded again: {}", self->name_,
+                   built.message());
+      return;
+    }
+    self->log_warnings(built->warnings);
+    self->install_scene(std::move(built->scene), self->level_);
+  });
 }
 
 void level_session::start() {
@@ -276,6 +303,7 @@ void level_session::install_scene(render::scene scene, const level::level_doc& b
     tracks.push_back(it != before.sprites.end() && j < tracks_.size() ? tracks_[j] : make_track(s));
   }
   tracks_ = std::move(tracks);
+  update_summary();
   scene_.publish(std::move(scene), level_, level_generation_, participants_, tracks_);
   const bool moving =
       std::any_of(tracks_.begin(), tracks_.end(), [](const sprite_track& t) { return t.moving; });

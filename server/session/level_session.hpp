@@ -69,6 +69,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::size_t participants = 0;
     bool fleet = false;  // in fleet mode
     bool owner = false;  // this node owns the session (fleet mode)
+    // Every file the level names (models' assets and textures, sprites'
+    // textures), relative to the levels root with '/', each once: what a
+    // delete of an upload is checked against.
+    std::vector<std::string> assets;
   };
 
   // `opened` is the level (open_session_level), whose warnings go to the
@@ -117,6 +121,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // The session's editor and viewer tokens; thread-safe.
   const session_tokens& tokens() const { return tokens_; }
   summary info() const;
+
+  // Builds the scene again from the asset store (after an asset file was
+  // replaced and the store forgot it), so that everyone sees the new file;
+  // on the session's strand, thread-safe.
+  void reload_assets();
 
   void start();  // sets the sprites walking
   void stop();   // stops the timers and disconnects everyone ("going away")

@@ -83,9 +83,10 @@ TEST(UploadNames, ArePlainFileNamesOfAssets) {
             "\"a\\u0000.obj\" is not an upload name: it may hold only letters, digits, '.', '_' and '-' (no "
             "folders)");
   EXPECT_EQ(check_upload_name(".obj"), "\".obj\" is not an upload name: it may not start with '.'");
-  EXPECT_EQ(check_upload_name("a.gif"),
-            "\"a.gif\" is not an upload name: it must end in .obj, .glb, .gltf, .mtl, .png, .jpg or .jpeg "
-            "(in any case)");
+  EXPECT_EQ(
+      check_upload_name("a.gif"),
+      "\"a.gif\" is not an upload name: it must end in .obj, .glb, .gltf, .bin, .mtl, .png, .jpg or .jpeg "
+      "(in any case)");
 }
 
 // resolve_level is the one reading of a level name for load_level, --level

@@ -131,7 +131,8 @@ TEST(GltfLoader, NonIndexedAndEightAndThirtyTwoBitIndicesAllLoad) {
 
 TEST(GltfLoader, DracoIsRefusedByName) {
   gltf_parts p;
-  p.top_extra = R"(,"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"])";
+  p.top_extra =
+      R"(,"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"])";
   auto m = load_text(gltf_text(p));
   ASSERT_FALSE(m);
   EXPECT_TRUE(contains(m.message(), "KHR_draco_mesh_compression (Draco compression)")) << m.message();
@@ -139,7 +140,8 @@ TEST(GltfLoader, DracoIsRefusedByName) {
 
 TEST(GltfLoader, MeshoptIsRefusedByName) {
   gltf_parts p;
-  p.top_extra = R"(,"extensionsUsed":["EXT_meshopt_compression"],"extensionsRequired":["EXT_meshopt_compression"])";
+  p.top_extra =
+      R"(,"extensionsUsed":["EXT_meshopt_compression"],"extensionsRequired":["EXT_meshopt_compression"])";
   auto m = load_text(gltf_text(p));
   ASSERT_FALSE(m);
   EXPECT_TRUE(contains(m.message(), "EXT_meshopt_compression (meshopt compression)")) << m.message();
@@ -155,7 +157,8 @@ TEST(GltfLoader, SparseAccessorsAreRefused) {
 }
 
 TEST(GltfLoader, OtherPrimitiveModesAreRefusedByName) {
-  for (const auto& [mode, name] : std::vector<std::pair<int, std::string>>{{1, "LINES"}, {5, "TRIANGLE_STRIP"}}) {
+  for (const auto& [mode, name] :
+       std::vector<std::pair<int, std::string>>{{1, "LINES"}, {5, "TRIANGLE_STRIP"}}) {
     gltf_parts p;
     p.primitive_extra = ",\"mode\":" + std::to_string(mode);
     auto m = load_text(gltf_text(p));
@@ -170,7 +173,8 @@ TEST(GltfLoader, TrianglesOverTheLimitAreRefusedNamingTheSetting) {
   limits.max_triangles_name = "the server's --max-asset-triangles";
   auto m = load_text(gltf_text(), limits);
   ASSERT_FALSE(m);
-  EXPECT_TRUE(contains(m.message(), "1 triangles, over the limit of 0 triangles (the server's --max-asset-triangles)"))
+  EXPECT_TRUE(contains(m.message(),
+                       "1 triangles, over the limit of 0 triangles (the server's --max-asset-triangles)"))
       << m.message();
 }
 
@@ -243,7 +247,8 @@ TEST(GltfLoader, AnAccessorPastItsBufferIsRefused) {
   p.position_count = 4;  // 48 bytes in a view of 36
   auto m = load_text(gltf_text(p));
   ASSERT_FALSE(m);
-  EXPECT_TRUE(contains(m.message(), "m.gltf: primitive 0 of mesh 0: POSITION: accessor 0 lies outside its buffer"))
+  EXPECT_TRUE(
+      contains(m.message(), "m.gltf: primitive 0 of mesh 0: POSITION: accessor 0 lies outside its buffer"))
       << m.message();
 }
 
