@@ -124,6 +124,9 @@ test('uploads go material libraries first, then textures, then OBJs', () => {
   // JPEG textures go with the PNGs, before the OBJ whose MTL names them.
   const withJpeg = uploadOrder(['m.obj', 'w.JPG', 'm.mtl', 'f.jpeg'].map((name) => ({ name }))).map((f) => f.name);
   assert.deepEqual(withJpeg, ['m.mtl', 'w.JPG', 'f.jpeg', 'm.obj']);
+  // A glTF's buffer and images go before it; a .glb is a model like an OBJ.
+  const gltf = uploadOrder(['t.gltf', 'c.glb', 't.png', 't.bin'].map((name) => ({ name }))).map((f) => f.name);
+  assert.deepEqual(gltf, ['t.bin', 't.png', 't.gltf', 'c.glb']);
 });
 
 test('over background, things go 3 m ahead of the camera at its feet', () => {

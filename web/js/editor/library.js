@@ -49,8 +49,8 @@ export class Library {
   }
 
   // Uploads files one after the other, material libraries first, then
-  // textures, then OBJs (an OBJ is checked against its MTL, which must be
-  // there already). Every file gets a line saying how it went.
+  // textures, then models (an OBJ is checked against its MTL, a .gltf
+  // against its .bin and images, which must be there already). Every file gets a line saying how it went.
   async upload(files) {
     if (this.uploading_) {
       this.e_.status.textContent = 'An upload is still running; drop the files again when it is done.';
@@ -69,7 +69,7 @@ export class Library {
           line.className = 'upload ok';
           line.textContent = `${file.name}: stored as ${asset}`;
           for (const w of warnings) line.append(el('div', { class: 'upload-warning', textContent: `warning: ${w}` }));
-          if (asset?.endsWith('.obj')) prefer.model = asset;
+          if (/\.(obj|glb|gltf)$/i.test(asset ?? '')) prefer.model = asset;
           if (asset?.endsWith('.png')) prefer.texture = asset;
         } catch (e) {
           line.className = 'upload failed';

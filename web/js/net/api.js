@@ -53,7 +53,8 @@ export async function listAssets() {
   };
 }
 
-const UPLOAD_RANK = { mtl: 0, png: 1, jpg: 1, jpeg: 1, obj: 2 };
+// A glTF's buffers (.bin) go with the material libraries: a .gltf is checked against them.
+const UPLOAD_RANK = { mtl: 0, bin: 0, png: 1, jpg: 1, jpeg: 1, obj: 2, glb: 2, gltf: 2 };
 
 export function extensionOf(name) {
   const dot = name.lastIndexOf('.');
