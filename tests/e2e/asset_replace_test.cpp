@@ -35,7 +35,8 @@ TEST(AssetReplace, BothPagesSeeTheReplacedMeshWithoutAnEdit) {
   peer a(srv.port()), b(srv.port());
   a.join(srv.editor_token(), "Ann");
   b.join(srv.viewer_token(), "Vi");
-  a.edit(R"({"op":"add_model","asset":"assets/uploads/panel.obj","position":[0,0.5,1.5],"pivot":"center"})", 1);
+  a.edit(R"({"op":"add_model","asset":"assets/uploads/panel.obj","position":[0,0.5,1.5],"pivot":"center"})",
+         1);
   ASSERT_TRUE(a.next("applied"));
   ASSERT_TRUE(b.next("applied"));
   const double small_a = a.settled_brightness(), small_b = b.settled_brightness();
@@ -55,19 +56,23 @@ TEST(AssetReplace, BothPagesSeeTheReplacedMeshWithoutAnEdit) {
   EXPECT_NEAR(c.settled_brightness(), big_b, 5.0);
 
   // A replacement that does not load changes nothing.
-  const auto bad = http_call(srv.port(), "PUT", "/api/assets?name=panel.obj", "f 1 2 3\n", srv.editor_token());
+  const auto bad =
+      http_call(srv.port(), "PUT", "/api/assets?name=panel.obj", "f 1 2 3\n", srv.editor_token());
   EXPECT_EQ(bad.status, 422) << bad.body;
   EXPECT_EQ(test::read_file(site.levels() / "assets/uploads/panel.obj"), panel(3.0));
   // Nothing to replace: 404; a viewer may not: 403.
-  EXPECT_EQ(http_call(srv.port(), "PUT", "/api/assets?name=none.obj", panel(1), srv.editor_token()).status, 404);
-  EXPECT_EQ(http_call(srv.port(), "PUT", "/api/assets?name=panel.obj", panel(1), srv.viewer_token()).status, 403);
+  EXPECT_EQ(http_call(srv.port(), "PUT", "/api/assets?name=none.obj", panel(1), srv.editor_token()).status,
+            404);
+  EXPECT_EQ(http_call(srv.port(), "PUT", "/api/assets?name=panel.obj", panel(1), srv.viewer_token()).status,
+            403);
 }
 
 TEST(AssetReplace, DeleteIsRefusedNamingTheLevelAndSessionWhileUsedThenAllowed) {
   tiny_site site;
   test_server srv(site);
-  ASSERT_EQ(http_call(srv.port(), "POST", "/api/assets?name=panel.obj", panel(0.5), srv.editor_token()).status,
-            201);
+  ASSERT_EQ(
+      http_call(srv.port(), "POST", "/api/assets?name=panel.obj", panel(0.5), srv.editor_token()).status,
+      201);
   peer a(srv.port());
   a.join(srv.editor_token(), "Ann");
   a.edit(R"({"op":"add_model","asset":"assets/uploads/panel.obj","position":[0,0,1]})", 1);
@@ -82,7 +87,8 @@ TEST(AssetReplace, DeleteIsRefusedNamingTheLevelAndSessionWhileUsedThenAllowed) 
             std::string::npos)
       << message;
   EXPECT_TRUE(fs::exists(file));
-  EXPECT_EQ(http_call(srv.port(), "DELETE", "/api/assets?name=panel.obj", "", srv.viewer_token()).status, 403);
+  EXPECT_EQ(http_call(srv.port(), "DELETE", "/api/assets?name=panel.obj", "", srv.viewer_token()).status,
+            403);
 
   const std::string id(added->at("op").at("id").as_string());
   a.edit(R"({"op":"remove_model","id":")" + id + "\"}", 2);
@@ -91,7 +97,8 @@ TEST(AssetReplace, DeleteIsRefusedNamingTheLevelAndSessionWhileUsedThenAllowed) 
   EXPECT_EQ(deleted.status, 200) << deleted.body;
   EXPECT_FALSE(fs::exists(file));
   EXPECT_EQ(http_call(srv.port(), "GET", "/api/assets", "", "").body.find("panel.obj"), std::string::npos);
-  EXPECT_EQ(http_call(srv.port(), "DELETE", "/api/assets?name=panel.obj", "", srv.editor_token()).status, 404);
+  EXPECT_EQ(http_call(srv.port(), "DELETE", "/api/assets?name=panel.obj", "", srv.editor_token()).status,
+            404);
   EXPECT_EQ(http_call(srv.port(), "DELETE", "/api/assets?name=../x.obj", "", srv.editor_token()).status, 400);
 }
 
