@@ -120,10 +120,17 @@ upload_outcome place_of(const fs::path& root, std::string_view name, fs::path& d
   return out;
 }
 
-// The uploaded file itself: a regular file (not a symlink) in the uploads folder.
-bool is_stored_upload(const fs::path& dir, const fs::path& file) {
+// As place_of, for a file that must be there already: a regular file (not
+// a symlink) in the uploads folder, else not_found.
+upload_outcome stored_place_of(const fs::path& root, std::string_view name, fs::path& dir, fs::path& file) {
+  upload_outcome out = place_of(root, name, dir, file);
+  if (out.result != upload_outcome::status::failed) return out;
   std::error_code ec;
-  return file.parent_path() == dir && fs::symlink_status(file, ec).type() == fs::file_type::regular;
+  if (file.parent_path() != dir || fs::symlink_status(file, ec).type() != fs::file_type::regular) {
+    out.result = upload_outcome::status::not_found;
+    out.message = out.asset + " is not an uploaded file";
+  }
+  return out;
 }
 
 }  // namespace
@@ -185,14 +192,9 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
 upload_outcome replace_upload(const fs::path& root, std::string_view name, const std::string& bytes,
                               const render::obj_limits& obj_limits) {
   fs::path dir, file;
-  upload_outcome out = place_of(root, name, dir, file);
+  upload_outcome out = stored_place_of(root, name, dir, file);
   if (out.result != upload_outcome::status::failed) return out;
   const std::string asset = out.asset;
-  if (!is_stored_upload(dir, file)) {
-    out.result = upload_outcome::status::not_found;
-    out.message = asset + " is not an uploaded file; upload it first";
-    return out;
-  }
   out = validate(name, bytes, dir, obj_limits);
   if (out.result != upload_outcome::status::stored) return out;
   auto written = common::replace_file(dir, std::string(name), bytes);
@@ -207,13 +209,8 @@ upload_outcome replace_upload(const fs::path& root, std::string_view name, const
 
 upload_outcome delete_upload(const fs::path& root, std::string_view name) {
   fs::path dir, file;
-  upload_outcome out = place_of(root, name, dir, file);
+  upload_outcome out = stored_place_of(root, name, dir, file);
   if (out.result != upload_outcome::status::failed) return out;
-  if (!is_stored_upload(dir, file)) {
-    out.result = upload_outcome::status::not_found;
-    out.message = out.asset + " is not an uploaded file";
-    return out;
-  }
   std::error_code ec;
   if (!fs::remove(file, ec) || ec) {
     out.message = out.asset + ": cannot delete: " + (ec ? ec.message() : std::string("it is gone"));

@@ -129,22 +129,18 @@ TEST(GltfLoader, NonIndexedAndEightAndThirtyTwoBitIndicesAllLoad) {
   EXPECT_EQ(gltf->mesh->triangle_count(), 12u + 4u + 12u + 12u);
 }
 
-TEST(GltfLoader, DracoIsRefusedByName) {
-  gltf_parts p;
-  p.top_extra =
-      R"(,"extensionsUsed":["KHR_draco_mesh_compression"],"extensionsRequired":["KHR_draco_mesh_compression"])";
-  auto m = load_text(gltf_text(p));
-  ASSERT_FALSE(m);
-  EXPECT_TRUE(contains(m.message(), "KHR_draco_mesh_compression (Draco compression)")) << m.message();
-}
-
-TEST(GltfLoader, MeshoptIsRefusedByName) {
-  gltf_parts p;
-  p.top_extra =
-      R"(,"extensionsUsed":["EXT_meshopt_compression"],"extensionsRequired":["EXT_meshopt_compression"])";
-  auto m = load_text(gltf_text(p));
-  ASSERT_FALSE(m);
-  EXPECT_TRUE(contains(m.message(), "EXT_meshopt_compression (meshopt compression)")) << m.message();
+TEST(GltfLoader, DracoMeshoptAndOtherRequiredExtensionsAreRefusedByName) {
+  for (const auto& [extension, shown] : std::vector<std::pair<std::string, std::string>>{
+           {"KHR_draco_mesh_compression", "KHR_draco_mesh_compression (Draco compression)"},
+           {"EXT_meshopt_compression", "EXT_meshopt_compression (meshopt compression)"},
+           {"KHR_texture_transform", "KHR_texture_transform, which roomcast does not support"}}) {
+    gltf_parts p;
+    p.top_extra =
+        R"(,"extensionsUsed":[")" + extension + R"("],"extensionsRequired":[")" + extension + R"("])";
+    auto m = load_text(gltf_text(p));
+    ASSERT_FALSE(m);
+    EXPECT_TRUE(contains(m.message(), "it requires " + shown)) << m.message();
+  }
 }
 
 TEST(GltfLoader, SparseAccessorsAreRefused) {

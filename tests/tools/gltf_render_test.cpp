@@ -40,24 +40,25 @@ double covered(const render::image& img) {
   return img.pixel_count() ? double(n) / double(img.pixel_count()) : 0.0;
 }
 
-TEST(GltfRender, TexturedGlbMatchesItsObjWithinTheTexturedBounds) {
+// The glTF file and its OBJ twin, each as its bare-model level, differ by at
+// most the bounds; the model covers at least `least_covered` of the picture.
+void expect_alike(const std::string& gltf_file, const std::string& obj_file, double least_covered,
+                  double min_psnr, double max_pct_over_16) {
   temp_dir out;
-  const auto glb = render_model("crate.glb", out), obj = render_model("crate.obj", out);
-  EXPECT_GT(covered(glb), 0.1);
-  auto d = render::compare_images(glb, obj);
+  const auto gltf = render_model(gltf_file, out), obj = render_model(obj_file, out);
+  EXPECT_GT(covered(gltf), least_covered);
+  auto d = render::compare_images(gltf, obj);
   ASSERT_TRUE(d) << d.message();
-  EXPECT_GE(d->psnr_db, 32.0);
-  EXPECT_LE(d->pct_pixels_over_16, 1.0);
+  EXPECT_GE(d->psnr_db, min_psnr);
+  EXPECT_LE(d->pct_pixels_over_16, max_pct_over_16);
+}
+
+TEST(GltfRender, TexturedGlbMatchesItsObjWithinTheTexturedBounds) {
+  expect_alike("crate.glb", "crate.obj", 0.1, 32.0, 1.0);
 }
 
 TEST(GltfRender, NodeHierarchyGltfMatchesItsBakedObjWithinTheUntexturedBounds) {
-  temp_dir out;
-  const auto gltf = render_model("tower.gltf", out), obj = render_model("tower.obj", out);
-  EXPECT_GT(covered(gltf), 0.03);
-  auto d = render::compare_images(gltf, obj);
-  ASSERT_TRUE(d) << d.message();
-  EXPECT_GE(d->psnr_db, 35.0);
-  EXPECT_LE(d->pct_pixels_over_16, 0.5);
+  expect_alike("tower.gltf", "tower.obj", 0.03, 35.0, 0.5);
 }
 
 }  // namespace
