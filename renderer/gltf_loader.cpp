@@ -40,6 +40,8 @@ struct load_context {
   std::uint64_t bytes_left = 0;  // of max_bytes, after the file itself
   std::string prefix;
   std::optional<std::string> fatal;  // a URI out of the folder, or over the byte limit
+  // The model tinygltf is filling: its buffers and views are read before its images.
+  const tinygltf::Model* model = nullptr;
   std::vector<std::shared_ptr<const texture>> images;
   std::vector<std::string> warnings;
 
@@ -108,13 +110,30 @@ bool load_image(tinygltf::Image* image, int index, std::string*, std::string*, i
   auto& ctx = *static_cast<load_context*>(user);
   if (index < 0) return true;
   if (ctx.images.size() <= std::size_t(index)) ctx.images.resize(std::size_t(index) + 1);
+  const std::string where = ctx.prefix + "image " + std::to_string(index);
+  // tinygltf 2.7 hands over an image's buffer view without checking that it
+  // lies inside its buffer (the fuzzer found a read past the end), so that
+  // is checked here before a byte is read.
+  if (image->bufferView >= 0 && ctx.model) {
+    const auto& views = ctx.model->bufferViews;
+    const auto* view =
+        std::size_t(image->bufferView) < views.size() ? &views[std::size_t(image->bufferView)] : nullptr;
+    const auto* buffer = view && view->buffer >= 0 && std::size_t(view->buffer) < ctx.model->buffers.size()
+                             ? &ctx.model->buffers[std::size_t(view->buffer)]
+                             : nullptr;
+    if (!buffer || view->byteOffset > buffer->data.size() ||
+        view->byteLength > buffer->data.size() - view->byteOffset) {
+      ctx.warnings.push_back(where +
+                             " not loaded: its buffer view lies outside its buffer; drawn untextured");
+      return true;
+    }
+  }
   const std::span<const std::uint8_t> data(bytes, std::size_t(std::max(size, 0)));
   const image_limits il{ctx.limits->max_texture_file_bytes, ctx.limits->max_texture_pixels};
   const bool png = data.size() >= 4 && std::memcmp(data.data(), "\x89PNG", 4) == 0;
   const bool jpeg = data.size() >= 2 && data[0] == 0xff && data[1] == 0xd8;
   const std::string what =
-      ctx.prefix + "image " + std::to_string(index) +
-      (image->uri.empty() || tinygltf::IsDataURI(image->uri) ? "" : " '" + image->uri + "'");
+      where + (image->uri.empty() || tinygltf::IsDataURI(image->uri) ? "" : " '" + image->uri + "'");
   if (!png && !jpeg) {
     ctx.warnings.push_back(what + " not loaded: it is neither a PNG nor a JPEG; drawn untextured");
     return true;
@@ -137,6 +156,7 @@ result<tinygltf::Model> parse(std::string_view bytes, bool binary, load_context&
   loader.SetFsCallbacks({&file_exists, &expand_file_path, &read_whole_file, &write_whole_file, &ctx});
   loader.SetImageLoader(&load_image, &ctx);
   tinygltf::Model model;
+  ctx.model = &model;
   std::string err, warn;
   bool ok = false;
   try {
@@ -147,6 +167,7 @@ result<tinygltf::Model> parse(std::string_view bytes, bool binary, load_context&
   } catch (const std::exception& e) {
     err = e.what();
   }
+  ctx.model = nullptr;  // the model is moved out below
   if (ctx.fatal) return error{*ctx.fatal};
   while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
   if (!ok) return error{ctx.prefix + (err.empty() ? std::string("tinygltf could not read it") : err)};
