@@ -3,6 +3,8 @@
 #include <utility>
 
 #include "level/level_files.hpp"
+#include "level/names.hpp"
+#include "renderer/gltf_loader.hpp"
 
 namespace roomcast::level {
 
@@ -48,7 +50,7 @@ result<std::shared_ptr<const render::mesh>> asset_store::mesh(const std::filesys
   return load_once(meshes_, file,
                    [&](const std::filesystem::path& key,
                        std::vector<std::string>& warnings) -> result<std::shared_ptr<const render::mesh>> {
-                     auto loaded = render::load_obj(key, obj_limits_);
+                     auto loaded = render::load_model(key, obj_limits_);
                      if (!loaded) return loaded.err();
                      warnings = std::move(loaded->warnings);
                      return std::move(loaded->mesh);
@@ -113,6 +115,17 @@ std::string asset_store::relative(std::string message) const {
   for (std::size_t at = message.find(prefix); at != std::string::npos; at = message.find(prefix, at))
     message.erase(at, prefix.size());
   return message;
+}
+
+void asset_store::forget(const std::filesystem::path& file) {
+  const auto key = canonical_or_self(file);
+  std::lock_guard lock(mutex_);
+  textures_.erase(key);
+  model_textures_.erase(key);
+  if (asset_kind_of(key.filename().string()) == asset_kind::model)
+    meshes_.erase(key);
+  else
+    meshes_.clear();
 }
 
 std::vector<std::string> asset_store::take_warnings() {
