@@ -5,6 +5,7 @@
 #include <charconv>
 #include <optional>
 #include <span>
+#include <type_traits>
 #include <utility>
 
 #include "level/edit_op_functions.hpp"
@@ -101,8 +102,9 @@ struct object_kind {
   std::span<const std::string_view> updatable() const { return fields.subspan(fixed); }
 };
 
-constexpr std::array<std::string_view, 9> model_fields{
-    "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull", "collide", "texture"};
+constexpr std::array<std::string_view, 10> model_fields{
+    "asset", "position",      "rotation", "scale",        "color",
+    "pivot", "backface_cull", "collide",  "cast_shadows", "texture"};
 constexpr std::array<std::string_view, 8> sprite_fields{"texture", "position", "size",      "target",
                                                         "speed",   "loop",     "billboard", "yaw"};
 constexpr std::array<std::string_view, 3> light_fields{"position", "power", "color"};
@@ -238,6 +240,11 @@ edit_result update_op(const object_kind<Doc>& kind, const level_doc& level, cons
     json::object& lacking = out.op.contains(kind.clearable) ? out.inverse : out.op;
     lacking[kind.clearable] = nullptr;
   }
+  // A model's cast_shadows is written only when false: the side without it
+  // says true, so that the op and its undo both set it.
+  if constexpr (std::is_same_v<Doc, model_doc>)
+    if (out.op.contains("cast_shadows") != out.inverse.contains("cast_shadows"))
+      (out.op.contains("cast_shadows") ? out.inverse : out.op)["cast_shadows"] = true;
   return out;
 }
 

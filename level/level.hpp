@@ -37,7 +37,8 @@ struct model_doc {
   rgb color{200, 200, 200};
   std::string pivot = "base";  // "base", "center" or "origin"
   bool backface_cull = false;
-  bool collide = true;  // walkers collide with its triangles (false: decor one walks through)
+  bool collide = true;       // walkers collide with its triangles (false: decor one walks through)
+  bool cast_shadows = true;  // its triangles block light in a level with shadows
   // An image (.png, .jpg) as written, relative to the level file's folder,
   // drawn on every triangle of the model with `vt` in place of its
   // materials' own textures; empty: none.
@@ -89,6 +90,7 @@ struct level_doc {
   camera_doc spawn;
   double fov = 60;
   rgb background{0x20, 0x24, 0x28};
+  bool shadows = false;  // drawn with shadows (docs/rendering.md "Shadows")
   bool operator==(const level_doc&) const = default;
 };
 

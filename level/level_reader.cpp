@@ -275,7 +275,7 @@ const json::array* read_list(checker& c, const json::value& v, const std::string
 bool read_model(checker& c, const json::object& o, const std::string& path, model_doc& m) {
   c.warn_unknown_fields(o, path,
                         {"id", "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull",
-                         "collide", "texture"});
+                         "collide", "cast_shadows", "texture"});
   const object_fields f(c, o, path);
   return f.optional("id", read_id, m.id) &&
          f.required("asset", "a non-empty path string", read_path, m.asset) &&
@@ -284,7 +284,9 @@ bool read_model(checker& c, const json::object& o, const std::string& path, mode
          f.optional("scale", read_scale, m.scale) && f.optional("color", read_color, m.color) &&
          f.optional("pivot", read_pivot, m.pivot) &&
          f.optional("backface_cull", read_bool, m.backface_cull) &&
-         f.optional("collide", read_bool, m.collide) && f.optional("texture", read_image_path, m.texture);
+         f.optional("collide", read_bool, m.collide) &&
+         f.optional("cast_shadows", read_bool, m.cast_shadows) &&
+         f.optional("texture", read_image_path, m.texture);
 }
 
 bool read_sprite(checker& c, const json::object& o, const std::string& path, sprite_doc& s) {
@@ -391,7 +393,7 @@ bool read_level(checker& c, const json::value& root_value, level_doc& level) {
   if (!root) return c.fail("", "expected a JSON object (a level file or a scene object)");
   c.warn_unknown_fields(*root, "",
                         {"format", "version", "name", "models", "sprites", "lights", "sun", "ambient",
-                         "spawn", "fov", "background"});
+                         "spawn", "fov", "background", "shadows"});
 
   const json::value* format = field(*root, "format");
   if (format) {
@@ -419,7 +421,8 @@ bool read_level(checker& c, const json::value& root_value, level_doc& level) {
          f.optional("ambient", read_number, ambient_rule, level.ambient) &&
          f.optional("spawn", read_spawn, level.spawn) &&
          f.optional("fov", read_number, fov_rule, level.fov) &&
-         f.optional("background", read_color, level.background) && check_and_assign_ids(c, level);
+         f.optional("background", read_color, level.background) &&
+         f.optional("shadows", read_bool, level.shadows) && check_and_assign_ids(c, level);
 }
 
 }  // namespace

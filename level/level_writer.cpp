@@ -104,6 +104,9 @@ json::object model_to_json(const model_doc& m) {
   o["pivot"] = m.pivot;
   o["backface_cull"] = m.backface_cull;
   o["collide"] = m.collide;
+  // Written only when off, so that levels from before shadows read and
+  // write back the same.
+  if (!m.cast_shadows) o["cast_shadows"] = false;
   if (!m.texture.empty()) o["texture"] = m.texture;
   return o;
 }
@@ -168,6 +171,7 @@ json::object scene_to_json(const level_doc& level) {
   scene["spawn"] = std::move(spawn);
   scene["fov"] = number(level.fov);
   scene["background"] = to_hex(level.background);
+  if (level.shadows) scene["shadows"] = true;
   return scene;
 }
 
@@ -179,7 +183,7 @@ std::string serialize_level(const level_doc& level) {
   std::vector<std::pair<std::string_view, const json::value*>> entries{
       {"format", &format}, {"version", &version}, {"name", &name}};
   for (std::string_view key :
-       {"fov", "background", "ambient", "spawn", "sun", "lights", "models", "sprites"}) {
+       {"fov", "background", "ambient", "shadows", "spawn", "sun", "lights", "models", "sprites"}) {
     if (const json::value* v = scene.if_contains(key)) entries.emplace_back(key, v);
   }
   std::string out = "{\n";

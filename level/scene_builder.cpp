@@ -40,6 +40,7 @@ render::model_instance model_instance_of(const model_doc& m, std::shared_ptr<con
   inst.pivot = to_pivot(m.pivot);
   inst.backface_cull = m.backface_cull;
   inst.collide = m.collide;
+  inst.cast_shadows = m.cast_shadows;
   return inst;
 }
 
@@ -109,6 +110,7 @@ result<built_scene> build_scene(const level_doc& level, const std::filesystem::p
     s.sun =
         render::sun_light{to_vec3(level.sun->direction), float(level.sun->power), to_color(level.sun->color)};
   s.ambient = float(level.ambient);
+  s.shadows = level.shadows;
   s.fov = float(level.fov);
   s.background = to_color(level.background);
   out.spawn = {to_vec3(level.spawn.position), float(level.spawn.yaw), float(level.spawn.pitch)};

@@ -11,6 +11,8 @@ add_library(roomcast_renderer STATIC
   handles.cpp
   outline.cpp
   rasterizer.cpp
+  shadow_maps.cpp
+  shadow_pass.cpp
   sprite_setup.cpp
   texture.cpp
   tile_raster.cpp

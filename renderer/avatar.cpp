@@ -62,6 +62,9 @@ void add_avatars(render::scene& scene, std::span<const avatar_mark> avatars,
     part.color = glm::vec3(a.r, a.g, a.b) / 255.0f;
     part.pivot = render::pivot_mode::origin;
     part.id = id;
+    // Avatars are not part of the level: they neither cast nor are shadowed.
+    part.cast_shadows = false;
+    part.receive_shadows = false;
     part.mesh = m.body;
     part.rotation = {0.0f, a.camera.yaw, 0.0f};
     scene.models.push_back(part);

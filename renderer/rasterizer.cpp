@@ -1,6 +1,7 @@
 #include "renderer/rasterizer.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -10,10 +11,13 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <oneapi/tbb/task_arena.h>
 #include <glm/gtc/type_ptr.hpp>
+#include <glm/matrix.hpp>
 
 #include "renderer/clipper.hpp"
 #include "renderer/lighting.hpp"
 #include "renderer/raster_types.hpp"
+#include "renderer/shadow_maps.hpp"
+#include "renderer/shadow_pass.hpp"
 #include "renderer/sprite_setup.hpp"
 #include "renderer/tile_raster.hpp"
 #include "renderer/transform.hpp"
@@ -71,6 +75,8 @@ struct model_work {
   glm::mat4 mvp;
   glm::mat4 world;
   glm::mat3 normal;
+  // Shadowed: drawn white with shadow refs for ids, lit by the shading pass.
+  bool deferred;
 };
 
 // A bin entry with this bit names a triangle of chunk::mapped, without it
@@ -80,6 +86,7 @@ constexpr std::uint32_t mapped_bit = 0x80000000u;
 
 // A run of one model's triangles, set up by one task, binned by tile.
 struct chunk {
+  std::uint32_t index;  // its place in the frame's chunks (shadow refs name it)
   std::uint32_t model;  // index into model_work
   std::uint32_t first_triangle, end_triangle;
   std::vector<shaded_triangle> triangles;
@@ -104,6 +111,7 @@ struct render_context::impl {
   std::size_t chunk_count = 0;
   std::vector<float> light_soa;
   detail::sprite_triangles sprites;
+  std::vector<detail::shadow_chunk> shadow_chunks;
 
   impl(int t, render_options o)
       : threads(std::max(1, t)), options(o), arena(frames_on_one_thread ? 1 : threads) {}
@@ -182,6 +190,13 @@ template <bool Textured>
     t.b[k] = std::clamp(base.b * light[v][side + 2], 0.0f, 1.0f);
   }
   t.id = id;
+  if (w.deferred) {
+    // White, so that the pixel keeps the texel alone for the shading pass.
+    std::fill(std::begin(t.r), std::end(t.r), 1.0f);
+    std::fill(std::begin(t.g), std::end(t.g), 1.0f);
+    std::fill(std::begin(t.b), std::end(t.b), 1.0f);
+    t.id = detail::shadow_ref(c.index, triangle - c.first_triangle);
+  }
   ++c.drawn;
   if constexpr (Textured) {
     const texture* tex = m.material_textures[material].get();
@@ -317,8 +332,8 @@ detail::frame_buffers frame_buffers_for(const viewport& vp, bool with_ids, rende
 }
 
 // The models in view, their vertex ranges and their chunks of triangles.
-void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp, render_context::impl& ctx,
-                 frame_stats& stats) {
+void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp, bool shadowed,
+                 render_context::impl& ctx, frame_stats& stats) {
   ctx.models.clear();
   std::size_t vertex_total = 0;
   for (const model_instance& m : s.models) {
@@ -330,7 +345,8 @@ void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp
       ++stats.models_culled;
       continue;
     }
-    ctx.models.push_back({&m, vertex_total, mvp, glm::mat4(world), glm::mat3(normal_matrix(world))});
+    ctx.models.push_back({&m, vertex_total, mvp, glm::mat4(world), glm::mat3(normal_matrix(world)),
+                          shadowed && m.receive_shadows});
     vertex_total += m.mesh->vertex_count();
   }
   ctx.hot.resize(vertex_total);
@@ -340,7 +356,8 @@ void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp
     const std::size_t tris = ctx.models[i].model->mesh->triangle_count();
     for (std::size_t first = 0; first < tris; first += triangles_per_chunk) {
       if (ctx.chunk_count == ctx.chunks.size()) ctx.chunks.emplace_back();
-      chunk& c = ctx.chunks[ctx.chunk_count++];
+      chunk& c = ctx.chunks[ctx.chunk_count];
+      c.index = std::uint32_t(ctx.chunk_count++);
       c.model = std::uint32_t(i);
       c.first_triangle = std::uint32_t(first);
       c.end_triangle = std::uint32_t(std::min(tris, first + triangles_per_chunk));
@@ -414,6 +431,43 @@ void raster_tiles(const scene& s, const viewport& vp, const detail::frame_buffer
   });
 }
 
+// The eye rays through the pixel centres, from the inverse of the frame's
+// view-projection: points of one depth in normalized device coordinates lie
+// on a plane, affine in the pixel's position.
+detail::pixel_rays rays_for(const camera& cam, const glm::dmat4& view_proj, const viewport& vp) {
+  const glm::dmat4 inverse = glm::inverse(view_proj);
+  const auto at = [&](double x, double y) {
+    const glm::dvec4 ndc((x + 0.5) * 2.0 / vp.width - 1.0, 1.0 - (y + 0.5) * 2.0 / vp.height, 0.0, 1.0);
+    const glm::dvec4 w = inverse * ndc;
+    return glm::dvec3(w) / w.w;
+  };
+  const glm::dvec3 p00 = at(0, 0), p10 = at(1, 0), p01 = at(0, 1);
+  const glm::dvec3 eye(cam.position);
+  return {glm::vec3(eye), glm::vec3(p00 - eye), glm::vec3(p10 - p00), glm::vec3(p01 - p00)};
+}
+
+// The shading pass of a shadowed frame (docs/renderer.md "Shadows"), rows in
+// parallel. Runs in the arena.
+void shade_shadows(const scene& s, const shadow_maps& maps, const detail::pixel_rays& rays,
+                   const detail::frame_buffers& fb, render_context::impl& ctx) {
+  ctx.shadow_chunks.clear();
+  for (std::size_t ci = 0; ci < ctx.chunk_count; ++ci) {
+    const chunk& c = ctx.chunks[ci];
+    const model_work& w = ctx.models[c.model];
+    const auto index = std::size_t(w.model - s.models.data());
+    ctx.shadow_chunks.push_back({w.model, index, w.world, w.normal, c.first_triangle});
+  }
+  // Numbers frames for the shading pass's per-thread caches.
+  static std::atomic<std::uint64_t> frames{0};
+  const std::uint64_t frame = ++frames;
+  constexpr int rows_per_task = 16;
+  const int tasks = (fb.height + rows_per_task - 1) / rows_per_task;
+  for_each_index(0, tasks, [&](int task) {
+    detail::shade_shadowed_rows(s, maps, ctx.shadow_chunks, rays, fb, frame, task * rows_per_task,
+                                std::min(fb.height, (task + 1) * rows_per_task));
+  });
+}
+
 // Out of the padded buffers into the caller's image, rows in parallel (in
 // the arena), and ids.
 void copy_out(const detail::frame_buffers& fb, const viewport& vp, frame_target target,
@@ -440,16 +494,28 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   if (target.color->width <= 0 || target.color->height <= 0) return stats;
   const camera cam = clamped(cam_in);
   const viewport vp = detail::make_viewport(target.color->width, target.color->height);
-  const detail::frame_buffers fb = frame_buffers_for(vp, target.ids != nullptr, ctx);
+  // Shadows need the id buffer: the tiles leave each pixel's triangle there.
+  const bool shadowed = s.shadows && (!s.lights.empty() || s.sun);
+  const detail::frame_buffers fb = frame_buffers_for(vp, target.ids != nullptr || shadowed, ctx);
 
   const glm::dmat4 view_proj_d =
       projection_matrix(s.fov, double(vp.width) / double(vp.height)) * view_matrix(cam);
   const glm::mat4 view_proj(view_proj_d);
   const light_rig rig = make_light_rig(s, ctx.light_soa);
-  plan_models(s, view_proj_d, vp, ctx, stats);
+  plan_models(s, view_proj_d, vp, shadowed, ctx, stats);
+  // Shadow refs name at most shadow_ref_max_chunks chunks; a scene beyond
+  // that (a billion triangles) is drawn without shadows.
+  if (ctx.chunk_count > detail::shadow_ref_max_chunks)
+    for (model_work& w : ctx.models) w.deferred = false;
 
   std::chrono::steady_clock::time_point t_stage;
+  std::shared_ptr<const shadow_maps> maps;
   in_arena(ctx.arena, [&] {
+    if (shadowed) {
+      const auto t_build = std::chrono::steady_clock::now();
+      maps = shadow_maps_of(s, !frames_on_one_thread);
+      stats.shadow_build_ms = ms_since(t_build);
+    }
     transform_models(rig, vp, ctx);
     stats.vertex_ms = ms_since(t0);
     t_stage = std::chrono::steady_clock::now();
@@ -459,7 +525,13 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   stats.setup_ms = ms_since(t_stage);
 
   t_stage = std::chrono::steady_clock::now();
-  in_arena(ctx.arena, [&] { raster_tiles(s, vp, fb, ctx); });
+  in_arena(ctx.arena, [&] {
+    raster_tiles(s, vp, fb, ctx);
+    if (!maps) return;
+    const auto t_shade = std::chrono::steady_clock::now();
+    shade_shadows(s, *maps, rays_for(cam, view_proj_d, vp), fb, ctx);
+    stats.shade_ms = ms_since(t_shade);
+  });
   copy_out(fb, vp, target, ctx);
   stats.raster_ms = ms_since(t_stage);
   for (std::size_t ci = 0; ci < ctx.chunk_count; ++ci) stats.triangles_drawn += ctx.chunks[ci].drawn;

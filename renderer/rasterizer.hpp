@@ -18,6 +18,8 @@ struct frame_stats {
   double vertex_ms = 0.0;                 // culling, vertex transform and lighting
   double setup_ms = 0.0;                  // clipping, triangle setup, binning (and sprites)
   double raster_ms = 0.0;                 // tiles: clearing, rasterizing, copying out
+  double shadow_build_ms = 0.0;           // building the scene's shadow maps (0: reused)
+  double shade_ms = 0.0;                  // a shadowed frame's shading pass
 };
 
 // Where a frame goes: the colour image (RGBA, alpha 255) and, if wanted, an

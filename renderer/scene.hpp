@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <vector>
 
@@ -36,6 +37,11 @@ struct model_instance {
   // Not drawn: whether walkers collide with it (the level's "collide"), kept
   // here so the collision world follows the same scene snapshots.
   bool collide = true;
+  // In a scene with shadows: whether its triangles block light, and whether
+  // its pixels are shadowed (off for what is not part of the level, such as
+  // avatars, which are lit as in a frame without shadows).
+  bool cast_shadows = true;
+  bool receive_shadows = true;
   // Drawn instead of the materials' textures on every triangle with texture
   // coordinates (mesh::has_uv); null: the mesh's own textures.
   std::shared_ptr<const render::texture> texture_override;
@@ -65,6 +71,17 @@ struct sprite_instance {
   std::uint32_t id = 0;
 };
 
+class shadow_maps;  // renderer/shadow_maps.hpp
+
+// Where a scene keeps its shadow maps: made with the scene and shared by its
+// copies (a frame's copy with avatars added), filled by the first shadowed
+// frame that needs it and kept while the lights and the casting models stay
+// as they were, so a walking camera redoes no per-light work.
+struct shadow_slot {
+  std::mutex mutex;
+  std::shared_ptr<const shadow_maps> maps;
+};
+
 // Everything a frame shows, as the renderer reads it. A snapshot: the server
 // builds a new one per edit and frames in flight keep the one they started with.
 struct scene {
@@ -75,6 +92,8 @@ struct scene {
   float ambient = 0.0f;
   float fov = 60.0f;  // vertical, degrees
   glm::vec3 background{32.0f / 255.0f, 36.0f / 255.0f, 40.0f / 255.0f};
+  bool shadows = false;  // docs/rendering.md "Shadows"
+  std::shared_ptr<shadow_slot> shadow_data = std::make_shared<shadow_slot>();
 };
 
 }  // namespace roomcast::render

@@ -29,6 +29,8 @@ struct options {
   std::string out;
   std::string root;
   bool no_sprites = false;
+  bool shadows = false;     // draw with shadows whatever the level says
+  bool no_shadows = false;  // draw without them whatever the level says
   bool stages = false;
   bool encode = false;
   std::optional<int> quality;
@@ -135,13 +137,15 @@ loaded_level load(const options& opt, std::ostream& err) {
   if (!built) throw failure{opt.level + ": " + built.message()};
   for (const auto& w : built->warnings) err << "roomcast-render: warning: " << w << "\n";
   if (opt.no_sprites) built->scene.sprites.clear();
+  if (opt.shadows) built->scene.shadows = true;
+  if (opt.no_shadows) built->scene.shadows = false;
   return {std::move(*built), ms_since(t_load)};
 }
 
 // The times of the timed frames, in ms, and what the last frame left.
 struct timings {
   std::vector<double> frame, render, encode;
-  std::vector<double> stage[3];  // vertex, setup, raster
+  std::vector<double> stage[5];  // vertex, setup, raster, building shadow maps, shading
   render::frame_stats stats;
   std::size_t jpeg_bytes = 0;
 };
@@ -179,6 +183,8 @@ timings time_frames(const options& opt, const render::scene& scene, const render
     t.stage[0].push_back(t.stats.vertex_ms);
     t.stage[1].push_back(t.stats.setup_ms);
     t.stage[2].push_back(t.stats.raster_ms);
+    t.stage[3].push_back(t.stats.shadow_build_ms);
+    t.stage[4].push_back(t.stats.shade_ms);
   }
   t.jpeg_bytes = encoded.size();
   return t;
@@ -217,10 +223,11 @@ void report(const options& opt, timings& t, int width, int height, int threads, 
   if (opt.stages) {
     char stage_line[256];
     std::snprintf(stage_line, sizeof stage_line,
-                  "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"triangles_drawn\":%llu,"
-                  "\"models_culled\":%u}",
-                  median_of(t.stage[0]), median_of(t.stage[1]), median_of(t.stage[2]),
-                  static_cast<unsigned long long>(t.stats.triangles_drawn), t.stats.models_culled);
+                  "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"shadow_build_ms\":%.3f,"
+                  "\"shade_ms\":%.3f,\"triangles_drawn\":%llu,\"models_culled\":%u}",
+                  median_of(t.stage[0]), median_of(t.stage[1]), median_of(t.stage[2]), median_of(t.stage[3]),
+                  median_of(t.stage[4]), static_cast<unsigned long long>(t.stats.triangles_drawn),
+                  t.stats.models_culled);
     err << stage_line << std::endl;
   }
 }
@@ -272,6 +279,10 @@ int run_render_tool(const std::vector<std::string>& args, std::ostream& out, std
   app.add_option("--root", opt.root,
                  "levels root that asset paths may not leave (default: the level's folder)");
   app.add_flag("--no-sprites", opt.no_sprites, "leave sprites out (glref does not draw them)");
+  auto* with =
+      app.add_flag("--shadows", opt.shadows, "draw with shadows (as a level with \"shadows\": true)");
+  app.add_flag("--no-shadows", opt.no_shadows, "draw without shadows, whatever the level says")
+      ->excludes(with);
   app.add_flag("--stages", opt.stages, "also print the median time of each stage, as JSON on stderr");
   app.add_flag(
       "--encode", opt.encode,

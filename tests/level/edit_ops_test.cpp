@@ -115,6 +115,7 @@ TEST_F(EditOps, EveryOpAppliesAndItsInverseRestoresTheDocumentExactly) {
       R"({"op":"add_model","asset":"cube.obj","rotation":[0,90,0],"color":"#c0a080","pivot":"center","backface_cull":true})",
       R"({"op":"update_model","id":"m1","position":[1,2,3],"scale":[1,2,3]})",
       R"({"op":"update_model","id":"m2","color":"#102030","pivot":"origin"})",
+      R"({"op":"update_model","id":"m2","cast_shadows":false})",
       R"({"op":"remove_model","id":"m1"})",
       R"({"op":"add_light","position":[0,1,0],"power":2.5,"color":"#ff0000"})",
       R"({"op":"update_light","id":"l1","position":[5,5,5]})",

@@ -141,7 +141,9 @@ TEST(LevelParse, ProtocolExampleHasTheListedValues) {
   EXPECT_EQ(m.color, (rgb{0xc8, 0xc8, 0xc8}));
   EXPECT_EQ(m.pivot, "origin");
   EXPECT_FALSE(m.backface_cull);
-  EXPECT_TRUE(m.collide);  // the default
+  EXPECT_TRUE(m.collide);       // the default
+  EXPECT_TRUE(m.cast_shadows);  // the default
+  EXPECT_FALSE(l.shadows);      // the default
   ASSERT_EQ(l.sprites.size(), 1u);
   const sprite_doc& s = l.sprites[0];
   EXPECT_EQ(s.id, "s1");
@@ -280,6 +282,7 @@ TEST(LevelParse, NamesTheBadField) {
       {m + R"("texture":"b.obj"}]})", "models[0].texture: expected a path to a .png, .jpg or .jpeg image"},
       {m + R"("backface_cull":1}]})", "models[0].backface_cull: expected true or false"},
       {m + R"("collide":"no"}]})", "models[0].collide: expected true or false"},
+      {m + R"("cast_shadows":1}]})", "models[0].cast_shadows: expected true or false"},
       {m + R"("id":5}]})", "models[0].id: expected a non-empty string"},
       {m + R"("id":""}]})", "models[0].id: expected a non-empty string"},
       {R"({"models":[{"position":[0,0,0]}]})", "models[0].asset: missing; expected a non-empty path string"},
@@ -297,6 +300,7 @@ TEST(LevelParse, NamesTheBadField) {
       {R"({"sun":{"color":"white"}})", "sun.color: expected \"#rrggbb\""},
       {R"({"sun":"yes"})", "sun: expected an object"},
       {R"({"ambient":1.5})", "ambient: must be in 0..1"},
+      {R"({"shadows":"on"})", "shadows: expected true or false"},
       {R"({"ambient":-0.1})", "ambient: must be in 0..1"},
       {R"({"ambient":"dim"})", "ambient: expected a number"},
       {R"({"fov":10})", "fov: must be in 20..120"},

@@ -4,6 +4,8 @@
 
 #include <boost/json.hpp>
 
+#include "level/level_reader.hpp"
+
 namespace roomcast::level {
 namespace {
 
@@ -60,6 +62,24 @@ TEST(LevelWriter, ObjectsHaveEveryFieldInOrderAndNoIdWhenTheyHaveNone) {
   EXPECT_TRUE(light_to_json(light_doc{}).contains("position"));
   EXPECT_FALSE(light_to_json(light_doc{}).contains("id"));
   EXPECT_TRUE(sprite_to_json(sprite_doc{}).at("target").is_null());
+}
+
+// Levels from before shadows write back as they were: the fields appear
+// only when they differ from their defaults.
+TEST(LevelWriter, ShadowFieldsAreWrittenOnlyWhenNotTheirDefaults) {
+  level_doc level = sample_level();
+  EXPECT_FALSE(scene_to_json(level).contains("shadows"));
+  EXPECT_FALSE(model_to_json(level.models[0]).contains("cast_shadows"));
+  EXPECT_EQ(serialize_level(level).find("shadows"), std::string::npos);
+  level.shadows = true;
+  level.models[0].cast_shadows = false;
+  EXPECT_EQ(scene_to_json(level).at("shadows"), true);
+  EXPECT_EQ(model_to_json(level.models[0]).at("cast_shadows"), false);
+  auto back = parse_level(serialize_level(level), "round.json");
+  ASSERT_TRUE(back.ok()) << back.message();
+  EXPECT_TRUE(back->level.shadows);
+  EXPECT_FALSE(back->level.models[0].cast_shadows);
+  EXPECT_EQ(serialize_level(back->level), serialize_level(level));
 }
 
 TEST(LevelWriter, IntegralNumbersAreIntegers) {

@@ -26,6 +26,8 @@ const SCHEMAS = {
       hint: 'which point of the model sits at its position' },
     { key: 'backface_cull', label: 'backface cull', type: CheckField },
     { key: 'collide', label: 'collide', type: CheckField },
+    { key: 'cast_shadows', label: 'casts shadows', type: CheckField,
+      hint: 'whether it blocks light in a level with shadows' },
     { key: 'texture', label: 'texture', type: OptionalChoiceField, choicesFrom: 'textures',
       hint: "an image drawn on every triangle with texture coordinates, instead of its materials' own" },
   ],

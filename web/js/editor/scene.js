@@ -39,7 +39,7 @@ export function normalizeScene(scene) {
     Object.assign(m, {
       rotation: m.rotation || [0, 0, 0], scale: scale || [1, 1, 1], color: m.color || '#c8c8c8',
       pivot: m.pivot || 'base', backface_cull: Boolean(m.backface_cull),
-      collide: m.collide !== false, texture: m.texture || null,
+      collide: m.collide !== false, cast_shadows: m.cast_shadows !== false, texture: m.texture || null,
     });
   }
   for (const l of out.lights) {

@@ -1,0 +1,597 @@
+#include "renderer/shadow_maps.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <oneapi/tbb/parallel_for.h>
+#include <glm/geometric.hpp>
+#include <glm/mat4x4.hpp>
+
+#include "renderer/transform.hpp"
+
+namespace roomcast::render {
+namespace {
+
+// docs/rendering.md "Shadows": hits closer than this to the lit point, or to
+// the light, do not count.
+constexpr float self_distance = 0.02f;
+constexpr float infinity = std::numeric_limits<float>::infinity();
+// How far, in texels, a looked-up point moves off its surface (see sees_light).
+constexpr float normal_offset = 1.5f;
+// Rows of the sun map per task: the sun's map is one big grid, split so that
+// both cores share it.
+constexpr int sun_rows_per_task = 256;
+
+// A grid of depths and the rectangle of rows a task fills.
+struct depth_grid {
+  float* depth;
+  int size;
+  int row0, row1;  // [row0, row1)
+};
+
+// Rasterizes one triangle into `g`, keeping the smaller depth per texel
+// centre. x, y are in texels; `a` is the depth at each vertex, or with
+// `reciprocal` its inverse (which is what is affine over a perspective
+// face). Both windings count: every triangle casts from either side. Each
+// row's span is solved from the edges, widened by a hundredth of a texel so
+// that neighbours sharing an edge leave no gap for light to leak through.
+void raster_min(const depth_grid& g, const float (&x)[3], const float (&y)[3], const float (&a)[3],
+                bool reciprocal) {
+  const float area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
+  if (!(std::abs(area) > 0.0f)) return;
+  const float lo_x = std::min({x[0], x[1], x[2]}), hi_x = std::max({x[0], x[1], x[2]});
+  const int iy0 = std::max(g.row0, int(std::ceil(std::min({y[0], y[1], y[2]}) - 0.5f)));
+  const int iy1 = std::min(g.row1 - 1, int(std::floor(std::max({y[0], y[1], y[2]}) - 0.5f)));
+  if (iy0 > iy1 || hi_x < 0.0f || lo_x > float(g.size)) return;
+  const float inv_area = 1.0f / area;
+  // Edge k is opposite vertex k: w_k = e_k(x, y), positive inside, summing to 1.
+  float ex[3], ey[3], ec[3];
+  for (int k = 0; k < 3; ++k) {
+    const int i = (k + 1) % 3, j = (k + 2) % 3;
+    ex[k] = (y[i] - y[j]) * inv_area;
+    ey[k] = (x[j] - x[i]) * inv_area;
+    ec[k] = (x[i] * y[j] - x[j] * y[i]) * inv_area;
+  }
+  const float ax = ex[0] * a[0] + ex[1] * a[1] + ex[2] * a[2];
+  const float ay = ey[0] * a[0] + ey[1] * a[1] + ey[2] * a[2];
+  const float ac = ec[0] * a[0] + ec[1] * a[1] + ec[2] * a[2];
+  constexpr float widen = 0.01f;
+  for (int iy = iy0; iy <= iy1; ++iy) {
+    const float py = float(iy) + 0.5f;
+    float left = lo_x - widen, right = hi_x + widen;
+    for (int k = 0; k < 3; ++k) {
+      const float c = ey[k] * py + ec[k];
+      if (ex[k] > 0.0f)
+        left = std::max(left, -c / ex[k] - widen);
+      else if (ex[k] < 0.0f)
+        right = std::min(right, -c / ex[k] + widen);
+      else if (c < 0.0f)
+        left = right + 1.0f;
+    }
+    const int ix0 = std::max(0, int(std::ceil(left - 0.5f)));
+    const int ix1 = std::min(g.size - 1, int(std::floor(right - 0.5f)));
+    float* row = g.depth + std::size_t(iy) * std::size_t(g.size);
+    const float row_a = ay * py + ac;
+    for (int ix = ix0; ix <= ix1; ++ix) {
+      const float v = ax * (float(ix) + 0.5f) + row_a;
+      if (reciprocal && !(v > 0.0f)) continue;
+      row[ix] = std::min(row[ix], reciprocal ? 1.0f / v : v);
+    }
+  }
+}
+
+// Every casting triangle of the scene in world space, three corners each,
+// in groups of consecutive triangles of one model with their bounds, so that
+// a cube face skips the groups outside it.
+constexpr std::size_t triangles_per_group = 64;
+struct caster_group {
+  std::size_t first, end;  // into corners, three per triangle
+  aabb bounds;
+};
+struct casters {
+  std::vector<glm::vec3> corners;
+  std::vector<caster_group> groups;
+};
+
+casters casting_triangles(const scene& s) {
+  casters out;
+  std::vector<glm::vec3> world;
+  for (const model_instance& m : s.models) {
+    if (!m.cast_shadows || !m.mesh) continue;
+    const glm::mat4 to_world(model_matrix(m));
+    world.resize(m.mesh->positions.size());
+    for (std::size_t i = 0; i < world.size(); ++i)
+      world[i] = glm::vec3(to_world * glm::vec4(m.mesh->positions[i], 1.0f));
+    for (std::size_t k = 0; k < m.mesh->indices.size(); ++k) {
+      if (k % (3 * triangles_per_group) == 0) out.groups.push_back({out.corners.size(), out.corners.size(), {}});
+      const glm::vec3& p = world[m.mesh->indices[k]];
+      out.corners.push_back(p);
+      out.groups.back().end = out.corners.size();
+      out.groups.back().bounds.add(p);
+    }
+  }
+  return out;
+}
+
+// Whether box `b` lies wholly outside the frustum of a face (axis, sign) of
+// a light at `light`: beyond one of its four side planes or behind its near plane.
+bool outside_face(const aabb& b, const glm::vec3& light, int axis, float sign) {
+  const int su = (axis + 1) % 3, sv = (axis + 2) % 3;
+  unsigned all = 0x1f;
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 c((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
+    const glm::vec3 v = c - light;
+    const float z = sign * v[axis];
+    all &= unsigned(v[su] > z) | unsigned(v[su] < -z) << 1 | unsigned(v[sv] > z) << 2 |
+           unsigned(v[sv] < -z) << 3 | unsigned(z < self_distance) << 4;
+  }
+  return all != 0;
+}
+
+// A cube face's frame: depth along axis `axis` (sign `sign`), s and t along
+// the next two axes, divided by the depth.
+struct face_frame {
+  int axis;
+  float sign;
+};
+face_frame frame_of(int face) {
+  return {face / 2, (face & 1) ? -1.0f : 1.0f};
+}
+
+// One casting triangle (corners t..t+2) on a face of a light's cube: clipped
+// to the depth `self_distance` in front of the light, projected and rasterized.
+void build_face_triangle(const std::vector<glm::vec3>& tris, std::size_t t, const glm::vec3& light,
+                         face_frame f, const depth_grid& g) {
+  const int su = (f.axis + 1) % 3, sv = (f.axis + 2) % 3;
+  const float half = 0.5f * float(g.size);
+  glm::vec3 in[3];
+  unsigned outside = 0x3f;
+  for (int k = 0; k < 3; ++k) {
+    const glm::vec3 v = tris[t + std::size_t(k)] - light;
+    in[k] = {v[su], v[sv], f.sign * v[f.axis]};
+    const unsigned code = unsigned(in[k].x > in[k].z) | unsigned(in[k].x < -in[k].z) << 1 |
+                          unsigned(in[k].y > in[k].z) << 2 | unsigned(in[k].y < -in[k].z) << 3 |
+                          unsigned(in[k].z < self_distance) << 4;
+    outside &= code;
+  }
+  if (outside) return;
+  // Sutherland-Hodgman against z >= self_distance: at most four corners.
+  glm::vec3 poly[4];
+  int n = 0;
+  for (int k = 0; k < 3; ++k) {
+    const glm::vec3& p = in[k];
+    const glm::vec3& q = in[(k + 1) % 3];
+    const bool p_in = p.z >= self_distance, q_in = q.z >= self_distance;
+    if (p_in) poly[n++] = p;
+    if (p_in != q_in) poly[n++] = p + (q - p) * ((self_distance - p.z) / (q.z - p.z));
+  }
+  for (int k = 1; k + 1 < n; ++k) {
+    const glm::vec3* c[3] = {&poly[0], &poly[k], &poly[k + 1]};
+    float x[3], y[3], a[3];
+    for (int j = 0; j < 3; ++j) {
+      x[j] = (c[j]->x / c[j]->z + 1.0f) * half;
+      y[j] = (c[j]->y / c[j]->z + 1.0f) * half;
+      a[j] = 1.0f / c[j]->z;
+    }
+    raster_min(g, x, y, a, true);
+  }
+}
+
+// One face of a light's cube: every casting group that reaches into it.
+void build_face(const casters& all, const glm::vec3& light, int face, const depth_grid& g) {
+  const face_frame f = frame_of(face);
+  for (const caster_group& group : all.groups) {
+    if (outside_face(group.bounds, light, f.axis, f.sign)) continue;
+    for (std::size_t t = group.first; t < group.end; t += 3) build_face_triangle(all.corners, t, light, f, g);
+  }
+}
+
+// Rows [g.row0, g.row1) of the sun's map.
+void build_sun_rows(const std::vector<glm::vec3>& tris, const shadow_maps::sun_map& m, depth_grid g) {
+  for (std::size_t t = 0; t + 2 < tris.size(); t += 3) {
+    float x[3], y[3], a[3];
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3& p = tris[t + std::size_t(k)];
+      x[k] = (glm::dot(m.u_axis, p) - m.u0) / m.texel;
+      y[k] = (glm::dot(m.v_axis, p) - m.v0) / m.texel;
+      a[k] = glm::dot(m.travel, p) - m.d0;
+    }
+    raster_min(g, x, y, a, false);
+  }
+}
+
+// The sun's frame and the map's extent: the casting geometry's bounds across
+// the sun's direction, one texel of margin.
+shadow_maps::sun_map sun_frame(const std::vector<glm::vec3>& tris, const glm::vec3& direction, int size) {
+  shadow_maps::sun_map m;
+  m.present = true;
+  m.travel = glm::normalize(direction);
+  const glm::vec3 helper = std::abs(m.travel.y) < 0.9f ? glm::vec3(0, 1, 0) : glm::vec3(1, 0, 0);
+  m.u_axis = glm::normalize(glm::cross(helper, m.travel));
+  m.v_axis = glm::cross(m.travel, m.u_axis);
+  float u_lo = infinity, u_hi = -infinity, v_lo = infinity, v_hi = -infinity, d_lo = infinity;
+  for (const glm::vec3& p : tris) {
+    d_lo = std::min(d_lo, glm::dot(m.travel, p));
+    const float u = glm::dot(m.u_axis, p), v = glm::dot(m.v_axis, p);
+    u_lo = std::min(u_lo, u);
+    u_hi = std::max(u_hi, u);
+    v_lo = std::min(v_lo, v);
+    v_hi = std::max(v_hi, v);
+  }
+  m.size = size;
+  if (tris.empty()) return m;
+  m.texel = std::max({u_hi - u_lo, v_hi - v_lo, 1e-3f}) / float(size - 2);
+  m.u0 = u_lo - m.texel;
+  m.v0 = v_lo - m.texel;
+  m.d0 = d_lo - 1.0f;
+  return m;
+}
+
+// The slack a depth comparison allows: the self distance of the rules, plus
+// how far the surface's depth can change within the texel it falls in.
+float bias_for(float texel_world, float cos_theta) {
+  const float c = std::clamp(cos_theta, 0.1f, 1.0f);
+  return self_distance + texel_world * std::sqrt(1.0f - c * c) / c;
+}
+
+using coverage = shadow_maps::coverage;
+
+// Texels a triangle's classification may visit; beyond that (a wall seen
+// from close by) it is left to its pixels.
+constexpr float max_classified_texels = 65536.0f;
+// How far around a triangle's texels its pixels may look (the normal offset
+// of a lookup, and rounding), in texels.
+constexpr float classify_margin = 2.0f;
+// The area (m^2) below which a triangle is left to its pixels.
+constexpr float min_classified_area = 0.0025f;
+// Triangles per classification task.
+constexpr std::size_t triangles_per_task = 1024;
+
+// The texel rectangle [x0, x1] x [y0, y1] around points x, y (in texels) in a
+// grid of `size`; false when it is too large to visit.
+struct texel_box {
+  int x0, y0, x1, y1;
+};
+bool box_around(const float (&x)[3], const float (&y)[3], int size, texel_box& b) {
+  const float lo_x = std::min({x[0], x[1], x[2]}) - classify_margin;
+  const float hi_x = std::max({x[0], x[1], x[2]}) + classify_margin;
+  const float lo_y = std::min({y[0], y[1], y[2]}) - classify_margin;
+  const float hi_y = std::max({y[0], y[1], y[2]}) + classify_margin;
+  if (!((hi_x - lo_x) * (hi_y - lo_y) <= max_classified_texels)) return false;
+  b = {std::max(0, int(std::floor(lo_x))), std::max(0, int(std::floor(lo_y))),
+       std::min(size - 1, int(std::floor(hi_x))), std::min(size - 1, int(std::floor(hi_y)))};
+  return true;
+}
+
+coverage verdict(bool any_lit, bool any_shadowed) {
+  if (any_lit && !any_shadowed) return coverage::lit;
+  if (any_shadowed && !any_lit) return coverage::shadowed;
+  return coverage::mixed;
+}
+
+// A depth grid with the smallest and largest depth of each block x block
+// square of texels, so that classification settles a whole square at once.
+constexpr int block = 8;
+struct grid_view {
+  const float* depth;
+  const float* block_min;
+  const float* block_max;
+  int size;
+};
+
+// The block ranges of a grid of `size` (a multiple of `block`).
+void block_ranges(const float* depth, int size, float* lo, float* hi) {
+  const int blocks = size / block;
+  for (int by = 0; by < blocks; ++by)
+    for (int bx = 0; bx < blocks; ++bx) {
+      float mn = infinity, mx = -infinity;
+      for (int y = by * block; y < (by + 1) * block; ++y)
+        for (int x = bx * block; x < (bx + 1) * block; ++x) {
+          mn = std::min(mn, depth[std::size_t(y) * std::size_t(size) + std::size_t(x)]);
+          mx = std::max(mx, depth[std::size_t(y) * std::size_t(size) + std::size_t(x)]);
+        }
+      lo[by * blocks + bx] = mn;
+      hi[by * blocks + bx] = mx;
+    }
+}
+
+// Compares a triangle's plane, whose depth at texel (x, y) is plane(x, y)
+// (negative: the plane does not reach it), with the grid over box `b`: lit
+// where the stored depth is no nearer than the plane's less `slack`. A
+// square of texels whose range settles it is not visited texel by texel;
+// the plane's depth over a rectangle lies between its values at the corners.
+template <class Plane>
+coverage walk(const grid_view& g, const texel_box& b, float slack, Plane plane) {
+  bool any_lit = false, any_shadowed = false;
+  const int blocks = g.size / block;
+  for (int by = b.y0 / block; by <= b.y1 / block; ++by)
+    for (int bx = b.x0 / block; bx <= b.x1 / block; ++bx) {
+      const int x0 = std::max(b.x0, bx * block), x1 = std::min(b.x1, bx * block + block - 1);
+      const int y0 = std::max(b.y0, by * block), y1 = std::min(b.y1, by * block + block - 1);
+      const float corner[4] = {plane(x0, y0), plane(x1, y0), plane(x0, y1), plane(x1, y1)};
+      const float lo = std::min({corner[0], corner[1], corner[2], corner[3]});
+      const float hi = std::max({corner[0], corner[1], corner[2], corner[3]});
+      if (!(lo > 0.0f)) return coverage::mixed;
+      if (g.block_min[by * blocks + bx] >= hi - slack) {
+        any_lit = true;
+      } else if (g.block_max[by * blocks + bx] < lo - slack) {
+        any_shadowed = true;
+      } else {
+        for (int y = y0; y <= y1; ++y)
+          for (int x = x0; x <= x1; ++x) {
+            if (g.depth[std::size_t(y) * std::size_t(g.size) + std::size_t(x)] >= plane(x, y) - slack)
+              any_lit = true;
+            else
+              any_shadowed = true;
+          }
+      }
+      if (any_lit && any_shadowed) return coverage::mixed;
+    }
+  return verdict(any_lit, any_shadowed);
+}
+
+// A triangle (world corners p, unit normal n) against one light's cube: its
+// plane compared with the stored depth at every texel of its box, with the
+// slack of a lookup at its farthest corner. Only a triangle within one face
+// is classified.
+coverage classify_cube(const shadow_maps::cube& c, const glm::vec3 (&p)[3], const glm::vec3& n) {
+  int face = -1;
+  glm::vec3 local[3];
+  float r_max = 0.0f;
+  for (int k = 0; k < 3; ++k) {
+    const glm::vec3 v = p[k] - c.position;
+    const glm::vec3 a = glm::abs(v);
+    const int axis = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+    const int f = 2 * axis + (v[axis] < 0.0f ? 1 : 0);
+    if (face >= 0 && f != face) return coverage::mixed;
+    face = f;
+    const face_frame fr = frame_of(f);
+    local[k] = {v[(axis + 1) % 3], v[(axis + 2) % 3], fr.sign * v[axis]};
+    if (!(local[k].z > 2.0f * self_distance)) return coverage::mixed;
+    r_max = std::max(r_max, glm::length(v));
+  }
+  const float half = 0.5f * float(c.size);
+  float x[3], y[3], z_min = local[0].z;
+  for (int k = 0; k < 3; ++k) {
+    x[k] = (local[k].x / local[k].z + 1.0f) * half;
+    y[k] = (local[k].y / local[k].z + 1.0f) * half;
+    z_min = std::min(z_min, local[k].z);
+  }
+  texel_box b;
+  if (!box_around(x, y, c.size, b)) return coverage::mixed;
+  // On the plane, 1/z is affine in (s, t): (nf . (s, t, 1)) / (nf . corner).
+  const glm::vec3 nf = glm::cross(local[1] - local[0], local[2] - local[0]);
+  const float c0 = glm::dot(nf, local[0]);
+  if (!(std::abs(c0) > 1e-12f)) return coverage::mixed;
+  const glm::vec3 centre = (p[0] + p[1] + p[2]) / 3.0f - c.position;
+  const float cos_theta = std::abs(glm::dot(n, centre)) / std::max(glm::length(centre), 1e-6f);
+  const float texel_world = 2.0f * r_max * r_max / (z_min * float(c.size));
+  const float slack = bias_for(texel_world, cos_theta) + normal_offset * texel_world;
+  const std::size_t face_texels = std::size_t(c.size) * c.size;
+  const std::size_t face_blocks = face_texels / (block * block);
+  const grid_view g{c.depth.data() + face_texels * std::size_t(face), c.block_min.data() + face_blocks * std::size_t(face),
+                    c.block_max.data() + face_blocks * std::size_t(face), c.size};
+  return walk(g, b, slack, [&](int ix, int iy) {
+    const float s = (float(ix) + 0.5f) / half - 1.0f, t = (float(iy) + 0.5f) / half - 1.0f;
+    const float inv_z = (nf.x * s + nf.y * t + nf.z) / c0;
+    return inv_z > 0.0f ? 1.0f / inv_z : -1.0f;
+  });
+}
+
+// The same against the sun's map, where depth is affine in the map's texels.
+coverage classify_sun(const shadow_maps::sun_map& m, const glm::vec3 (&p)[3], const glm::vec3& n) {
+  float x[3], y[3], d[3];
+  for (int k = 0; k < 3; ++k) {
+    x[k] = (glm::dot(m.u_axis, p[k]) - m.u0) / m.texel;
+    y[k] = (glm::dot(m.v_axis, p[k]) - m.v0) / m.texel;
+    d[k] = glm::dot(m.travel, p[k]) - m.d0;
+  }
+  const float area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
+  if (!(std::abs(area) > 1e-3f)) return coverage::mixed;
+  texel_box b;
+  if (!box_around(x, y, m.size, b)) return coverage::mixed;
+  // d = d0 + gx (x - x0) + gy (y - y0) over the plane.
+  const float gx = ((d[1] - d[0]) * (y[2] - y[0]) - (d[2] - d[0]) * (y[1] - y[0])) / area;
+  const float gy = ((d[2] - d[0]) * (x[1] - x[0]) - (d[1] - d[0]) * (x[2] - x[0])) / area;
+  const float slack = bias_for(m.texel, std::abs(glm::dot(n, m.travel))) + normal_offset * m.texel;
+  // A box that lies off the map is lit: nothing casts there.
+  if (b.x0 > b.x1 || b.y0 > b.y1) return coverage::lit;
+  const grid_view g{m.depth.data(), m.block_min.data(), m.block_max.data(), m.size};
+  return walk(g, b, slack, [&](int ix, int iy) {
+    return d[0] + gx * (float(ix) + 0.5f - x[0]) + gy * (float(iy) + 0.5f - y[0]);
+  });
+}
+
+// The models whose placement the maps depend on, and what of them.
+bool keyed(const model_instance& m) {
+  return m.mesh && (m.cast_shadows || m.receive_shadows);
+}
+shadow_maps::model_key key_of(const model_instance& m) {
+  return {m.mesh.get(), m.position, m.rotation, m.scale, m.pivot, m.cast_shadows};
+}
+
+template <class F>
+void run(std::size_t count, bool parallel, F&& f) {
+  if (parallel)
+    tbb::parallel_for(std::size_t(0), count, f);
+  else
+    for (std::size_t i = 0; i < count; ++i) f(i);
+}
+
+}  // namespace
+
+std::shared_ptr<const shadow_maps> shadow_maps::build(const scene& s, bool parallel,
+                                                      const shadow_map_settings& settings) {
+  auto out = std::make_shared<shadow_maps>();
+  for (const model_instance& m : s.models)
+    if (keyed(m)) out->models_.push_back(key_of(m));
+  for (const point_light& l : s.lights) out->light_positions_.push_back(l.position);
+  out->has_sun_ = s.sun.has_value();
+  if (s.sun) out->sun_direction_ = s.sun->direction;
+  const casters tris = casting_triangles(s);
+
+  // Cube faces shrink (by halves) until every light's cube fits the budget beside the sun's map.
+  const bool sun = s.sun && s.sun->power > 0.0f && glm::length(s.sun->direction) > 0.0f;
+  const std::size_t sun_bytes = sun ? std::size_t(settings.sun_size) * settings.sun_size * sizeof(float) : 0;
+  int cube_size = settings.cube_size;
+  while (cube_size > 16 && s.lights.size() * 6 * std::size_t(cube_size) * cube_size * sizeof(float) + sun_bytes >
+                               settings.budget_bytes)
+    cube_size /= 2;
+  out->cubes_.resize(s.lights.size());
+  for (std::size_t i = 0; i < s.lights.size(); ++i) {
+    out->cubes_[i].position = s.lights[i].position;
+    out->cubes_[i].size = cube_size;
+    out->cubes_[i].depth.assign(6 * std::size_t(cube_size) * cube_size, infinity);
+    out->cubes_[i].block_min.resize(6 * std::size_t(cube_size / block) * std::size_t(cube_size / block));
+    out->cubes_[i].block_max.resize(out->cubes_[i].block_min.size());
+  }
+  if (sun) {
+    out->sun_ = sun_frame(tris.corners, s.sun->direction, settings.sun_size);
+    out->sun_.depth.assign(std::size_t(settings.sun_size) * settings.sun_size, infinity);
+  }
+  const std::size_t faces = s.lights.size() * 6;
+  const std::size_t sun_tasks = sun ? std::size_t((settings.sun_size + sun_rows_per_task - 1) / sun_rows_per_task) : 0;
+  run(faces + sun_tasks, parallel, [&](std::size_t task) {
+    if (task < faces) {
+      cube& c = out->cubes_[task / 6];
+      const int face = int(task % 6);
+      const std::size_t face_texels = std::size_t(c.size) * c.size;
+      build_face(tris, c.position, face, {c.depth.data() + face_texels * std::size_t(face), c.size, 0, c.size});
+      return;
+    }
+    const int row0 = int(task - faces) * sun_rows_per_task;
+    sun_map& m = out->sun_;
+    build_sun_rows(tris.corners, m, {m.depth.data(), m.size, row0, std::min(m.size, row0 + sun_rows_per_task)});
+  });
+  out->block_ranges(parallel);
+  out->classify(s, parallel);
+  return out;
+}
+
+void shadow_maps::block_ranges(bool parallel) {
+  const std::size_t faces = cubes_.size() * 6;
+  run(faces + (sun_.present ? 1 : 0), parallel, [&](std::size_t task) {
+    if (task == faces) {
+      const std::size_t blocks = sun_.depth.size() / (block * block);
+      sun_.block_min.resize(blocks);
+      sun_.block_max.resize(blocks);
+      render::block_ranges(sun_.depth.data(), sun_.size, sun_.block_min.data(), sun_.block_max.data());
+      return;
+    }
+    cube& c = cubes_[task / 6];
+    const std::size_t texels = std::size_t(c.size) * c.size, blocks = texels / (block * block);
+    const std::size_t face = task % 6;
+    render::block_ranges(c.depth.data() + texels * face, c.size, c.block_min.data() + blocks * face,
+                         c.block_max.data() + blocks * face);
+  });
+}
+
+void shadow_maps::classify(const scene& s, bool parallel) {
+  struct job {
+    std::size_t model;
+    std::uint32_t first, end;
+  };
+  std::vector<job> jobs;
+  const std::size_t per_triangle = cubes_.size() + 1;
+  coverage_start_.assign(s.models.size(), no_coverage);
+  std::size_t total = 0;
+  for (std::size_t i = 0; i < s.models.size(); ++i) {
+    const model_instance& m = s.models[i];
+    if (!m.receive_shadows || !m.mesh) continue;
+    coverage_start_[i] = total;
+    const std::size_t tris = m.mesh->triangle_count();
+    total += tris * per_triangle;
+    for (std::size_t t = 0; t < tris; t += triangles_per_task)
+      jobs.push_back({i, std::uint32_t(t), std::uint32_t(std::min(tris, t + triangles_per_task))});
+  }
+  coverage_.assign(total, coverage::mixed);
+  run(jobs.size(), parallel, [&](std::size_t j) {
+    const model_instance& m = s.models[jobs[j].model];
+    const glm::mat4 to_world(model_matrix(m));
+    for (std::uint32_t t = jobs[j].first; t < jobs[j].end; ++t) {
+      glm::vec3 p[3];
+      for (int k = 0; k < 3; ++k)
+        p[k] = glm::vec3(to_world * glm::vec4(m.mesh->positions[m.mesh->indices[std::size_t(t) * 3 + std::size_t(k)]], 1.0f));
+      const glm::vec3 g = glm::cross(p[1] - p[0], p[2] - p[0]);
+      const float len = glm::length(g);
+      // A small triangle covers few pixels, which may as well look up the
+      // maps themselves: classifying the many of a dense mesh costs more.
+      if (!(len > 2.0f * min_classified_area)) continue;
+      const glm::vec3 n = g / len;
+      coverage* out = coverage_.data() + coverage_start_[jobs[j].model] + std::size_t(t) * per_triangle;
+      for (std::size_t l = 0; l < cubes_.size(); ++l) out[l] = classify_cube(cubes_[l], p, n);
+      out[cubes_.size()] = sun_.present ? classify_sun(sun_, p, n) : coverage::lit;
+    }
+  });
+}
+
+bool shadow_maps::matches(const scene& s) const {
+  if (s.lights.size() != light_positions_.size() || s.sun.has_value() != has_sun_) return false;
+  if (s.sun && s.sun->direction != sun_direction_) return false;
+  // A sun map exists only for a sun that lights anything.
+  if (s.sun && (s.sun->power > 0.0f) != sun_.present && glm::length(s.sun->direction) > 0.0f) return false;
+  for (std::size_t i = 0; i < s.lights.size(); ++i)
+    if (s.lights[i].position != light_positions_[i]) return false;
+  std::size_t k = 0;
+  for (const model_instance& m : s.models) {
+    if (!keyed(m)) continue;
+    if (k == models_.size() || !(models_[k] == key_of(m))) return false;
+    ++k;
+  }
+  return k == models_.size();
+}
+
+bool shadow_maps::sees_light(std::size_t light, const glm::vec3& point, const glm::vec3& normal) const {
+  const cube& c = cubes_[light];
+  const glm::vec3 to_light = c.position - point;
+  const float dist = glm::length(to_light);
+  if (!(dist > self_distance)) return true;
+  const float cos_theta = glm::dot(normal, to_light) / dist;
+  // The point moves off its surface, toward the light's side, by about a
+  // texel, so that a surface the light grazes does not shadow itself.
+  const glm::vec3 p = point + normal * (normal_offset * 2.0f * dist / float(c.size));
+  const glm::vec3 v = p - c.position;
+  const glm::vec3 a = glm::abs(v);
+  const int axis = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+  const float z = a[axis];
+  if (!(z > self_distance)) return true;
+  const int face = 2 * axis + (v[axis] < 0.0f ? 1 : 0);
+  const float half = 0.5f * float(c.size);
+  const int ix = std::clamp(int((v[(axis + 1) % 3] / z + 1.0f) * half), 0, c.size - 1);
+  const int iy = std::clamp(int((v[(axis + 2) % 3] / z + 1.0f) * half), 0, c.size - 1);
+  const float stored = c.depth[(std::size_t(face) * c.size + std::size_t(iy)) * c.size + std::size_t(ix)];
+  const float r = glm::length(v);
+  // A texel spans 2/size in s and t, which at the point is r/z times that across the ray.
+  const float texel_world = 2.0f * r * r / (z * float(c.size));
+  return stored >= z - bias_for(texel_world, cos_theta) * (z / r);
+}
+
+bool shadow_maps::sees_sun(const glm::vec3& point, const glm::vec3& normal) const {
+  if (!sun_.present) return true;
+  const float cos_theta = -glm::dot(normal, sun_.travel);
+  const glm::vec3 p = point + normal * (normal_offset * sun_.texel);
+  const int ix = int(std::floor((glm::dot(sun_.u_axis, p) - sun_.u0) / sun_.texel));
+  const int iy = int(std::floor((glm::dot(sun_.v_axis, p) - sun_.v0) / sun_.texel));
+  if (ix < 0 || iy < 0 || ix >= sun_.size || iy >= sun_.size) return true;
+  const float stored = sun_.depth[std::size_t(iy) * std::size_t(sun_.size) + std::size_t(ix)];
+  return stored >= glm::dot(sun_.travel, p) - sun_.d0 - bias_for(sun_.texel, cos_theta);
+}
+
+std::size_t shadow_maps::bytes() const {
+  std::size_t n = sun_.depth.size() * sizeof(float);
+  for (const cube& c : cubes_) n += c.depth.size() * sizeof(float);
+  return n + coverage_.size() * sizeof(coverage) + coverage_start_.size() * sizeof(std::size_t);
+}
+
+std::shared_ptr<const shadow_maps> shadow_maps_of(const scene& s, bool parallel) {
+  if (!s.shadow_data) return shadow_maps::build(s, parallel);
+  // One frame builds; frames of the same scene on other threads wait for it
+  // rather than build the same maps twice.
+  std::lock_guard lock(s.shadow_data->mutex);
+  if (!s.shadow_data->maps || !s.shadow_data->maps->matches(s))
+    s.shadow_data->maps = shadow_maps::build(s, parallel);
+  return s.shadow_data->maps;
+}
+
+}  // namespace roomcast::render

@@ -1,0 +1,187 @@
+// Shadows (docs/rendering.md "Shadows", docs/renderer.md "Shadows"): what is
+// in shadow, what casts and receives, and that a scene's maps are kept while
+// nothing they depend on changes. The images themselves are held to glref's
+// by the golden views of tests/golden/views.txt.
+#include "renderer/shadow_maps.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "level/level_files.hpp"
+#include "level/scene_builder.hpp"
+#include "renderer/obj_loader.hpp"
+#include "renderer/rasterizer.hpp"
+#include "renderer/transform.hpp"
+#include "tests/test_support.hpp"
+
+namespace roomcast::render {
+namespace {
+
+// A 10 m floor at y = 0 and a 1 m cube standing on it at the origin, lit by
+// one light 1 m above the cube: the cube's shadow is the floor between 0.5 m
+// and 1 m from its centre along each axis; the floor 3 m away is lit.
+// The floor as a grid of 0.25 m cells: lighting is per vertex, and a floor
+// of four corners would be lit by their distant light alone.
+std::string floor_obj() {
+  std::string obj;
+  constexpr int cells = 40;
+  for (int z = 0; z <= cells; ++z)
+    for (int x = 0; x <= cells; ++x)
+      obj += "v " + std::to_string(-5.0 + 0.25 * x) + " 0 " + std::to_string(-5.0 + 0.25 * z) + "\n";
+  obj += "vn 0 1 0\n";
+  for (int z = 0; z < cells; ++z)
+    for (int x = 0; x < cells; ++x) {
+      const int a = z * (cells + 1) + x + 1, b = a + 1, c = a + cells + 2, d = a + cells + 1;
+      const auto v = [](int i) { return std::to_string(i) + "//1 "; };
+      obj += "f " + v(a) + v(d) + v(c) + v(b) + "\n";
+    }
+  return obj;
+}
+constexpr const char* cube_obj =
+    "v -0.5 0 -0.5\nv 0.5 0 -0.5\nv 0.5 1 -0.5\nv -0.5 1 -0.5\n"
+    "v -0.5 0 0.5\nv 0.5 0 0.5\nv 0.5 1 0.5\nv -0.5 1 0.5\n"
+    "f 1 4 3 2\nf 5 6 7 8\nf 1 5 8 4\nf 2 3 7 6\nf 4 8 7 3\nf 1 2 6 5\n";
+
+std::shared_ptr<const mesh> load(const std::string& text, const char* name) {
+  auto m = load_obj_from_string(text, name, {});
+  EXPECT_TRUE(m.ok()) << m.message();
+  return m.ok() ? m->mesh : nullptr;
+}
+
+scene floor_and_cube() {
+  scene s;
+  model_instance floor;
+  floor.mesh = load(floor_obj(), "floor.obj");
+  floor.pivot = pivot_mode::origin;
+  floor.color = glm::vec3(1.0f);
+  floor.id = 1;
+  model_instance cube = floor;
+  cube.mesh = load(cube_obj, "cube.obj");
+  cube.position = {0.0f, 0.0f, 0.0f};
+  cube.id = 2;
+  s.models = {floor, cube};
+  s.lights = {point_light{{0.0f, 2.0f, 0.0f}, 4.0f, glm::vec3(1.0f)}};
+  s.ambient = 0.1f;
+  s.shadows = true;
+  return s;
+}
+
+// Looking straight down from 8 m over the origin: the floor fills the view,
+// the cube's top in the middle.
+const camera above{{0.0f, 8.0f, 0.01f}, 0.0f, -89.0f};
+
+image render(const scene& s, const camera& cam = above) {
+  render_context ctx(2);
+  image out(200, 200);
+  render_frame(s, cam, {&out, nullptr}, ctx);
+  return out;
+}
+
+// The red channel of the pixel showing world point p from `above`.
+int red_at(const image& img, const glm::vec3& p) {
+  const glm::dvec4 clip = projection_matrix(60.0, 1.0) * view_matrix(clamped(above)) * glm::dvec4(p, 1.0);
+  const int x = int((clip.x / clip.w + 1.0) * 0.5 * img.width);
+  const int y = int((1.0 - clip.y / clip.w) * 0.5 * img.height);
+  return img.pixel(x, y)[0];
+}
+
+// On the floor, 0.75 m from the cube's centre: in its shadow.
+const glm::vec3 in_shadow{0.75f, 0.0f, 0.0f};
+// 3 m away: lit.
+const glm::vec3 in_light{3.0f, 0.0f, 0.0f};
+
+TEST(Shadows, TheFloorUnderAnOccluderGetsTheAmbientTermAlone) {
+  const image with = render(floor_and_cube());
+  scene off = floor_and_cube();
+  off.shadows = false;
+  const image without = render(off);
+  EXPECT_EQ(red_at(with, in_shadow), 26) << "0.1 of 255 in the shadow";
+  EXPECT_GT(red_at(without, in_shadow), 200) << "lit without shadows";
+  // Far from the cube, the light reaches the floor either way.
+  EXPECT_NEAR(red_at(with, in_light), red_at(without, in_light), 1);
+}
+
+TEST(Shadows, AModelThatDoesNotCastLeavesNoShadow) {
+  scene s = floor_and_cube();
+  s.models[1].cast_shadows = false;
+  scene off = floor_and_cube();
+  off.shadows = false;
+  const image with = render(s), without = render(off);
+  EXPECT_NEAR(red_at(with, in_shadow), red_at(without, in_shadow), 1);
+}
+
+TEST(Shadows, AModelThatDoesNotReceiveIsLitAsWithoutShadows) {
+  // Both models marked as not receiving (as avatars are): every pixel is
+  // the unshadowed frame's, byte for byte, though the cube still casts.
+  scene s = floor_and_cube();
+  s.models[0].receive_shadows = false;
+  s.models[1].receive_shadows = false;
+  scene off = floor_and_cube();
+  off.shadows = false;
+  const image with = render(s), without = render(off);
+  EXPECT_EQ(with.rgba, without.rgba);
+}
+
+TEST(Shadows, AFrameWithoutShadowsIsTheSameWhateverTheModelsSay) {
+  scene a = floor_and_cube();
+  a.shadows = false;
+  scene b = a;
+  b.models[1].cast_shadows = false;
+  b.models[0].receive_shadows = false;
+  EXPECT_EQ(render(a).rgba, render(b).rgba);
+}
+
+TEST(Shadows, ASceneKeepsItsMapsUntilALightOrACasterMoves) {
+  scene s = floor_and_cube();
+  render(s);
+  const auto first = s.shadow_data->maps;
+  ASSERT_NE(first, nullptr);
+  // Another camera and a copy of the scene (as a frame with avatars is) reuse them.
+  render(s, camera{{3.0f, 1.7f, 3.0f}, 45.0f, -20.0f});
+  scene copy = s;
+  render(copy);
+  EXPECT_EQ(s.shadow_data->maps, first);
+  // A light's colour and power are not in the maps; its position is.
+  copy.lights[0].power = 3.0f;
+  render(copy);
+  EXPECT_EQ(s.shadow_data->maps, first);
+  copy.lights[0].position.x = 1.0f;
+  render(copy);
+  EXPECT_NE(s.shadow_data->maps, first);
+  const auto second = s.shadow_data->maps;
+  copy.models[1].position.z = 2.0f;
+  render(copy);
+  EXPECT_NE(s.shadow_data->maps, second);
+}
+
+TEST(Shadows, MovingTheOccluderMovesTheShadow) {
+  scene s = floor_and_cube();
+  const image before = render(s);
+  s.models[1].position.x = -2.0f;  // the shadow goes with it
+  const image after = render(s);
+  EXPECT_EQ(red_at(before, in_shadow), 26);
+  EXPECT_GT(red_at(after, in_shadow), 200);
+  // The light at the origin throws it away from itself: the floor 3.5 m
+  // from the light, beyond the cube, is in it now.
+  EXPECT_EQ(red_at(after, {-3.5f, 0.0f, 0.0f}), 26);
+}
+
+// The default level's maps, with its five lights and the sun, stay within
+// the 64 MiB docs/performance.md allows them.
+TEST(Shadows, TheDefaultLevelsMapsFitTheirBudget) {
+  const auto root = test::source_dir() / "levels";
+  level::asset_store assets(root);
+  auto opened = level::open_level(root / "default.json", assets);
+  ASSERT_TRUE(opened.ok()) << opened.message();
+  auto built = level::build_scene(opened->level, opened->level_dir, assets);
+  ASSERT_TRUE(built.ok()) << built.message();
+  const auto maps = shadow_maps::build(built->scene, false);
+  EXPECT_EQ(maps->light_count(), built->scene.lights.size());
+  EXPECT_LE(maps->bytes(), std::size_t(64) << 20);
+}
+
+}  // namespace
+}  // namespace roomcast::render
