@@ -21,6 +21,8 @@
 #include <string>
 #include <vector>
 
+#include <glm/geometric.hpp>
+
 #include "codecs/image_encoders.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/image_compare.hpp"
@@ -36,13 +38,15 @@ namespace fs = std::filesystem;
 // The acceptance measures, as glref compare computes them
 // (docs/rendering.md): frames with a textured model get the looser bounds
 // of "Textures on models", since filtering differs a little between
-// implementations.
+// implementations, and frames with shadows those of "Shadows", since a
+// shadow map puts a shadow's edge within a texel of the exact one.
 struct thresholds {
   double min_psnr_db;
   double max_pct_pixels_over_16;
 };
 constexpr thresholds untextured_bounds{35.0, 0.5};
 constexpr thresholds textured_bounds{32.0, 1.0};
+constexpr thresholds shadowed_bounds{30.0, 1.5};
 constexpr int render_threads = 2;
 
 bool within(const image_difference& d, const thresholds& t) {
@@ -200,10 +204,16 @@ std::optional<rendered_view> render_view(const golden_view& v, const scene_chang
   built->scene.sprites.clear();
   const bool textured = std::any_of(built->scene.models.begin(), built->scene.models.end(),
                                     [](const model_instance& m) { return m.mesh && m.mesh->textured(); });
+
+  // The bounds are the right render's: a change that turns shadows off is
+  // still held to the shadowed view's.
+  const thresholds bounds = built->scene.shadows ? shadowed_bounds
+                            : textured           ? textured_bounds
+                                                 : untextured_bounds;
   if (change) change(built->scene);
 
   render_context ctx(render_threads);
-  rendered_view out{image(v.width, v.height), textured ? textured_bounds : untextured_bounds};
+  rendered_view out{image(v.width, v.height), bounds};
   render_frame(built->scene, v.cam.value_or(built->spawn), {&out.frame, nullptr}, ctx);
   return out;
 }
@@ -365,16 +375,17 @@ void expect_wrong_render_fails(const std::string& name, const scene_change& chan
   if (!right || !wrong) return;
   const auto golden = read_golden(v->name);
   if (!golden) return;
-  ASSERT_EQ(right->bounds.min_psnr_db, textured_bounds.min_psnr_db) << name << " is not a textured view";
+  ASSERT_NE(right->bounds.min_psnr_db, untextured_bounds.min_psnr_db)
+      << name << " is neither a textured nor a shadowed view";
 
+  const thresholds& bounds = right->bounds;
   const auto same = compare_images(*golden, right->frame);
   ASSERT_TRUE(same.ok()) << same.message();
-  EXPECT_TRUE(within(*same, textured_bounds)) << describe(*same, textured_bounds);
+  EXPECT_TRUE(within(*same, bounds)) << describe(*same, bounds);
   const auto d = compare_images(*golden, wrong->frame);
   ASSERT_TRUE(d.ok()) << d.message();
-  std::cout << "[ measures ] " << name << " with " << what << ": " << describe(*d, textured_bounds) << "\n";
-  EXPECT_FALSE(within(*d, textured_bounds))
-      << name << " with " << what << " passes: " << describe(*d, textured_bounds);
+  std::cout << "[ measures ] " << name << " with " << what << ": " << describe(*d, bounds) << "\n";
+  EXPECT_FALSE(within(*d, bounds)) << name << " with " << what << " passes: " << describe(*d, bounds);
 }
 
 // A wrong render: every textured mesh's v upside down.
@@ -411,5 +422,35 @@ TEST(GoldenThresholds, RejectTheDefaultLevelsFloorClamped) {
                             "coordinates clamped to the edge");
 }
 
+// The shadowed bounds are not so loose that a render without shadows, or
+// with its shadows 10 cm off, passes. Turning the sun so that a shadow 1 m
+// below its caster moves 10 cm shifts the shadows by 10 cm and the lighting
+// barely. (Where shadows are a small part of the picture, as in the default
+// level's room views, a 10 cm shift stays within the bounds: they catch it
+// where a shadow's edge is much of the view, as in spot_sun_shadow.)
+void no_shadows(scene& s) {
+  s.shadows = false;
+}
+void lights_moved_10_cm(scene& s) {
+  for (point_light& l : s.lights) l.position += glm::vec3(0.1f, 0.0f, 0.0f);
+  if (s.sun) {
+    // The sun's shadows move 10 cm on a surface 1 m below their caster.
+    const glm::vec3 d = glm::normalize(s.sun->direction);
+    s.sun->direction = d + glm::vec3(0.1f, 0.0f, 0.0f) * std::abs(d.y);
+  }
+}
+
+TEST(GoldenThresholds, RejectTheCornellBoxWithoutShadows) {
+  expect_wrong_render_fails("cornell_light", no_shadows, "shadows off");
+}
+TEST(GoldenThresholds, RejectSpotUnderTheSunWithoutShadows) {
+  expect_wrong_render_fails("spot_sun", no_shadows, "shadows off");
+}
+TEST(GoldenThresholds, RejectSpotUnderTheSunWithShadowsShifted) {
+  expect_wrong_render_fails("spot_sun_shadow", lights_moved_10_cm, "shadows shifted by 10 cm");
+}
+TEST(GoldenThresholds, RejectTheDefaultLevelsDoorwayWithoutShadows) {
+  expect_wrong_render_fails("level_doorway", no_shadows, "shadows off");
+}
 }  // namespace
 }  // namespace roomcast::render
