@@ -1,6 +1,8 @@
 #include "level/scene_update.hpp"
 
 #include <algorithm>
+#include <memory>
+#include <mutex>
 #include <utility>
 #include <vector>
 
@@ -33,12 +35,29 @@ std::vector<Instance> splice(const std::vector<Doc>& before, const std::vector<D
   return out;
 }
 
+// The new snapshot's frames draw with the maps last built for this line of
+// snapshots while its own are built in the background (renderer/shadow_maps.hpp).
+void carry_shadow_lineage(const render::scene& old, render::scene& next) {
+  if (!old.shadow_data || !next.shadow_data) return;
+  std::lock_guard lock(old.shadow_data->mutex);
+  auto& lineage = old.shadow_data->lineage;
+  if (!lineage) lineage = std::make_shared<render::shadow_lineage>();
+  if (old.shadow_data->maps) {
+    std::lock_guard line(lineage->mutex);
+    if (!lineage->latest) lineage->latest = old.shadow_data->maps;
+  }
+  next.shadow_data->lineage = lineage;
+}
+
 }  // namespace
 
 result<built_scene> update_scene(const level_doc& before, const render::scene& old, const level_doc& next,
                                  asset_store& assets) {
-  if (old.models.size() != before.models.size() || old.sprites.size() != before.sprites.size())
-    return build_scene(next, assets.root(), assets);
+  if (old.models.size() != before.models.size() || old.sprites.size() != before.sprites.size()) {
+    auto built = build_scene(next, assets.root(), assets);
+    if (built) carry_shadow_lineage(old, built->scene);
+    return built;
+  }
   const auto [mf, mb] = common_ends(before.models, next.models);
   const auto [sf, sb] = common_ends(before.sprites, next.sprites);
   level_doc changed = next;
@@ -49,6 +68,7 @@ result<built_scene> update_scene(const level_doc& before, const render::scene& o
   render::scene& scene = built->scene;
   scene.models = splice(before.models, next.models, old.models, scene.models, mf, mb);
   scene.sprites = splice(before.sprites, next.sprites, old.sprites, scene.sprites, sf, sb);
+  carry_shadow_lineage(old, scene);
   // Picking ids are positions in the lists (see build_scene).
   for (std::size_t i = 0; i < scene.models.size(); ++i) scene.models[i].id = std::uint32_t(i + 1);
   for (std::size_t i = 0; i < scene.sprites.size(); ++i)

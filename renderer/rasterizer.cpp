@@ -448,7 +448,7 @@ detail::pixel_rays rays_for(const camera& cam, const glm::dmat4& view_proj, cons
 
 // The shading pass of a shadowed frame (docs/renderer.md "Shadows"), rows in
 // parallel. Runs in the arena.
-void shade_shadows(const scene& s, const shadow_maps& maps, const detail::pixel_rays& rays,
+void shade_shadows(const scene& s, const maps_for_frame& maps, const detail::pixel_rays& rays,
                    const detail::frame_buffers& fb, render_context::impl& ctx) {
   ctx.shadow_chunks.clear();
   for (std::size_t ci = 0; ci < ctx.chunk_count; ++ci) {
@@ -463,7 +463,7 @@ void shade_shadows(const scene& s, const shadow_maps& maps, const detail::pixel_
   constexpr int rows_per_task = 16;
   const int tasks = (fb.height + rows_per_task - 1) / rows_per_task;
   for_each_index(0, tasks, [&](int task) {
-    detail::shade_shadowed_rows(s, maps, ctx.shadow_chunks, rays, fb, frame, task * rows_per_task,
+    detail::shade_shadowed_rows(s, *maps.maps, ctx.shadow_chunks, rays, fb, frame, task * rows_per_task,
                                 std::min(fb.height, (task + 1) * rows_per_task));
   });
 }
@@ -509,7 +509,7 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
     for (model_work& w : ctx.models) w.deferred = false;
 
   std::chrono::steady_clock::time_point t_stage;
-  std::shared_ptr<const shadow_maps> maps;
+  maps_for_frame maps;
   in_arena(ctx.arena, [&] {
     if (shadowed) {
       const auto t_build = std::chrono::steady_clock::now();
@@ -527,9 +527,9 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
   t_stage = std::chrono::steady_clock::now();
   in_arena(ctx.arena, [&] {
     raster_tiles(s, vp, fb, ctx);
-    if (!maps) return;
+    if (!maps.maps) return;
     const auto t_shade = std::chrono::steady_clock::now();
-    shade_shadows(s, *maps, rays_for(cam, view_proj_d, vp), fb, ctx);
+    shade_shadows(s, maps, rays_for(cam, view_proj_d, vp), fb, ctx);
     stats.shade_ms = ms_since(t_shade);
   });
   copy_out(fb, vp, target, ctx);

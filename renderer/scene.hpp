@@ -73,6 +73,16 @@ struct sprite_instance {
 
 class shadow_maps;  // renderer/shadow_maps.hpp
 
+// The shadow maps built last for a line of scene snapshots, each made by an
+// edit from the one before (a session's): a new snapshot's frames are drawn
+// with them, its shadows a little behind, while its own are built in the
+// background, one build at a time. Lives as long as the line's snapshots.
+struct shadow_lineage {
+  std::mutex mutex;
+  std::shared_ptr<const shadow_maps> latest;
+  bool building = false;
+};
+
 // Where a scene keeps its shadow maps: made with the scene and shared by its
 // copies (a frame's copy with avatars added), filled by the first shadowed
 // frame that needs it and kept while the lights and the casting models stay
@@ -80,6 +90,7 @@ class shadow_maps;  // renderer/shadow_maps.hpp
 struct shadow_slot {
   std::mutex mutex;
   std::shared_ptr<const shadow_maps> maps;
+  std::shared_ptr<shadow_lineage> lineage;  // null: frames wait for their own maps
 };
 
 // Everything a frame shows, as the renderer reads it. A snapshot: the server

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
+#include <thread>
 
 #include <oneapi/tbb/parallel_for.h>
 #include <glm/geometric.hpp>
@@ -104,7 +106,8 @@ casters casting_triangles(const scene& s) {
     for (std::size_t i = 0; i < world.size(); ++i)
       world[i] = glm::vec3(to_world * glm::vec4(m.mesh->positions[i], 1.0f));
     for (std::size_t k = 0; k < m.mesh->indices.size(); ++k) {
-      if (k % (3 * triangles_per_group) == 0) out.groups.push_back({out.corners.size(), out.corners.size(), {}});
+      if (k % (3 * triangles_per_group) == 0)
+        out.groups.push_back({out.corners.size(), out.corners.size(), {}});
       const glm::vec3& p = world[m.mesh->indices[k]];
       out.corners.push_back(p);
       out.groups.back().end = out.corners.size();
@@ -370,7 +373,8 @@ coverage classify_cube(const shadow_maps::cube& c, const glm::vec3 (&p)[3], cons
   const float slack = bias_for(texel_world, cos_theta) + normal_offset * texel_world;
   const std::size_t face_texels = std::size_t(c.size) * c.size;
   const std::size_t face_blocks = face_texels / (block * block);
-  const grid_view g{c.depth.data() + face_texels * std::size_t(face), c.block_min.data() + face_blocks * std::size_t(face),
+  const grid_view g{c.depth.data() + face_texels * std::size_t(face),
+                    c.block_min.data() + face_blocks * std::size_t(face),
                     c.block_max.data() + face_blocks * std::size_t(face), c.size};
   return walk(g, b, slack, [&](int ix, int iy) {
     const float s = (float(ix) + 0.5f) / half - 1.0f, t = (float(iy) + 0.5f) / half - 1.0f;
@@ -435,8 +439,9 @@ std::shared_ptr<const shadow_maps> shadow_maps::build(const scene& s, bool paral
   const bool sun = s.sun && s.sun->power > 0.0f && glm::length(s.sun->direction) > 0.0f;
   const std::size_t sun_bytes = sun ? std::size_t(settings.sun_size) * settings.sun_size * sizeof(float) : 0;
   int cube_size = settings.cube_size;
-  while (cube_size > 16 && s.lights.size() * 6 * std::size_t(cube_size) * cube_size * sizeof(float) + sun_bytes >
-                               settings.budget_bytes)
+  while (cube_size > 16 &&
+         s.lights.size() * 6 * std::size_t(cube_size) * cube_size * sizeof(float) + sun_bytes >
+             settings.budget_bytes)
     cube_size /= 2;
   out->cubes_.resize(s.lights.size());
   for (std::size_t i = 0; i < s.lights.size(); ++i) {
@@ -451,18 +456,21 @@ std::shared_ptr<const shadow_maps> shadow_maps::build(const scene& s, bool paral
     out->sun_.depth.assign(std::size_t(settings.sun_size) * settings.sun_size, infinity);
   }
   const std::size_t faces = s.lights.size() * 6;
-  const std::size_t sun_tasks = sun ? std::size_t((settings.sun_size + sun_rows_per_task - 1) / sun_rows_per_task) : 0;
+  const std::size_t sun_tasks =
+      sun ? std::size_t((settings.sun_size + sun_rows_per_task - 1) / sun_rows_per_task) : 0;
   run(faces + sun_tasks, parallel, [&](std::size_t task) {
     if (task < faces) {
       cube& c = out->cubes_[task / 6];
       const int face = int(task % 6);
       const std::size_t face_texels = std::size_t(c.size) * c.size;
-      build_face(tris, c.position, face, {c.depth.data() + face_texels * std::size_t(face), c.size, 0, c.size});
+      build_face(tris, c.position, face,
+                 {c.depth.data() + face_texels * std::size_t(face), c.size, 0, c.size});
       return;
     }
     const int row0 = int(task - faces) * sun_rows_per_task;
     sun_map& m = out->sun_;
-    build_sun_rows(tris.corners, m, {m.depth.data(), m.size, row0, std::min(m.size, row0 + sun_rows_per_task)});
+    build_sun_rows(tris.corners, m,
+                   {m.depth.data(), m.size, row0, std::min(m.size, row0 + sun_rows_per_task)});
   });
   out->block_ranges(parallel);
   out->classify(s, parallel);
@@ -495,11 +503,13 @@ void shadow_maps::classify(const scene& s, bool parallel) {
   std::vector<job> jobs;
   const std::size_t per_triangle = cubes_.size() + 1;
   coverage_start_.assign(s.models.size(), no_coverage);
+  coverage_mesh_.assign(s.models.size(), nullptr);
   std::size_t total = 0;
   for (std::size_t i = 0; i < s.models.size(); ++i) {
     const model_instance& m = s.models[i];
     if (!m.receive_shadows || !m.mesh) continue;
     coverage_start_[i] = total;
+    coverage_mesh_[i] = m.mesh.get();
     const std::size_t tris = m.mesh->triangle_count();
     total += tris * per_triangle;
     for (std::size_t t = 0; t < tris; t += triangles_per_task)
@@ -512,7 +522,9 @@ void shadow_maps::classify(const scene& s, bool parallel) {
     for (std::uint32_t t = jobs[j].first; t < jobs[j].end; ++t) {
       glm::vec3 p[3];
       for (int k = 0; k < 3; ++k)
-        p[k] = glm::vec3(to_world * glm::vec4(m.mesh->positions[m.mesh->indices[std::size_t(t) * 3 + std::size_t(k)]], 1.0f));
+        p[k] = glm::vec3(
+            to_world *
+            glm::vec4(m.mesh->positions[m.mesh->indices[std::size_t(t) * 3 + std::size_t(k)]], 1.0f));
       const glm::vec3 g = glm::cross(p[1] - p[0], p[2] - p[0]);
       const float len = glm::length(g);
       // A small triangle covers few pixels, which may as well look up the
@@ -543,6 +555,8 @@ bool shadow_maps::matches(const scene& s) const {
 }
 
 bool shadow_maps::sees_light(std::size_t light, const glm::vec3& point, const glm::vec3& normal) const {
+  // Another scene's maps (see maps_for_frame) may have fewer lights.
+  if (light >= cubes_.size()) return true;
   const cube& c = cubes_[light];
   const glm::vec3 to_light = c.position - point;
   const float dist = glm::length(to_light);
@@ -584,14 +598,51 @@ std::size_t shadow_maps::bytes() const {
   return n + coverage_.size() * sizeof(coverage) + coverage_start_.size() * sizeof(std::size_t);
 }
 
-std::shared_ptr<const shadow_maps> shadow_maps_of(const scene& s, bool parallel) {
-  if (!s.shadow_data) return shadow_maps::build(s, parallel);
+namespace {
+
+// Builds the maps of a copy of a scene on a thread of its own and makes them
+// the lineage's latest. The copy shares the scene's meshes; the thread holds
+// the lineage, so it may outlive the snapshot.
+void build_in_background(const scene& s, std::shared_ptr<shadow_lineage> lineage) {
+  scene copy = s;
+  std::thread([copy = std::move(copy), lineage = std::move(lineage)] {
+    auto maps = shadow_maps::build(copy, true);
+    std::lock_guard lock(lineage->mutex);
+    lineage->latest = std::move(maps);
+    lineage->building = false;
+  }).detach();
+}
+
+}  // namespace
+
+maps_for_frame shadow_maps_of(const scene& s, bool parallel) {
+  if (!s.shadow_data) return {shadow_maps::build(s, parallel), true};
   // One frame builds; frames of the same scene on other threads wait for it
   // rather than build the same maps twice.
-  std::lock_guard lock(s.shadow_data->mutex);
-  if (!s.shadow_data->maps || !s.shadow_data->maps->matches(s))
-    s.shadow_data->maps = shadow_maps::build(s, parallel);
-  return s.shadow_data->maps;
+  shadow_slot& slot = *s.shadow_data;
+  std::lock_guard lock(slot.mutex);
+  if (slot.maps && slot.maps->matches(s)) return {slot.maps, true};
+  if (slot.lineage && parallel) {
+    std::lock_guard line(slot.lineage->mutex);
+    const auto& latest = slot.lineage->latest;
+    if (latest && latest->matches(s)) {
+      slot.maps = latest;
+      return {slot.maps, true};
+    }
+    if (latest) {
+      if (!slot.lineage->building) {
+        slot.lineage->building = true;
+        build_in_background(s, slot.lineage);
+      }
+      return {latest, false};
+    }
+  }
+  slot.maps = shadow_maps::build(s, parallel);
+  if (slot.lineage) {
+    std::lock_guard line(slot.lineage->mutex);
+    slot.lineage->latest = slot.maps;
+  }
+  return {slot.maps, true};
 }
 
 }  // namespace roomcast::render

@@ -15,8 +15,8 @@ namespace roomcast::render {
 // within a pixel or two of the exact one at room distances and the maps of a
 // level with a handful of lights well under 64 MiB.
 struct shadow_map_settings {
-  int cube_size = 512;   // texels along a cube face's edge, per point light
-  int sun_size = 2048;   // texels along the sun map's edge
+  int cube_size = 512;                               // texels along a cube face's edge, per point light
+  int sun_size = 2048;                               // texels along the sun map's edge
   std::size_t budget_bytes = std::size_t(48) << 20;  // cube faces shrink to stay within it
 };
 
@@ -43,9 +43,12 @@ class shadow_maps {
   // texel it may look up: so that most pixels need no lookup at all.
   enum class coverage : std::uint8_t { lit, shadowed, mixed };
   // Per light (the point lights, then the sun) for triangle `t` of the
-  // scene's model `model`; null for a model that does not receive shadows.
-  const coverage* coverage_of(std::size_t model, std::uint32_t t) const {
-    if (model >= coverage_start_.size() || coverage_start_[model] == no_coverage) return nullptr;
+  // scene's model `model` whose mesh is `geometry`; null for a model that
+  // did not receive shadows or had another mesh when the maps were built.
+  const coverage* coverage_of(std::size_t model, const mesh* geometry, std::uint32_t t) const {
+    if (model >= coverage_start_.size() || coverage_start_[model] == no_coverage ||
+        coverage_mesh_[model] != geometry)
+      return nullptr;
     return coverage_.data() + coverage_start_[model] + std::size_t(t) * (cubes_.size() + 1);
   }
 
@@ -61,7 +64,7 @@ class shadow_maps {
   struct cube {
     glm::vec3 position;
     int size;
-    std::vector<float> depth;  // 6 faces of size x size, +X -X +Y -Y +Z -Z
+    std::vector<float> depth;                 // 6 faces of size x size, +X -X +Y -Y +Z -Z
     std::vector<float> block_min, block_max;  // per face, per 8 x 8 texels
   };
   struct sun_map {
@@ -70,7 +73,7 @@ class shadow_maps {
     float u0 = 0.0f, v0 = 0.0f, texel = 1.0f;  // world units per texel
     float d0 = 0.0f;  // depth is measured from here, so that every caster's is positive
     int size = 0;
-    std::vector<float> depth;  // along `travel`; +infinity where nothing casts
+    std::vector<float> depth;                 // along `travel`; +infinity where nothing casts
     std::vector<float> block_min, block_max;  // per 8 x 8 texels
   };
   // What the maps were built from, for matches().
@@ -90,6 +93,7 @@ class shadow_maps {
   std::vector<cube> cubes_;
   sun_map sun_;
   std::vector<std::size_t> coverage_start_;  // per scene model
+  std::vector<const mesh*> coverage_mesh_;   // per scene model
   std::vector<coverage> coverage_;
   std::vector<model_key> models_;
   std::vector<glm::vec3> light_positions_;
@@ -97,8 +101,15 @@ class shadow_maps {
   bool has_sun_ = false;
 };
 
-// The maps of `s` from its shadow_slot, built (on the calling thread's arena,
-// see shadow_maps::build) when there are none yet or they no longer match.
-std::shared_ptr<const shadow_maps> shadow_maps_of(const scene& s, bool parallel);
+// The maps to draw `s` with, from its shadow_slot: its own, built on the
+// calling thread's arena (see shadow_maps::build) when there are none yet or
+// they no longer match; or, for a scene of a lineage whose maps are being
+// built in the background (`parallel` only), the lineage's latest, which are
+// another scene's: `exact` says which.
+struct maps_for_frame {
+  std::shared_ptr<const shadow_maps> maps;
+  bool exact = true;
+};
+maps_for_frame shadow_maps_of(const scene& s, bool parallel);
 
 }  // namespace roomcast::render

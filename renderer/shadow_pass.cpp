@@ -44,7 +44,8 @@ float point_factor(const point_light& l, const glm::vec3& p, const glm::vec3& n)
 }
 
 void set_up(surface& f, std::uint64_t frame, std::uint32_t ref, const scene& s, const shadow_maps& maps,
-            std::span<const shadow_chunk> chunks, const glm::vec3& eye, const glm::vec3& sun_toward, bool sun) {
+            std::span<const shadow_chunk> chunks, const glm::vec3& eye, const glm::vec3& sun_toward,
+            bool sun) {
   const shadow_chunk& c = chunks[(ref & ~shadow_ref_bits) >> shadow_ref_local_bits];
   const std::uint32_t t = c.first_triangle + (ref & ((1u << shadow_ref_local_bits) - 1));
   const mesh& m = *c.model->mesh;
@@ -75,7 +76,11 @@ void set_up(surface& f, std::uint64_t frame, std::uint32_t ref, const scene& s, 
   const glm::vec3 base = c.model->color * m.materials[m.triangle_material[t]];
   for (glm::vec3& v : f.sure) v = s.ambient * base;
   f.partly.clear();
-  const shadow_maps::coverage* cover = maps.coverage_of(c.model_index, t);
+  // Another scene's maps (see maps_for_frame) show the shadows as they were:
+  // their classification holds where the model still has its mesh and the
+  // lights are as many.
+  const shadow_maps::coverage* cover =
+      maps.light_count() == s.lights.size() ? maps.coverage_of(c.model_index, &m, t) : nullptr;
   const std::size_t lights = s.lights.size() + (sun ? 1 : 0);
   for (std::size_t i = 0; i < lights; ++i) {
     if (cover && cover[i] == shadow_maps::coverage::shadowed) continue;
@@ -88,7 +93,8 @@ void set_up(surface& f, std::uint64_t frame, std::uint32_t ref, const scene& s, 
       any = any || k[j] > 0.0f;
     }
     if (!any) continue;
-    const glm::vec3 color = base * (is_point ? s.lights[i].color * s.lights[i].power : s.sun->color * s.sun->power);
+    const glm::vec3 color =
+        base * (is_point ? s.lights[i].color * s.lights[i].power : s.sun->color * s.sun->power);
     if (cover && cover[i] == shadow_maps::coverage::lit) {
       for (int j = 0; j < 3; ++j) f.sure[j] += color * k[j];
       continue;
@@ -114,7 +120,8 @@ std::uint32_t channel(float lit, std::uint32_t texel) {
 }  // namespace
 
 void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<const shadow_chunk> chunks,
-                         const pixel_rays& rays, const frame_buffers& fb, std::uint64_t frame, int row0, int row1) {
+                         const pixel_rays& rays, const frame_buffers& fb, std::uint64_t frame, int row0,
+                         int row1) {
   const bool sun = s.sun && s.sun->power > 0.0f && glm::length(s.sun->direction) > 0.0f;
   const glm::vec3 sun_toward = sun ? -glm::normalize(s.sun->direction) : glm::vec3(0.0f);
   const std::size_t point_count = s.lights.size();
@@ -129,7 +136,8 @@ void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<cons
       if ((ref & shadow_ref_bits) != shadow_ref_bits) continue;
       if (!last || last->ref != ref) {
         surface& e = cache.entries[(ref * 2654435761u >> 16) & (surface_cache::slots - 1)];
-        if (e.ref != ref || e.frame != frame) set_up(e, frame, ref, s, maps, chunks, rays.eye, sun_toward, sun);
+        if (e.ref != ref || e.frame != frame)
+          set_up(e, frame, ref, s, maps, chunks, rays.eye, sun_toward, sun);
         last = &e;
       }
       const surface& f = *last;

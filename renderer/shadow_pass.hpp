@@ -43,7 +43,8 @@ struct pixel_rays {
 // Lights rows [row0, row1) of the frame: every pixel holding a shadow ref gets
 // docs/rendering.md "Shadows"' colour, the terms of the lights its point sees
 // summed and clamped, times the texel it holds. `frame`: a number no other
-// frame of the process has (see surface_cache in shadow_pass.cpp).
+// frame of the process has (see surface_cache in shadow_pass.cpp). `maps`
+// may be another scene's (see maps_for_frame): they then show its shadows.
 void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<const shadow_chunk> chunks,
                          const pixel_rays& rays, const frame_buffers& fb, std::uint64_t frame, int row0,
                          int row1);

@@ -16,6 +16,7 @@
 #include "codecs/image_encoders.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/rasterizer.hpp"
+#include "renderer/shadow_maps.hpp"
 
 namespace roomcast::tools {
 namespace {
@@ -145,9 +146,13 @@ loaded_level load(const options& opt, std::ostream& err) {
 // The times of the timed frames, in ms, and what the last frame left.
 struct timings {
   std::vector<double> frame, render, encode;
-  std::vector<double> stage[5];  // vertex, setup, raster, building shadow maps, shading
+  std::vector<double> stage[4];  // vertex, setup, raster, shading (shadowed frames)
   render::frame_stats stats;
   std::size_t jpeg_bytes = 0;
+  // The first (warm-up) frame's time and what building the shadow maps took
+  // of it, and the maps' memory: the cost of a new scene snapshot.
+  double first_ms = 0.0, first_build_ms = 0.0;
+  std::size_t shadow_bytes = 0;
 };
 
 // Draws 3 untimed warm-up frames, then opt.frames timed ones into `frame`.
@@ -164,11 +169,18 @@ timings time_frames(const options& opt, const render::scene& scene, const render
     auto r = jpeg.encode(frame, quality, encoded);
     if (!r) throw failure{r.message()};
   };
+  timings t;
   for (int i = 0; i < 3; ++i) {
-    render::render_frame(scene, cam, {&frame, nullptr}, ctx);
+    const auto t0 = std::chrono::steady_clock::now();
+    const render::frame_stats stats = render::render_frame(scene, cam, {&frame, nullptr}, ctx);
+    if (i == 0) {
+      t.first_ms = ms_since(t0);
+      t.first_build_ms = stats.shadow_build_ms;
+    }
     if (opt.encode) encode();
   }
-  timings t;
+  if (scene.shadows && scene.shadow_data && scene.shadow_data->maps)
+    t.shadow_bytes = scene.shadow_data->maps->bytes();
   t.frame.reserve(std::size_t(opt.frames));
   for (int i = 0; i < opt.frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -183,8 +195,7 @@ timings time_frames(const options& opt, const render::scene& scene, const render
     t.stage[0].push_back(t.stats.vertex_ms);
     t.stage[1].push_back(t.stats.setup_ms);
     t.stage[2].push_back(t.stats.raster_ms);
-    t.stage[3].push_back(t.stats.shadow_build_ms);
-    t.stage[4].push_back(t.stats.shade_ms);
+    t.stage[3].push_back(t.stats.shade_ms);
   }
   t.jpeg_bytes = encoded.size();
   return t;
@@ -221,13 +232,14 @@ void report(const options& opt, timings& t, int width, int height, int threads, 
                 t.frame[p90_rank - 1], load_ms, extra.c_str());
   out << line << std::endl;
   if (opt.stages) {
-    char stage_line[256];
+    char stage_line[384];
     std::snprintf(stage_line, sizeof stage_line,
-                  "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"shadow_build_ms\":%.3f,"
-                  "\"shade_ms\":%.3f,\"triangles_drawn\":%llu,\"models_culled\":%u}",
+                  "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"shade_ms\":%.3f,"
+                  "\"first_frame_ms\":%.3f,\"shadow_build_ms\":%.3f,\"shadow_map_bytes\":%zu,"
+                  "\"triangles_drawn\":%llu,\"models_culled\":%u}",
                   median_of(t.stage[0]), median_of(t.stage[1]), median_of(t.stage[2]), median_of(t.stage[3]),
-                  median_of(t.stage[4]), static_cast<unsigned long long>(t.stats.triangles_drawn),
-                  t.stats.models_culled);
+                  t.first_ms, t.first_build_ms, t.shadow_bytes,
+                  static_cast<unsigned long long>(t.stats.triangles_drawn), t.stats.models_culled);
     err << stage_line << std::endl;
   }
 }
