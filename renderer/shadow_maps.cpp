@@ -1,5 +1,9 @@
 #include "renderer/shadow_maps.hpp"
 
+// One file of about 650 lines on purpose: building the maps, classifying
+// triangles against them and looking them up must agree on the same slack
+// (self distance, normal offset, bias per texel), which lives here once.
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
