@@ -16,6 +16,7 @@
 #include "codecs/image_encoders.hpp"
 #include "level/scene_builder.hpp"
 #include "renderer/rasterizer.hpp"
+#include "renderer/shadow_maps.hpp"
 
 namespace roomcast::tools {
 namespace {
@@ -29,6 +30,8 @@ struct options {
   std::string out;
   std::string root;
   bool no_sprites = false;
+  bool shadows = false;     // draw with shadows whatever the level says
+  bool no_shadows = false;  // draw without them whatever the level says
   bool stages = false;
   bool encode = false;
   std::optional<int> quality;
@@ -135,15 +138,21 @@ loaded_level load(const options& opt, std::ostream& err) {
   if (!built) throw failure{opt.level + ": " + built.message()};
   for (const auto& w : built->warnings) err << "roomcast-render: warning: " << w << "\n";
   if (opt.no_sprites) built->scene.sprites.clear();
+  if (opt.shadows) built->scene.shadows = true;
+  if (opt.no_shadows) built->scene.shadows = false;
   return {std::move(*built), ms_since(t_load)};
 }
 
 // The times of the timed frames, in ms, and what the last frame left.
 struct timings {
   std::vector<double> frame, render, encode;
-  std::vector<double> stage[3];  // vertex, setup, raster
+  std::vector<double> stage[4];  // vertex, setup, raster, shading (shadowed frames)
   render::frame_stats stats;
   std::size_t jpeg_bytes = 0;
+  // The first (warm-up) frame's time and what building the shadow maps took
+  // of it, and the maps' memory: the cost of a new scene snapshot.
+  double first_ms = 0.0, first_build_ms = 0.0;
+  std::size_t shadow_bytes = 0;
 };
 
 // Draws 3 untimed warm-up frames, then opt.frames timed ones into `frame`.
@@ -160,11 +169,18 @@ timings time_frames(const options& opt, const render::scene& scene, const render
     auto r = jpeg.encode(frame, quality, encoded);
     if (!r) throw failure{r.message()};
   };
+  timings t;
   for (int i = 0; i < 3; ++i) {
-    render::render_frame(scene, cam, {&frame, nullptr}, ctx);
+    const auto t0 = std::chrono::steady_clock::now();
+    const render::frame_stats stats = render::render_frame(scene, cam, {&frame, nullptr}, ctx);
+    if (i == 0) {
+      t.first_ms = ms_since(t0);
+      t.first_build_ms = stats.shadow_build_ms;
+    }
     if (opt.encode) encode();
   }
-  timings t;
+  if (scene.shadows && scene.shadow_data && scene.shadow_data->maps)
+    t.shadow_bytes = scene.shadow_data->maps->bytes();
   t.frame.reserve(std::size_t(opt.frames));
   for (int i = 0; i < opt.frames; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -179,6 +195,7 @@ timings time_frames(const options& opt, const render::scene& scene, const render
     t.stage[0].push_back(t.stats.vertex_ms);
     t.stage[1].push_back(t.stats.setup_ms);
     t.stage[2].push_back(t.stats.raster_ms);
+    t.stage[3].push_back(t.stats.shade_ms);
   }
   t.jpeg_bytes = encoded.size();
   return t;
@@ -215,11 +232,13 @@ void report(const options& opt, timings& t, int width, int height, int threads, 
                 t.frame[p90_rank - 1], load_ms, extra.c_str());
   out << line << std::endl;
   if (opt.stages) {
-    char stage_line[256];
+    char stage_line[384];
     std::snprintf(stage_line, sizeof stage_line,
-                  "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"triangles_drawn\":%llu,"
-                  "\"models_culled\":%u}",
-                  median_of(t.stage[0]), median_of(t.stage[1]), median_of(t.stage[2]),
+                  "{\"vertex_ms\":%.3f,\"setup_ms\":%.3f,\"raster_ms\":%.3f,\"shade_ms\":%.3f,"
+                  "\"first_frame_ms\":%.3f,\"shadow_build_ms\":%.3f,\"shadow_map_bytes\":%zu,"
+                  "\"triangles_drawn\":%llu,\"models_culled\":%u}",
+                  median_of(t.stage[0]), median_of(t.stage[1]), median_of(t.stage[2]), median_of(t.stage[3]),
+                  t.first_ms, t.first_build_ms, t.shadow_bytes,
                   static_cast<unsigned long long>(t.stats.triangles_drawn), t.stats.models_culled);
     err << stage_line << std::endl;
   }
@@ -272,6 +291,10 @@ int run_render_tool(const std::vector<std::string>& args, std::ostream& out, std
   app.add_option("--root", opt.root,
                  "levels root that asset paths may not leave (default: the level's folder)");
   app.add_flag("--no-sprites", opt.no_sprites, "leave sprites out (glref does not draw them)");
+  auto* with =
+      app.add_flag("--shadows", opt.shadows, "draw with shadows (as a level with \"shadows\": true)");
+  app.add_flag("--no-shadows", opt.no_shadows, "draw without shadows, whatever the level says")
+      ->excludes(with);
   app.add_flag("--stages", opt.stages, "also print the median time of each stage, as JSON on stderr");
   app.add_flag(
       "--encode", opt.encode,
