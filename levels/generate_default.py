@@ -1101,7 +1101,7 @@ def level_document():
                         "loop": loop, "billboard": bb, "yaw": num(yaw)})
     return {
         "format": "roomcast-level", "version": 1, "name": "default",
-        "fov": 60, "background": "#202428", "ambient": num(AMBIENT), "shadows": True,
+        "fov": 60, "background": "#202428", "ambient": num(AMBIENT),
         "spawn": {"position": vec(SPAWN["position"]), "yaw": num(SPAWN["yaw"]), "pitch": num(SPAWN["pitch"])},
         "sun": {"direction": vec(SUN["direction"]), "power": num(SUN["power"]), "color": SUN["color"]},
         "lights": lights, "models": models, "sprites": sprites,
@@ -1181,11 +1181,7 @@ to 8.1), joined by four doorways so one can walk round in a loop:
 - Lights: one under each room's pendant (y = 2.22, power %s-%s, warm in the
   hall and study, cool in the store) and a dim orange one in the study's
   floor lamp: 5 point lights (`glref` handles up to 7). Sun
-  `[-0.4,-1,-0.25]`, power 0.35; ambient 0.2. The level has `"shadows":
-  true`: each room is lit by its own lamps only (the sun lights the outside),
-  the pendants' shades darken the ceilings above them, the floor lamp's shade
-  throws its light in an arc on the study's wall, and the columns, furniture
-  and stairs cast shadows on the floors.
+  `[-0.4,-1,-0.25]`, power 0.35; ambient 0.2.
 - Sprites, drawn as pixel art on a transparent background: a ghost
   patrolling from the hall through the wide doorway into the gallery, a robot
   from the store into the study, a flame from the gallery through its doorway
@@ -1333,8 +1329,8 @@ def check():
 
     doc = json.load(open(LEVEL_FILE, encoding="utf-8"))
     keys = list(doc)
-    if keys != ["format", "version", "name", "fov", "background", "ambient", "shadows", "spawn", "sun",
-                "lights", "models", "sprites"]:
+    if keys != ["format", "version", "name", "fov", "background", "ambient", "spawn", "sun", "lights",
+                "models", "sprites"]:
         bad("level keys out of order: %s" % keys)
     boxes, tris_of, total = {}, {}, 0
     house_tris = None

@@ -44,6 +44,11 @@ while IFS= read -r line || [[ -n $line ]]; do
   seen[$name]=1
   if ((${#wanted[@]} > 0)) && [[ -z ${wanted[$name]:-} ]]; then continue; fi
 
+  shadows=()
+  if [[ $level == *+shadows ]]; then
+    level=${level%+shadows}
+    shadows=(--shadows)
+  fi
   case $level in
     models:*) level_file=$repo/tests/models/${level#models:} ;;
     repo:*) level_file=$repo/${level#repo:} ;;
@@ -57,7 +62,7 @@ while IFS= read -r line || [[ -n $line ]]; do
     exit 2
   fi
 
-  args=(render "$level_file" --size "$size" --threads 0 --out "$tmp/$name.png")
+  args=(render "$level_file" --size "$size" --threads 0 "${shadows[@]}" --out "$tmp/$name.png")
   if [[ -n ${camera:-} && $camera != - ]]; then args+=(--camera "$camera"); fi
   # glref notes that it leaves the default level's sprites out; that is intended.
   report=$("$glref" "${args[@]}" 2> >(grep -v 'drawn only with --sprites' >&2))

@@ -19,6 +19,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <glm/geometric.hpp>
@@ -178,16 +179,23 @@ struct rendered_view {
 // catch a wrong texture path draw with one.
 using scene_change = std::function<void(scene&)>;
 
+// A view's level ending in this is drawn with shadows, as glref --shadows
+// draws it, whatever the level file says.
+constexpr std::string_view shadows_suffix = "+shadows";
+
 // Loads the view's level as the server would and renders it without sprites
 // (glref does not draw them). Fails the current test and returns nothing when
 // the level cannot be loaded.
 std::optional<rendered_view> render_view(const golden_view& v, const scene_change& change = {}) {
   fs::path file, root;
-  if (v.level.rfind("models:", 0) == 0) {
-    file = test::models_dir() / v.level.substr(7);
+  std::string level = v.level;
+  const bool with_shadows = level.ends_with(shadows_suffix);
+  if (with_shadows) level.resize(level.size() - shadows_suffix.size());
+  if (level.rfind("models:", 0) == 0) {
+    file = test::models_dir() / level.substr(7);
     root = file.parent_path();
   } else {
-    file = test::source_dir() / v.level.substr(5);
+    file = test::source_dir() / level.substr(5);
     root = test::source_dir() / "levels";
   }
   level::asset_store assets(root);
@@ -202,6 +210,7 @@ std::optional<rendered_view> render_view(const golden_view& v, const scene_chang
     return std::nullopt;
   }
   built->scene.sprites.clear();
+  if (with_shadows) built->scene.shadows = true;
   const bool textured = std::any_of(built->scene.models.begin(), built->scene.models.end(),
                                     [](const model_instance& m) { return m.mesh && m.mesh->textured(); });
 
