@@ -10,8 +10,9 @@
 # ---- build: the Debian 12 toolchain and -dev packages, a Release build ----------
 FROM debian:bookworm-slim AS build
 
-# scripts/lib.sh's BUILD_PACKAGES less the test and benchmark ones (GoogleTest,
-# Google Benchmark): the image builds neither.
+# scripts/lib.sh's BUILD_PACKAGES less its TEST_ONLY_PACKAGES (GoogleTest,
+# Google Benchmark): the image builds neither. tests/docs/packages_test.cpp
+# fails when this list and lib.sh's differ.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
       g++ cmake make pkg-config \
@@ -19,6 +20,9 @@ RUN apt-get update \
       libtinyobjloader-dev libpng-dev libturbojpeg0-dev \
       libglm-dev libtbb-dev libcli11-dev libspdlog-dev \
       libssl-dev \
+      libopenh264-dev libvpx-dev libyuv-dev \
+      libbullet-dev \
+      libhiredis-dev \
  && rm -rf /var/lib/apt/lists/*
 
 COPY . /src
@@ -27,12 +31,16 @@ RUN sh /src/docker/build.sh /src /build /opt/roomcast
 # ---- runtime: the shared libraries the binary links, nothing else ---------------
 FROM debian:bookworm-slim
 
-# One package per library that `ldd roomcast` lists (docker/check.sh maps them);
-# libc6 comes with the base image.
+# scripts/lib.sh's RUNTIME_PACKAGES: one package per library that `ldd roomcast`
+# lists (docker/check.sh maps them); libc6 comes with the base image.
 RUN apt-get update \
  && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
-      libboost-json1.81.0 libtbb12 libpng16-16 libturbojpeg0 libtinyobjloader2rc10 \
-      libspdlog1.10 libfmt9 libstdc++6 libgcc-s1 zlib1g libssl3 \
+      libstdc++6 libgcc-s1 zlib1g \
+      libboost-json1.81.0 libtbb12 libpng16-16 libturbojpeg0 libjpeg62-turbo libtinyobjloader2rc10 \
+      libspdlog1.10 libfmt9 libssl3 \
+      libopenh264-7 libvpx7 libyuv0 \
+      libbullet3.24 \
+      libhiredis0.14 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --user-group --uid 10001 --home-dir /opt/roomcast --no-create-home \
       --shell /usr/sbin/nologin roomcast

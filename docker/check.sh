@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # check.sh: what can be checked of docker/Dockerfile on a Debian 12 machine without a
 # Docker engine. It
-#   1. asks apt for every package the Dockerfile installs (each must have a candidate);
+#   1. checks that the build stage installs exactly scripts/lib.sh's BUILD_PACKAGES
+#      less TEST_ONLY_PACKAGES and the runtime stage exactly RUNTIME_PACKAGES, and
+#      asks apt for every package the Dockerfile installs (each must have a candidate);
 #   2. replays the builder stage: copies the checkout as the build context would
 #      (less Dockerfile.dockerignore's patterns) and runs docker/build.sh on it;
 #   3. maps every library `ldd` lists for the built binary to its Debian package
@@ -46,9 +48,36 @@ PY
 mapfile -t build_pkgs < <(packages_of_stage 1)
 mapfile -t run_pkgs < <(packages_of_stage 2)
 
-step "1. packages (apt-cache policy)"
+# The one list: scripts/lib.sh's arrays (sourced for them alone).
+# shellcheck source=../scripts/lib.sh
+source "$root/scripts/lib.sh"
+# Whether word $1 is one of the rest.
+listed() {
+  local want="$1" p
+  shift
+  for p in "$@"; do [ "$p" = "$want" ] && return 0; done
+  return 1
+}
+# compare STAGE-NAME "lib.sh's list..." -- "the stage's packages...": each in both.
+compare() {
+  local stage="$1" want=() got=() p
+  shift
+  while [ "$1" != -- ]; do want+=("$1") && shift; done
+  shift
+  got=("$@")
+  for p in "${want[@]}"; do listed "$p" "${got[@]}" || bad "the $stage stage lacks $p (scripts/lib.sh lists it)"; done
+  for p in "${got[@]}"; do listed "$p" "${want[@]}" || bad "the $stage stage installs $p, which scripts/lib.sh does not list"; done
+}
+image_build=()
+for p in "${BUILD_PACKAGES[@]}"; do listed "$p" "${TEST_ONLY_PACKAGES[@]}" || image_build+=("$p"); done
+
+step "1. packages (scripts/lib.sh, apt-cache policy)"
 echo "  build:   ${build_pkgs[*]}"
 echo "  runtime: ${run_pkgs[*]}"
+before=$failures
+compare build "${image_build[@]}" -- "${build_pkgs[@]}"
+compare runtime "${RUNTIME_PACKAGES[@]}" -- "${run_pkgs[@]}"
+((failures > before)) || ok "both stages install exactly scripts/lib.sh's lists"
 for p in "${build_pkgs[@]}" "${run_pkgs[@]}"; do
   cand="$(apt-cache policy "$p" 2>/dev/null | awk '/Candidate:/ { print $2 }')"
   if [ -n "$cand" ] && [ "$cand" != "(none)" ]; then ok "$p $cand"; else bad "$p: no candidate (run apt-get update?)"; fi
@@ -89,18 +118,21 @@ while read -r name arrow path _; do
   if [ "$path" = "not" ]; then bad "$name: not found"; continue; fi
   pkg=""
   for candidate in "$path" "$(readlink -f "$path")" "/usr$path" "${path#/usr}"; do
-    pkg="$(dpkg -S "$candidate" 2>/dev/null | head -n 1 | cut -d: -f1)" && [ -n "$pkg" ] && break
+    # No pipe into head: under pipefail a SIGPIPE would read as a failure.
+    pkg="$(dpkg -S "$candidate" 2>/dev/null)" || pkg=""
+    pkg="${pkg%%:*}"
+    [ -n "$pkg" ] && break
   done
   if [ -z "$pkg" ]; then bad "$name ($path): no package owns it"; continue; fi
   needed+=("$pkg")
-  if [ "$pkg" = libc6 ] || printf '%s\n' "${run_pkgs[@]}" | grep -qx "$pkg"; then
+  if [ "$pkg" = libc6 ] || listed "$pkg" "${run_pkgs[@]}"; then
     ok "$name -> $pkg"
   else
     bad "$name -> $pkg, which the runtime stage does not install"
   fi
 done < <(ldd "$bin")
 for p in "${run_pkgs[@]}"; do
-  printf '%s\n' "${needed[@]}" | grep -qx "$p" || echo "  note  $p is installed but no library of it is linked directly"
+  listed "$p" "${needed[@]}" || echo "  note  $p is installed but no library of it is linked directly"
 done
 
 step "4. the image's CMD and HEALTHCHECK on the installed tree"
@@ -128,7 +160,7 @@ echo "  CMD: ${cmd[*]}"
   ROOMCAST_TOKEN=check-token "${as_user[@]}" "${cmd[@]}") >"$work/server.log" 2>&1 &
 pid=$!
 for _ in $(seq 100); do grep -q 'editor link:' "$work/server.log" && break; kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-if grep -q 'editor link:.*token=check-token' "$work/server.log"; then
+if grep -q 'editor link:.*#token=check-token' "$work/server.log"; then
   ok "started as $(ps -o user= -p "$pid"), $(grep -m1 'editor link:' "$work/server.log")"
 else
   bad "no editor link with ROOMCAST_TOKEN's token; server output:"; sed 's/^/        /' "$work/server.log"

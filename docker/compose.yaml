@@ -7,7 +7,10 @@
 #
 # then open http://localhost:8080 (ROOMCAST_PORT and ROOMCAST_PUBLIC_URL change
 # it). ROOMCAST_REDIS= (empty) starts the nodes without shared state.
-# Untested where no container engine runs; see docker/README.md "A fleet".
+# Each part restarts when it exits; the nodes start once Redis answers PING
+# (and wait up to --redis-wait for it anyway), nginx once the nodes' own
+# HEALTHCHECK (GET /healthz) passes. Untested where no container engine runs;
+# see docker/README.md "A fleet".
 name: roomcast-fleet
 
 x-node: &node
@@ -15,7 +18,9 @@ x-node: &node
     context: ..
     dockerfile: docker/Dockerfile
   image: roomcast
-  depends_on: [redis]
+  restart: unless-stopped
+  depends_on:
+    redis: {condition: service_healthy, restart: true}
   environment:
     ROOMCAST_ADMIN_TOKEN: ${ROOMCAST_ADMIN_TOKEN:?set ROOMCAST_ADMIN_TOKEN, the admin token every node shares}
     ROOMCAST_PUBLIC_URL: ${ROOMCAST_PUBLIC_URL:-http://localhost:8080}
@@ -30,7 +35,7 @@ x-node: &node
       exec roomcast --host 0.0.0.0 --port 8080 --levels /opt/roomcast/levels --level default
       --web /opt/roomcast/web --state-dir /var/lib/roomcast/state
       --admin-token "$$ROOMCAST_ADMIN_TOKEN" --trusted-proxy 172.28.0.10
-      --public-url "$$ROOMCAST_PUBLIC_URL" $${ROOMCAST_REDIS:+--redis "$$ROOMCAST_REDIS"}
+      --public-url "$$ROOMCAST_PUBLIC_URL" $${ROOMCAST_REDIS:+--redis "$$ROOMCAST_REDIS" --redis-wait 120}
 
 services:
   redis:
@@ -38,6 +43,13 @@ services:
       context: ..
       dockerfile: docker/fleet.Dockerfile
       target: redis
+    restart: unless-stopped
+    healthcheck:
+      test: ["CMD", "redis-cli", "ping"]
+      interval: 5s
+      timeout: 3s
+      retries: 5
+      start_period: 10s
     volumes: [redis:/data]
     networks: [fleet]
 
@@ -62,6 +74,12 @@ services:
       context: ..
       dockerfile: docker/fleet.Dockerfile
       target: nginx
+    restart: unless-stopped
+    healthcheck:
+      test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/8080"]
+      interval: 10s
+      timeout: 3s
+      retries: 3
     depends_on:
       rc1: {condition: service_healthy}
       rc2: {condition: service_healthy}

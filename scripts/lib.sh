@@ -1,5 +1,11 @@
-# Shared by scripts/run and scripts/test: installing what is missing, building.
-# Sourced, not run.
+# Shared by scripts/run, scripts/test, scripts/cluster, scripts/fuzz,
+# scripts/image and docker/check.sh: the Debian packages, installing what is
+# missing, building. Sourced, not run.
+#
+# These arrays are the one list of Debian packages: docker/Dockerfile's build
+# stage installs BUILD_PACKAGES less TEST_ONLY_PACKAGES, its runtime stage
+# RUNTIME_PACKAGES, and tests/docs/packages_test.cpp (in ctest) and
+# docker/check.sh fail when the Dockerfile lacks one or has one more.
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
@@ -16,6 +22,21 @@ BUILD_PACKAGES=(
   libbullet-dev
   # server/fleet/: fleet mode's Redis client
   libhiredis-dev
+)
+
+# Of BUILD_PACKAGES, those only the tests and benchmarks need (the image
+# builds neither).
+TEST_ONLY_PACKAGES=(libgtest-dev libgmock-dev libbenchmark-dev)
+
+# The server's shared libraries, one package for each library `ldd roomcast`
+# lists (docker/check.sh maps them with dpkg -S); libc6 is in every base.
+RUNTIME_PACKAGES=(
+  libstdc++6 libgcc-s1 zlib1g
+  libboost-json1.81.0 libtbb12 libpng16-16 libturbojpeg0 libjpeg62-turbo libtinyobjloader2rc10
+  libspdlog1.10 libfmt9 libssl3
+  libopenh264-7 libvpx7 libyuv0
+  libbullet3.24
+  libhiredis0.14
 )
 
 # Programs the tests run: openssl makes the TLS tests' certificates, nginx

@@ -77,6 +77,8 @@ void add_state_options(CLI::App& app, command_line& c) {
   app.add_option("--redis", c.options.redis,
                  "Fleet mode: the Redis holding every session's state and op log (redis://HOST:PORT); "
                  "see docs/scale-out.md");
+  add_bounded(app, "--redis-wait", c.options.redis_wait_seconds,
+              "Seconds to wait at start for --redis to answer, trying again twice a second", 0, 3600);
   add_bounded(app, "--snapshot-every", c.snapshot_every, "Journal records between snapshots of a session", 1,
               100000000);
   add_bounded(app, "--journal-sync-ms", c.journal_sync_ms,
@@ -154,7 +156,8 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? 0 : 2;
   }
 
-  // stdout carries the three start lines that scripts read; logs go to stderr.
+  // stdout carries the four start lines that scripts read (listening, the
+  // editor and viewer links, the admin token); logs go to stderr.
   spdlog::set_default_logger(spdlog::stderr_color_mt("roomcast"));
   spdlog::set_level(spdlog::level::from_str(c.log_level));
   // A write over the file size limit fails with EFBIG instead of ending the

@@ -81,6 +81,9 @@ struct server_options {
   // Fleet mode (docs/scale-out.md): the Redis that holds every session's
   // state ("redis://HOST:PORT"); empty: the server runs alone.
   std::string redis;
+  // How long start() waits for that Redis to answer PING (a fleet's parts
+  // start in any order); 0: one try.
+  int redis_wait_seconds = 30;
   // This server's name among several behind one proxy (docs/scale-out.md), in
   // welcome, /metrics and GET /api/sessions; empty: the machine's host name.
   std::string node_id;
@@ -112,7 +115,7 @@ class server {
   // otherwise --host itself.
   std::string link_host() const;
   bool encrypted() const { return tls_ != nullptr; }
-  // The link a user shares: base_url()/?session=...&token=...
+  // The link a user shares: base_url()/?session=...#token=...
   std::string link(const std::string& token) const;
   // The first session's tokens (they change when an editor regenerates them).
   std::string editor_token() const;
@@ -160,6 +163,7 @@ class server {
                                                            const level::level_location& where, bool named,
                                                            error_kind& code);
   result<bool> fleet_options();
+  result<bool> wait_for_redis(const fleet_settings& f);
   void recover_sessions();
 
   server_options options_;

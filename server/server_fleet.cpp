@@ -2,6 +2,9 @@
 // or read from, the fleet's shared state in Redis, and the --redis option.
 #include "server/server.hpp"
 
+#include <chrono>
+#include <thread>
+
 #include <spdlog/spdlog.h>
 
 #include "level/names.hpp"
@@ -73,6 +76,25 @@ result<std::shared_ptr<level_session>> server::fleet_new_session(const std::stri
   return fleet_session(name, where, token_pair{}, code);
 }
 
+// Redis answers PING within --redis-wait: a node started before its Redis
+// (a container fleet, a reboot) waits rather than exits at the first try.
+result<bool> server::wait_for_redis(const fleet_settings& f) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(options_.redis_wait_seconds);
+  for (bool told = false;; told = true) {
+    fleet::redis_connection probe(f.redis, f.timeout);
+    auto pong = probe.command({"PING"});
+    if (pong && !pong->is_error()) return true;
+    const std::string why = pong ? pong->text : pong.message();
+    if (std::chrono::steady_clock::now() >= deadline || stopping_)
+      return error{"--redis " + options_.redis + ": " + why + " (waited " +
+                   std::to_string(options_.redis_wait_seconds) + " s, --redis-wait)"};
+    if (!told)
+      spdlog::warn("--redis {}: {}; trying again for up to {} s", options_.redis, why,
+                   options_.redis_wait_seconds);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+}
+
 // --redis and --node-id: fleet mode's settings.
 result<bool> server::fleet_options() {
   if (options_.redis.empty()) return true;
@@ -81,9 +103,7 @@ result<bool> server::fleet_options() {
   fleet_settings f;
   f.redis = *address;
   f.node = state_.node_id;
-  fleet::redis_connection probe(f.redis, f.timeout);
-  if (auto pong = probe.command({"PING"}); !pong || pong->is_error())
-    return error{"--redis " + options_.redis + ": " + (pong ? pong->text : pong.message())};
+  if (auto up = wait_for_redis(f); !up) return up.err();
   spdlog::info("fleet mode: node {}, shared state in {}", f.node, f.redis.url());
   fleet_ = f;
   return true;

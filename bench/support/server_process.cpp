@@ -66,7 +66,10 @@ std::string percent_decode(const std::string& s) {
 std::string query_param(const std::string& link, const std::string& name) {
   const auto q = link.find('?');
   if (q == std::string::npos) return {};
-  for (const auto& kv : split(link.substr(q + 1), '&')) {
+  // The token is in the fragment ("?session=lobby#token=..."): read both.
+  std::string params = link.substr(q + 1);
+  std::replace(params.begin(), params.end(), '#', '&');
+  for (const auto& kv : split(params, '&')) {
     const auto eq = kv.find('=');
     if (kv.substr(0, eq) == name) return eq == std::string::npos ? "" : percent_decode(kv.substr(eq + 1));
   }

@@ -27,7 +27,7 @@ struct endpoint {
 // Accepts ws://HOST:PORT[/PATH]; a path of "/" or none means /ws.
 endpoint parse_ws_url(const std::string& url);
 std::string percent_decode(const std::string& s);
-// The value of `name` in the query string of `link`, decoded; "" if absent.
+// The value of `name` in the query string or fragment of `link`, decoded; "" if absent.
 std::string query_param(const std::string& link, const std::string& name);
 
 // The roomcast binary: the one of the same build tree as this tool, then

@@ -14,6 +14,7 @@
 #include "server/net/boost_names.hpp"
 #include "server/net/net_state.hpp"
 #include "server/net/request_target.hpp"
+#include "server/net/security_headers.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -21,10 +22,11 @@ namespace {
 namespace json = boost::json;
 using request = http::request<http::string_body>;
 
-http::message_generator json_response(const http_request_header& req, http::status status,
-                                      const json::value& body, bool keep_alive) {
+http::message_generator json_response(const http_request_header& req, const api_context& api,
+                                      http::status status, const json::value& body, bool keep_alive) {
   http::response<http::string_body> res{status, req.version()};
   res.set(http::field::server, "roomcast");
+  add_security_headers(res, api.https, false);
   res.set(http::field::content_type, "application/json");
   res.set(http::field::cache_control, "no-store");
   if (status == http::status::unauthorized) res.set(http::field::www_authenticate, "Bearer");
@@ -36,10 +38,11 @@ http::message_generator json_response(const http_request_header& req, http::stat
   return res;
 }
 
-http::message_generator error_response(const http_request_header& req, http::status status,
-                                       std::string_view code, std::string_view message, bool keep_alive) {
+http::message_generator error_response(const http_request_header& req, const api_context& api,
+                                       http::status status, std::string_view code, std::string_view message,
+                                       bool keep_alive) {
   json::object body{{"error", json::object{{"code", code}, {"message", message}}}};
-  return json_response(req, status, body, keep_alive);
+  return json_response(req, api, status, body, keep_alive);
 }
 
 std::string bearer_token(const http_request_header& req) {
@@ -62,17 +65,30 @@ std::optional<http::message_generator> check_editor(const http_request_header& r
     if (tokens_equal(token, api.state->admin_token)) role = participant_role::editor;
   }
   if (!role)
-    return error_response(req, http::status::unauthorized, "unauthorized",
+    return error_response(req, api, http::status::unauthorized, "unauthorized",
                           "send the editor token as 'Authorization: Bearer <token>'", keep_alive);
   if (*role != participant_role::editor)
-    return error_response(req, http::status::forbidden, "forbidden", "viewers may not upload", keep_alive);
+    return error_response(req, api, http::status::forbidden, "forbidden", "viewers may not upload",
+                          keep_alive);
   return std::nullopt;
+}
+
+// Who may read the level and asset lists: anyone with one of a session's
+// tokens (a viewer too), or the admin token; not a stranger who found the port.
+std::optional<http::message_generator> check_participant(const request& req, const api_context& api) {
+  const std::string token = bearer_token(req);
+  if (!token.empty() && api.state &&
+      (api.state->shared.role_in_any_session(token) || tokens_equal(token, api.state->admin_token)))
+    return std::nullopt;
+  return error_response(req, api, http::status::unauthorized, "unauthorized",
+                        "send a session's token or the admin token as 'Authorization: Bearer <token>'",
+                        req.keep_alive());
 }
 
 std::optional<http::message_generator> check_size(const http_request_header& req, const api_context& api,
                                                   std::uint64_t size, bool keep_alive) {
   if (size <= api.max_upload_bytes) return std::nullopt;
-  return error_response(req, http::status::payload_too_large, "too_large",
+  return error_response(req, api, http::status::payload_too_large, "too_large",
                         "an upload is at most " + std::to_string(api.max_upload_bytes) +
                             " bytes (the server's --max-upload-bytes)",
                         keep_alive);
@@ -84,9 +100,9 @@ std::optional<http::message_generator> check_admin(const http_request_header& re
   const std::string token = bearer_token(req);
   if (!token.empty() && api.state && tokens_equal(token, api.state->admin_token)) return std::nullopt;
   if (!token.empty() && api.state && api.state->shared.role_in_any_session(token))
-    return error_response(req, http::status::forbidden, "forbidden", "only the admin token manages sessions",
-                          keep_alive);
-  return error_response(req, http::status::unauthorized, "unauthorized",
+    return error_response(req, api, http::status::forbidden, "forbidden",
+                          "only the admin token manages sessions", keep_alive);
+  return error_response(req, api, http::status::unauthorized, "unauthorized",
                         "send the admin token as 'Authorization: Bearer <token>'", keep_alive);
 }
 
@@ -108,12 +124,12 @@ http::message_generator sessions_response(const request& req, const api_context&
   json::array list;
   if (!api.state->fleet_sessions) {
     for (const auto& s : api.state->shared.sessions()) list.push_back(session_json(*s, api));
-    return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
+    return json_response(req, api, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
   }
   // Fleet mode: every session of the fleet; those open here with this node's figures.
   auto shared = api.state->fleet_sessions();
   if (!shared)
-    return error_response(req, http::status::service_unavailable, "unavailable", shared.message(),
+    return error_response(req, api, http::status::service_unavailable, "unavailable", shared.message(),
                           keep_alive);
   for (const auto& f : *shared) {
     json::object o;
@@ -127,14 +143,14 @@ http::message_generator sessions_response(const request& req, const api_context&
     o["owner"] = f.owner.empty() ? json::value(nullptr) : json::value(f.owner);
     list.push_back(std::move(o));
   }
-  return json_response(req, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
+  return json_response(req, api, http::status::ok, json::object{{"sessions", std::move(list)}}, keep_alive);
 }
 
 http::message_generator create_session_response(const request& req, const api_context& api) {
   const bool keep_alive = req.keep_alive();
   if (auto refused = check_admin(req, api, keep_alive)) return std::move(*refused);
   const auto bad = [&](const std::string& message) {
-    return error_response(req, http::status::bad_request, "invalid_argument", message, keep_alive);
+    return error_response(req, api, http::status::bad_request, "invalid_argument", message, keep_alive);
   };
   json::error_code ec;
   const json::value body = json::parse(req.body(), ec);
@@ -155,25 +171,28 @@ http::message_generator create_session_response(const request& req, const api_co
     name = std::move(query);
   }
   if (!api.state->create_session)
-    return error_response(req, http::status::service_unavailable, "internal", "sessions cannot be made here",
-                          keep_alive);
+    return error_response(req, api, http::status::service_unavailable, "internal",
+                          "sessions cannot be made here", keep_alive);
   auto made = api.state->create_session(std::string(level->as_string()), name);
   if (auto* refusal = std::get_if<session_refusal>(&made))
-    return error_response(req, http::status(refusal->status), to_string(refusal->code), refusal->message,
+    return error_response(req, api, http::status(refusal->status), to_string(refusal->code), refusal->message,
                           keep_alive);
   json::object out = session_json(*std::get<std::shared_ptr<level_session>>(made), api);
   out.erase("participants");
-  return json_response(req, http::status::created, out, keep_alive);
+  return json_response(req, api, http::status::created, out, keep_alive);
 }
 
 http::message_generator levels_response(const request& req, const api_context& api) {
+  if (auto refused = check_participant(req, api)) return std::move(*refused);
   json::array levels;
   for (const auto& l : level::list_levels(api.levels_root))
     levels.push_back(json::object{{"name", l.name}, {"file", l.file}});
-  return json_response(req, http::status::ok, json::object{{"levels", std::move(levels)}}, req.keep_alive());
+  return json_response(req, api, http::status::ok, json::object{{"levels", std::move(levels)}},
+                       req.keep_alive());
 }
 
 http::message_generator assets_response(const request& req, const api_context& api) {
+  if (auto refused = check_participant(req, api)) return std::move(*refused);
   const level::asset_listing listing = level::list_assets(api.levels_root);
   json::array models(listing.models.begin(), listing.models.end());
   json::array textures(listing.textures.begin(), listing.textures.end());
@@ -181,7 +200,7 @@ http::message_generator assets_response(const request& req, const api_context& a
   json::object images;
   for (const auto& [model, names] : listing.texture_images)
     images[model] = json::array(names.begin(), names.end());
-  return json_response(req, http::status::ok,
+  return json_response(req, api, http::status::ok,
                        json::object{{"models", std::move(models)},
                                     {"textures", std::move(textures)},
                                     {"textured", std::move(textured)},
@@ -195,28 +214,29 @@ http::message_generator upload_response(const request& req, const api_context& a
   if (auto refused = check_size(req, api, req.body().size(), keep_alive)) return std::move(*refused);
   const auto name = query_param(req.target(), "name");
   if (!name)
-    return error_response(req, http::status::bad_request, "invalid_argument",
+    return error_response(req, api, http::status::bad_request, "invalid_argument",
                           "name the file in the query: /api/assets?name=<file name>", keep_alive);
   using status = level::upload_outcome::status;
   const level::upload_outcome out = level::store_upload(api.levels_root, *name, req.body(), api.obj_limits);
   switch (out.result) {
     case status::stored: {
       json::array warnings(out.warnings.begin(), out.warnings.end());
-      return json_response(req, http::status::created,
+      return json_response(req, api, http::status::created,
                            json::object{{"asset", out.asset}, {"warnings", std::move(warnings)}}, keep_alive);
     }
     case status::invalid_name:
-      return error_response(req, http::status::bad_request, "invalid_argument", out.message, keep_alive);
+      return error_response(req, api, http::status::bad_request, "invalid_argument", out.message, keep_alive);
     case status::invalid_file:
-      return error_response(req, http::status::unprocessable_entity, "asset_error", out.message, keep_alive);
+      return error_response(req, api, http::status::unprocessable_entity, "asset_error", out.message,
+                            keep_alive);
     case status::exists:
-      return error_response(req, http::status::conflict, "conflict", out.message, keep_alive);
+      return error_response(req, api, http::status::conflict, "conflict", out.message, keep_alive);
     case status::outside:
-      return error_response(req, http::status::forbidden, "forbidden", out.message, keep_alive);
+      return error_response(req, api, http::status::forbidden, "forbidden", out.message, keep_alive);
     case status::failed:
       break;
   }
-  return error_response(req, http::status::internal_server_error, "internal", out.message, keep_alive);
+  return error_response(req, api, http::status::internal_server_error, "internal", out.message, keep_alive);
 }
 
 }  // namespace
@@ -249,9 +269,9 @@ std::optional<http::message_generator> answer_before_body(const http_request_hea
   return check_size(req, api, declared, false);
 }
 
-http::message_generator api_error(const http_request_header& req, http::status status, std::string_view code,
-                                  std::string_view message) {
-  return error_response(req, status, code, message, false);
+http::message_generator api_error(const http_request_header& req, const api_context& api, http::status status,
+                                  std::string_view code, std::string_view message) {
+  return error_response(req, api, status, code, message, false);
 }
 
 http::message_generator handle_api_request(request&& req, const api_context& api) {
@@ -265,6 +285,7 @@ http::message_generator handle_api_request(request&& req, const api_context& api
   if (path == "/api/levels" || path == "/api/assets" || path == "/api/sessions") {
     http::response<http::string_body> res{http::status::method_not_allowed, req.version()};
     res.set(http::field::server, "roomcast");
+    add_security_headers(res, api.https, false);
     res.set(http::field::allow, path != "/api/levels" ? "GET, HEAD, POST" : "GET, HEAD");
     res.set(http::field::content_type, "application/json");
     res.body() = R"({"error":{"code":"invalid_argument","message":"method not allowed"}})";
@@ -272,7 +293,8 @@ http::message_generator handle_api_request(request&& req, const api_context& api
     res.prepare_payload();
     return res;
   }
-  return error_response(req, http::status::not_found, "not_found", "no such API route", req.keep_alive());
+  return error_response(req, api, http::status::not_found, "not_found", "no such API route",
+                        req.keep_alive());
 }
 
 }  // namespace roomcast::server

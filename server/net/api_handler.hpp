@@ -18,6 +18,7 @@ namespace roomcast::server {
 // The JSON API under /api/ (docs/http-api.md):
 //   GET  /api/levels             200 {"levels":[{"name","file"},...]}
 //   GET  /api/assets             200 {"models":[...],"textures":[...]}
+//        both: Authorization: Bearer <a session's token or the admin token>, else 401
 //   POST /api/assets?name=<file> body: the file's bytes; Authorization: Bearer <editor token>
 //        201 {"asset":"assets/uploads/<file>","warnings":[...]}
 //        400 invalid_argument (name), 401 unauthorized, 403 forbidden (a viewer, or the
@@ -39,6 +40,7 @@ struct api_context {
   render::obj_limits obj_limits;  // what an uploaded OBJ may hold
   // What session links start with ("https://host:port", see link_base); empty: relative.
   std::string link_base;
+  bool https = false;  // the client sees this request over HTTPS: answers carry HSTS
 };
 
 using http_request_header = boost::beast::http::request_header<>;
@@ -63,7 +65,7 @@ std::optional<boost::beast::http::message_generator> answer_before_body(const ht
                                                                         std::uint64_t small);
 
 // A JSON error answer, e.g. for a body that went over the limit while it was read.
-boost::beast::http::message_generator api_error(const http_request_header& req,
+boost::beast::http::message_generator api_error(const http_request_header& req, const api_context& api,
                                                 boost::beast::http::status status, std::string_view code,
                                                 std::string_view message);
 

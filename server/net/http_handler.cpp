@@ -8,6 +8,7 @@
 
 #include "server/net/boost_names.hpp"
 #include "server/net/net_state.hpp"
+#include "server/net/security_headers.hpp"
 #include "server/net/static_files.hpp"
 
 namespace roomcast::server {
@@ -17,10 +18,11 @@ constexpr const char* server_name = "roomcast";
 
 using request = http::request<http::string_body>;
 
-http::message_generator text_response(const request& req, http::status status, std::string body,
+http::message_generator text_response(const request& req, bool https, http::status status, std::string body,
                                       std::string_view content_type = "text/plain; charset=utf-8") {
   http::response<http::string_body> res{status, req.version()};
   res.set(http::field::server, server_name);
+  add_security_headers(res, https, false);
   res.set(http::field::content_type, content_type);
   res.set(http::field::cache_control, "no-store");
   res.keep_alive(req.keep_alive());
@@ -32,16 +34,18 @@ http::message_generator text_response(const request& req, http::status status, s
   return res;
 }
 
-http::message_generator file_response(const request& req, const std::filesystem::path& file) {
+http::message_generator file_response(const request& req, bool https, const std::filesystem::path& file) {
   beast::error_code ec;
   http::file_body::value_type body;
   body.open(file.c_str(), beast::file_mode::scan, ec);
-  if (ec) return text_response(req, http::status::not_found, "not found\n");
+  if (ec) return text_response(req, https, http::status::not_found, "not found\n");
   const auto size = body.size();
+  const bool page = mime_type(file).starts_with("text/html");
   if (req.method() == http::verb::head) {
     http::response<http::empty_body> res{http::status::ok, req.version()};
     res.set(http::field::server, server_name);
     res.set(http::field::content_type, mime_type(file));
+    add_security_headers(res, https, page);
     res.content_length(size);
     res.keep_alive(req.keep_alive());
     return res;
@@ -50,6 +54,7 @@ http::message_generator file_response(const request& req, const std::filesystem:
                                       std::make_tuple(http::status::ok, req.version())};
   res.set(http::field::server, server_name);
   res.set(http::field::content_type, mime_type(file));
+  add_security_headers(res, https, page);
   res.content_length(size);
   res.keep_alive(req.keep_alive());
   return res;
@@ -81,17 +86,17 @@ http::message_generator handle_http_request(request&& req, const std::filesystem
   // The API answers its own methods (POST for uploads) and errors, in JSON.
   if (is_api_target(req.target())) return handle_api_request(std::move(req), api);
   if (req.method() != http::verb::get && req.method() != http::verb::head)
-    return text_response(req, http::status::method_not_allowed, "method not allowed\n");
+    return text_response(req, api.https, http::status::method_not_allowed, "method not allowed\n");
   const std::string_view target = req.target();
   const std::string_view path = target.substr(0, target.find_first_of("?#"));
-  if (path == "/healthz") return text_response(req, http::status::ok, "ok");
+  if (path == "/healthz") return text_response(req, api.https, http::status::ok, "ok");
   if (path == "/metrics")
-    return text_response(req, http::status::ok, metrics_text(stats, api),
+    return text_response(req, api.https, http::status::ok, metrics_text(stats, api),
                          "text/plain; version=0.0.4; charset=utf-8");
-  if (path == "/ws") return text_response(req, http::status::upgrade_required, "WebSocket only\n");
+  if (path == "/ws") return text_response(req, api.https, http::status::upgrade_required, "WebSocket only\n");
   const auto file = resolve_static_file(web_root, target);
-  if (!file) return text_response(req, http::status::not_found, "not found\n");
-  return file_response(req, *file);
+  if (!file) return text_response(req, api.https, http::status::not_found, "not found\n");
+  return file_response(req, api.https, *file);
 }
 
 }  // namespace roomcast::server

@@ -14,6 +14,7 @@
 #include "server/net/boost_names.hpp"
 #include "server/net/http_handler.hpp"
 #include "server/net/origin.hpp"
+#include "server/net/security_headers.hpp"
 #include "server/net/websocket_session.hpp"
 
 namespace roomcast::server {
@@ -132,11 +133,12 @@ void http_session::refuse(http::status status, std::string_view why) {
         is_upload_request(parser_->get())
             ? "an upload is at most " + limit + " bytes (the server's --max-upload-bytes)"
             : "the body is over the limit of " + limit + " bytes";
-    return beast::async_write(stream_, api_error(parser_->get(), status, "too_large", message),
+    return beast::async_write(stream_, api_error(parser_->get(), api(), status, "too_large", message),
                               beast::bind_front_handler(&http_session::on_write, shared_from_this(), false));
   }
   auto res = std::make_shared<http::response<http::string_body>>(status, 11);
   res->set(http::field::server, "roomcast");
+  add_security_headers(*res, origin_.scheme == "https", false);
   res->set(http::field::content_type, "text/plain; charset=utf-8");
   res->body() =
       std::string(http::obsolete_reason(status)) + (why.empty() ? "" : ": " + std::string(why)) + "\n";

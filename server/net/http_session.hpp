@@ -36,8 +36,12 @@ class http_session : public std::enable_shared_from_this<http_session> {
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void on_write(bool keep_alive, boost::beast::error_code ec, std::size_t bytes);
   api_context api() const {
-    return {state_.levels_root, &state_, state_.max_upload_bytes, state_.obj_limits,
-            link_base(origin_, state_.public_url)};
+    return {state_.levels_root,
+            &state_,
+            state_.max_upload_bytes,
+            state_.obj_limits,
+            link_base(origin_, state_.public_url),
+            origin_.scheme == "https"};
   }
   void refuse(boost::beast::http::status status, std::string_view why = {});
   void do_close();

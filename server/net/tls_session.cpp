@@ -15,6 +15,7 @@
 #include "server/net/boost_names.hpp"
 #include "server/net/forwarded.hpp"
 #include "server/net/http_session.hpp"
+#include "server/net/security_headers.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -33,6 +34,7 @@ http::response<http::string_body> plain_http_answer(const http::request_header<>
   http::response<http::string_body> res{
       redirect ? http::status::temporary_redirect : http::status::bad_request, 11};
   res.set(http::field::server, "roomcast");
+  add_security_headers(res, false, false);
   res.set(http::field::content_type, "text/plain; charset=utf-8");
   res.set(http::field::cache_control, "no-store");
   const std::string https = "https://" + (host.empty() || !is_valid_host(host) ? "<host>:<port>" : host);

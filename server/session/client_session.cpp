@@ -53,6 +53,9 @@ template <>
 constexpr message_rule rule_for<regenerate_link_cmd>{.viewer_refusal =
                                                          "regenerate_link: viewers cannot change links"};
 template <>
+constexpr message_rule rule_for<remove_participant_cmd>{
+    .viewer_refusal = "remove_participant: viewers cannot remove anyone"};
+template <>
 constexpr message_rule rule_for<handles_cmd>{.viewer_refusal = "handles: viewers cannot edit"};
 template <>
 constexpr message_rule rule_for<edit_cmd>{.viewer_refusal = "edit: viewers cannot edit"};
@@ -229,6 +232,11 @@ bool client_session::on(select_cmd& s, std::optional<std::uint32_t> seq) {
 
 bool client_session::on(regenerate_link_cmd& g, std::optional<std::uint32_t> seq) {
   session_->regenerate_link(client_id_, g.role, seq);
+  return false;
+}
+
+bool client_session::on(remove_participant_cmd& r, std::optional<std::uint32_t> seq) {
+  session_->remove_participant(client_id_, std::move(r.id), seq);
   return false;
 }
 

@@ -76,6 +76,7 @@ class client_session {
   bool on(select_cmd& s, std::optional<std::uint32_t> seq);
   bool on(pick_cmd& p, std::optional<std::uint32_t> seq);
   bool on(regenerate_link_cmd& g, std::optional<std::uint32_t> seq);
+  bool on(remove_participant_cmd& r, std::optional<std::uint32_t> seq);
   bool on(handles_cmd& h, std::optional<std::uint32_t> seq);
   bool on(edit_cmd& e, std::optional<std::uint32_t> seq);
   bool on(lock_cmd& l, std::optional<std::uint32_t> seq);

@@ -253,6 +253,35 @@ void level_session::revoke_link(participant_role role, const std::string& keep) 
   update_summary();
 }
 
+void level_session::remove_participant(std::string client_id, std::string id,
+                                       std::optional<std::uint32_t> re) {
+  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), id = std::move(id), re] {
+    participant* p = self->participants_.find(client_id);
+    if (!p || self->stopped_) return;
+    if (p->role != participant_role::editor)
+      return self->reply_error(*p, error_kind::forbidden, "remove_participant: viewers cannot remove anyone",
+                               re);
+    if (id == client_id)
+      return self->reply_error(*p, error_kind::invalid_argument,
+                               "remove_participant.id: that is you; close the page to leave", re);
+    // Not kept to resume: the secret their welcome gave them dies here.
+    auto gone = self->participants_.remove(id);
+    if (!gone)
+      return self->reply_error(*self->participants_.find(client_id), error_kind::not_found,
+                               "remove_participant.id: nobody \"" + id + "\" is connected to this node", re);
+    spdlog::info("session {}: {} removed {}", self->name_, client_id, id);
+    if (auto c = gone->client.lock()) c->disconnect(end_code::removed);
+    json::object reply{{"type", "removed"}, {"id", id}};
+    set_re(reply, re);
+    if (participant* asker = self->participants_.find(client_id); asker)
+      if (auto c = asker->client.lock())
+        c->deliver_text(std::make_shared<const std::string>(json::serialize(reply)), false);
+    self->update_summary();
+    self->publish_scene();
+    self->broadcast_presence();
+  });
+}
+
 // Every editor gets the new links; the one who asked, as the reply.
 void level_session::send_links(const std::string& asker, std::optional<std::uint32_t> re) const {
   json::object links = links_json();

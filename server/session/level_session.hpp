@@ -144,6 +144,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // An editor replaces the token of `role`: everyone else who joined with the
   // old one is told and disconnected; every editor gets the new links.
   void regenerate_link(std::string client_id, participant_role role, std::optional<std::uint32_t> re);
+  // An editor removes participant `id` of this node: their connection ends
+  // with end code "removed" and they cannot resume; the link still works
+  // (regenerating it keeps them out). The asker gets {"type":"removed"}.
+  void remove_participant(std::string client_id, std::string id, std::optional<std::uint32_t> re);
 
  private:
   void log_warnings(const std::vector<std::string>& warnings) const;

@@ -107,6 +107,15 @@ std::vector<participant> participants::drop_role(participant_role role, const st
   return dropped;
 }
 
+std::optional<participant> participants::remove(const std::string& id) {
+  const auto it =
+      std::find_if(present_.begin(), present_.end(), [&](const participant& p) { return p.id == id; });
+  if (it == present_.end()) return std::nullopt;
+  participant gone = std::move(*it);
+  present_.erase(it);
+  return gone;
+}
+
 bool participants::deselect(const std::string& id) {
   bool changed = false;
   for (participant& p : present_) {

@@ -91,6 +91,8 @@ class participants {
   // Removes everyone of `role` but `keep`, and nobody of it may resume (their
   // link is dead); returns those removed, to be told.
   std::vector<participant> drop_role(participant_role role, const std::string& keep);
+  // Removes `id` for good (not kept to resume); none for an unknown id.
+  std::optional<participant> remove(const std::string& id);
 
   // Nobody has `id` selected any more (it was removed); false when nobody had.
   bool deselect(const std::string& id);

@@ -294,6 +294,14 @@ parsed parse_regenerate_link(field_reader& r) {
   return regenerate_link_cmd{*role == "editor" ? participant_role::editor : participant_role::viewer};
 }
 
+parsed parse_remove_participant(field_reader& r) {
+  const auto id = r.string("id", max_id_bytes, true, false);
+  if (r.failed() || !id)
+    return "remove_participant.id: must be a non-empty string of at most " + std::to_string(max_id_bytes) +
+           " bytes";
+  return remove_participant_cmd{*id};
+}
+
 parsed parse_pick(field_reader& r) {
   pick_cmd p;
   p.x = to_int(r.integer("x", 0, max_view_width - 1, true)).value_or(0);
@@ -341,6 +349,7 @@ constexpr message_parser parsers[] = {
     {"lock", parse_lock},
     {"unlock", parse_unlock},
     {"regenerate_link", parse_regenerate_link},
+    {"remove_participant", parse_remove_participant},
     {"keyframe", [](field_reader&) -> parsed { return keyframe_cmd{}; }},
 };
 
@@ -357,9 +366,9 @@ std::string_view to_string(error_kind kind) {
 }
 
 std::string_view to_string(end_code code) {
-  static constexpr std::string_view names[] = {"unauthorized", "link_regenerated", "full", "too_large",
-                                               "stopping"};
-  static_assert(std::size(names) == std::size_t(end_code::stopping) + 1);
+  static constexpr std::string_view names[] = {"unauthorized", "link_regenerated", "full",
+                                               "too_large",    "stopping",         "removed"};
+  static_assert(std::size(names) == std::size_t(end_code::removed) + 1);
   return names[std::size_t(code)];
 }
 

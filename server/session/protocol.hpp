@@ -91,6 +91,10 @@ struct pick_cmd {
 struct regenerate_link_cmd {
   participant_role role = participant_role::viewer;
 };
+// An editor ends someone else's connection; their resume token dies with it.
+struct remove_participant_cmd {
+  std::string id;
+};
 // After a decode error: make the next frame of the video stream a keyframe.
 struct keyframe_cmd {};
 // Which handles the client's frames show at its selection (docs/protocol.md "Handles").
@@ -103,7 +107,7 @@ struct edit_cmd {
 
 using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
                              select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd,
-                             handles_cmd, lock_cmd, unlock_cmd>;
+                             handles_cmd, lock_cmd, unlock_cmd, remove_participant_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;
@@ -141,6 +145,7 @@ enum class end_code {
   full,              // the session holds as many participants as its limit allows
   too_large,         // a message over the server's max_message_bytes
   stopping,          // the server is stopping
+  removed,           // an editor removed this participant from the session
 };
 std::string_view to_string(end_code code);
 

@@ -53,7 +53,9 @@ std::string url_encode(std::string_view s) {
 }  // namespace
 
 std::string session_link(std::string_view session, std::string_view token) {
-  return "/?session=" + url_encode(session) + "&token=" + url_encode(token);
+  // The token goes in the fragment, which a browser never sends: no access
+  // log, proxy or Referer sees it.
+  return "/?session=" + url_encode(session) + "#token=" + url_encode(token);
 }
 
 bool tokens_equal(std::string_view a, std::string_view b) {

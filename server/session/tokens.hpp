@@ -13,7 +13,7 @@ std::string_view to_string(participant_role role);
 // 128 random bits from the kernel (getrandom), as 32 lowercase hex digits.
 std::string random_token();
 
-// The link a user shares, relative to the server: "/?session=<s>&token=<t>",
+// The link a user shares, relative to the server: "/?session=<s>#token=<t>",
 // both percent-encoded.
 std::string session_link(std::string_view session, std::string_view token);
 

@@ -29,7 +29,7 @@ test('a wrong token is shown as an error and not retried', { timeout: 60000 }, a
   let sockets = 0;
   page.on('websocket', () => { sockets += 1; });
   const link = new URL(server.editor);
-  link.searchParams.set('token', 'not-the-token');
+  link.hash = '#token=not-the-token';
   await page.goto(link.href);
 
   const s = await waitFor(async () => {

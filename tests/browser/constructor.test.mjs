@@ -412,7 +412,9 @@ test('save as: everyone is told, or the server says it cannot yet', { timeout: 9
       await waitFor(() => p.locator('#notices').textContent().then((x) => /saved as saved-by-test/.test(x)),
         { timeoutMs: 10000, what: 'the "saved as" notice' });
     }
-    const levelsList = await a.page.evaluate(() => fetch('/api/levels').then((r) => r.json()));
+    const token = new URLSearchParams(new URL(server.editor).hash.slice(1)).get('token');
+    const levelsList = await a.page.evaluate((t) => fetch('/api/levels', { headers: { Authorization: `Bearer ${t}` } })
+      .then((r) => r.json()), token);
     assert.ok(levelsList.levels.some((l) => l.name === 'saved-by-test'));
 
     // Loading a level replaces the scene for everyone and clears selections.

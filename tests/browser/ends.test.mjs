@@ -161,7 +161,7 @@ test('the page says a full session is full', { timeout: 60000 }, async () => {
 
 test('the page says a refused token was not accepted', { timeout: 60000 }, async () => {
   const link = new URL(server.editor);
-  link.searchParams.set('token', 'not-the-token');
+  link.hash = '#token=not-the-token';
   const refused = await openPage(link.href);
   const s = await ended(refused.page);
   assert.equal(s.ended.code, 'unauthorized');

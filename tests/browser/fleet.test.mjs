@@ -60,8 +60,8 @@ after(async () => {
 test('a light added on one node\'s page shows on the other node\'s page, and so does its undo', { timeout: 120000 }, async (t) => {
   if (!ctx.rc1) return t.skip('redis-server is not installed');
   // The same session, its link from rc1, opened once on each node.
-  const token = new URL(ctx.rc1.editor).searchParams.get('token');
-  const on = (server) => `${server.base}/?session=lobby&token=${token}`;
+  const token = new URLSearchParams(new URL(ctx.rc1.editor).hash.slice(1)).get('token');
+  const on = (server) => `${server.base}/?session=lobby#token=${token}`;
   const ann = await openConstructorPage(ctx.browser, on(ctx.rc1));
   const bob = await openConstructorPage(ctx.browser, on(ctx.rc2));
   const lightsBefore = (await pageState(bob.page)).scene.lights.length;

@@ -16,6 +16,7 @@ import { labelPlacement, projectToView } from '../../web/js/people/labels.js';
 import { cleanName, readName } from '../../web/js/people/name.js';
 import { Follower } from '../../web/js/people/people.js';
 import { absoluteLink, tokenOf } from '../../web/js/people/share.js';
+import { takeLink, withoutToken } from '../../web/js/net/link.js';
 import { Throttle, formatNumber } from '../../web/js/ui/fields.js';
 import {
   alongLine, dragResult, frameRay, framePixel, groupOps, ringStep, snapped,
@@ -302,7 +303,25 @@ test('links are made absolute, and their token read', () => {
   assert.equal(absoluteLink('/?session=lobby&token=abc', 'http://host:8080'), 'http://host:8080/?session=lobby&token=abc');
   assert.equal(absoluteLink(undefined, 'http://host:8080'), '');
   assert.equal(tokenOf('/?session=lobby&token=abc'), 'abc');
+  assert.equal(tokenOf('/?session=lobby#token=def'), 'def');
   assert.equal(tokenOf(null), '');
+});
+
+test('the token is read from the fragment or an old query, and leaves the address', () => {
+  const strip = (href) => withoutToken(new URL(href)).href;
+  assert.equal(strip('http://h/?session=lobby#token=abc'), 'http://h/?session=lobby');
+  assert.equal(strip('http://h/?session=lobby&token=abc'), 'http://h/?session=lobby');
+  assert.equal(strip('http://h/?session=lobby#token=abc&name=Ann'), 'http://h/?session=lobby&name=Ann');
+  const stored = new Map();
+  const storage = { getItem: (k) => stored.get(k) ?? null, setItem: (k, v) => stored.set(k, v) };
+  const replaced = [];
+  const history = { state: null, replaceState: (_s, _t, href) => replaced.push(href) };
+  assert.deepEqual(takeLink({ href: 'http://h/?session=lab#token=abc' }, history, storage), { session: 'lab', token: 'abc' });
+  assert.deepEqual(replaced, ['http://h/?session=lab']);
+  // A reload: the address holds no token, the tab does.
+  assert.deepEqual(takeLink({ href: 'http://h/?session=lab' }, history, storage), { session: 'lab', token: 'abc' });
+  assert.equal(replaced.length, 1, 'nothing to take out');
+  assert.deepEqual(takeLink({ href: 'http://h/?session=other' }, history, storage), { session: 'other', token: '' });
 });
 
 test('edits in flight at a drop are sent again under their seq after a resume', async () => {

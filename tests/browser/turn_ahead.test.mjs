@@ -106,7 +106,9 @@ async function turnLeft(page) {
 }
 
 test('a turn key turns the picture before the frame comes back, and not with the switch off', async () => {
-  const context = await site.browser.newContext({ viewport: VIEWPORT });
+  // bypassCSP: the test's own style tag (HIDE_OVERLAYS) is inline, which the
+  // page's Content-Security-Policy refuses, as it should.
+  const context = await site.browser.newContext({ viewport: VIEWPORT, bypassCSP: true });
   // The page's scripts and styles come straight from the server (as from a
   // cache); the page itself and its WebSocket (which routes do not see) go
   // through the slow link. (Chromium lets a page it did not fetch from a

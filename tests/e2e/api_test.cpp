@@ -25,6 +25,7 @@ namespace asio = boost::asio;
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace json = boost::json;
+using test::http_call;
 using test::http_request;
 using test::test_server;
 using test::tiny_site;
@@ -104,7 +105,7 @@ TEST(Api, LevelsListsJsonFilesDirectlyUnderTheRoot) {
   site.dir.write("outside.json", "{}");
   fs::create_symlink(site.dir.path() / "outside.json", site.levels() / "link.json");
   test_server srv(site);
-  const auto r = http_request(srv.port(), "/api/levels");
+  const auto r = http_call(srv.port(), "GET", "/api/levels", "", srv.editor_token());
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.content_type, "application/json");
   EXPECT_EQ(json::parse(r.body), json::parse(R"({"levels":[{"name":"b","file":"b.json"},
@@ -123,7 +124,7 @@ TEST(Api, AssetsListsModelsAndTexturesRecursively) {
   fs::create_directory_symlink(site.dir.path() / "secret", site.levels() / "secret_dir");
   fs::create_symlink(site.levels() / "cube.obj", site.levels() / "assets" / "inside.obj");
   test_server srv(site);
-  const auto r = http_request(srv.port(), "/api/assets");
+  const auto r = http_call(srv.port(), "GET", "/api/assets", "", srv.editor_token());
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(json::parse(r.body), json::parse(R"({"models":["assets/house.obj","assets/inside.obj","cube.obj"],
                                                  "textures":["assets/ghost.png"],"textured":[],
@@ -144,10 +145,52 @@ TEST(Api, AssetListMarksTheModelsWithTexturesAndNamesTheirImages) {
   site.dir.write("secret.mtl", "newmtl t\nmap_Kd x.png\n");
   site.dir.write("levels/assets/sneaky.obj", std::string("mtllib ../../secret.mtl\n") + triangle_obj);
   test_server srv(site);
-  const auto listed = json::parse(http_request(srv.port(), "/api/assets").body);
+  const auto listed = json::parse(http_call(srv.port(), "GET", "/api/assets", "", srv.editor_token()).body);
   EXPECT_EQ(listed.as_object().at("textured"), json::parse(R"(["assets/crate.obj"])"));
   EXPECT_EQ(listed.as_object().at("texture_images"),
             json::parse(R"({"assets/crate.obj":["assets/crate.jpg","assets/maps/side.png"]})"));
+}
+
+TEST(Api, ListingsNeedASessionsTokenOrTheAdminToken) {
+  tiny_site site;
+  test_server srv(site);
+  for (const char* path : {"/api/levels", "/api/assets"}) {
+    const auto stranger = http_request(srv.port(), path);
+    EXPECT_EQ(stranger.status, 401) << path;
+    EXPECT_EQ(stranger.field("www-authenticate"), "Bearer") << path;
+    EXPECT_EQ(json::parse(stranger.body).at("error").at("code"), "unauthorized") << path;
+    EXPECT_EQ(http_call(srv.port(), "GET", path, "", "not-a-token").status, 401) << path;
+    // A token in the query is no credential: only the header is read.
+    EXPECT_EQ(http_request(srv.port(), std::string(path) + "?token=" + srv.editor_token()).status, 401);
+    for (const std::string& token : {srv.editor_token(), srv.viewer_token(), srv.get().admin_token()})
+      EXPECT_EQ(http_call(srv.port(), "GET", path, "", token).status, 200) << path;
+  }
+}
+
+// The headers every answer carries, and the page's own policy.
+TEST(Api, EveryAnswerCarriesTheSecurityHeadersAndThePageItsPolicy) {
+  tiny_site site;
+  test_server srv(site);
+  const auto page = http_request(srv.port(), "/?session=lobby");
+  const auto script = http_request(srv.port(), "/app.js");
+  const auto api = http_call(srv.port(), "GET", "/api/levels", "", srv.editor_token());
+  const auto missing = http_request(srv.port(), "/nothing-here");
+  const auto api_error = http_request(srv.port(), "/api/assets");
+  ASSERT_EQ(page.status, 200);
+  ASSERT_EQ(script.status, 200);
+  ASSERT_EQ(missing.status, 404);
+  for (auto* r : {&page, &script, &api, &missing, &api_error}) {
+    EXPECT_EQ(r->field("x-content-type-options"), "nosniff") << r->body;
+    EXPECT_EQ(r->field("referrer-policy"), "no-referrer") << r->body;
+    EXPECT_FALSE(r->fields.contains("strict-transport-security")) << "HSTS only over HTTPS";
+  }
+  const std::string csp = page.field("content-security-policy");
+  for (const char* part : {"default-src 'none'", "script-src 'self'", "style-src 'self'",
+                           "img-src 'self' blob:", "connect-src 'self'", "frame-ancestors 'none'"})
+    EXPECT_NE(csp.find(part), std::string::npos) << part << " in " << csp;
+  EXPECT_EQ(csp.find("unsafe"), std::string::npos) << csp;
+  EXPECT_EQ(page.field("cache-control"), "no-store");
+  EXPECT_FALSE(script.fields.contains("content-security-policy"));
 }
 
 TEST(Api, UnknownRoutesAndMethodsAreJsonErrors) {
@@ -157,7 +200,7 @@ TEST(Api, UnknownRoutesAndMethodsAreJsonErrors) {
   EXPECT_EQ(missing.status, 404);
   EXPECT_EQ(missing.content_type, "application/json");
   EXPECT_EQ(http_request(srv.port(), "/api/levels", "DELETE").status, 405);
-  EXPECT_EQ(http_request(srv.port(), "/api/levels", "HEAD").status, 200);
+  EXPECT_EQ(http_request(srv.port(), "/api/levels", "HEAD").status, 401);  // no token
 }
 
 TEST(Api, UploadOfAValidObjIsStoredAndListed) {
@@ -168,7 +211,7 @@ TEST(Api, UploadOfAValidObjIsStoredAndListed) {
   EXPECT_EQ(r.body.as_object().at("asset"), "assets/uploads/tri.obj");
   EXPECT_TRUE(r.body.as_object().at("warnings").is_array());
   EXPECT_TRUE(fs::is_regular_file(uploads(site) / "tri.obj"));
-  const auto listed = json::parse(http_request(srv.port(), "/api/assets").body);
+  const auto listed = json::parse(http_call(srv.port(), "GET", "/api/assets", "", srv.editor_token()).body);
   EXPECT_EQ(listed.as_object().at("models"), json::parse(R"(["assets/uploads/tri.obj","cube.obj"])"));
   // No temporary is left beside it.
   EXPECT_EQ(std::distance(fs::directory_iterator(uploads(site)), fs::directory_iterator()), 1);
@@ -274,7 +317,7 @@ TEST(Api, PngUploadValidAndBroken) {
   const auto good = upload(srv.port(), "dot.png", png_bytes(), srv.editor_token());
   ASSERT_EQ(good.status, 201) << error_message_of(good);
   EXPECT_EQ(good.body.as_object().at("asset"), "assets/uploads/dot.png");
-  const auto listed = json::parse(http_request(srv.port(), "/api/assets").body);
+  const auto listed = json::parse(http_call(srv.port(), "GET", "/api/assets", "", srv.editor_token()).body);
   EXPECT_EQ(listed.as_object().at("textures"), json::parse(R"(["assets/uploads/dot.png"])"));
 
   std::string broken = png_bytes();

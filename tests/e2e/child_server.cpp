@@ -20,7 +20,7 @@ namespace roomcast::test {
 
 namespace {
 
-// The token in a link ".../?session=lobby&token=<hex>".
+// The token in a link ".../?session=lobby#token=<hex>".
 std::string token_of(const std::string& out, const std::string& label) {
   std::smatch m;
   if (!std::regex_search(out, m, std::regex(label + " link: \\S*token=([0-9A-Za-z_-]+)"))) return {};

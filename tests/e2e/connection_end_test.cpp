@@ -65,6 +65,44 @@ TEST(ConnectionEnd, ARegeneratedLinkIsLinkRegenerated) {
   expect_closed(viewer, 1008, "link_regenerated");
 }
 
+TEST(ConnectionEnd, ARemovedParticipantIsRemovedAndCannotResume) {
+  tiny_site site;
+  test_server srv(site);
+  peer editor(srv.port()), viewer(srv.port());
+  ASSERT_FALSE(editor.join(srv.editor_token(), "Ann").empty());
+  const std::string vic = viewer.join(srv.viewer_token(), "Vic");
+  ASSERT_FALSE(vic.empty());
+  const std::string resume = text(viewer.welcome, "resume");
+  ASSERT_FALSE(resume.empty());
+  editor.send(json::object{{"type", "remove_participant"}, {"seq", 1}, {"id", vic}});
+  const auto removed = editor.next("removed");
+  ASSERT_TRUE(removed);
+  EXPECT_EQ(text(*removed, "id"), vic);
+  EXPECT_EQ(removed->at("re"), 1);
+  expect_closed(viewer, 1008, "removed");
+  // Their resume secret is dead: the link joins again, as somebody new.
+  peer back(srv.port());
+  EXPECT_NE(back.join(srv.viewer_token(), "Vic", "lobby", resume), vic);
+  EXPECT_EQ(back.welcome.at("resumed"), false);
+}
+
+TEST(ConnectionEnd, OnlyAnEditorRemovesAndOnlySomeoneElse) {
+  tiny_site site;
+  test_server srv(site);
+  peer editor(srv.port()), viewer(srv.port());
+  const std::string ann = editor.join(srv.editor_token(), "Ann");
+  ASSERT_FALSE(viewer.join(srv.viewer_token(), "Vic").empty());
+  viewer.send(json::object{{"type", "remove_participant"}, {"seq", 1}, {"id", ann}});
+  EXPECT_EQ(text(last_error(viewer), "code"), "forbidden");
+  editor.send(json::object{{"type", "remove_participant"}, {"seq", 2}, {"id", ann}});
+  EXPECT_EQ(text(last_error(editor), "code"), "invalid_argument");
+  editor.send(json::object{{"type", "remove_participant"}, {"seq", 3}, {"id", "c999"}});
+  EXPECT_EQ(text(last_error(editor), "code"), "not_found");
+  // Nobody was removed: both still get answers.
+  editor.send(json::object{{"type", "remove_participant"}, {"seq", 4}, {"id", ""}});
+  EXPECT_EQ(text(last_error(editor), "code"), "invalid_argument");
+}
+
 TEST(ConnectionEnd, AMessageOverTheLimitIsTooLarge) {
   tiny_site site;
   test_server srv(site, [](server_options& o) { o.max_message_bytes = 1024; });

@@ -60,7 +60,7 @@ json::object parse_object(const std::string& body) {
   return !ec && v.is_object() ? v.as_object() : json::object{};
 }
 
-// The token in a link ".../?session=...&token=...".
+// The token in a link ".../?session=...#token=...".
 std::string token_of(const std::string& link) {
   const auto at = link.find("token=");
   return at == std::string::npos ? std::string() : link.substr(at + 6);

@@ -44,13 +44,13 @@ TEST(Links, WithoutAPublicUrlTheApiNamesTheHostTheRequestCameTo) {
   tiny_site site;
   test_server srv(site, [](server_options& o) { o.host = "0.0.0.0"; });
   const json::value made = json::parse(make_session(srv, "Host: roomcast.test:4433\r\n"));
-  EXPECT_TRUE(text(made, "editor_link").starts_with("http://roomcast.test:4433/?session=default&token="))
+  EXPECT_TRUE(text(made, "editor_link").starts_with("http://roomcast.test:4433/?session=default#token="))
       << made;
   // The welcome's links stay relative: the page makes them absolute with its own address.
   ws_client c(srv.port());
   auto w = c.join(srv.editor_token());
   ASSERT_TRUE(w);
-  EXPECT_TRUE(text(w->at("links"), "editor").starts_with("/?session=lobby&token="));
+  EXPECT_TRUE(text(w->at("links"), "editor").starts_with("/?session=lobby#token="));
   // What the server prints never names 0.0.0.0.
   EXPECT_EQ(srv.get().listen_url(), "http://0.0.0.0:" + std::to_string(srv.port()));
   EXPECT_EQ(srv.get().link(srv.editor_token()).find("0.0.0.0"), std::string::npos);
@@ -62,15 +62,15 @@ TEST(Links, APublicUrlNamesEveryLinkAndMayOpenSessions) {
   test_server srv(site, [](server_options& o) { o.public_url = "https://Levels.Example.org/"; });
   const std::string base = "https://levels.example.org";
   EXPECT_EQ(srv.get().base_url(), base);
-  EXPECT_TRUE(srv.get().link(srv.editor_token()).starts_with(base + "/?session=lobby&token="));
+  EXPECT_TRUE(srv.get().link(srv.editor_token()).starts_with(base + "/?session=lobby#token="));
   const json::value made = json::parse(make_session(srv, "Host: 127.0.0.1\r\n"));
-  EXPECT_TRUE(text(made, "editor_link").starts_with(base + "/?session=default&token=")) << made;
-  EXPECT_TRUE(text(made, "viewer_link").starts_with(base + "/?session=default&token=")) << made;
+  EXPECT_TRUE(text(made, "editor_link").starts_with(base + "/?session=default#token=")) << made;
+  EXPECT_TRUE(text(made, "viewer_link").starts_with(base + "/?session=default#token=")) << made;
   ws_client c(srv.port());
   auto w = c.join(srv.editor_token());
   ASSERT_TRUE(w);
-  EXPECT_TRUE(text(w->at("links"), "editor").starts_with(base + "/?session=lobby&token="));
-  EXPECT_TRUE(text(w->at("links"), "viewer").starts_with(base + "/?session=lobby&token="));
+  EXPECT_TRUE(text(w->at("links"), "editor").starts_with(base + "/?session=lobby#token="));
+  EXPECT_TRUE(text(w->at("links"), "viewer").starts_with(base + "/?session=lobby#token="));
 }
 
 TEST(Links, ForwardedHeadersCountOnlyFromATrustedProxy) {

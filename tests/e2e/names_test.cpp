@@ -183,9 +183,9 @@ void expect_answer(const level_case& c, const answer& got, const char* where) {
       << where << " " << shown(c.input) << ": " << got.message;
 }
 
-std::set<std::string> listed_levels(std::uint16_t port) {
+std::set<std::string> listed_levels(std::uint16_t port, const std::string& token) {
   std::set<std::string> out;
-  const auto r = http_request(port, "/api/levels");
+  const auto r = test::http_call(port, "GET", "/api/levels", "", token);
   const json::value body = json::parse(r.body);
   for (const json::value& l : body.at("levels").as_array()) {
     const std::string name(l.at("name").as_string());
@@ -221,7 +221,7 @@ TEST(Names, ALevelNameGetsOneAnswerAndOneMessageOnEveryEntryPoint) {
     if (c.listed_level) accepted_names.insert(*level::level_name_of(c.input));
   }
   // What is listed is exactly what was accepted as a level name.
-  EXPECT_EQ(listed_levels(srv.port()), accepted_names);
+  EXPECT_EQ(listed_levels(srv.port(), srv.editor_token()), accepted_names);
 
   // save_level takes level names by the same rule, and says the same: an
   // OBJ path is a level to load, never a name to save under.
@@ -238,7 +238,7 @@ TEST(Names, ALevelNameGetsOneAnswerAndOneMessageOnEveryEntryPoint) {
   }
   // A level saved under a new name is listed, and loads by that name.
   accepted_names.insert("a");
-  EXPECT_EQ(listed_levels(srv.port()), accepted_names);
+  EXPECT_EQ(listed_levels(srv.port(), srv.editor_token()), accepted_names);
   EXPECT_TRUE(edit_answer(a, "load_level", "a", ++seq).ok);
 }
 
@@ -344,7 +344,8 @@ TEST(Names, AnUploadNameGetsTheRuleTheAssetListingFollows) {
   }
   // Every model and texture stored is listed, with its extension in any case;
   // materials are not listed; nothing refused is.
-  const json::value listing = json::parse(http_request(srv.port(), "/api/assets").body);
+  const json::value listing =
+      json::parse(test::http_call(srv.port(), "GET", "/api/assets", "", srv.editor_token()).body);
   std::set<std::string> listed;
   for (const char* kind : {"models", "textures"})
     for (const json::value& v : listing.at(kind).as_array()) {

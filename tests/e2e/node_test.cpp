@@ -95,7 +95,7 @@ TEST(Node, PostSessionsTakesTheSessionNameFromTheQuery) {
       http_call(srv.port(), "POST", "/api/sessions?session=q1", R"({"level":"default"})", admin);
   ASSERT_EQ(from_query.status, 201) << from_query.body;
   EXPECT_EQ(text(parse_object(from_query.body), "session"), "q1");
-  EXPECT_TRUE(text(parse_object(from_query.body), "editor_link").find("?session=q1&token=") !=
+  EXPECT_TRUE(text(parse_object(from_query.body), "editor_link").find("?session=q1#token=") !=
               std::string::npos);
 
   // Both may name it when they agree.

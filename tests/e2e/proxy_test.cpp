@@ -91,7 +91,7 @@ TEST(Proxy, NginxTerminatesTlsInFrontOfRoomcast) {
   // Links name the address the browser used, from nginx's forwarded headers.
   const json::value made = json::parse(make_session(port, tls, srv.admin_token()));
   const std::string link(made.as_object().at("editor_link").as_string());
-  EXPECT_TRUE(link.starts_with("https://localhost:" + std::to_string(port) + "/?session=default&token="))
+  EXPECT_TRUE(link.starts_with("https://localhost:" + std::to_string(port) + "/?session=default#token="))
       << link;
 }
 

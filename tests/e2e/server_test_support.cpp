@@ -1,5 +1,6 @@
 #include "tests/e2e/server_test_support.hpp"
 
+#include <cctype>
 #include <stdexcept>
 
 #include <spdlog/spdlog.h>
@@ -177,6 +178,24 @@ void ws_client::ack(std::uint32_t frame) {
   send(json::serialize(json::object{{"type", "ack"}, {"frame", frame}}));
 }
 
+namespace {
+
+http_reply reply_of(const http::response<http::string_body>& res) {
+  http_reply out;
+  out.status = int(res.result_int());
+  out.content_type = std::string(res[http::field::content_type]);
+  out.content_length = std::string(res[http::field::content_length]);
+  out.body = res.body();
+  for (const auto& f : res) {
+    std::string name(f.name_string());
+    for (char& c : name) c = char(std::tolower(static_cast<unsigned char>(c)));
+    out.fields[name] = std::string(f.value());
+  }
+  return out;
+}
+
+}  // namespace
+
 http_reply http_request(std::uint16_t port, const std::string& target, const std::string& method,
                         const std::string& extra_header) {
   asio::io_context ioc;
@@ -192,13 +211,7 @@ http_reply http_request(std::uint16_t port, const std::string& target, const std
   http::response_parser<http::string_body> parser;
   parser.skip(method == "HEAD");
   http::read(socket, buffer, parser);
-  const auto& res = parser.get();
-  http_reply out;
-  out.status = int(res.result_int());
-  out.content_type = std::string(res[http::field::content_type]);
-  out.content_length = std::string(res[http::field::content_length]);
-  out.body = res.body();
-  return out;
+  return reply_of(parser.get());
 }
 
 http_reply http_call(std::uint16_t port, const std::string& method, const std::string& target,
@@ -216,8 +229,7 @@ http_reply http_call(std::uint16_t port, const std::string& method, const std::s
   beast::flat_buffer buffer;
   http::response<http::string_body> res;
   http::read(socket, buffer, res);
-  return {int(res.result_int()), std::string(res[http::field::content_type]),
-          std::string(res[http::field::content_length]), res.body()};
+  return reply_of(res);
 }
 
 namespace {

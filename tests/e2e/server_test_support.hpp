@@ -6,6 +6,7 @@
 #include <deque>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -120,6 +121,12 @@ struct http_reply {
   std::string content_type;
   std::string content_length;
   std::string body;
+  std::map<std::string, std::string> fields;  // every header, by its lower-case name
+  // A header's value, or "" when the answer has none.
+  std::string field(const std::string& lower_case_name) const {
+    const auto it = fields.find(lower_case_name);
+    return it == fields.end() ? std::string() : it->second;
+  }
 };
 // One request on a fresh connection; `target` is sent exactly as given.
 http_reply http_request(std::uint16_t port, const std::string& target, const std::string& method = "GET",

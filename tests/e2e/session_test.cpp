@@ -35,7 +35,7 @@ json::object parse_object(const std::string& body) {
   return !ec && v.is_object() ? v.as_object() : json::object{};
 }
 
-// The token in a link "/?session=...&token=...".
+// The token in a link "/?session=...#token=...".
 std::string token_of(const json::value& link) {
   const std::string s(link.as_string());
   return s.substr(s.find("token=") + 6);
@@ -51,7 +51,7 @@ TEST(Sessions, TheAdminMakesAndListsSessionsAndNobodyElseMay) {
   EXPECT_EQ(text(m, "session"), "default");  // the level's name: "lobby" is the first session's
   EXPECT_EQ(text(m, "level"), "tiny");
   // Absolute, for the address the request came to (its Host header).
-  EXPECT_TRUE(text(m, "editor_link").starts_with("http://127.0.0.1/?session=default&token=")) << made.body;
+  EXPECT_TRUE(text(m, "editor_link").starts_with("http://127.0.0.1/?session=default#token=")) << made.body;
   EXPECT_NE(token_of(m.at("editor_link")), token_of(m.at("viewer_link")));
 
   // The same level again gets a name of its own; a name asked for that is taken is refused.

@@ -185,6 +185,25 @@ TEST(Tls, PlainHttpToTheTlsPortIsRedirectedOrRefusedAndClosed) {
   EXPECT_TRUE(junk.starts_with("HTTP/1.1 400")) << junk;
 }
 
+TEST(Tls, AnswersOverHttpsCarryHsts) {
+  test_ca ca;
+  tiny_site site;
+  test_server srv(site, with_tls(ca.issue("server")));
+  asio::io_context ioc;
+  auto stream = test::connect_stream(ioc, srv.port(), test::tls_client{ca.ca_file(), "localhost"});
+  http::request<http::empty_body> req{http::verb::get, "/?session=lobby", 11};
+  req.set(http::field::host, "localhost");
+  req.keep_alive(false);
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  EXPECT_EQ(res.result_int(), 200u);
+  EXPECT_EQ(res["Strict-Transport-Security"], "max-age=31536000");
+  EXPECT_EQ(res["X-Content-Type-Options"], "nosniff");
+  EXPECT_EQ(res["Referrer-Policy"], "no-referrer");
+}
+
 // A client of `ca` connects, or throws; the welcome it got.
 bool joins(std::uint16_t port, const test_ca& ca, const std::string& token) {
   ws_client c(port, test::tls_client{ca.ca_file(), "localhost"});

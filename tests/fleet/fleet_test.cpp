@@ -59,7 +59,7 @@ class fleet_test : public ::testing::Test {
     return std::nullopt;
   }
 
-  // The token of a link ("/?session=S&token=T").
+  // The token of a link ("/?session=S#token=T").
   static std::string token_of(const json::value& link) {
     const std::string s(link.as_string());
     return s.substr(s.find("token=") + 6);

@@ -105,6 +105,7 @@ export class Editor {
       },
     });
     this.levels_ = new Levels({
+      token,
       edit: (op, origin) => this.edit(op, origin),
       feedback,
       objAssets: () => this.library_.assets.models,

@@ -12,9 +12,10 @@ export const LEVEL_NAME = /^[A-Za-z0-9_-]{1,64}(\.json)?$/;
 export class Levels {
   // elements: {select, load, save, saveAs, name, status}; edit(op, origin)
   // sends an edit; feedback: the page's Feedback; objAssets(): OBJ paths
-  // that can be loaded as a level.
-  constructor({ elements, edit, feedback, objAssets }) {
+  // that can be loaded as a level; token(): the link's token, for the list.
+  constructor({ elements, edit, feedback, objAssets, token }) {
     this.e_ = elements;
+    this.token_ = token;
     this.objAssets_ = objAssets;
     const { select, load, save, saveAs, name } = elements;
     load.addEventListener('click', () => {
@@ -38,7 +39,7 @@ export class Levels {
     const { select, status } = this.e_;
     let levels;
     try {
-      levels = await listLevels();
+      levels = await listLevels(this.token_());
     } catch (e) {
       status.textContent = `Could not read the level list: ${e.message}`;
       return;

@@ -1,6 +1,6 @@
 // The panel's "Add" section, for the page's lifetime: the models and
 // textures of the levels folder (GET /api/assets) to place in the view, a
-// light at the camera, and uploads of OBJ, MTL and PNG files (picked or
+// light at the camera, and uploads of OBJ, MTL, PNG and JPEG files (picked or
 // dropped), each file's result shown in words.
 
 import { listAssets, uploadAsset, uploadOrder } from '../net/api.js';
@@ -32,7 +32,7 @@ export class Library {
   async refresh(prefer = {}) {
     const { models, textures, status } = this.e_;
     try {
-      this.assets = await listAssets();
+      this.assets = await listAssets(this.token_());
       status.textContent = '';
     } catch (e) {
       status.textContent = `Could not read the asset list: ${e.message}`;

@@ -1,5 +1,6 @@
-// The server's HTTP API (docs/http-api.md): the level and asset lists, and
-// asset uploads with the editor token.
+// The server's HTTP API (docs/http-api.md): the level and asset lists (with
+// the link's token), and asset uploads with the editor token. The token goes
+// in the Authorization header, never in a URL.
 
 export class ApiError extends Error {
   constructor(status, code, message) {
@@ -24,10 +25,10 @@ async function readJson(response) {
   return body;
 }
 
-async function getJson(path) {
+async function getJson(path, token) {
   let response;
   try {
-    response = await fetch(path, { cache: 'no-store' });
+    response = await fetch(path, { cache: 'no-store', headers: { Authorization: `Bearer ${token}` } });
   } catch (e) {
     throw new ApiError(0, 'network', 'the server could not be reached');
   }
@@ -35,15 +36,15 @@ async function getJson(path) {
 }
 
 // [{name, file}], sorted by name.
-export async function listLevels() {
-  const body = await getJson('/api/levels');
+export async function listLevels(token) {
+  const body = await getJson('/api/levels', token);
   return Array.isArray(body?.levels) ? body.levels : [];
 }
 
 // {models: [path], textures: [path], textured: [model path],
 //  textureImages: {model path: [image path]}}.
-export async function listAssets() {
-  const body = await getJson('/api/assets');
+export async function listAssets(token) {
+  const body = await getJson('/api/assets', token);
   const images = body?.texture_images;
   return {
     models: Array.isArray(body?.models) ? body.models : [],

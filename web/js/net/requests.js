@@ -23,7 +23,7 @@ export class RequestError extends Error {
 
 // Events (CustomEvent):
 //   settled [{origin, ok, reply}] a tracked request was answered: ok is true
-//                                 for applied/picked/links, false for error
+//                                 for applied/picked/links/removed, false for error
 //   pending [{origin}]            the number of requests in flight for origin changed
 export class Requests extends EventTarget {
   // send(message) → seq, or -1 when nothing could be sent; resend(message)
@@ -90,6 +90,7 @@ export class Requests extends EventTarget {
         return true;
       case 'picked':
       case 'links':
+      case 'removed':
         this.finish_(re, true, message);
         return true;
       case 'applied':

@@ -16,6 +16,12 @@ export function endedMessage(code, role = null) {
           'working. Ask an editor for the new link.',
       };
     }
+    case 'removed':
+      return {
+        code,
+        title: 'You were removed from this session',
+        text: 'An editor removed you. Opening the link again joins again, unless they made a new one.',
+      };
     case 'not_found':
       return { code, title: 'No such session', text: 'This server has no session of that name. Check the link.' };
     case 'full':

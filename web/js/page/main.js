@@ -5,6 +5,7 @@
 // page_state.js.
 
 import { Connection, socketUrl } from '../net/connection.js';
+import { rememberToken, takeLink } from '../net/link.js';
 import { Editor } from '../editor/editor.js';
 import { EndedCard, endedMessage } from './ended.js';
 import { Feedback } from '../ui/feedback.js';
@@ -32,7 +33,7 @@ import { WarpView } from '../view/warp_view.js';
 const $ = (id) => document.getElementById(id);
 
 // Changes the page's address in place (no reload), so a reload joins the
-// same way.
+// same way. The token is never put back in it (net/link.js).
 function replaceLink(changes) {
   const url = new URL(window.location.href);
   for (const [k, v] of Object.entries(changes)) url.searchParams.set(k, v);
@@ -40,7 +41,7 @@ function replaceLink(changes) {
 }
 
 // The connection and what shows it: state, viewer, input, overlay.
-function createCore(params) {
+function createCore(params, address) {
   const scene = new SceneStore();
   const state = createPageState(scene);
   const canvas = $('view');
@@ -48,8 +49,8 @@ function createCore(params) {
   const who = readName(params, storage);
   state.name = who.name;
   // The token of this page's link; it changes when we regenerate our own link.
-  const link = { token: params.get('token') || '' };
-  const session = params.get('session') || 'lobby';
+  const link = { token: address.token };
+  const { session } = address;
   const conn = new Connection({
     url: socketUrl(window.location, session),
     session,
@@ -105,6 +106,12 @@ function createPanels(core) {
     state, scene, requests, feedback: new Feedback(), picker, mode, canvas, notices, token: () => link.token,
     nameOf: (id) => people.nameOf(id), looking: () => input.looking, storage: core.storage,
   });
+  // An editor's "Remove" on someone in the People panel.
+  people.addEventListener('remove', (e) => {
+    requests.request({ type: 'remove_participant', id: e.detail.id }, 'people.remove')
+      .then(() => notices.show(`${people.nameOf(e.detail.id) || e.detail.id} was removed`))
+      .catch((err) => notices.show(`Could not remove: ${err.message}`));
+  });
   const following = new Following({
     state, people, banner: $('following'), input, notices, send: (m) => conn.send(m),
   });
@@ -145,7 +152,7 @@ function takeLinks(p, links) {
   if (own && own !== p.link.token) {
     p.link.token = own;
     p.conn.setToken(own);
-    replaceLink({ token: own });
+    rememberToken(p.state.session || 'lobby', own);
   }
 }
 
@@ -164,7 +171,10 @@ function onConnectionState(p, detail) {
   state.ended = endedMessage(conn.ended, state.role);
   // A refusal came with its own error message, already shown; an end the
   // server gave only in its close reason did not.
-  if (!state.lastError) overlay.showError(describeError({ code: 'unauthorized', message: detail.error }));
+  if (!state.lastError) {
+    const end = conn.ended === 'removed' ? { code: 'removed' } : { code: 'unauthorized', message: detail.error };
+    overlay.showError(describeError(end));
+  }
   p.ended.show(state.ended);
   p.following.set(null);
 }
@@ -191,6 +201,7 @@ function onWelcome(p, { message, reconnected, resumed }) {
   // Edits in flight at the drop go again, onto the welcome's scene.
   requests.rejoined(resumed);
   share.setRole(message.role);
+  people.setEditor(message.role === 'editor');
   if (message.role === 'editor') takeLinks(p, message.links || null);
   // The server could not keep this session's state on disk: say so at once.
   if (message.role === 'editor' && typeof message.read_only === 'string') overlay.showError(message.read_only);
@@ -233,6 +244,7 @@ function onServerMessage(p, m) {
       p.editor.applied(m);
       break;
     case 'picked':
+    case 'removed':
       p.requests.handle(m);
       break;
     case 'links':
@@ -311,7 +323,9 @@ function wireHint(canvas) {
 }
 
 function main() {
-  const core = createCore(new URLSearchParams(window.location.search));
+  // Before anything else reads the address: the token leaves it here.
+  const address = takeLink();
+  const core = createCore(new URLSearchParams(window.location.search), address);
   window.roomcast = core.state;
   const p = { ...core, ...createPanels(core) };
   wireName(p);

@@ -48,6 +48,7 @@ export class Follower {
 //   goto     [{id}] "Go to" was pressed for id
 //   follow   [{id}] "Follow" was pressed for id (null: stop following)
 //   rename   []     our own "Rename" was pressed
+//   remove   [{id}] an editor's "Remove" was pressed for id
 export class PeoplePanel extends EventTarget {
   // elements: {toggle (the button over the view), card, list}.
   constructor({ toggle, card, list }) {
@@ -59,6 +60,7 @@ export class PeoplePanel extends EventTarget {
     this.selfId_ = null;
     this.following_ = null;
     this.participants_ = [];
+    this.editor_ = false; // editors see a Remove button on the others' rows
 
     toggle.addEventListener('click', () => this.setOpen(card.hidden));
     card.querySelector('[data-action="close"]')?.addEventListener('click', () => this.setOpen(false));
@@ -69,6 +71,7 @@ export class PeoplePanel extends EventTarget {
       const { id } = row.dataset;
       const action = button.dataset.action;
       if (action === 'rename') this.dispatchEvent(new CustomEvent('rename'));
+      else if (action === 'remove') this.dispatchEvent(new CustomEvent('remove', { detail: { id } }));
       else if (action === 'goto') this.dispatchEvent(new CustomEvent('goto', { detail: { id } }));
       else if (action === 'follow') {
         this.dispatchEvent(new CustomEvent('follow', { detail: { id: this.following_ === id ? null : id } }));
@@ -78,6 +81,12 @@ export class PeoplePanel extends EventTarget {
   }
 
   get open() { return !this.card_.hidden; }
+
+  // Whether this page is an editor's, who may remove others.
+  setEditor(editor) {
+    this.editor_ = editor;
+    for (const r of this.rows_.values()) if (r.remove) r.remove.hidden = !editor;
+  }
 
   setOpen(open) {
     this.card_.hidden = !open;
@@ -140,6 +149,7 @@ export class PeoplePanel extends EventTarget {
       name: el('span', { class: 'person-name' }),
       role: el('span', { class: 'person-role' }),
       follow: null,
+      remove: null,
     };
     const actions = el('span', { class: 'person-actions' });
     if (self) {
@@ -148,10 +158,13 @@ export class PeoplePanel extends EventTarget {
           dataset: { action: 'rename' } }));
     } else {
       r.follow = el('button', { type: 'button', dataset: { action: 'follow' } });
+      r.remove = el('button', { type: 'button', textContent: 'Remove', hidden: !this.editor_,
+        title: 'End their connection (their link still works unless you make a new one)',
+        dataset: { action: 'remove' } });
       actions.append(
         el('button', { type: 'button', textContent: 'Go to', title: 'Put your view where theirs is',
           dataset: { action: 'goto' } }),
-        r.follow);
+        r.follow, r.remove);
     }
     r.row = el('li', { class: self ? 'person self' : 'person', dataset: { id: p.id } },
       r.swatch, r.name, r.role, actions);

@@ -3,11 +3,13 @@
 // each with Copy and "New link", which makes the old one stop working
 // after the user confirms.
 
+import { tokenInUrl } from '../net/link.js';
+
 const ROLES = ['editor', 'viewer'];
 const COPIED_SHOW_MS = 2500;
 const NEW_LINK_SHOW_MS = 8000;
 
-// A link as the server gives it ("/?session=...&token=...") made absolute
+// A link as the server gives it ("/?session=...#token=...") made absolute
 // for this page's origin; '' for none.
 export function absoluteLink(link, origin) {
   if (typeof link !== 'string' || !link) return '';
@@ -18,10 +20,10 @@ export function absoluteLink(link, origin) {
   }
 }
 
-// The token of a link, or ''.
+// The token of a link (in its fragment, or an old link's query), or ''.
 export function tokenOf(link) {
   try {
-    return new URL(link, 'http://x').searchParams.get('token') || '';
+    return tokenInUrl(new URL(link, 'http://x'));
   } catch (e) {
     return '';
   }

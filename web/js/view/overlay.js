@@ -22,6 +22,7 @@ const ERROR_WORDS = {
   rate_limited: 'Too many messages; the server is slowing the page down.',
   asset_error: 'An asset could not be loaded.',
   conflict: 'Someone else changed that in the meantime.',
+  removed: 'An editor removed you from this session.',
 };
 
 export function describeError(message) {
