@@ -33,4 +33,4 @@ mkdir -p /usr/share/nodejs
 cd "$here"
 ((${#@})) || set -- *.test.mjs
 exec unshare -m bash -c 'mount --bind "$1/root/usr/share/nodejs" /usr/share/nodejs && shift && exec "$@"' \
-  _ "$work" "$node18" --test "$@"
+  _ "$work" "$node18" --import "$here/node18_globals.mjs" --test "$@"
