@@ -50,7 +50,9 @@ std::string run(const std::string& command) {
 
 // Whether `word` occurs in `text` not as part of a longer option or name.
 bool mentions(const std::string& text, const std::string& word) {
-  const auto is_name = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_'; };
+  const auto is_name = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_';
+  };
   for (auto at = text.find(word); at != std::string::npos; at = text.find(word, at + 1)) {
     const std::size_t end = at + word.size();
     if ((at == 0 || !is_name(text[at - 1])) && (end == text.size() || !is_name(text[end]))) return true;
@@ -64,14 +66,16 @@ TEST(DocDrift, EveryOptionOfRoomcastHelpIsDocumented) {
   const std::string docs = all_docs();
   std::set<std::string> options;
   const std::regex option(R"(--[a-z][a-z0-9-]*)");
-  for (std::sregex_iterator it(help.begin(), help.end(), option), end; it != end; ++it) options.insert(it->str());
+  for (std::sregex_iterator it(help.begin(), help.end(), option), end; it != end; ++it)
+    options.insert(it->str());
   for (const auto& o : options) EXPECT_TRUE(mentions(docs, o)) << o << " is in --help and in no doc";
 }
 
 // A `code` span that names a path in the repository: it starts with one of
 // the tree's top folders and holds no placeholder, pattern or ellipsis.
 bool names_repo_path(const std::string& span) {
-  static const std::regex path(R"((bench|codecs|collision|common|docker|docs|fuzz|level|levels|renderer|scripts|server|tests|tools|web)/[A-Za-z0-9_./-]*)");
+  static const std::regex path(
+      R"((bench|codecs|collision|common|docker|docs|fuzz|level|levels|renderer|scripts|server|tests|tools|web)/[A-Za-z0-9_./-]*)");
   if (!std::regex_match(span, path)) return false;
   return span.find("...") == std::string::npos && span.find("..") == std::string::npos;
 }
@@ -84,8 +88,10 @@ std::string prose(const std::string& text) {
   while (start < text.size()) {
     const std::size_t end = std::min(text.find('\n', start), text.size());
     const std::string line = text.substr(start, end - start);
-    if (line.find("```") != std::string::npos) fenced = !fenced;
-    else if (!fenced) out += line + "\n";
+    if (line.find("```") != std::string::npos)
+      fenced = !fenced;
+    else if (!fenced)
+      out += line + "\n";
     start = end + 1;
   }
   return out;
@@ -121,21 +127,28 @@ TEST(DocDrift, EveryRepositoryPathADocNamesExists) {
 // and the word docs/page.md must hold for it.
 TEST(DocDrift, EveryKeyThePageBindsIsInPageMd) {
   std::set<std::string> codes;
-  const std::regex literal(R"('(Key[A-Z]|Digit[0-9]|Arrow(Up|Down|Left|Right)|Space|Shift(Left|Right)?|Escape|Tab|Delete|Backspace|Enter|Home|End|PageUp|PageDown)')");
+  const std::regex literal(
+      R"('(Key[A-Z]|Digit[0-9]|Arrow(Up|Down|Left|Right)|Space|Shift(Left|Right)?|Escape|Tab|Delete|Backspace|Enter|Home|End|PageUp|PageDown)')");
   for (const auto& e : fs::recursive_directory_iterator(source_dir() / "web" / "js")) {
     if (e.path().extension() != ".js") continue;
     const std::string src = read_file(e.path());
-    for (std::sregex_iterator it(src.begin(), src.end(), literal), end; it != end; ++it) codes.insert((*it)[1]);
+    for (std::sregex_iterator it(src.begin(), src.end(), literal), end; it != end; ++it)
+      codes.insert((*it)[1]);
   }
   ASSERT_TRUE(codes.count("KeyW")) << "the key scan found no movement keys";
   const std::string page = read_file(source_dir() / "docs" / "page.md");
   for (const auto& code : codes) {
     std::string word = code;
-    if (code.starts_with("Key")) word = code.substr(3);
-    else if (code.starts_with("Digit")) word = code.substr(5);
-    else if (code.starts_with("Arrow")) word = "arrow";
-    else if (code.starts_with("Shift")) word = "Shift";
-    else if (code == "Escape") word = "Esc";
+    if (code.starts_with("Key"))
+      word = code.substr(3);
+    else if (code.starts_with("Digit"))
+      word = code.substr(5);
+    else if (code.starts_with("Arrow"))
+      word = "arrow";
+    else if (code.starts_with("Shift"))
+      word = "Shift";
+    else if (code == "Escape")
+      word = "Esc";
     const bool found = word == "arrow" ? page.find("arrow") != std::string::npos : mentions(page, word);
     EXPECT_TRUE(found) << "the page binds " << code << " and docs/page.md never says " << word;
   }

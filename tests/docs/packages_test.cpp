@@ -54,7 +54,8 @@ package_set stage_packages(const std::string& dockerfile, int stage) {
     if (line.rfind("FROM ", 0) == 0) ++at;
     if (at != stage) continue;
     constexpr std::string_view flag = "--no-install-recommends";
-    if (const auto f = line.find(flag); f != std::string::npos && line.find("apt-get install") != std::string::npos) {
+    if (const auto f = line.find(flag);
+        f != std::string::npos && line.find("apt-get install") != std::string::npos) {
       grabbing = true;
       line = line.substr(f + flag.size());
     }
