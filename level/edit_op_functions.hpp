@@ -30,6 +30,8 @@ edit_result object_remove(const op_call& c) {
 
 edit_result set_sun(const op_call& c);
 edit_result set_ambient(const op_call& c);
+// The level's own fields: name, ambient, spawn, fov, background, shadows.
+edit_result set_level(const op_call& c);
 // Each member applied to the document the one before it left, all or none.
 edit_result batch(const op_call& c);
 

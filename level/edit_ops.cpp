@@ -101,11 +101,12 @@ struct object_kind {
   std::span<const std::string_view> updatable() const { return fields.subspan(fixed); }
 };
 
-constexpr std::array<std::string_view, 9> model_fields{
-    "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull", "collide", "texture"};
-constexpr std::array<std::string_view, 8> sprite_fields{"texture", "position", "size",      "target",
-                                                        "speed",   "loop",     "billboard", "yaw"};
-constexpr std::array<std::string_view, 3> light_fields{"position", "power", "color"};
+constexpr std::array<std::string_view, 10> model_fields{"asset",   "position", "rotation",      "scale",
+                                                        "color",   "pivot",    "backface_cull", "collide",
+                                                        "texture", "name"};
+constexpr std::array<std::string_view, 9> sprite_fields{"texture", "position",  "size", "target", "speed",
+                                                        "loop",    "billboard", "yaw",  "name"};
+constexpr std::array<std::string_view, 4> light_fields{"position", "power", "color", "name"};
 
 const object_kind<model_doc> model_kind{
     "model",           'm',           &level_doc::models, max_models,         model_fields, 1, 1,
@@ -292,6 +293,22 @@ edit_result set_ambient_op(const level_doc& level, const json::object& op) {
   return out;
 }
 
+// The level's own fields: any of them given, the rest kept; the applied op
+// and its inverse carry all of them.
+edit_result set_level_op(const level_doc& level, const json::object& op) {
+  static constexpr std::array<std::string_view, 6> fields{"name", "ambient",    "spawn",
+                                                          "fov",  "background", "shadows"};
+  if (std::none_of(fields.begin(), fields.end(), [&](std::string_view k) { return present(op, k); }))
+    return invalid("set_level: expected at least one of name, ambient, spawn, fov, background, shadows");
+  auto next = read_level_settings(overlay({}, op, fields), level);
+  if (!next) return invalid(next.message());
+  applied_edit out = edit_of(level, "level", "changed");
+  out.level = std::move(*next);
+  out.op = with_op("set_level", level_settings_to_json(out.level));
+  out.inverse = with_op("set_level", level_settings_to_json(level));
+  return out;
+}
+
 }  // namespace
 
 void id_counters::observe(std::string_view id) {
@@ -358,6 +375,9 @@ edit_result set_sun(const op_call& c) {
 }
 edit_result set_ambient(const op_call& c) {
   return set_ambient_op(c.level, c.op);
+}
+edit_result set_level(const op_call& c) {
+  return set_level_op(c.level, c.op);
 }
 
 namespace {

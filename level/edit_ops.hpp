@@ -56,7 +56,7 @@ struct edit_context {
 
 // One thing an op changed, and how.
 struct edit_change {
-  std::string target;  // an object's id, "sun" or "ambient"
+  std::string target;  // an object's id, "sun", "ambient" or "level"
   std::string verb;    // for messages: "added", "moved", "changed", "removed"
 };
 

@@ -28,8 +28,13 @@ std::string to_hex(rgb c);
 // Accepts "#rrggbb" in either case; anything else is nullopt.
 std::optional<rgb> parse_hex_color(std::string_view text);
 
+// Models, sprites and lights may carry a name a person gave them (the
+// outliner shows it); empty: none, and the file leaves it out.
+inline constexpr std::size_t max_object_name_bytes = 64;
+
 struct model_doc {
   std::string id;
+  std::string name;
   std::string asset;  // as written: relative to the level file's folder
   vec3 position{0, 0, 0};
   vec3 rotation{0, 0, 0};  // [rx, ry, rz] degrees
@@ -47,6 +52,7 @@ struct model_doc {
 
 struct sprite_doc {
   std::string id;
+  std::string name;
   std::string texture;  // as written: relative to the level file's folder
   vec3 position{};
   std::array<double, 2> size{1, 1};
@@ -60,6 +66,7 @@ struct sprite_doc {
 
 struct light_doc {
   std::string id;
+  std::string name;
   vec3 position{};
   double power = 5;
   rgb color{255, 255, 255};
@@ -89,6 +96,7 @@ struct level_doc {
   camera_doc spawn;
   double fov = 60;
   rgb background{0x20, 0x24, 0x28};
+  bool shadows = false;  // whether the sun and the lights cast shadows
   bool operator==(const level_doc&) const = default;
 };
 

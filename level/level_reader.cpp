@@ -192,6 +192,23 @@ bool read_bool(checker& c, const json::value& v, const std::string& path, bool& 
   return true;
 }
 
+// A name a person gave an object: at most max_object_name_bytes; empty is none.
+bool read_object_name(checker& c, const json::value& v, const std::string& path, std::string& out) {
+  const json::string* s = v.if_string();
+  if (!s) return c.fail(path, "expected a string");
+  if (s->size() > max_object_name_bytes)
+    return c.fail(path, "at most " + std::to_string(max_object_name_bytes) + " bytes");
+  out.assign(s->data(), s->size());
+  return true;
+}
+
+bool read_level_name(checker& c, const json::value& v, const std::string& path, std::string& out) {
+  const json::string* s = v.if_string();
+  if (!s) return c.fail(path, "expected a string");
+  out.assign(s->data(), s->size());
+  return true;
+}
+
 bool read_id(checker& c, const json::value& v, const std::string& path, std::string& out) {
   const json::string* s = v.if_string();
   if (!s || s->empty()) return c.fail(path, "expected a non-empty string");
@@ -274,10 +291,10 @@ const json::array* read_list(checker& c, const json::value& v, const std::string
 
 bool read_model(checker& c, const json::object& o, const std::string& path, model_doc& m) {
   c.warn_unknown_fields(o, path,
-                        {"id", "asset", "position", "rotation", "scale", "color", "pivot", "backface_cull",
-                         "collide", "texture"});
+                        {"id", "name", "asset", "position", "rotation", "scale", "color", "pivot",
+                         "backface_cull", "collide", "texture"});
   const object_fields f(c, o, path);
-  return f.optional("id", read_id, m.id) &&
+  return f.optional("id", read_id, m.id) && f.optional("name", read_object_name, m.name) &&
          f.required("asset", "a non-empty path string", read_path, m.asset) &&
          f.optional("position", read_vec3, coordinate_rule, m.position) &&
          f.optional("rotation", read_vec3, coordinate_rule, m.rotation) &&
@@ -288,10 +305,10 @@ bool read_model(checker& c, const json::object& o, const std::string& path, mode
 }
 
 bool read_sprite(checker& c, const json::object& o, const std::string& path, sprite_doc& s) {
-  c.warn_unknown_fields(o, path,
-                        {"id", "texture", "position", "size", "target", "speed", "loop", "billboard", "yaw"});
+  c.warn_unknown_fields(
+      o, path, {"id", "name", "texture", "position", "size", "target", "speed", "loop", "billboard", "yaw"});
   const object_fields f(c, o, path);
-  return f.optional("id", read_id, s.id) &&
+  return f.optional("id", read_id, s.id) && f.optional("name", read_object_name, s.name) &&
          f.required("texture", "a non-empty path string", read_path, s.texture) &&
          f.required("position", "[x,y,z]", read_vec3, coordinate_rule, s.position) &&
          f.optional("size", read_size, s.size) && f.optional("target", read_target, s.target) &&
@@ -301,9 +318,9 @@ bool read_sprite(checker& c, const json::object& o, const std::string& path, spr
 }
 
 bool read_light(checker& c, const json::object& o, const std::string& path, light_doc& l) {
-  c.warn_unknown_fields(o, path, {"id", "position", "power", "color"});
+  c.warn_unknown_fields(o, path, {"id", "name", "position", "power", "color"});
   const object_fields f(c, o, path);
-  return f.optional("id", read_id, l.id) &&
+  return f.optional("id", read_id, l.id) && f.optional("name", read_object_name, l.name) &&
          f.required("position", "[x,y,z]", read_vec3, coordinate_rule, l.position) &&
          f.optional("power", read_number, power_rule, l.power) && f.optional("color", read_color, l.color);
 }
@@ -386,12 +403,24 @@ bool check_and_assign_ids(checker& c, level_doc& level) {
   return true;
 }
 
+// The level's own fields (set_level changes them): name, ambient, spawn,
+// fov, background, shadows.
+bool read_settings(checker& c, const json::object& o, level_doc& level) {
+  const object_fields f(c, o, "");
+  return f.optional("name", read_level_name, level.name) &&
+         f.optional("ambient", read_number, ambient_rule, level.ambient) &&
+         f.optional("spawn", read_spawn, level.spawn) &&
+         f.optional("fov", read_number, fov_rule, level.fov) &&
+         f.optional("background", read_color, level.background) &&
+         f.optional("shadows", read_bool, level.shadows);
+}
+
 bool read_level(checker& c, const json::value& root_value, level_doc& level) {
   const json::object* root = root_value.if_object();
   if (!root) return c.fail("", "expected a JSON object (a level file or a scene object)");
   c.warn_unknown_fields(*root, "",
                         {"format", "version", "name", "models", "sprites", "lights", "sun", "ambient",
-                         "spawn", "fov", "background"});
+                         "spawn", "fov", "background", "shadows"});
 
   const json::value* format = field(*root, "format");
   if (format) {
@@ -405,21 +434,12 @@ bool read_level(checker& c, const json::value& root_value, level_doc& level) {
   } else if (format) {
     return c.fail("version", "missing; expected 1");
   }
-  if (const json::value* name = field(*root, "name")) {
-    const json::string* s = name->if_string();
-    if (!s) return c.fail("name", "expected a string");
-    level.name.assign(s->data(), s->size());
-  }
-
   if (!read_elements(c, *root, "models", max_models, "models", level.models, read_model)) return false;
   if (!read_elements(c, *root, "sprites", max_sprites, "sprites", level.sprites, read_sprite)) return false;
   if (!read_elements(c, *root, "lights", max_lights, "lights", level.lights, read_light)) return false;
   const object_fields f(c, *root, "");
-  return f.optional("sun", read_sun_value, level.sun) &&
-         f.optional("ambient", read_number, ambient_rule, level.ambient) &&
-         f.optional("spawn", read_spawn, level.spawn) &&
-         f.optional("fov", read_number, fov_rule, level.fov) &&
-         f.optional("background", read_color, level.background) && check_and_assign_ids(c, level);
+  return f.optional("sun", read_sun_value, level.sun) && read_settings(c, *root, level) &&
+         check_and_assign_ids(c, level);
 }
 
 }  // namespace
@@ -470,6 +490,11 @@ result<light_doc> read_light_object(const json::object& o) {
 }
 result<sun_doc> read_sun_object(const json::object& o) {
   return read_one<sun_doc>(o, read_sun);
+}
+result<level_doc> read_level_settings(const json::object& o, level_doc base) {
+  checker c("");
+  if (!read_settings(c, o, base)) return error{c.error()};
+  return base;
 }
 result<double> read_ambient_value(const json::value& v) {
   checker c("");

@@ -37,5 +37,9 @@ result<sprite_doc> read_sprite_object(const boost::json::object& o);
 result<light_doc> read_light_object(const boost::json::object& o);
 result<sun_doc> read_sun_object(const boost::json::object& o);
 result<double> read_ambient_value(const boost::json::value& v);
+// `base` with the level's own fields that `o` holds (name, ambient, spawn,
+// fov, background, shadows) read over it with parse_level's rules; other
+// fields are ignored.
+result<level_doc> read_level_settings(const boost::json::object& o, level_doc base);
 
 }  // namespace roomcast::level

@@ -86,16 +86,19 @@ void append_inline(std::string& out, const json::value& v) {
 
 // The shape every object writer shares: the id first, when there is one (a
 // document not yet parsed may have none: parse_level assigns it).
-json::object with_id(const std::string& id) {
+// The name a person gave the object follows, only when it has one, so that
+// files written before names existed keep their bytes.
+json::object with_id(const std::string& id, const std::string& name = {}) {
   json::object o;
   if (!id.empty()) o["id"] = id;
+  if (!name.empty()) o["name"] = name;
   return o;
 }
 
 }  // namespace
 
 json::object model_to_json(const model_doc& m) {
-  json::object o = with_id(m.id);
+  json::object o = with_id(m.id, m.name);
   o["asset"] = m.asset;
   o["position"] = vec_json(m.position);
   o["rotation"] = vec_json(m.rotation);
@@ -109,7 +112,7 @@ json::object model_to_json(const model_doc& m) {
 }
 
 json::object sprite_to_json(const sprite_doc& s) {
-  json::object o = with_id(s.id);
+  json::object o = with_id(s.id, s.name);
   o["texture"] = s.texture;
   o["position"] = vec_json(s.position);
   o["size"] = number_array(s.size.data(), s.size.size());
@@ -122,7 +125,7 @@ json::object sprite_to_json(const sprite_doc& s) {
 }
 
 json::object light_to_json(const light_doc& l) {
-  json::object o = with_id(l.id);
+  json::object o = with_id(l.id, l.name);
   o["position"] = vec_json(l.position);
   o["power"] = number(l.power);
   o["color"] = to_hex(l.color);
@@ -154,6 +157,15 @@ json::array list_json(const std::vector<Doc>& docs, json::object (*write)(const 
 
 }  // namespace
 
+json::object level_settings_to_json(const level_doc& level) {
+  const json::object scene = scene_to_json(level);
+  json::object o;
+  o["name"] = level.name;
+  for (std::string_view key : {"ambient", "spawn", "fov", "background"}) o[key] = scene.at(key);
+  o["shadows"] = level.shadows;
+  return o;
+}
+
 json::object scene_to_json(const level_doc& level) {
   json::object scene;
   scene["models"] = list_json(level.models, model_to_json);
@@ -168,6 +180,8 @@ json::object scene_to_json(const level_doc& level) {
   scene["spawn"] = std::move(spawn);
   scene["fov"] = number(level.fov);
   scene["background"] = to_hex(level.background);
+  // Written only when on, so levels without shadows keep their bytes.
+  if (level.shadows) scene["shadows"] = true;
   return scene;
 }
 
@@ -179,7 +193,7 @@ std::string serialize_level(const level_doc& level) {
   std::vector<std::pair<std::string_view, const json::value*>> entries{
       {"format", &format}, {"version", &version}, {"name", &name}};
   for (std::string_view key :
-       {"fov", "background", "ambient", "spawn", "sun", "lights", "models", "sprites"}) {
+       {"fov", "background", "shadows", "ambient", "spawn", "sun", "lights", "models", "sprites"}) {
     if (const json::value* v = scene.if_contains(key)) entries.emplace_back(key, v);
   }
   std::string out = "{\n";

@@ -19,8 +19,13 @@ boost::json::object sun_to_json(const sun_doc& sun);
 // The ambient value, as scene_to_json writes numbers (an integral one as an integer).
 boost::json::value ambient_to_json(double ambient);
 
+// The level's own fields as set_level carries them, every one written:
+// name, ambient, spawn, fov, background, shadows.
+boost::json::object level_settings_to_json(const level_doc& level);
+
 // The protocol's scene object: models, sprites, lights, sun (only when there is
-// one), ambient, spawn, fov, background, every field written. Integral numbers
+// one), ambient, spawn, fov, background, every field written; shadows only
+// when on. Integral numbers
 // are stored as integers.
 boost::json::object scene_to_json(const level_doc& level);
 

@@ -12,7 +12,7 @@ using h = op_handling;
 using o = object_noun;
 
 // docs/protocol.md "Editing" lists them in this order (a test compares).
-constexpr std::array<op_spec, 16> ops{{
+constexpr std::array<op_spec, 17> ops{{
     {"add_model", h::document, true, "model", "add", object_add<o::model>},
     {"update_model", h::document, true, "model", "update", object_update<o::model>},
     {"remove_model", h::document, true, "model", "remove", object_remove<o::model>},
@@ -21,6 +21,7 @@ constexpr std::array<op_spec, 16> ops{{
     {"remove_light", h::document, true, "light", "remove", object_remove<o::light>},
     {"set_sun", h::document, true, "sun", "set", set_sun},
     {"set_ambient", h::document, true, "ambient", "set", set_ambient},
+    {"set_level", h::document, true, "level", "set", set_level},
     {"add_sprite", h::document, true, "sprite", "add", object_add<o::sprite>},
     {"update_sprite", h::document, true, "sprite", "update", object_update<o::sprite>},
     {"remove_sprite", h::document, true, "sprite", "remove", object_remove<o::sprite>},

@@ -166,7 +166,8 @@ replayed_session replay(stored_session stored, id_counters& ids, const edit_cont
                              " after it are not applied");
     };
     if (name == "save_level") {
-      out.level.name = string_field(r.op, "level");
+      // Records written before save_level said the name carry only the file's stem.
+      out.level.name = r.op.contains("name") ? string_field(r.op, "name") : string_field(r.op, "level");
       out.level_file = string_field(r.op, "file");
     } else if (name == "load_level") {
       // A load writes a snapshot at once; a journal never holds one.

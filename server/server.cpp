@@ -149,6 +149,21 @@ std::optional<std::string> check_limits(const server_options& o) {
   return std::nullopt;
 }
 
+namespace {
+
+// What a recovered session's level file holds, with paths as the session
+// holds them; an empty level when there is none (a bare OBJ's level, a file
+// gone), which any level with something in it differs from.
+level::level_doc saved_level_of(const std::optional<fs::path>& file, const fs::path& root) {
+  if (!file) return {};
+  auto parsed = level::read_level_file(*file, root);
+  if (!parsed) return {};
+  level::rebase_asset_paths(parsed->level, file->parent_path(), root);
+  return std::move(parsed->level);
+}
+
+}  // namespace
+
 // A session from its folder in the state folder: the snapshot, the journal
 // replayed onto it, then a new snapshot of the result (an empty journal).
 result<std::shared_ptr<level_session>> server::recover_session(const fs::path& dir) {
@@ -197,6 +212,7 @@ result<server::rebuilt> server::rebuild_session(level::stored_session stored, to
   s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
   s->set_node(state_.node_id);
+  s->set_saved_level(saved_level_of(level_file, root));
   return rebuilt{s, r.op_seq, ids, r.level_file};
 }
 

@@ -36,6 +36,7 @@ level_session::level_session(asio::io_context& ioc, std::string name, level::ses
       stats_(stats),
       assets_(assets),
       level_file_(std::move(level_file)),
+      saved_(level_),
       tokens_(std::move(tokens)),
       persistence_(name_, assets.root(), [this](const std::string& why) { turn_editing_off(why); }),
       log_(std::make_unique<journal_op_log>(persistence_, [this] { schedule_sync(); })),
@@ -138,6 +139,8 @@ std::string level_session::welcome(const participant& p, bool resumed,
   if (!node_.empty()) w["node"] = node_;
   w["role"] = to_string(p.role);
   w["scene"] = level::scene_to_json(level_);
+  w["level"] = level_.name;  // the scene object leaves the name out; set_level changes it
+  w["unsaved"] = level_ != saved_;
   w["op_seq"] = op_seq_;
   w["participants"] = participants_.to_json();
   w["camera"] = camera_to_json(p.camera);

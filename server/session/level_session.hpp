@@ -83,6 +83,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   const std::string& name() const { return name_; }
   // The level it opened with; read before start() only (then it is the strand's).
   const level::level_doc& initial_level() const { return level_; }
+  // The level as its file holds it, when that is not the level it opened
+  // with (a recovered session's edits are not saved yet); before start() only.
+  void set_saved_level(level::level_doc saved) { saved_ = std::move(saved); }
   // Joins beyond this many participants are refused; set before start().
   void set_max_participants(std::size_t n) { participants_.set_max(n); }
   // How the session keeps its state on disk; set before start().
@@ -193,6 +196,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // Level files (level_session_files.cpp).
   void do_load_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void do_save_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  std::optional<std::string> overwrite_refusal(const boost::json::object& op,
+                                               const std::filesystem::path& file,
+                                               const std::string& name) const;
   void replace_level(participant& p, const std::string& name, level::session_level next,
                      std::optional<std::filesystem::path> level_file, std::optional<std::uint32_t> re);
 
@@ -221,6 +227,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   metrics& stats_;
   level::asset_store& assets_;
   std::optional<std::filesystem::path> level_file_;
+  // The level as its file last held it (loaded or saved): the level has
+  // unsaved changes while level_ differs from it.
+  level::level_doc saved_;
   session_tokens tokens_;
   participants participants_;
   level::edit_history history_;

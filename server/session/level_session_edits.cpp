@@ -247,6 +247,7 @@ void level_session::make_current(level::applied_edit& a, render::scene scene, co
     deselected = deselected || unselected || unlocked;
   }
   if (deselected) schedule_presence();
+  if (level_.name != before.name) update_summary();  // set_level renamed it: the listings say so
   install_scene(std::move(scene), before);
   broadcast_applied(by, a.op, re);
 }
@@ -285,6 +286,8 @@ void level_session::broadcast_applied(const std::string& by, json::object op,
   out["by"] = by;
   set_re(out, re);
   out["op"] = std::move(op);
+  // Everyone's marker of changes not in the level file (an undo back to it clears it).
+  out["unsaved"] = level_ != saved_;
   participants_.send_all(std::make_shared<const std::string>(json::serialize(out)), false);
 }
 

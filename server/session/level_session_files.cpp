@@ -66,6 +66,7 @@ void level_session::replace_level(participant& p, const std::string& name, level
   if (auto refused = log_->new_level(op_seq_ + 1, next.level, level_file, p.id))
     return reply_error(p, refused->kind, refused->message, re);
   level_ = std::move(next.level);
+  saved_ = level_;
   level_file_ = std::move(level_file);
   ids_.observe(level_);
   ++level_generation_;
@@ -86,6 +87,19 @@ void level_session::replace_level(participant& p, const std::string& name, level
   out["scene"] = level::scene_to_json(level_);
   broadcast_applied(p.id, std::move(out), re);
   broadcast_presence();
+}
+
+// Why a save as may not write `file`: another level's file is replaced only
+// when the request says "overwrite": true; the session's own file always.
+std::optional<std::string> level_session::overwrite_refusal(const json::object& op,
+                                                            const std::filesystem::path& file,
+                                                            const std::string& name) const {
+  const json::value* overwrite = op.if_contains("overwrite");
+  if (overwrite && overwrite->is_bool() && overwrite->get_bool()) return std::nullopt;
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec)) return std::nullopt;
+  if (level_file_ && std::filesystem::equivalent(file, *level_file_, ec)) return std::nullopt;
+  return "level: \"" + name + "\" exists; save with \"overwrite\": true to replace it";
 }
 
 // Writes the level file atomically, keeping the previous version as .bak
@@ -113,6 +127,10 @@ void level_session::do_save_level(participant& p, const json::object& op, std::o
   auto resolved = level::resolve_under_root(root, root, file.lexically_relative(root).generic_string());
   if (!resolved) return reply_error(p, error_kind::invalid_argument, "level: " + resolved.message(), re);
   file = *resolved;
+  // A save as (a plain save writes the session's own file, which may be gone).
+  if (field && !field->is_null())
+    if (auto refused = overwrite_refusal(op, file, doc.name))
+      return reply_error(p, error_kind::exists, *refused, re);
   // The session's paths are relative to the levels folder; the file's are
   // relative to the file (the same unless it lies in a subfolder).
   level::level_doc on_disk = doc;
@@ -127,10 +145,14 @@ void level_session::do_save_level(participant& p, const json::object& op, std::o
   out["op"] = "save_level";
   out["level"] = file.stem().string();
   out["file"] = saved;
+  // The level's name after the save (a save as names it after its file):
+  // the journal's replay and a replica take it from here.
+  out["name"] = doc.name;
   // The file is written either way; only what the session calls its level
   // and where it saves next wait for the journal.
   if (!journal(p, out, re)) return;
   level_ = std::move(doc);
+  saved_ = level_;
   level_file_ = file;
   ++op_seq_;
   spdlog::info("session {}: {} saved the level as {}", name_, p.id, saved);

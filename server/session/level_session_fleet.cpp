@@ -172,12 +172,13 @@ void level_session::apply_logged(const level::journal_record& r) {
   const bool new_level = handling == level::op_handling::load_level;
   if (r.op_seq != op_seq_ + 1 || new_level) return resync(new_level, r.by);
   if (handling == level::op_handling::save_level) {
-    level_.name = r.op.contains("level") && r.op.at("level").is_string()
-                      ? std::string(r.op.at("level").get_string())
-                      : level_.name;
+    const char* key = r.op.contains("name") ? "name" : "level";
+    level_.name =
+        r.op.contains(key) && r.op.at(key).is_string() ? std::string(r.op.at(key).get_string()) : level_.name;
     if (const json::value* f = r.op.if_contains("file"); f && f->is_string())
       if (auto file = level::resolve_under_root(assets_.root(), assets_.root(), std::string(f->get_string())))
         level_file_ = *file;
+    saved_ = level_;
     ++op_seq_;
     update_summary();
     return broadcast_applied(r.by, r.op, r.re);
@@ -231,6 +232,7 @@ void level_session::resync(bool new_level, const std::string& by) {
   op_seq_ = r.op_seq;
   fleet_->link().followed_to(op_seq_);
   if (new_level) {
+    saved_ = level_;
     ++level_generation_;
     history_.forget_changes();
     participants_.start_afresh(level_.spawn);

@@ -350,9 +350,9 @@ std::string_view to_string(error_kind kind) {
   static constexpr std::string_view names[] = {
       "bad_json",         "unknown_type", "not_joined",   "unauthorized", "forbidden",   "not_found",
       "invalid_argument", "too_large",    "rate_limited", "asset_error",  "conflict",    "internal",
-      "duplicate",        "full",         "read_only",    "locked",       "unavailable",
+      "duplicate",        "full",         "read_only",    "locked",       "unavailable", "exists",
   };
-  static_assert(std::size(names) == std::size_t(error_kind::unavailable) + 1);
+  static_assert(std::size(names) == std::size_t(error_kind::exists) + 1);
   return names[std::size_t(kind)];
 }
 

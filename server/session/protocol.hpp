@@ -128,6 +128,7 @@ enum class error_kind {
   read_only,    // editing is off: the session's state could not be written to disk
   locked,       // another editor holds an edit lock on an object the message would change
   unavailable,  // fleet mode: the shared state (Redis) or the session's owner cannot be reached now
+  exists,       // a save as the name of another level, without "overwrite": true
 };
 std::string_view to_string(error_kind kind);
 

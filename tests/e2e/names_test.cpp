@@ -104,7 +104,10 @@ answer http_answer(const test::http_reply& r, int created, const std::string& pr
 
 // An edit's answer: the "applied" or "error" with our seq.
 answer edit_answer(peer& a, const std::string& op, const std::string& level, int seq) {
-  a.send(json::object{{"type", "edit"}, {"seq", seq}, {"op", op}, {"level", level}});
+  json::object m{{"type", "edit"}, {"seq", seq}, {"op", op}, {"level", level}};
+  // These saves are about the names taken, over levels that may exist.
+  if (op == "save_level") m["overwrite"] = true;
+  a.send(m);
   for (;;) {
     auto m = a.next_text();
     if (!m) return {false, "no answer", ""};

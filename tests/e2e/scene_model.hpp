@@ -34,6 +34,14 @@ inline void apply(json::object& scene, const json::object& op) {
       scene["sun"] = fields;
     return;
   }
+  if (name == "set_level") {
+    // The scene object holds the level's fields but its name, and shadows
+    // only when on.
+    for (const auto& f : fields)
+      if (f.key() != "name") scene[f.key()] = f.value();
+    if (!fields.at("shadows").as_bool()) scene.erase("shadows");
+    return;
+  }
   if (name == "save_level") return;
   const std::size_t us = name.find('_');
   const std::string verb = name.substr(0, us), list = name.substr(us + 1) + "s";

@@ -1,7 +1,7 @@
 // The edit ops the server knows, as its op table (level/op_table.cpp) lists
 // them: a unit test there fails when this list and the table disagree.
 // `target` is what an op changes: an object of that kind (the one its "id"
-// names), "sun" or "ambient"; null for the ops that change no one object.
+// names), "sun", "ambient" or "level" (the level's own fields); null for the ops that change no one object.
 
 export const OPS = Object.freeze([
   { name: 'add_model', batchable: true, target: 'model', action: 'add' },
@@ -12,6 +12,7 @@ export const OPS = Object.freeze([
   { name: 'remove_light', batchable: true, target: 'light', action: 'remove' },
   { name: 'set_sun', batchable: true, target: 'sun', action: 'set' },
   { name: 'set_ambient', batchable: true, target: 'ambient', action: 'set' },
+  { name: 'set_level', batchable: true, target: 'level', action: 'set' },
   { name: 'add_sprite', batchable: true, target: 'sprite', action: 'add' },
   { name: 'update_sprite', batchable: true, target: 'sprite', action: 'update' },
   { name: 'remove_sprite', batchable: true, target: 'sprite', action: 'remove' },
