@@ -422,7 +422,10 @@ test('save as: everyone is told, or the server says it cannot yet', { timeout: 9
     await waitFor(() => a.page.locator('#level-select option[value="default"]').count().then((n) => n === 1),
       { timeoutMs: 10000, what: 'the level list to offer default' });
     await a.page.locator('#level-select').selectOption('default');
+    // With someone else in the session the page asks first (docs/page.md "Level").
+    const asked = new Promise((resolve) => a.page.once('dialog', (d) => { resolve(d.message()); d.accept(); }));
     await a.page.locator('#level-load').click();
+    assert.match(await asked, /moved to its spawn/);
     for (const p of [a.page, b.page]) {
       const s = await waitFor(async () => {
         const st = await pageState(p);

@@ -23,10 +23,10 @@ export function verbOf(op, before) {
   return 'changed';
 }
 
-// The id an op changes ("m3", "sun", "ambient"), or null.
+// The id an op changes ("m3", "sun", "ambient", "level"), or null.
 export function changedId(op) {
   const target = opInfo(op?.op)?.target;
-  if (target === 'sun' || target === 'ambient') return target;
+  if (target === 'sun' || target === 'ambient' || target === 'level') return target;
   return target && typeof op.id === 'string' ? op.id : null;
 }
 

@@ -13,6 +13,7 @@ import { Levels } from './levels.js';
 import { Library } from './library.js';
 import { HandleTool } from './handles.js';
 import { Outliner } from './outliner.js';
+import { keyIs } from '../ui/keys.js';
 import { kindOf } from './scene.js';
 
 const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
@@ -25,10 +26,10 @@ const LOCK_RENEW_MS = 2000;
 const round3 = (v) => Math.round(v * 1000) / 1000;
 const isObject = (id) => OBJECT_KINDS.has(kindOf(id));
 
-// The add op of a copy of `o` (a scene object of `kind`), `dx` along x.
-function copyOp(kind, o, dx) {
+// The add op of a copy of `o` (a scene object of `kind`), moved by `offset`.
+function copyOp(kind, o, offset) {
   const { id, ...fields } = o;
-  const shift = (v) => (Array.isArray(v) ? [v[0] + dx, v[1], v[2]] : v);
+  const shift = (v) => (Array.isArray(v) ? v.map((x, i) => x + offset[i]) : v);
   fields.position = shift(fields.position);
   if (kind === 'sprite') fields.target = shift(fields.target);
   return { op: `add_${kind}`, ...fields };
@@ -76,6 +77,7 @@ export class Editor {
     this.outliner_ = new Outliner({
       root: $('outliner'), filter: $('outliner-filter'), scene,
       select: (id, add) => this.select(id, { add }),
+      rename: (id, name) => this.edit({ op: `update_${kindOf(id)}`, id, name }, `${id}.name`),
     });
     this.inspector_ = new Inspector({
       root: $('inspector'), scene, requests, feedback, changes: this.changes_,
@@ -85,6 +87,7 @@ export class Editor {
         armTarget: (id) => this.arm(id),
         cameraPosition: () => this.cameraPosition_(),
         addSun: () => this.edit({ op: 'set_sun', ...DEFAULT_SUN }, 'sun.add'),
+        spawnHere: () => this.spawnHere_(),
       },
       assets: () => this.library_.assets,
     });
@@ -108,9 +111,13 @@ export class Editor {
       edit: (op, origin) => this.edit(op, origin),
       feedback,
       objAssets: () => this.library_.assets.models,
+      scene: this.scene_,
+      others: () => this.participants_.filter((p) => p.id !== this.state_.clientId).map((p) => p.name || p.id),
+      ask: (text) => window.confirm(text),
+      notices: this.notices_,
       elements: {
-        select: $('level-select'), load: $('level-load'), save: $('level-save'),
-        saveAs: $('level-save-as'), name: $('level-name'), status: $('levels-status'),
+        select: $('level-select'), load: $('level-load'), save: $('level-save'), newLevel: $('level-new'),
+        saveAs: $('level-save-as'), name: $('level-name'), status: $('levels-status'), unsaved: $('unsaved'),
       },
     });
   }
@@ -200,6 +207,7 @@ export class Editor {
     Object.defineProperty(state, 'selection', { enumerable: true, get: () => this.selection_ });
     Object.defineProperty(state, 'selections', { enumerable: true, get: () => [...this.selected_] });
     Object.defineProperty(state, 'errors', { enumerable: true, get: () => feedback.toJSON() });
+    Object.defineProperty(state, 'unsaved', { enumerable: true, get: () => this.levels_.unsaved });
   }
 
   get editor() { return this.state_.role === 'editor'; }
@@ -209,7 +217,8 @@ export class Editor {
   welcome(message) {
     this.state_.opSeq = message.op_seq ?? null;
     this.changes_.reset(message.changes);
-    this.scene_.reset(message.scene, 'welcome');
+    this.scene_.reset(message.scene, 'welcome', message.level);
+    this.levels_.follow(message);
     this.mode_.setRole(message.role);
     this.handles_.sync(true);
   }
@@ -222,6 +231,7 @@ export class Editor {
   // One applied op, ours or anyone's.
   applied(m) {
     this.state_.lastApplied = m;
+    this.levels_.follow(m);
     if (Number.isFinite(m.op_seq)) this.state_.opSeq = m.op_seq;
     const op = m.op || {};
     // A batch is its members, applied in order, each as if it came alone.
@@ -230,12 +240,7 @@ export class Editor {
     // After the scene, so a field waiting for this answer reads the new value.
     this.requests_.handle(m);
     const who = m.by && m.by !== this.state_.clientId ? ` by ${this.nameOf_(m.by)}` : '';
-    if (op.op === 'save_level') {
-      this.notices_.show(`saved as ${op.level ?? 'the level'}${who}`);
-      if (this.mode_.mode === 'construct') this.levels_.refresh();
-    } else if (op.op === 'load_level') {
-      this.notices_.show(`loaded ${op.level ?? 'a level'}${who}`);
-    }
+    this.levels_.announce(op, who, this.mode_.mode === 'construct');
   }
 
   applyOne_(m, op) {
@@ -333,13 +338,15 @@ export class Editor {
     this.edit({ op: 'batch', ops: objects.map((id) => ({ op: `remove_${kindOf(id)}`, id })) }, 'delete');
   }
 
-  // Copies of the selected objects one snap grid step along x (the step
-  // set beside Snap, whether snapping is on or not), as one batch op (one
-  // undo removes them all), then selected.
+  // Copies of the selected objects one snap grid step along the view's
+  // right (the step set beside Snap, whether snapping is on or not), as one
+  // batch op (one undo removes them all), then selected.
   async duplicate() {
     const step = this.handles_.snap.grid;
+    const yaw = ((this.state_.camera?.yaw ?? 0) * Math.PI) / 180;
+    const offset = [Math.cos(yaw) * step, 0, -Math.sin(yaw) * step];
     const ops = this.selected_.filter(isObject).map((id) => [kindOf(id), this.scene_.find(id)])
-      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, step));
+      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, offset));
     if (!ops.length) return;
     try {
       const applied = await this.edit({ op: 'batch', ops }, 'duplicate');
@@ -514,22 +521,23 @@ export class Editor {
 
   onKey_(e) {
     if (!this.editor || isFormField(e.target)) return;
-    const mod = e.ctrlKey || e.metaKey;
-    if (mod && !e.altKey && (e.code === 'KeyZ' || e.code === 'KeyY')) {
+    const redo = keyIs('redo', e);
+    if (redo || keyIs('undo', e)) {
       e.preventDefault();
-      if (!e.repeat) this.undo(e.code === 'KeyY' || e.shiftKey);
+      if (!e.repeat) this.undo(redo);
       return;
     }
-    if (mod && !e.altKey && e.code === 'KeyD' && this.mode_.mode === 'construct') {
+    if (this.mode_.mode !== 'construct') return;
+    if (keyIs('duplicate', e)) {
       e.preventDefault();
       if (!e.repeat) this.duplicate();
-      return;
-    }
-    if (this.mode_.mode !== 'construct' || mod || e.altKey) return;
-    if (e.key === 'Delete') {
+    } else if (keyIs('delete', e)) {
       e.preventDefault();
       this.removeSelected_();
-    } else if (e.key === 'Escape') {
+    } else if (keyIs('rename', e) && isObject(this.selection_)) {
+      e.preventDefault();
+      this.outliner_.startRename(this.selection_);
+    } else if (keyIs('deselect', e)) {
       if (this.handles_.dragging) return; // the drag's Esc puts the objects back
       if (this.armed_) this.disarm_();
       else this.select(null);
@@ -569,6 +577,14 @@ export class Editor {
       this.mode_.set('construct');
       this.library_.upload([...e.dataTransfer.files]);
     });
+  }
+
+  // The level's spawn where the camera is, looking where it looks.
+  spawnHere_() {
+    const c = this.state_.camera;
+    if (!c) return;
+    const spawn = { position: c.position.map(round3), yaw: round3(c.yaw), pitch: round3(Math.max(-89, Math.min(89, c.pitch))) };
+    this.edit({ op: 'set_level', spawn }, 'level.spawn');
   }
 
   cameraPosition_() {

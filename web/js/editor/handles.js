@@ -9,11 +9,11 @@
 // Geometry in handle_math.js.
 
 import { dragResult, frameRay, groupOps, ringStep } from './handle_math.js';
+import { keyIs } from '../ui/keys.js';
 import { isFormField } from '../input/input.js';
 import { kindOf } from './scene.js';
 
 export const HANDLE_KINDS = ['translate', 'rotate', 'scale'];
-const KEY_KINDS = { KeyW: 'translate', KeyE: 'rotate', KeyR: 'scale' };
 const SEND_MS = 50;
 // The drag's lock is renewed this often; the server drops one idle for 5 s.
 const LOCK_RENEW_MS = 2000;
@@ -160,13 +160,14 @@ export class HandleTool {
   }
 
   onKey_(e) {
-    if (e.key === 'Escape' && this.drag_) {
+    if (keyIs('drag-cancel', e) && this.drag_) {
       e.preventDefault();
       this.putBack_(this.drag_);
       return;
     }
-    const kind = KEY_KINDS[e.code];
-    if (!kind || !this.active_() || isFormField(e.target) || e.ctrlKey || e.metaKey || e.altKey) return;
+    const kind = keyIs('handle-move', e) ? 'translate' : keyIs('handle-rotate', e) ? 'rotate'
+      : keyIs('handle-scale', e) ? 'scale' : null;
+    if (!kind || !this.active_() || isFormField(e.target)) return;
     if (this.looking_()) return; // W moves the camera while the right button looks
     e.preventDefault();
     this.setKind(kind);

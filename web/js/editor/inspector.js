@@ -5,7 +5,8 @@
 // Under the title it says who changed the object last, and how long ago.
 
 import {
-  CheckField, ChoiceField, ColorField, NumberField, OptionalChoiceField, ReadOnlyField, VectorField, el,
+  CheckField, ChoiceField, ColorField, NumberField, OptionalChoiceField, ReadOnlyField, TextField, VectorField,
+  el, formatNumber,
 } from '../ui/fields.js';
 import { updateOpName } from './ops.js';
 import { kindOf } from './scene.js';
@@ -13,10 +14,15 @@ import { kindOf } from './scene.js';
 // How often "5 s ago" is brought up to date.
 const AGO_REFRESH_MS = 1000;
 
+const NAME = { key: 'name', label: 'name', type: TextField, placeholder: 'no name',
+  hint: 'what the outliner calls it (at most 64 bytes); empty: its id' };
+const spawnText = (s) => (s ? `${s.position.map(formatNumber).join(', ')} · yaw ${formatNumber(s.yaw)} · pitch ${formatNumber(s.pitch)}` : '');
+
 // What each kind of object shows, in order. step: change per arrow press
 // or per pixel dragged.
 const SCHEMAS = {
   model: [
+    NAME,
     { key: 'asset', label: 'asset', type: ReadOnlyField },
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
     { key: 'rotation', label: 'rotation', type: VectorField, step: 1, hint: 'degrees about x, y, z' },
@@ -30,11 +36,13 @@ const SCHEMAS = {
       hint: "an image drawn on every triangle with texture coordinates, instead of its materials' own" },
   ],
   light: [
+    NAME,
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
     { key: 'power', label: 'power', type: NumberField, step: 0.1, min: 0 },
     { key: 'color', label: 'colour', type: ColorField },
   ],
   sprite: [
+    NAME,
     { key: 'texture', label: 'texture', type: ReadOnlyField },
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
     { key: 'size', label: 'size', type: VectorField, axes: ['w', 'h'], step: 0.02, hint: 'width, height in metres' },
@@ -53,22 +61,34 @@ const SCHEMAS = {
   ambient: [
     { key: 'ambient', label: 'ambient', type: NumberField, step: 0.01, min: 0, max: 1, hint: '0..1' },
   ],
+  level: [
+    { key: 'name', label: 'name', type: TextField, maxLength: 256, hint: 'the name the session list shows' },
+    { key: 'spawn', label: 'spawn', type: ReadOnlyField, format: spawnText,
+      hint: 'where people start: position, yaw, pitch ("Set spawn here" takes the camera)' },
+    { key: 'fov', label: 'field of view', type: NumberField, step: 1, min: 20, max: 120, hint: 'degrees, vertical' },
+    { key: 'background', label: 'background', type: ColorField },
+    { key: 'ambient', label: 'ambient', type: NumberField, step: 0.01, min: 0, max: 1, hint: '0..1' },
+    { key: 'shadows', label: 'shadows', type: CheckField, hint: 'the sun and the lights cast shadows' },
+  ],
 };
 
-const TITLES = { model: 'Model', light: 'Light', sprite: 'Sprite', sun: 'Sun', ambient: 'Ambient light' };
+const TITLES = {
+  model: 'Model', light: 'Light', sprite: 'Sprite', sun: 'Sun', ambient: 'Ambient light', level: 'Level',
+};
+const ENVIRONMENT = new Set(['sun', 'ambient', 'level']);
 
 // The edit that sets one field of an object.
 export function updateOp(id, key, value) {
   const kind = kindOf(id);
   const op = updateOpName(kind);
-  if (kind === 'sun') return { op, [key]: value };
+  if (kind === 'sun' || kind === 'level') return { op, [key]: value };
   if (kind === 'ambient') return { op, ambient: value };
   return { op, id, [key]: value };
 }
 
 export class Inspector {
   // actions: {edit(op, origin), remove(id), armTarget(id), cameraPosition(),
-  // addSun()} from the constructor panel; changes: the page's ChangeLog;
+  // addSun(), spawnHere()} from the constructor panel; changes: the page's ChangeLog;
   // assets(): the asset listing ({models, textures, textured, textureImages}) as last read.
   constructor({ root, scene, requests, feedback, changes, actions, assets }) {
     this.root_ = root;
@@ -124,7 +144,7 @@ export class Inspector {
     }
     const title = el('h3', { class: 'inspector-title' },
       el('span', { textContent: TITLES[kind] }),
-      kind === 'sun' || kind === 'ambient' ? '' : el('code', { textContent: id }));
+      ENVIRONMENT.has(kind) ? '' : el('code', { textContent: id }));
     this.changed_ = el('p', { class: 'inspector-changed' });
     this.showChanged_();
     if (kind === 'sun' && !object) {
@@ -208,6 +228,13 @@ export class Inspector {
         const p = this.actions_.cameraPosition();
         if (p) this.actions_.edit(updateOp(id, 'position', p), this.origin_('position'));
       });
+      row.append(here);
+    }
+    if (kind === 'level') {
+      const here = el('button', { type: 'button', textContent: 'Set spawn here',
+        title: 'People start where your camera is now, looking where it looks' });
+      here.dataset.action = 'spawn-here';
+      here.addEventListener('click', () => this.actions_.spawnHere());
       row.append(here);
     }
     if (kind === 'model' || kind === 'light' || kind === 'sprite') {

@@ -2,9 +2,12 @@
 // groups (environment, lights, models, sprites), the selection highlighted,
 // others' selections marked with their colour, objects others hold an edit
 // lock on marked with a lock and the holder's name. A click selects;
-// Shift- or Ctrl-click adds to the selection or takes out.
+// Shift- or Ctrl-click adds to the selection or takes out. An object shows
+// its name when it has one (else its id); a double click on it, or F2 on
+// the selection, renames it in place.
 
 import { el } from '../ui/fields.js';
+import { keyIs } from '../ui/keys.js';
 
 const basename = (path) => String(path || '').split('/').pop().replace(/\.[^.]+$/, '');
 
@@ -25,9 +28,11 @@ const GROUPS = [
 
 export class Outliner {
   // root: the outliner's element; filter: a text input narrowing the list;
-  // select(id, add): called when a row is clicked; add for Shift/Ctrl.
-  constructor({ root, filter, scene, select }) {
+  // select(id, add): called when a row is clicked; add for Shift/Ctrl;
+  // rename(id, name): gives an object a name ('' takes it off).
+  constructor({ root, filter, scene, select, rename }) {
     this.root_ = root;
+    this.rename_ = rename;
     this.filter_ = filter;
     this.scene_ = scene;
     this.select_ = select;
@@ -47,6 +52,38 @@ export class Outliner {
       const row = e.target.closest('[data-id]');
       if (row) this.select_(row.dataset.id, e.shiftKey || e.ctrlKey || e.metaKey);
     });
+    root.addEventListener('dblclick', (e) => {
+      const row = e.target.closest('[data-id]');
+      if (row) this.startRename(row.dataset.id);
+    });
+  }
+
+  // A text box in place of the row's name: Enter or leaving it renames,
+  // Escape leaves the name as it was.
+  startRename(id) {
+    const row = this.rows_.get(id);
+    const object = this.scene_.find(id);
+    if (!row || !object || !['m', 'l', 's'].includes(id[0])) return;
+    const label = row.querySelector('.row-name');
+    const box = el('input', { type: 'text', class: 'row-rename', value: object.name || '', maxLength: 64,
+      placeholder: id, 'aria-label': `name of ${id}` });
+    let done = false;
+    const finish = (keep) => {
+      if (done) return;
+      done = true;
+      const name = box.value.trim();
+      box.replaceWith(label);
+      if (keep && name !== (object.name || '')) this.rename_(id, name);
+    };
+    box.addEventListener('keydown', (e) => {
+      e.stopPropagation();
+      if (keyIs('text-done', e)) finish(true);
+      if (keyIs('text-revert', e)) finish(false);
+    });
+    box.addEventListener('blur', () => finish(true));
+    label.replaceWith(box);
+    box.focus();
+    box.select();
   }
 
   // Highlights the rows of ids (an id or an array), the first scrolled into
@@ -86,17 +123,19 @@ export class Outliner {
     const data = this.scene_.data;
     const words = this.filter_.value.trim().toLowerCase();
     const matches = (id, text) => !words || `${id} ${text}`.toLowerCase().includes(words);
+    const detailOf = (kind, o) => (o.name ? `${o.id} · ${describe(kind, o)}` : describe(kind, o));
     this.rows_.clear();
     const frag = document.createDocumentFragment();
 
     const env = [];
+    if (matches('level', `level ${data.name}`)) env.push(this.row_('level', 'Level', data.name || 'untitled'));
     if (matches('sun', 'sun')) env.push(this.row_('sun', 'Sun', data.sun ? `power ${data.sun.power}` : 'none'));
     if (matches('ambient', 'ambient')) env.push(this.row_('ambient', 'Ambient', String(data.ambient)));
-    frag.append(this.group_('Environment', env, 2));
+    frag.append(this.group_('Environment', env, 3));
     for (const g of GROUPS) {
       const all = data[g.list];
-      const rows = all.filter((o) => matches(o.id, describe(g.kind, o)))
-        .map((o) => this.row_(o.id, o.id, describe(g.kind, o)));
+      const rows = all.filter((o) => matches(o.id, `${o.name || ''} ${describe(g.kind, o)}`))
+        .map((o) => this.row_(o.id, o.name || o.id, detailOf(g.kind, o)));
       frag.append(this.group_(g.title, rows, all.length));
     }
     const scrollTop = this.root_.scrollTop;
@@ -125,8 +164,14 @@ export class Outliner {
   updateRow_(kind, id) {
     const row = this.rows_.get(id);
     const data = this.scene_.data;
-    const text = kind === 'ambient' ? String(data.ambient) : describe(kind, this.scene_.find(id));
-    row.querySelector('.row-detail').textContent = text;
+    if (kind === 'ambient' || kind === 'level') {
+      row.querySelector('.row-detail').textContent = kind === 'ambient' ? String(data.ambient) : data.name || 'untitled';
+      return;
+    }
+    const o = this.scene_.find(id);
+    row.querySelector('.row-detail').textContent = o.name ? `${o.id} · ${describe(kind, o)}` : describe(kind, o);
+    const label = row.querySelector('.row-name');
+    if (label) label.textContent = o.name || o.id;
   }
 
   markOthers_(row, id) {

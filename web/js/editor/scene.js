@@ -8,10 +8,13 @@ const KIND_OF_LETTER = { m: 'model', s: 'sprite', l: 'light' };
 
 export const KINDS = Object.keys(LISTS);
 
-// The kind of an object id ("m3" → "model"), "sun" and "ambient" for the
-// two environment entries, or null.
+// The entries of the outliner's Environment group that are not objects.
+const ENVIRONMENT = new Set(['sun', 'ambient', 'level']);
+
+// The kind of an object id ("m3" → "model"), "sun", "ambient" and "level"
+// (the level's own fields) for the environment entries, or null.
 export function kindOf(id) {
-  if (id === 'sun' || id === 'ambient') return id;
+  if (ENVIRONMENT.has(id)) return id;
   if (typeof id !== 'string' || id.length < 2) return null;
   return KIND_OF_LETTER[id[0]] || null;
 }
@@ -33,6 +36,8 @@ export function normalizeScene(scene) {
     spawn: s.spawn || { position: [0, 1.7, 4], yaw: 0, pitch: 0 },
     fov: Number.isFinite(s.fov) ? s.fov : 60,
     background: s.background || '#202428',
+    shadows: s.shadows === true,
+    name: typeof s.name === 'string' ? s.name : '',
   };
   for (const m of out.models) {
     const scale = typeof m.scale === 'number' ? [m.scale, m.scale, m.scale] : m.scale;
@@ -61,6 +66,9 @@ function objectOf(op) {
   return fields;
 }
 
+// The level's own fields, as set_level carries them.
+const LEVEL_FIELDS = ['name', 'ambient', 'spawn', 'fov', 'background', 'shadows'];
+
 // Events (CustomEvent):
 //   reset   [{reason}]            the whole scene was replaced (welcome, load_level)
 //   change  [{kind, id, action}]  one object was added, updated or removed;
@@ -71,8 +79,10 @@ export class SceneStore extends EventTarget {
     this.data = normalizeScene({});
   }
 
-  reset(scene, reason = 'welcome') {
-    this.data = normalizeScene(scene);
+  // name: the level's name (welcome's and load_level's "level"; the scene
+  // object leaves it out).
+  reset(scene, reason = 'welcome', name = undefined) {
+    this.data = normalizeScene(name === undefined ? scene : { ...scene, name });
     this.dispatchEvent(new CustomEvent('reset', { detail: { reason } }));
   }
 
@@ -81,13 +91,14 @@ export class SceneStore extends EventTarget {
     const kind = kindOf(id);
     if (kind === 'sun') return this.data.sun;
     if (kind === 'ambient') return { ambient: this.data.ambient };
+    if (kind === 'level') return Object.fromEntries(LEVEL_FIELDS.map((k) => [k, this.data[k]]));
     if (!kind) return null;
     return this.data[LISTS[kind]].find((o) => o.id === id) || null;
   }
 
   has(id) {
     const kind = kindOf(id);
-    return kind === 'sun' || kind === 'ambient' || this.find(id) !== null;
+    return ENVIRONMENT.has(kind) || this.find(id) !== null;
   }
 
   // Applies one op as the server broadcast it. Returns the change made, or
@@ -96,7 +107,12 @@ export class SceneStore extends EventTarget {
     if (!op || typeof op.op !== 'string') return null;
     const name = op.op;
     if (name === 'load_level') {
-      if (op.scene) this.reset(op.scene, 'load_level');
+      if (op.scene) this.reset(op.scene, 'load_level', op.level);
+      return null;
+    }
+    // Save as names the level after its new file.
+    if (name === 'save_level') {
+      if (typeof op.name === 'string') this.data.name = op.name;
       return null;
     }
     const info = opInfo(name);
@@ -107,6 +123,10 @@ export class SceneStore extends EventTarget {
     } else if (info?.target === 'ambient') {
       if (Number.isFinite(op.ambient)) this.data.ambient = op.ambient;
       change = { kind: 'ambient', id: 'ambient', action: 'update' };
+    } else if (info?.target === 'level') {
+      const fields = normalizeScene(objectOf(op));
+      for (const k of LEVEL_FIELDS) if (op[k] !== undefined) this.data[k] = fields[k];
+      change = { kind: 'level', id: 'level', action: 'update' };
     } else {
       if (!info?.target || typeof op.id !== 'string') return null;
       change = this.applyToList_(info.action, info.target, op);

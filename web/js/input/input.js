@@ -3,12 +3,10 @@
 // walk mode, dragging with the right button in constructor mode (where a
 // left click selects instead).
 
-export const MOVEMENT_KEYS = new Set([
-  'KeyW', 'KeyA', 'KeyS', 'KeyD',
-  'KeyI', 'KeyJ', 'KeyK', 'KeyL',
-  'ArrowUp', 'ArrowDown', 'ArrowLeft', 'ArrowRight',
-  'Space', 'KeyC', 'ShiftLeft',
-]);
+import { codesOf, keyIs } from '../ui/keys.js';
+
+// The codes the server integrates while held (the key table's moving entries).
+export const MOVEMENT_KEYS = new Set(codesOf('move', 'turn', 'up-down', 'run'));
 
 // The protocol asks for the held set at least every 250 ms; a little more
 // often leaves room for a busy main thread.
@@ -115,7 +113,7 @@ export class Input extends EventTarget {
     if (!MOVEMENT_KEYS.has(e.code) || isFormField(e.target)) return;
     // In constructor mode W picks the move handles (handles.js) and moves
     // the camera only while the right button looks, as in other editors.
-    if (this.mode_ === 'construct' && e.code === 'KeyW' && !this.dragLook_) return;
+    if (this.mode_ === 'construct' && keyIs('handle-move', e) && !this.dragLook_) return;
     // Leave the browser's own shortcuts (Ctrl+W, Cmd+L...) alone.
     if (e.ctrlKey || e.metaKey || e.altKey) return;
     e.preventDefault();

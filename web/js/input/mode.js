@@ -3,17 +3,9 @@
 // viewer's button stays disabled and says why.
 
 import { isFormField } from './input.js';
+import { hintOf, keyIs } from '../ui/keys.js';
 
-// The walking hint's key for Space depends on walking or flying (movement.js).
-const UP_DOWN = { walk: 'Space: jump · F: fly', fly: 'Space / C: up, down · F: walk' };
-const HINTS = {
-  walk: 'click: mouse look (Esc frees it) · WASD: move · {updown} · ' +
-    'arrows or IJKL: turn · Shift: run',
-  construct: 'click: select (Shift: add) · drag: box select · drag a handle: edit · ' +
-    'W/E/R: move, rotate, scale handles · ' +
-    'right-drag: look · WASD: move (W while right-dragging) · Del: delete · ' +
-    'Ctrl+Z / Ctrl+Shift+Z: undo, redo · Esc: deselect · Tab: walk',
-};
+// The hint line is the key table's (ui/keys.js), as the help sheet is.
 const VIEWER_REASON = 'This link only lets you watch: building needs an editor link.';
 
 // Events: change [{mode}] after the mode changed.
@@ -62,7 +54,7 @@ export class ModeSwitch extends EventTarget {
   }
 
   onKey_(e) {
-    if (e.key !== 'Tab' || e.ctrlKey || e.altKey || e.metaKey) return;
+    if (!keyIs('mode', e)) return;
     // In a text box Tab moves to the next field, as everywhere.
     if (isFormField(e.target)) return;
     e.preventDefault();
@@ -74,7 +66,7 @@ export class ModeSwitch extends EventTarget {
     const building = this.mode === 'construct';
     document.body.classList.toggle('constructing', building);
     this.panel_.hidden = !building;
-    this.hint_.textContent = HINTS[this.mode].replace('{updown}', UP_DOWN[this.movement_]) + (this.role_ === 'editor' && !building ? ' · Tab: build' : '');
+    this.hint_.textContent = hintOf(this.mode, this.movement_);
     if (this.role_ === 'viewer') {
       b.disabled = true;
       b.textContent = 'View only';

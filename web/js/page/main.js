@@ -10,7 +10,9 @@ import { EndedCard, endedMessage } from './ended.js';
 import { Feedback } from '../ui/feedback.js';
 import { Following } from '../people/following.js';
 import { Input, MOVEMENT_KEYS } from '../input/input.js';
+import { HelpSheet } from '../input/help.js';
 import { NameLabels } from '../people/labels.js';
+import { Navigator } from '../editor/navigate.js';
 import { LatencyMeter } from '../view/latency.js';
 import { ModeSwitch } from '../input/mode.js';
 import { Movement } from '../input/movement.js';
@@ -93,7 +95,9 @@ function createPanels(core) {
   // A click on a turned-ahead view picks what it shows, in the frame's own pixels.
   const picker = new Picker({ requests, canvas, framePoint: (u, v) => turnAhead.framePoint(u, v) });
   const mode = new ModeSwitch({ button: $('mode'), panel: $('panel'), hint: $('hint'), notices });
-  const movement = new Movement({ button: $('movement'), send: (m) => conn.send(m) });
+  const movement = new Movement({
+    button: $('movement'), send: (m) => conn.send(m), shifted: () => mode.mode === 'construct',
+  });
   const people = new PeoplePanel({ toggle: $('people-toggle'), card: $('people'), list: $('people-list') });
   const labels = new NameLabels({ root: $('labels'), canvas });
   const share = new SharePanel({
@@ -104,6 +108,13 @@ function createPanels(core) {
   const editor = new Editor({
     state, scene, requests, feedback: new Feedback(), picker, mode, canvas, notices, token: () => link.token,
     nameOf: (id) => people.nameOf(id), looking: () => input.looking, storage: core.storage,
+  });
+  new HelpSheet({ dialog: $('help'), first: $('first-keys'), mode: () => mode.mode, storage: core.storage });
+  // Orbit, pan, wheel zoom and F, in constructor mode (editor/navigate.js).
+  new Navigator({
+    canvas, state, picker, scene, selection: () => state.selections ?? [], send: (m) => conn.send(m),
+    active: () => state.role === 'editor' && mode.mode === 'construct',
+    fly: () => { if (movement.movement === 'walk') movement.toggle(); },
   });
   const following = new Following({
     state, people, banner: $('following'), input, notices, send: (m) => conn.send(m),
@@ -297,6 +308,7 @@ function wireMode(p) {
   p.mode.addEventListener('change', (e) => {
     p.state.mode = e.detail.mode;
     p.input.setMode(e.detail.mode);
+    p.movement.refresh();
   });
 }
 

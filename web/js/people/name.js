@@ -2,6 +2,8 @@
 // link (?name=) or remembered by the browser, asked for once when neither
 // says, and changed later from the People panel.
 
+import { keyIs } from '../ui/keys.js';
+
 // The server takes up to 64 bytes; a name this short fits in any script.
 export const NAME_MAX = 32;
 const STORAGE_KEY = 'roomcast.name';
@@ -70,7 +72,7 @@ export class NamePrompt extends EventTarget {
     });
     form.querySelector('[data-action="later"]').addEventListener('click', () => this.hide());
     form.addEventListener('keydown', (e) => {
-      if (e.key === 'Escape') this.hide();
+      if (keyIs('text-revert', e)) this.hide();
     });
   }
 

@@ -5,6 +5,8 @@
 // Escape puts back the value it had before the user started. `el`, which
 // builds an element, is every panel's (the outliner, People, Add, Level).
 
+import { keyIs } from './keys.js';
+
 // At most one update per field this often while a value is being changed.
 export const THROTTLE_MS = 80;
 
@@ -232,16 +234,16 @@ class NumbersField extends Field {
   }
 
   onKey_(e, i) {
-    if (e.key === 'Enter') {
+    if (keyIs('text-done', e)) {
       this.changed_(this.read_(), { final: true });
-    } else if (e.key === 'Escape') {
+    } else if (keyIs('text-revert', e)) {
       e.preventDefault();
       this.revert_();
       e.target.blur();
-    } else if (e.key === 'ArrowUp' || e.key === 'ArrowDown') {
+    } else if (keyIs('number-up', e) || keyIs('number-down', e)) {
       e.preventDefault();
       const factor = e.shiftKey ? 10 : e.altKey ? 0.1 : 1;
-      this.nudge_(i, (e.key === 'ArrowUp' ? 1 : -1) * this.step_ * factor);
+      this.nudge_(i, (keyIs('number-up', e) ? 1 : -1) * this.step_ * factor);
     }
   }
 
@@ -298,8 +300,8 @@ export class ColorField extends Field {
     this.text_.addEventListener('change', () => this.changed_(this.readText_(), { final: true }));
     this.text_.addEventListener('blur', () => this.commit_());
     this.text_.addEventListener('keydown', (e) => {
-      if (e.key === 'Enter') this.changed_(this.readText_(), { final: true });
-      if (e.key === 'Escape') {
+      if (keyIs('text-done', e)) this.changed_(this.readText_(), { final: true });
+      if (keyIs('text-revert', e)) {
         e.preventDefault();
         this.revert_();
         this.text_.blur();
@@ -374,10 +376,36 @@ export class OptionalChoiceField extends Field {
   }
 }
 
-// A value the inspector shows but cannot change (an asset path).
+// A line of text (a name), sent when the user is done: Enter or leaving
+// the box; Escape puts back what it was.
+export class TextField extends Field {
+  constructor(opts) {
+    super(opts);
+    this.text_ = el('input', {
+      type: 'text', spellcheck: false, autocomplete: 'off', maxLength: opts.maxLength || 64,
+      placeholder: opts.placeholder || '', 'aria-label': opts.label,
+    });
+    this.inputs.append(this.text_);
+    this.text_.addEventListener('change', () => this.changed_(this.text_.value.trim(), { final: true }));
+    this.text_.addEventListener('keydown', (e) => {
+      if (keyIs('text-done', e)) this.changed_(this.text_.value.trim(), { final: true });
+      if (keyIs('text-revert', e)) {
+        e.preventDefault();
+        this.revert_();
+        this.text_.blur();
+      }
+    });
+  }
+
+  show_(v) { this.text_.value = v ?? ''; }
+}
+
+// A value the inspector shows but cannot change (an asset path); format(v)
+// gives its words when it is not a string.
 export class ReadOnlyField extends Field {
   constructor(opts) {
     super(opts);
+    this.format_ = opts.format || ((v) => v ?? '');
     this.text_ = el('output', { class: 'read-only' });
     this.inputs.append(this.text_);
   }
@@ -385,8 +413,8 @@ export class ReadOnlyField extends Field {
   get busy() { return false; }
 
   show_(v) {
-    this.text_.textContent = v ?? '';
-    this.text_.title = v ?? '';
+    this.text_.textContent = this.format_(v);
+    this.text_.title = this.format_(v);
   }
 }
 

@@ -145,14 +145,14 @@ export class Overlay {
         ? `render ${fmt(this.renderMs, 1)} · encode ${fmt(this.encodeMs, 1)} ms` : '–'],
       ['view', this.frameSize || '–'],
       ['codec', this.codec || '–'],
-      ['link', this.streamText_()],
+      ['stream', this.streamText_()],
       ['camera', cam
         ? `${cam.position.map((v) => fmt(v, 2)).join(', ')}`
         : '–'],
       ['moving', st.movement || 'walk'],
       ['facing', cam ? `yaw ${fmt(cam.yaw, 0)}° · pitch ${fmt(cam.pitch, 0)}°` : '–'],
       ['session', st.session ? `${st.session} as ${st.role || '…'} (${st.participants} here)` : '–'],
-      ['link', this.encryption_],
+      ['security', this.encryption_],
     ];
     const frag = document.createDocumentFragment();
     for (const [k, v] of rows) {
@@ -160,6 +160,9 @@ export class Overlay {
       dt.textContent = k;
       const dd = document.createElement('dd');
       dd.textContent = v;
+      // A long value wraps inside the panel, so all of it shows; the title
+      // holds it too, for a tool that reads titles.
+      dd.title = v;
       frag.append(dt, dd);
     }
     this.stats_.replaceChildren(frag);
