@@ -11,7 +11,9 @@ import { EndedCard, endedMessage } from './ended.js';
 import { Feedback } from '../ui/feedback.js';
 import { Following } from '../people/following.js';
 import { Input, MOVEMENT_KEYS } from '../input/input.js';
+import { HelpSheet } from '../input/help.js';
 import { NameLabels } from '../people/labels.js';
+import { Navigator } from '../editor/navigate.js';
 import { LatencyMeter } from '../view/latency.js';
 import { ModeSwitch } from '../input/mode.js';
 import { Movement } from '../input/movement.js';
@@ -94,7 +96,9 @@ function createPanels(core) {
   // A click on a turned-ahead view picks what it shows, in the frame's own pixels.
   const picker = new Picker({ requests, canvas, framePoint: (u, v) => turnAhead.framePoint(u, v) });
   const mode = new ModeSwitch({ button: $('mode'), panel: $('panel'), hint: $('hint'), notices });
-  const movement = new Movement({ button: $('movement'), send: (m) => conn.send(m) });
+  const movement = new Movement({
+    button: $('movement'), send: (m) => conn.send(m), shifted: () => mode.mode === 'construct',
+  });
   const people = new PeoplePanel({ toggle: $('people-toggle'), card: $('people'), list: $('people-list') });
   const labels = new NameLabels({ root: $('labels'), canvas });
   const share = new SharePanel({
@@ -111,6 +115,13 @@ function createPanels(core) {
     requests.request({ type: 'remove_participant', id: e.detail.id }, 'people.remove')
       .then(() => notices.show(`${people.nameOf(e.detail.id) || e.detail.id} was removed`))
       .catch((err) => notices.show(`Could not remove: ${err.message}`));
+  });
+  new HelpSheet({ dialog: $('help'), first: $('first-keys'), mode: () => mode.mode, storage: core.storage });
+  // Orbit, pan, wheel zoom and F, in constructor mode (editor/navigate.js).
+  new Navigator({
+    canvas, state, picker, scene, selection: () => state.selections ?? [], send: (m) => conn.send(m),
+    active: () => state.role === 'editor' && mode.mode === 'construct',
+    fly: () => { if (movement.movement === 'walk') movement.toggle(); },
   });
   const following = new Following({
     state, people, banner: $('following'), input, notices, send: (m) => conn.send(m),
@@ -309,6 +320,7 @@ function wireMode(p) {
   p.mode.addEventListener('change', (e) => {
     p.state.mode = e.detail.mode;
     p.input.setMode(e.detail.mode);
+    p.movement.refresh();
   });
 }
 
