@@ -137,34 +137,34 @@ upload_outcome stored_place_of(const fs::path& root, std::string_view name, fs::
 
 upload_outcome store_upload(const fs::path& root, std::string_view name, const std::string& bytes,
                             const render::obj_limits& obj_limits) {
-  fs::path dir_path, file_path;
-  upload_outcome out = place_of(root, name, dir_path, file_path);
+  fs::path dir, file;
+  upload_outcome out = place_of(root, name, dir, file);
   if (out.result != upload_outcome::status::failed) return out;
   const std::string asset = out.asset;
-  const fs::path* dir = &dir_path;
-  out = validate(name, bytes, *dir, obj_limits);
+  const std::string taken = asset + " exists already; replace it (PUT) or upload under another name";
+  out = validate(name, bytes, dir, obj_limits);
   if (out.result != upload_outcome::status::stored) return out;
 
   out.result = upload_outcome::status::failed;
   std::error_code ec;
-  fs::create_directories(*dir, ec);
+  fs::create_directories(dir, ec);
   if (ec) {
     out.message = asset + ": cannot create the folder: " + ec.message();
     return out;
   }
   // Again now that the folders exist: one created meanwhile could be a symlink.
   auto real = resolve_under_root(root, root, asset);
-  if (!real || real->parent_path() != *dir) {
+  if (!real || real->parent_path() != dir) {
     out.result = upload_outcome::status::outside;
     out.message = real ? "\"" + asset + "\" leaves the levels folder" : real.message();
     return out;
   }
   if (fs::symlink_status(*real, ec).type() != fs::file_type::not_found) {
     out.result = upload_outcome::status::exists;
-    out.message = asset + " exists already; replace it (PUT) or upload under another name";
+    out.message = taken;
     return out;
   }
-  auto written = common::write_temporary(*dir, std::string(name), bytes);
+  auto written = common::write_temporary(dir, std::string(name), bytes);
   if (!written) {
     out.message = asset + ": " + written.message();
     return out;
@@ -177,13 +177,11 @@ upload_outcome store_upload(const fs::path& root, std::string_view name, const s
   fs::remove(tmp, ec);
   if (linked != 0) {
     out.result = link_errno == EEXIST ? upload_outcome::status::exists : upload_outcome::status::failed;
-    out.message = link_errno == EEXIST
-                      ? asset + " exists already; replace it (PUT) or upload under another name"
-                      : asset + ": cannot store: " + common::errno_text(link_errno);
+    out.message = link_errno == EEXIST ? taken : asset + ": cannot store: " + common::errno_text(link_errno);
     return out;
   }
   // The new name must survive a crash as well as the bytes.
-  common::sync_folder(*dir);
+  common::sync_folder(dir);
   out.result = upload_outcome::status::stored;
   out.asset = asset;
   return out;
