@@ -213,6 +213,13 @@ std::string update_verb(const json::object& op) {
   return "changed";
 }
 
+// Where only one of an update and its inverse writes `key`, the other sets
+// it to `fallback`, the value a document without the field has.
+void say_default(applied_edit& out, std::string_view key, json::value fallback) {
+  if (out.op.contains(key) == out.inverse.contains(key)) return;
+  (out.op.contains(key) ? out.inverse : out.op)[key] = std::move(fallback);
+}
+
 // Update and remove change the object at `index`, the one the op's "id" names.
 template <class Doc>
 edit_result update_op(const object_kind<Doc>& kind, const level_doc& level, const json::object& op,
@@ -234,17 +241,13 @@ edit_result update_op(const object_kind<Doc>& kind, const level_doc& level, cons
   const std::string name = std::string("update_") + kind.noun;
   out.op = with_op(name, kind.write(*d));
   out.inverse = with_op(name, kind.write(old));
-  // A clearable field is written only when set: where one side has it and
-  // the other not, the other says null, so that the op and its undo clear it.
-  if (!kind.clearable.empty() && out.op.contains(kind.clearable) != out.inverse.contains(kind.clearable)) {
-    json::object& lacking = out.op.contains(kind.clearable) ? out.inverse : out.op;
-    lacking[kind.clearable] = nullptr;
-  }
-  // A model's cast_shadows is written only when false: the side without it
-  // says true, so that the op and its undo both set it.
-  if constexpr (std::is_same_v<Doc, model_doc>)
-    if (out.op.contains("cast_shadows") != out.inverse.contains("cast_shadows"))
-      (out.op.contains("cast_shadows") ? out.inverse : out.op)["cast_shadows"] = true;
+  // A clearable field is written only when set, a name only when there is
+  // one, a model's cast_shadows only when false: where one side has such a
+  // field and the other not, the other says its default, so that the op and
+  // its undo both set it.
+  if (!kind.clearable.empty()) say_default(out, kind.clearable, nullptr);
+  say_default(out, "name", "");
+  if constexpr (std::is_same_v<Doc, model_doc>) say_default(out, "cast_shadows", true);
   return out;
 }
 

@@ -116,9 +116,11 @@ TEST_F(EditOps, EveryOpAppliesAndItsInverseRestoresTheDocumentExactly) {
       R"({"op":"update_model","id":"m1","position":[1,2,3],"scale":[1,2,3]})",
       R"({"op":"update_model","id":"m2","color":"#102030","pivot":"origin"})",
       R"({"op":"update_model","id":"m2","cast_shadows":false})",
+      R"({"op":"update_model","id":"m2","name":"Table"})",
       R"({"op":"remove_model","id":"m1"})",
       R"({"op":"add_light","position":[0,1,0],"power":2.5,"color":"#ff0000"})",
       R"({"op":"update_light","id":"l1","position":[5,5,5]})",
+      R"({"op":"update_light","id":"l1","name":"Lamp"})",
       R"({"op":"remove_light","id":"l1"})",
       R"({"op":"set_sun","direction":[1,-1,0],"power":0.5})",
       R"({"op":"set_sun"})",
@@ -126,6 +128,7 @@ TEST_F(EditOps, EveryOpAppliesAndItsInverseRestoresTheDocumentExactly) {
       R"({"op":"add_sprite","texture":"dot.png","position":[0,0,1],"size":[0.5,2],"target":[0,0,5],"speed":2,"loop":true,"billboard":false,"yaw":45})",
       R"({"op":"update_sprite","id":"s1","target":null})",
       R"({"op":"update_sprite","id":"s1","speed":3,"yaw":10})",
+      R"({"op":"update_sprite","id":"s1","name":"Ann"})",
       R"({"op":"remove_sprite","id":"s1"})",
   };
   for (const char* op : ops) {
