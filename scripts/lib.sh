@@ -57,7 +57,15 @@ install_browser_test_tools() {
   fi
 }
 
-log() { printf '\033[1m==> %s\033[0m\n' "$*" >&2; }
+# Each line says the minutes and seconds since the first script began
+# (scripts/test's stages and the scripts it runs share ROOMCAST_T0), so a long
+# run shows what each stage cost.
+: "${ROOMCAST_T0:=$(date +%s)}"
+export ROOMCAST_T0
+log() {
+  local t=$(($(date +%s) - ROOMCAST_T0))
+  printf '\033[1m==> [%d:%02d] %s\033[0m\n' $((t / 60)) $((t % 60)) "$*" >&2
+}
 
 # Installs the packages that `dpkg -s` says are missing, and nothing else.
 install_missing() {
