@@ -32,6 +32,7 @@ websocket::close_reason close_reason_for(end_code code) {
       case end_code::unauthorized:
       case end_code::link_regenerated:
       case end_code::removed:
+      case end_code::replaced:
         return websocket::close_code::policy_error;
       case end_code::full:
         return websocket::close_code::try_again_later;

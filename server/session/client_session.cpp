@@ -294,9 +294,10 @@ void client_session::on_joined(level_session::joined j) {
     phase_ = phase::before_hello;
     return end(end_code::full, error_kind::full, std::move(j.refused), std::nullopt);
   }
-  if (closed_) return session_->leave(j.client_id);
+  if (closed_) return session_->leave(j.client_id, j.connection);
   phase_ = phase::joined;
   client_id_ = std::move(j.client_id);
+  connection_ = j.connection;
   link_.send_text(std::move(j.welcome));
   const auto now = clock::now();
   rig_ = camera_rig(j.camera, now);
@@ -337,7 +338,7 @@ void client_session::on_closed() {
   wake_timer_.cancel();
   if (phase_ == phase::joined) {
     phase_ = phase::left;
-    session_->leave(client_id_);
+    session_->leave(client_id_, connection_);
   }
 }
 

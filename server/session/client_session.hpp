@@ -114,6 +114,7 @@ class client_session {
   std::vector<client_message> early_;
   std::shared_ptr<level_session> session_;
   std::string client_id_;
+  std::uint64_t connection_ = 0;  // the joined's, for leave
   participant_role role_ = participant_role::viewer;
 
   camera_rig rig_;

@@ -145,12 +145,14 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
       return done(std::move(refused));
     }
     const participant& p = *arrived.who;
+    // Their old connection, not yet seen to drop, is theirs no longer.
+    if (arrived.replaced) arrived.replaced->disconnect(end_code::replaced);
     self->update_summary();
     auto text = std::make_shared<const std::string>(self->welcome(p, arrived.resumed, re));
     spdlog::info("session {}: {} {} as {} ({} participants)", self->name_, p.id,
                  arrived.resumed ? "resumed" : "joined", to_string(p.role), self->participants_.size());
     self->publish_scene();  // its avatar, and its selection if it resumed one
-    done(joined{p.id, std::move(text), self->scene_.current(), p.camera, {}, p.flying});
+    done(joined{p.id, std::move(text), self->scene_.current(), p.camera, {}, p.flying, p.connection});
     self->broadcast_presence();
   });
 }
@@ -181,10 +183,10 @@ std::string level_session::welcome(const participant& p, bool resumed,
   return json::serialize(w);
 }
 
-void level_session::leave(std::string client_id) {
-  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id)] {
+void level_session::leave(std::string client_id, std::uint64_t connection) {
+  asio::post(strand_, [self = shared_from_this(), client_id = std::move(client_id), connection] {
     // Kept a while, so that a client whose connection dropped can resume.
-    if (!self->participants_.leave(client_id)) return;
+    if (!self->participants_.leave(client_id, connection)) return;
     self->update_summary();
     if (!self->stopped_) self->publish_scene();
     spdlog::info("session {}: {} left ({} participants)", self->name_, client_id, self->participants_.size());

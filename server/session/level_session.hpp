@@ -59,9 +59,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::string client_id;
     std::shared_ptr<const std::string> welcome;  // the whole welcome message
     std::shared_ptr<const scene_snapshot> scene;
-    level::camera_doc camera;  // the spawn, or where a resumed participant was
-    std::string refused;       // set instead of the rest when the session is full
-    bool flying = false;       // the mode a resumed participant had
+    level::camera_doc camera;      // the spawn, or where a resumed participant was
+    std::string refused;           // set instead of the rest when the session is full
+    bool flying = false;           // the mode a resumed participant had
+    std::uint64_t connection = 0;  // which connection of theirs this is, for leave
   };
   // What GET /api/sessions shows; safe to read from any thread.
   struct summary {
@@ -136,7 +137,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // Adds a participant; `done` runs on the session's strand (post from there),
   // then everyone, the newcomer included, gets a presence message.
   void join(participant_info who, std::optional<std::uint32_t> re, std::function<void(joined)> done);
-  void leave(std::string client_id);
+  // `connection` is the joined's: when the participant has resumed on another
+  // connection since, they stay.
+  void leave(std::string client_id, std::uint64_t connection);
   void update_camera(std::string client_id, level::camera_doc camera, bool flying);
   // Selects `ids` (none: nothing). An unknown id is answered with not_found
   // and changes nothing.

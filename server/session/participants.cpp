@@ -35,13 +35,19 @@ void set_selection(participant& p, std::vector<std::string> ids) {
 
 participants::arrival participants::join(participant_info who, const level::camera_doc& spawn,
                                          const std::function<bool(const std::string&)>& exists) {
-  if (present_.size() >= max_) return {};
   const auto now = now_();
   away_.erase(std::remove_if(away_.begin(), away_.end(), [&](const away& a) { return a.until <= now; }),
               away_.end());
-  std::optional<participant> back = who.resume.empty() ? std::nullopt : resume(who.resume);
+  std::shared_ptr<session_client> replaced;
+  std::optional<participant> back = who.resume.empty() ? std::nullopt : resume(who.resume, replaced);
   const bool resumed = back.has_value();
+  // (One taken over from their old connection left a place as they took it.)
+  if (present_.size() >= max_) {
+    if (back) away_.push_back({std::move(*back), now + resume_window});
+    return {};
+  }
   participant p = resumed ? std::move(*back) : newcomer(spawn);
+  p.connection = next_connection_++;
   if (!who.name.empty() || !resumed)
     p.name = who.name.empty() ? "Guest " + p.id.substr(1) : std::move(who.name);
   p.role = who.role;
@@ -51,15 +57,25 @@ participants::arrival participants::join(participant_info who, const level::came
   set_selection(p, std::move(still));
   p.client = std::move(who.client);
   present_.push_back(std::move(p));
-  return {&present_.back(), resumed};
+  return {&present_.back(), resumed, std::move(replaced)};
 }
 
-// The participant kept under `token`, taken out of those away.
-std::optional<participant> participants::resume(const std::string& token) {
+// The participant kept under `token`, taken out of those away; or taken from
+// their connection, which is put in `replaced`, when they are still present:
+// a page whose link dropped may come back before the server sees the drop.
+std::optional<participant> participants::resume(const std::string& token,
+                                                std::shared_ptr<session_client>& replaced) {
   for (auto it = away_.begin(); it != away_.end(); ++it)
     if (tokens_equal(it->who.resume_token, token)) {
       participant p = std::move(it->who);
       away_.erase(it);
+      return p;
+    }
+  for (auto it = present_.begin(); it != present_.end(); ++it)
+    if (tokens_equal(it->resume_token, token)) {
+      replaced = it->client.lock();
+      participant p = std::move(*it);
+      present_.erase(it);
       return p;
     }
   return std::nullopt;
@@ -81,10 +97,10 @@ std::string participants::pick_color() const {
   return palette[present_.size() % palette.size()];
 }
 
-bool participants::leave(const std::string& id) {
+bool participants::leave(const std::string& id, std::uint64_t connection) {
   const auto it =
       std::find_if(present_.begin(), present_.end(), [&](const participant& p) { return p.id == id; });
-  if (it == present_.end()) return false;
+  if (it == present_.end() || it->connection != connection) return false;
   it->locks.clear();  // nobody waits a resume window for an object
   away_.push_back({std::move(*it), now_() + resume_window});
   if (away_.size() > max_away) away_.erase(away_.begin());

@@ -40,6 +40,10 @@ struct participant {
   std::string resume_token;
   std::optional<std::uint32_t> last_edit_seq;  // the highest edit seq handled
   std::vector<held_lock> locks;                // the objects they hold (edit_locks), while connected
+  // Which of their connections is theirs now: a number each join gives, so
+  // that the end of a connection someone resumed from elsewhere (a drop the
+  // server had not seen yet) does not take them away.
+  std::uint64_t connection = 0;
 };
 
 // Everything p has selected, `selection` first.
@@ -78,16 +82,21 @@ class participants {
   struct arrival {
     participant* who = nullptr;  // none: the session is full
     bool resumed = false;
+    // The connection the resumed participant still had (their old one, not
+    // yet seen to drop): it is theirs no longer, and the caller ends it.
+    std::shared_ptr<session_client> replaced;
   };
-  // Adds `who`: the participant their resume token names, or a new one at
+  // Adds `who`: the participant their resume token names (one away, or one
+  // still present on a connection that is then replaced), or a new one at
   // `spawn` with the next id and a colour nobody present wears. The role is
   // the one shown now (a resumed editor back with the viewer link has nothing
   // to undo); a selection of an object that `exists` no longer is dropped.
   arrival join(participant_info who, const level::camera_doc& spawn,
                const std::function<bool(const std::string&)>& exists);
   // Keeps the participant a while to resume (their locks released at once);
-  // false for an unknown id.
-  bool leave(const std::string& id);
+  // false for an unknown id, or when `connection` (the arrival's
+  // who->connection) is no longer theirs.
+  bool leave(const std::string& id, std::uint64_t connection);
   // Removes everyone of `role` but `keep`, and nobody of it may resume (their
   // link is dead); returns those removed, to be told.
   std::vector<participant> drop_role(participant_role role, const std::string& keep);
@@ -131,7 +140,7 @@ class participants {
     clock::time_point until;
   };
 
-  std::optional<participant> resume(const std::string& token);
+  std::optional<participant> resume(const std::string& token, std::shared_ptr<session_client>& replaced);
   participant newcomer(const level::camera_doc& spawn);
   std::string pick_color() const;
 
@@ -142,6 +151,7 @@ class participants {
   std::vector<participant> guests_;
   boost::json::array guest_entries_;
   std::uint64_t next_id_ = 1;
+  std::uint64_t next_connection_ = 1;
   std::string id_prefix_;
 };
 

@@ -366,9 +366,9 @@ std::string_view to_string(error_kind kind) {
 }
 
 std::string_view to_string(end_code code) {
-  static constexpr std::string_view names[] = {"unauthorized", "link_regenerated", "full",
-                                               "too_large",    "stopping",         "removed"};
-  static_assert(std::size(names) == std::size_t(end_code::removed) + 1);
+  static constexpr std::string_view names[] = {"unauthorized", "link_regenerated", "full",    "too_large",
+                                               "stopping",     "removed",          "replaced"};
+  static_assert(std::size(names) == std::size_t(end_code::replaced) + 1);
   return names[std::size_t(code)];
 }
 

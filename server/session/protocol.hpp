@@ -147,6 +147,7 @@ enum class end_code {
   too_large,         // a message over the server's max_message_bytes
   stopping,          // the server is stopping
   removed,           // an editor removed this participant from the session
+  replaced,          // the participant resumed on a newer connection
 };
 std::string_view to_string(end_code code);
 

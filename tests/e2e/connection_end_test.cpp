@@ -4,8 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdint>
 #include <string>
+#include <thread>
 
 #include <boost/json.hpp>
 
@@ -84,6 +86,39 @@ TEST(ConnectionEnd, ARemovedParticipantIsRemovedAndCannotResume) {
   peer back(srv.port());
   EXPECT_NE(back.join(srv.viewer_token(), "Vic", "lobby", resume), vic);
   EXPECT_EQ(back.welcome.at("resumed"), false);
+}
+
+TEST(ConnectionEnd, AResumeWhileTheOldConnectionIsOpenReplacesIt) {
+  tiny_site site;
+  test_server srv(site);
+  peer old_link(srv.port()), watcher(srv.port());
+  const std::string ann = old_link.join(srv.editor_token(), "Ann");
+  ASSERT_FALSE(ann.empty());
+  old_link.edit(R"({"op":"update_model","id":"m1","position":[0.5,0,0]})", 7);
+  ASSERT_TRUE(old_link.next("applied"));
+  ASSERT_FALSE(watcher.join(srv.viewer_token(), "Wa").empty());
+
+  // The page lost its link and came back before the server saw the drop.
+  peer back(srv.port());
+  EXPECT_EQ(back.join(srv.editor_token(), "", "lobby", text(old_link.welcome, "resume")), ann);
+  EXPECT_EQ(back.welcome.at("resumed"), true);
+  EXPECT_EQ(back.welcome.at("participants").as_array().size(), 2u);  // Ann once, and the watcher
+  expect_closed(old_link, 1008, "replaced");
+
+  // The old connection's end, once the server has seen it, leaves Ann in
+  // the session with her undo step (were she taken away, a newcomer's
+  // welcome would not list her, and her undo would be refused).
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  peer later(srv.port());
+  ASSERT_FALSE(later.join(srv.viewer_token(), "Lu").empty());
+  bool listed = false;
+  for (const json::value& p : later.welcome.at("participants").as_array())
+    listed = listed || p.at("id") == json::value(ann);
+  EXPECT_TRUE(listed);
+  back.send(json::object{{"type", "edit"}, {"seq", 8}, {"op", "undo"}});
+  const auto undone = back.next("applied");
+  ASSERT_TRUE(undone);
+  EXPECT_EQ(undone->at("re"), 8);
 }
 
 TEST(ConnectionEnd, OnlyAnEditorRemovesAndOnlySomeoneElse) {

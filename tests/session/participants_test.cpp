@@ -28,6 +28,12 @@ class Participants : public ::testing::Test {
                         [](const std::string& id) { return id == "m1"; });
   }
 
+  // Their current connection leaves.
+  bool leave(const std::string& id) {
+    const participant* p = roster_.find(id);
+    return roster_.leave(id, p ? p->connection : 0);
+  }
+
   participants::clock::time_point now_{};
   level::camera_doc spawn_;
   participants roster_;
@@ -54,7 +60,7 @@ TEST_F(Participants, ResumeKeepsIdentityCameraSelectionAndSteps) {
   ann.selection = "m1";
   ann.steps.undo.push_back({});
   const std::string token = ann.resume_token;
-  ASSERT_TRUE(roster_.leave("c1"));
+  ASSERT_TRUE(leave("c1"));
   EXPECT_EQ(roster_.size(), 0u);
   join("Bob");  // takes the next id, not Ann's
 
@@ -71,10 +77,35 @@ TEST_F(Participants, ResumeKeepsIdentityCameraSelectionAndSteps) {
   EXPECT_EQ(back.who->resume_token, token);
 }
 
+TEST_F(Participants, AResumeWhileTheOldConnectionIsOpenTakesItOver) {
+  auto old_link = std::make_shared<counting_client>();
+  participant& ann = *roster_
+                          .join({"Ann", participant_role::editor, old_link, {}}, spawn_,
+                                [](const std::string&) { return true; })
+                          .who;
+  ann.selection = "m1";
+  const std::string token = ann.resume_token;
+  const std::uint64_t old_connection = ann.connection;
+  roster_.set_max(1);  // a takeover needs no place of its own
+
+  const auto back = join("", participant_role::editor, token);
+  ASSERT_TRUE(back.who);
+  EXPECT_TRUE(back.resumed);
+  EXPECT_EQ(back.who->id, "c1");
+  EXPECT_EQ(back.who->selection, "m1");
+  EXPECT_EQ(back.replaced, old_link);  // the caller ends it
+  EXPECT_NE(back.who->connection, old_connection);
+  EXPECT_EQ(roster_.size(), 1u);
+  // The old connection's end, when the server sees it, leaves them present.
+  EXPECT_FALSE(roster_.leave("c1", old_connection));
+  EXPECT_TRUE(roster_.find("c1"));
+  EXPECT_TRUE(roster_.leave("c1", back.who->connection));
+}
+
 TEST_F(Participants, ResumeRenamesOnlyWhenANameIsGiven) {
   participant& ann = *join("Ann").who;
   const std::string token = ann.resume_token;
-  roster_.leave("c1");
+  leave("c1");
   EXPECT_EQ(join("Annie", participant_role::editor, token).who->name, "Annie");
 }
 
@@ -83,7 +114,7 @@ TEST_F(Participants, AResumedEditorWithTheViewerLinkHasNothingToUndo) {
   ann.steps.undo.push_back({});
   ann.steps.redo.push_back({});
   const std::string token = ann.resume_token;
-  roster_.leave("c1");
+  leave("c1");
   const auto back = join("", participant_role::viewer, token);
   EXPECT_TRUE(back.resumed);
   EXPECT_EQ(back.who->role, participant_role::viewer);
@@ -95,13 +126,13 @@ TEST_F(Participants, ASelectionOfAnObjectSinceRemovedIsDroppedOnResume) {
   participant& ann = *join("Ann").who;
   ann.selection = "m9";
   const std::string token = ann.resume_token;
-  roster_.leave("c1");
+  leave("c1");
   EXPECT_FALSE(join("", participant_role::editor, token).who->selection);
 }
 
 TEST_F(Participants, AfterTheResumeWindowATokenMakesANewcomer) {
   const std::string token = join("Ann").who->resume_token;
-  roster_.leave("c1");
+  leave("c1");
   now_ += participants::resume_window;
   const auto later = join("Ann", participant_role::editor, token);
   EXPECT_FALSE(later.resumed);
@@ -114,7 +145,7 @@ TEST_F(Participants, EveryoneWearsAnotherColourAndALeaversColourIsHandedOutAgain
   for (int i = 0; i < 12; ++i) colors.insert(join("p" + std::to_string(i)).who->color);
   EXPECT_EQ(colors.size(), 12u);
   const std::string third = roster_.find("c3")->color;
-  roster_.leave("c3");
+  leave("c3");
   EXPECT_EQ(join("Zoe").who->color, third);
 }
 
@@ -125,13 +156,13 @@ TEST_F(Participants, AFullSessionRefusesAndAPlaceFreesUpOnLeave) {
   const auto refused = join("Cy");
   EXPECT_FALSE(refused.who);
   EXPECT_EQ(roster_.size(), 2u);
-  roster_.leave("c1");
+  leave("c1");
   EXPECT_TRUE(join("Cy").who);
 }
 
 TEST_F(Participants, DroppingARoleRemovesItsHoldersForGoodButKeepsTheAsker) {
   const std::string viewer_token = join("Vi", participant_role::viewer).who->resume_token;
-  roster_.leave("c1");
+  leave("c1");
   join("Ann");
   join("Bob");
   const auto dropped = roster_.drop_role(participant_role::editor, "c2");
@@ -206,7 +237,7 @@ TEST_F(Participants, RemovingOneOfSeveralSelectedKeepsTheRestAndPresenceListsThe
   EXPECT_EQ(entry.at("locks"), (boost::json::array{"m2"}));
   // Leaving releases the locks at once; the selection is kept to resume.
   const std::string token = ann.resume_token;
-  ASSERT_TRUE(roster_.leave(ann.id));
+  ASSERT_TRUE(leave(ann.id));
   participant& back = *join("Ann", participant_role::editor, token).who;
   EXPECT_TRUE(back.locks.empty());
   EXPECT_EQ(back.selection, std::nullopt) << "m2 is not in the level the test's roster sees";

@@ -20,10 +20,11 @@ const UNNUMBERED = new Set(['hello', 'ack', 'keyframe']);
 
 // The close reasons the server ends a connection with.
 export const END_CODES = new Set(['unauthorized', 'link_regenerated', 'full', 'too_large', 'stopping',
-  'removed']);
+  'removed', 'replaced']);
 // The ends after which the page does not connect again, since the same hello
-// cannot succeed; after the others (too_large, stopping, a drop) it does.
-const FINAL_ENDS = new Set(['unauthorized', 'link_regenerated', 'full', 'removed']);
+// cannot succeed (or, replaced, another connection is this participant now);
+// after the others (too_large, stopping, a drop) it does.
+const FINAL_ENDS = new Set(['unauthorized', 'link_regenerated', 'full', 'removed', 'replaced']);
 
 // Why a socket ended: the server's end code, else the code of the error that
 // refused it (`refusal`), else 'unauthorized' for a bare policy close (1008);

@@ -22,6 +22,13 @@ export function endedMessage(code, role = null) {
         title: 'You were removed from this session',
         text: 'An editor removed you. Opening the link again joins again, unless they made a new one.',
       };
+    case 'replaced':
+      return {
+        code,
+        title: 'You are connected elsewhere',
+        text: 'This page\'s place in the session was taken by a newer connection of yours. ' +
+          'Reload to join again here.',
+      };
     case 'not_found':
       return { code, title: 'No such session', text: 'This server has no session of that name. Check the link.' };
     case 'full':

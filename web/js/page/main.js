@@ -183,7 +183,8 @@ function onConnectionState(p, detail) {
   // A refusal came with its own error message, already shown; an end the
   // server gave only in its close reason did not.
   if (!state.lastError) {
-    const end = conn.ended === 'removed' ? { code: 'removed' } : { code: 'unauthorized', message: detail.error };
+    const end = conn.ended === 'removed' || conn.ended === 'replaced' ? { code: conn.ended }
+      : { code: 'unauthorized', message: detail.error };
     overlay.showError(describeError(end));
   }
   p.ended.show(state.ended);

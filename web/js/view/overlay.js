@@ -23,6 +23,7 @@ const ERROR_WORDS = {
   asset_error: 'An asset could not be loaded.',
   conflict: 'Someone else changed that in the meantime.',
   removed: 'An editor removed you from this session.',
+  replaced: 'A newer connection of yours took this page\'s place in the session.',
 };
 
 export function describeError(message) {
