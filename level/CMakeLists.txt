@@ -17,8 +17,10 @@ add_library(roomcast_level STATIC
   names.cpp
   op_table.cpp
   picking.cpp
+  restore_ops.cpp
   scene_builder.cpp
   scene_update.cpp
+  session_history.cpp
   session_level.cpp
   session_store.cpp
 )

@@ -12,7 +12,7 @@ using h = op_handling;
 using o = object_noun;
 
 // docs/protocol.md "Editing" lists them in this order (a test compares).
-constexpr std::array<op_spec, 17> ops{{
+constexpr std::array<op_spec, 18> ops{{
     {"add_model", h::document, true, "model", "add", object_add<o::model>},
     {"update_model", h::document, true, "model", "update", object_update<o::model>},
     {"remove_model", h::document, true, "model", "remove", object_remove<o::model>},
@@ -29,6 +29,7 @@ constexpr std::array<op_spec, 17> ops{{
     {"save_level", h::save_level, false, "", "", nullptr},
     {"undo", h::undo, false, "", "", nullptr},
     {"redo", h::redo, false, "", "", nullptr},
+    {"restore", h::restore, false, "", "", nullptr},
     // A batch is a document edit (apply_edit applies its members) that no
     // batch may hold.
     {"batch", h::document, false, "", "", batch},

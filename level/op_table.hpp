@@ -19,7 +19,7 @@ namespace roomcast::level {
 // Who carries an op out. A document edit is a pure function of the level
 // (apply_edit); the others need the session: its history (undo, redo) or
 // the level files (load_level, save_level).
-enum class op_handling { document, undo, redo, load_level, save_level };
+enum class op_handling { document, undo, redo, load_level, save_level, restore };
 
 // What apply_edit hands an op's function.
 struct op_call {

@@ -24,7 +24,8 @@ namespace roomcast::level {
 //   journal        every op applied since, one record per line
 //
 // A journal record is "<crc32 of the JSON, 8 hex digits> <JSON>\n", the JSON
-// being {"op_seq","by","op"} with the op as broadcast in "applied". A record
+// being {"op_seq","by","op"} with the op as broadcast in "applied", and the
+// maker's "name" and the time "at" (ms since 1970) when known. A record
 // is written whole before its op is announced; a record cut short by a crash
 // (no newline, or a checksum that does not match) is dropped when the
 // folder is read, never applied in part. A snapshot is written beside the
@@ -37,6 +38,8 @@ struct journal_record {
   std::string by;  // the client id that made it
   boost::json::object op;
   std::optional<std::uint32_t> re;  // the seq of the edit message it answers (a fleet's log has it)
+  std::string name;                 // the maker's name then (the history shows it); may be empty
+  std::int64_t at_ms = 0;           // when, in milliseconds since 1970 (UTC); 0: not known
 };
 
 // What a session's folder holds.

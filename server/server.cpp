@@ -177,11 +177,16 @@ result<std::shared_ptr<level_session>> server::recover_session(const fs::path& d
   if (name == options_.session && !options_.editor_token.empty())
     tokens = token_pair(options_.editor_token, stored->viewer_token);
   const std::size_t records = stored->records.size();
+  // The history starts from the snapshot, with the journal's ops after it.
+  level::level_doc history_base = stored->level;
+  std::vector<level::journal_record> history_records = stored->records;
   auto built = rebuild_session(std::move(*stored), std::move(tokens));
   if (!built) return built.err();
   level_session::persistence p = open_store(options_, *built->session, built->op_seq,
                                             built->session->initial_level(), built->level_file);
   p.ids = built->ids;
+  p.history_base = std::move(history_base);
+  p.history_records = std::move(history_records);
   built->session->persist_to(std::move(p));
   spdlog::info("session {} recovered at op {} ({} ops from the journal onto the snapshot at op {})", name,
                built->op_seq, records, snapshot_seq);

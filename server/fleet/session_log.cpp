@@ -264,7 +264,7 @@ result<refusal> session_log::snapshot(const lease& held, std::uint64_t op_seq,
 
 result<refusal> session_log::load_level(const lease& held, std::uint64_t op_seq,
                                         const std::string& snapshot_text, const std::string& by) {
-  const level::journal_record marker{op_seq, by, json::object{{"op", "load_level"}}, std::nullopt};
+  const level::journal_record marker{op_seq, by, json::object{{"op", "load_level"}}, std::nullopt, "", 0};
   return refusal_of(
       redis_.command(eval(load_level_script, {keys_.lease, keys_.seq, keys_.snap, keys_.log},
                           {held.value(), std::to_string(op_seq), snapshot_text, record_text(marker)})));

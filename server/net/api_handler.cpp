@@ -111,10 +111,14 @@ json::object session_json(const level_session& s, const api_context& api) {
   const auto info = s.info();
   const auto& tokens = s.tokens();
   const std::string& link_base = api.link_base;
+  json::array people;
+  for (const auto& p : info.people)
+    people.push_back(json::object{{"id", p.id}, {"name", p.name}, {"role", to_string(p.role)}});
   return json::object{{"session", s.name()},
                       {"node", api.state->shared.node_id},
                       {"level", info.level},
                       {"participants", info.participants},
+                      {"people", std::move(people)},
                       {"editor_link", link_base + session_link(s.name(), tokens.editor())},
                       {"viewer_link", link_base + session_link(s.name(), tokens.viewer())}};
 }
@@ -180,6 +184,7 @@ http::message_generator create_session_response(const request& req, const api_co
                           keep_alive);
   json::object out = session_json(*std::get<std::shared_ptr<level_session>>(made), api);
   out.erase("participants");
+  out.erase("people");
   return json_response(req, api, http::status::created, out, keep_alive);
 }
 

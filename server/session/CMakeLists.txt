@@ -11,6 +11,7 @@ add_library(roomcast_session STATIC
   level_session_edits.cpp
   level_session_files.cpp
   level_session_fleet.cpp
+  level_session_history.cpp
   message_rate_limit.cpp
   messages.cpp
   metrics.cpp

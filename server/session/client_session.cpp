@@ -245,6 +245,13 @@ bool client_session::on(edit_cmd& e, std::optional<std::uint32_t> seq) {
   return false;
 }
 
+// Viewers may read the history too: it says no more than the applied
+// messages they were sent.
+bool client_session::on(history_cmd& h, std::optional<std::uint32_t> seq) {
+  session_->history(client_id_, h.before, h.limit, seq);
+  return false;
+}
+
 bool client_session::on(lock_cmd& l, std::optional<std::uint32_t> seq) {
   session_->lock(client_id_, std::move(l.ids), seq);
   return false;

@@ -79,6 +79,7 @@ class client_session {
   bool on(remove_participant_cmd& r, std::optional<std::uint32_t> seq);
   bool on(handles_cmd& h, std::optional<std::uint32_t> seq);
   bool on(edit_cmd& e, std::optional<std::uint32_t> seq);
+  bool on(history_cmd& h, std::optional<std::uint32_t> seq);
   bool on(lock_cmd& l, std::optional<std::uint32_t> seq);
   bool on(unlock_cmd& u, std::optional<std::uint32_t> seq);
 

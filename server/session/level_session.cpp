@@ -53,6 +53,7 @@ level_session::level_session(asio::io_context& ioc, std::string name, level::ses
   log_warnings(opened.warnings);
   if (auto w = scene_.spawn_warning()) log_warnings({*w});
   ids_.observe(level_);
+  op_history_.rebase(0, level_);
   summary_.level = level_.name;
   stats_.sessions.fetch_add(1);
 }
@@ -83,6 +84,8 @@ void level_session::update_summary() {
   std::lock_guard lock(summary_mutex_);
   summary_.level = level_.name;
   summary_.participants = participants_.size();
+  summary_.people.clear();
+  for (const participant& p : participants_.list()) summary_.people.push_back({p.id, p.name, p.role});
   summary_.assets.assign(assets.begin(), assets.end());
 }
 
@@ -114,6 +117,7 @@ void level_session::persist_to(persistence p) {
     if (p.ids) self->ids_ = *p.ids;
     self->sync_every_ = p.sync_every;
     self->persistence_.attach(std::move(p.store), p.snapshot_every, p.failure);
+    self->seed_history(p);
   });
 }
 

@@ -20,6 +20,7 @@
 #include "level/edit_history.hpp"
 #include "level/edit_ops.hpp"
 #include "level/level.hpp"
+#include "level/session_history.hpp"
 #include "level/session_level.hpp"
 #include "level/session_store.hpp"
 #include "server/session/edit_locks.hpp"
@@ -67,6 +68,12 @@ class level_session : public std::enable_shared_from_this<level_session> {
   struct summary {
     std::string level;
     std::size_t participants = 0;
+    // Who they are (the admin's session list shows them).
+    struct person {
+      std::string id, name;
+      participant_role role = participant_role::viewer;
+    };
+    std::vector<person> people;
     bool fleet = false;  // in fleet mode
     bool owner = false;  // this node owns the session (fleet mode)
     // Every file the level names (models' assets and textures, sprites'
@@ -100,6 +107,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::optional<level::id_counters> ids;        // a recovered session's (ids are never reused)
     std::size_t snapshot_every = 1000;            // ops between snapshots
     std::chrono::milliseconds sync_every{200};
+    // A recovered session's history: the snapshot's level and the journal's
+    // records replayed onto it (restore can go back as far as the snapshot).
+    std::optional<level::level_doc> history_base;
+    std::vector<level::journal_record> history_records;
   };
   // Every op is then written to the store's journal before it is announced,
   // and a snapshot replaces the journal now and then and at stop(). Without
@@ -160,6 +171,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // with end code "removed" and they cannot resume; the link still works
   // (regenerating it keeps them out). The asker gets {"type":"removed"}.
   void remove_participant(std::string client_id, std::string id, std::optional<std::uint32_t> re);
+  // A page of the session's history (docs/protocol.md "History"): up to
+  // `limit` entries older than op `before` (none: the newest), newest first,
+  // answered to the asker alone; editors and viewers alike.
+  void history(std::string client_id, std::optional<std::uint64_t> before, std::size_t limit,
+               std::optional<std::uint32_t> re);
 
  private:
   void log_warnings(const std::vector<std::string>& warnings) const;
@@ -206,6 +222,14 @@ class level_session : public std::enable_shared_from_this<level_session> {
   std::optional<std::string> held_by_other(const std::string& by,
                                            const std::vector<std::string>& objects) const;
 
+  // The history and restore (level_session_history.cpp).
+  void do_restore(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
+  // Op op_seq_, made by `by`, goes into the history.
+  void note_op(const std::string& by, const boost::json::object& op);
+  std::string name_of(const std::string& client_id) const;
+  static std::int64_t now_ms();
+  void seed_history(persistence& p);
+
   // Level files (level_session_files.cpp).
   void do_load_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void do_save_level(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
@@ -246,6 +270,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   session_tokens tokens_;
   participants participants_;
   level::edit_history history_;
+  // Every op with who and when, and what restore replays (op_history_ vs the
+  // undo steps of history_).
+  level::session_history op_history_;
   edit_locks locks_;
   session_persistence persistence_;
   // Where ops are committed: a journal_op_log on persistence_, or in fleet

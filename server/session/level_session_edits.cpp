@@ -79,6 +79,8 @@ void level_session::dispatch_edit(participant& p, const json::object& op, std::o
       return do_load_level(p, op, re);
     case level::op_handling::save_level:
       return do_save_level(p, op, re);
+    case level::op_handling::restore:
+      return do_restore(p, op, re);
     case level::op_handling::document:
       break;
   }
@@ -204,7 +206,7 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
         if (over)
           return op_refusal{error_kind::too_large,
                             std::string(level::op_name(a.op).value_or("edit")) + ": " + *over};
-        return log_->append({op_seq_ + 1, p.id, a.op, re});
+        return log_->append({op_seq_ + 1, p.id, a.op, re, p.name, now_ms()});
       });
   if (!refused) return op_seq_;
   reply_error(p, refused->kind, refused->message, re);
@@ -249,13 +251,14 @@ void level_session::make_current(level::applied_edit& a, render::scene scene, co
   if (deselected) schedule_presence();
   if (level_.name != before.name) update_summary();  // set_level renamed it: the listings say so
   install_scene(std::move(scene), before);
+  note_op(by, a.op);
   broadcast_applied(by, a.op, re);
 }
 
 // Commits op number op_seq_ + 1 to the op log; false (the sender told)
 // when it is refused.
 bool level_session::journal(const participant& p, const json::object& op, std::optional<std::uint32_t> re) {
-  auto refused = log_->append({op_seq_ + 1, p.id, op, re});
+  auto refused = log_->append({op_seq_ + 1, p.id, op, re, p.name, now_ms()});
   if (refused) reply_error(p, refused->kind, refused->message, re);
   return !refused;
 }

@@ -85,6 +85,9 @@ void level_session::replace_level(participant& p, const std::string& name, level
   out["op"] = "load_level";
   out["level"] = name;
   out["scene"] = level::scene_to_json(level_);
+  // What came before is another level: the history cannot restore to it.
+  note_op(p.id, json::object{{"op", "load_level"}, {"level", name}});
+  op_history_.rebase(op_seq_, level_);
   broadcast_applied(p.id, std::move(out), re);
   broadcast_presence();
 }
@@ -156,6 +159,7 @@ void level_session::do_save_level(participant& p, const json::object& op, std::o
   level_file_ = file;
   ++op_seq_;
   spdlog::info("session {}: {} saved the level as {}", name_, p.id, saved);
+  note_op(p.id, out);
   broadcast_applied(p.id, std::move(out), re);
 }
 

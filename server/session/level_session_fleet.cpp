@@ -59,6 +59,7 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
       on_strand([](level_session& s, fleet::link_tokens t) { s.adopt_tokens(t, "", std::nullopt); });
   participants_.set_id_prefix(settings.node + "-");
   op_seq_ = op_seq;
+  op_history_.rebase(op_seq_, level_);
   fleet_op_log::host host;
   host.lost = [this](const std::string& why) { lose_ownership(why); };
   host.apply_logged = [this](const level::journal_record& r) { apply_logged(r); };
@@ -230,6 +231,7 @@ void level_session::resync(bool new_level, const std::string& by) {
     if (auto f = level::resolve_under_root(assets_.root(), assets_.root(), *r.level_file)) level_file_ = *f;
   ids_ = ids;
   op_seq_ = r.op_seq;
+  op_history_.rebase(op_seq_, level_);  // the ops in between were not seen here
   fleet_->link().followed_to(op_seq_);
   if (new_level) {
     saved_ = level_;

@@ -324,6 +324,14 @@ parsed parse_unlock(field_reader& r) {
   return unlock_cmd{std::get<std::vector<std::string>>(std::move(ids))};
 }
 
+parsed parse_history(field_reader& r) {
+  history_cmd h;
+  if (const auto before = r.integer("before", 1, INT64_MAX, false)) h.before = std::uint64_t(*before);
+  h.limit = std::size_t(r.integer("limit", 1, max_history_limit, false).value_or(20));
+  if (r.failed()) return r.error();
+  return h;
+}
+
 // The whole message, checked by the level model when the session applies it.
 parsed parse_edit(field_reader& r) {
   return edit_cmd{r.object()};
@@ -350,6 +358,7 @@ constexpr message_parser parsers[] = {
     {"unlock", parse_unlock},
     {"regenerate_link", parse_regenerate_link},
     {"remove_participant", parse_remove_participant},
+    {"history", parse_history},
     {"keyframe", [](field_reader&) -> parsed { return keyframe_cmd{}; }},
 };
 
@@ -357,11 +366,12 @@ constexpr message_parser parsers[] = {
 
 std::string_view to_string(error_kind kind) {
   static constexpr std::string_view names[] = {
-      "bad_json",         "unknown_type", "not_joined",   "unauthorized", "forbidden",   "not_found",
-      "invalid_argument", "too_large",    "rate_limited", "asset_error",  "conflict",    "internal",
-      "duplicate",        "full",         "read_only",    "locked",       "unavailable", "exists",
+      "bad_json",  "unknown_type",     "not_joined", "unauthorized", "forbidden",
+      "not_found", "invalid_argument", "too_large",  "rate_limited", "asset_error",
+      "conflict",  "internal",         "duplicate",  "full",         "read_only",
+      "locked",    "unavailable",      "exists",     "compacted",
   };
-  static_assert(std::size(names) == std::size_t(error_kind::exists) + 1);
+  static_assert(std::size(names) == std::size_t(error_kind::compacted) + 1);
   return names[std::size_t(kind)];
 }
 

@@ -101,13 +101,20 @@ struct keyframe_cmd {};
 struct handles_cmd {
   render::handle_kind kind = render::handle_kind::none;
 };
+// A page of the session's history (docs/protocol.md "History"): entries
+// older than op `before` (none: from the newest), at most `limit`.
+inline constexpr std::int64_t max_history_limit = 100;
+struct history_cmd {
+  std::optional<std::uint64_t> before;
+  std::size_t limit = 20;
+};
 struct edit_cmd {
   boost::json::object op;  // the whole message, checked by the level model
 };
 
 using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
                              select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd,
-                             handles_cmd, lock_cmd, unlock_cmd, remove_participant_cmd>;
+                             handles_cmd, lock_cmd, unlock_cmd, remove_participant_cmd, history_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;
@@ -133,6 +140,7 @@ enum class error_kind {
   locked,       // another editor holds an edit lock on an object the message would change
   unavailable,  // fleet mode: the shared state (Redis) or the session's owner cannot be reached now
   exists,       // a save as the name of another level, without "overwrite": true
+  compacted,    // a restore to an op before the history's base (a snapshot, a load, a restart)
 };
 std::string_view to_string(error_kind kind);
 

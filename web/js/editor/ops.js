@@ -20,6 +20,7 @@ export const OPS = Object.freeze([
   { name: 'save_level', batchable: false, target: null, action: null },
   { name: 'undo', batchable: false, target: null, action: null },
   { name: 'redo', batchable: false, target: null, action: null },
+  { name: 'restore', batchable: false, target: null, action: null },
   { name: 'batch', batchable: false, target: null, action: null },
 ]);
 
