@@ -86,6 +86,8 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
   return {
     ...links,
     stderr: () => stderr,
+    // What the server printed so far (the admin token's line follows the links).
+    stdout: () => stdout,
     async stop() {
       process.off('exit', killOnExit);
       if (!exited) {

@@ -8,7 +8,9 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import { setTimeout as sleep } from 'node:timers/promises';
-import { uploadOrder } from '../../web/js/net/api.js';
+import { ApiError, uploadOrder } from '../../web/js/net/api.js';
+import { adminError, pastedLink } from '../../web/js/page/landing.js';
+import { whenText } from '../../web/js/editor/history.js';
 import { objectsInBox } from '../../web/js/editor/box_select.js';
 import { ChangeLog, agoText, verbOf } from '../../web/js/editor/changes.js';
 import { socketUrl } from '../../web/js/net/connection.js';
@@ -575,4 +577,22 @@ test('group drags: members move, turn and scale about the centre; a light only m
   const [ms, ls] = groupOps(at('y', 'scale'), members, { scale: [1, 2, 1] }, kind);
   assert.deepEqual(ms, { op: 'update_model', id: 'm1', position: [1, -0.25, 0], scale: [1, 4, 1] });
   assert.deepEqual(ls, { op: 'update_light', id: 'l1', position: [-1, 2.75, 0] });
+});
+
+test('the landing page: a pasted link needs its token; admin refusals in words; history times', () => {
+  const base = 'http://127.0.0.1:8080/';
+  assert.deepEqual(pastedLink('  http://127.0.0.1:8080/?session=lab#token=abc ', base),
+    { href: 'http://127.0.0.1:8080/?session=lab#token=abc' });
+  assert.equal(pastedLink('/?session=lab#token=abc', base).href, 'http://127.0.0.1:8080/?session=lab#token=abc');
+  assert.equal(pastedLink('/?session=lab&token=old', base).href, 'http://127.0.0.1:8080/?session=lab&token=old');
+  assert.match(pastedLink('', base).error, /Paste a link/);
+  assert.match(pastedLink('http://127.0.0.1:8080/?session=lab', base).error, /no token/);
+  assert.match(pastedLink('javascript:alert(1)#token=x', base).error, /not a web link/);
+  assert.match(adminError(new ApiError(401, 'unauthorized', 'x')), /not accepted/);
+  assert.match(adminError(new ApiError(403, 'forbidden', 'x')), /not the admin token/);
+  assert.equal(adminError(new ApiError(0, 'network', 'the server could not be reached')), 'the server could not be reached');
+  assert.equal(whenText(null), '');
+  const now = new Date(2026, 11, 25, 12, 0, 0);
+  assert.ok(!whenText(now.getTime() - 60000, now).includes('2026'), 'today: the time only');
+  assert.ok(whenText(now.getTime() - 3 * 86400000, now).length > whenText(now.getTime(), now).length, 'another day: with its date');
 });

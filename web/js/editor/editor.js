@@ -12,6 +12,7 @@ import { isFormField } from '../input/input.js';
 import { Levels } from './levels.js';
 import { Library } from './library.js';
 import { HandleTool } from './handles.js';
+import { History } from './history.js';
 import { Outliner } from './outliner.js';
 import { keyIs } from '../ui/keys.js';
 import { kindOf } from './scene.js';
@@ -121,6 +122,15 @@ export class Editor {
         saveAs: $('level-save-as'), name: $('level-name'), status: $('levels-status'), unsaved: $('unsaved'),
       },
     });
+    this.history_ = new History({
+      request: (message, origin) => this.requests_.request(message, origin),
+      edit: (op, origin) => this.edit(op, origin),
+      editor: () => this.editor,
+      elements: {
+        section: $('history'), list: $('history-list'), more: $('history-more'),
+        refresh: $('history-refresh'), status: $('history-status'),
+      },
+    });
   }
 
   // The error lines beside the controls, and the panel's own buttons.
@@ -209,6 +219,10 @@ export class Editor {
     Object.defineProperty(state, 'selections', { enumerable: true, get: () => [...this.selected_] });
     Object.defineProperty(state, 'errors', { enumerable: true, get: () => feedback.toJSON() });
     Object.defineProperty(state, 'unsaved', { enumerable: true, get: () => this.levels_.unsaved });
+    Object.defineProperty(state, 'history', {
+      enumerable: true,
+      get: () => ({ entries: [...this.history_.entries], restorableFrom: this.history_.restorableFrom, more: this.history_.more }),
+    });
   }
 
   get editor() { return this.state_.role === 'editor'; }
@@ -242,6 +256,7 @@ export class Editor {
     this.requests_.handle(m);
     const who = m.by && m.by !== this.state_.clientId ? ` by ${this.nameOf_(m.by)}` : '';
     this.levels_.announce(op, who, this.mode_.mode === 'construct');
+    this.history_.applied();
   }
 
   applyOne_(m, op) {

@@ -89,3 +89,28 @@ export async function uploadAsset(file, token) {
   const body = await readJson(response);
   return { asset: body?.asset, warnings: Array.isArray(body?.warnings) ? body.warnings : [] };
 }
+
+// The admin's routes (docs/http-api.md "GET and POST /api/sessions"), with
+// the server's admin token. [{session, node, level, participants, people,
+// editor_link, viewer_link}].
+export async function listSessions(adminToken) {
+  const body = await getJson('/api/sessions', adminToken);
+  return Array.isArray(body?.sessions) ? body.sessions : [];
+}
+
+// Makes a session on `level`, named `session` (or after the level when
+// empty). Resolves with the new session as the list gives it.
+export async function createSession(adminToken, level, session = '') {
+  const query = session ? `?session=${encodeURIComponent(session)}` : '';
+  let response;
+  try {
+    response = await fetch(`/api/sessions${query}`, {
+      method: 'POST',
+      headers: { Authorization: `Bearer ${adminToken}`, 'Content-Type': 'application/json' },
+      body: JSON.stringify({ level }),
+    });
+  } catch (e) {
+    throw new ApiError(0, 'network', 'the server could not be reached');
+  }
+  return readJson(response);
+}

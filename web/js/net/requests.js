@@ -23,7 +23,7 @@ export class RequestError extends Error {
 
 // Events (CustomEvent):
 //   settled [{origin, ok, reply}] a tracked request was answered: ok is true
-//                                 for applied/picked/links/removed, false for error
+//                                 for applied/picked/links/removed/history, false for error
 //   pending [{origin}]            the number of requests in flight for origin changed
 export class Requests extends EventTarget {
   // send(message) → seq, or -1 when nothing could be sent; resend(message)
@@ -91,6 +91,7 @@ export class Requests extends EventTarget {
       case 'picked':
       case 'links':
       case 'removed':
+      case 'history':
         this.finish_(re, true, message);
         return true;
       case 'applied':

@@ -8,6 +8,7 @@ import { Connection, socketUrl } from '../net/connection.js';
 import { rememberToken, takeLink } from '../net/link.js';
 import { Editor } from '../editor/editor.js';
 import { EndedCard, endedMessage } from './ended.js';
+import { Landing } from './landing.js';
 import { Feedback } from '../ui/feedback.js';
 import { Following } from '../people/following.js';
 import { Input, MOVEMENT_KEYS } from '../input/input.js';
@@ -256,6 +257,7 @@ function onServerMessage(p, m) {
       break;
     case 'picked':
     case 'removed':
+    case 'history':
       p.requests.handle(m);
       break;
     case 'links':
@@ -337,6 +339,13 @@ function wireHint(canvas) {
 function main() {
   // Before anything else reads the address: the token leaves it here.
   const address = takeLink();
+  // No token in the link, none kept for this tab: the landing page, not a
+  // refused hello.
+  if (!address.token) {
+    window.roomcast = { page: 'landing' };
+    new Landing().show();
+    return;
+  }
   const core = createCore(new URLSearchParams(window.location.search), address);
   window.roomcast = core.state;
   const p = { ...core, ...createPanels(core) };

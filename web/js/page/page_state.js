@@ -44,8 +44,11 @@
 //                 origins are "<id>.<field>" ("l6.power"), "add.light",
 //                 "add.model", "add.sprite", "undo", "redo", "delete",
 //                 "level.load", "level.save", "level.save-as", "sun.add",
-//                 "share.editor", "share.viewer"
-// (selection, errors, lastApplied and opSeq are kept by editor.js.)
+//                 "share.editor", "share.viewer", "history", "history.restore"
+//   history       {entries, restorableFrom, more}: the History section's
+//                 page of the session's ops, newest first (editor/history.js)
+// (selection, errors, lastApplied, opSeq and history are kept by editor.js.)
+// On the landing page (no token: page/landing.js) it is {page: 'landing'}.
 
 // The state before the page connects; `scene` reads the SceneStore's copy.
 export function createPageState(scene) {
