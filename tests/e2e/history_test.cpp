@@ -172,7 +172,7 @@ TEST_F(History, RestoreIsOneBatchThatOneUndoTakesAway) {
 // restore to one is refused as compacted.
 TEST(HistoryCompacted, RestoreBeforeTheSnapshotIsRefused) {
   tiny_site site;
-  test_server srv{site, [](server::server_options& o) { o.snapshot_every = 3; }};
+  test_server srv{site, [](server_options& o) { o.snapshot_every = 3; }};
   peer ann(srv.port());
   ASSERT_FALSE(ann.join(srv.editor_token(), "Ann").empty());
   for (int i = 1; i <= 4; ++i) ASSERT_TRUE(answer(ann, moved(i), i).contains("op"));
