@@ -56,7 +56,7 @@ test('History lists the edits; Restore to here brings an earlier state back and 
     return h.entries[0]?.op_seq === restored.opSeq ? h.entries[0] : null;
   }, { timeoutMs: 10000, what: 'the restore at the top of the history' });
   assert.equal(top.what, `restore to op ${seqs[0]} (1 change)`);
-  await page.locator('#panel').screenshot({ path: path.join(artifactDir, 'roomcast-history-panel.png') });
+  await page.locator('#history').screenshot({ path: path.join(artifactDir, 'roomcast-history-panel.png') });
 
   // One undo takes the restore away: the level is as it was before it.
   await page.locator('#view').focus();

@@ -69,6 +69,7 @@ test('with the admin token the sessions show with their people, and a new sessio
   await lobby.waitFor({ state: 'visible', timeout: 10000 });
   assert.match(await lobby.textContent(), /Ann \(editor\)/);
   assert.equal(await page.locator('#landing-admin-error').textContent(), '');
+  assert.equal(await page.locator('#landing-admin').isVisible(), false, 'the token field goes once signed in');
   // Kept for the tab, not in the address.
   assert.equal(await page.evaluate(() => sessionStorage.getItem('roomcast.admin')), admin);
   assert.ok(!page.url().includes(admin));
@@ -96,7 +97,9 @@ test('with the admin token the sessions show with their people, and a new sessio
   const st = await pageState(page);
   assert.equal(st.session, 'workshop');
   assert.equal(st.role, 'editor');
-  assert.deepEqual(consoleErrors, []);
+  // The browser's own lines for the two refused requests of the wrong token, and nothing else.
+  assert.deepEqual(consoleErrors.filter((e) => !/status of 401/.test(e)), []);
+  assert.equal(consoleErrors.length, 2);
   await context.close();
   await other.close();
 });
