@@ -138,10 +138,13 @@ TEST_F(History, RestoreIsOneBatchThatOneUndoTakesAway) {
   const json::object& op = restored.at("op").as_object();
   EXPECT_EQ(text(op, "op"), "batch");
   EXPECT_EQ(op.at("restore_to").to_number<int>(), 1);
-  // Bob hears of it as one applied op, like any edit.
-  auto bob_saw = bob.next("applied");
+  // Bob hears of it as one applied op, like any edit (after Ann's ops 4 and 5).
+  std::optional<json::object> bob_saw;
+  do bob_saw = bob.next("applied");
+  while (bob_saw && bob_saw->at("op_seq").to_number<int>() < 6);
   ASSERT_TRUE(bob_saw);
   EXPECT_EQ(bob_saw->at("op_seq").to_number<int>(), 6);
+  EXPECT_EQ(bob_saw->at("op"), restored.at("op"));
   EXPECT_EQ(scene_now(srv.port(), srv.viewer_token()), at1);
   EXPECT_EQ(text(history(bob, 50, std::nullopt, 1).at("entries").as_array()[0].as_object(), "what"),
             "restore to op 1 (4 changes)");
