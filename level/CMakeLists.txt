@@ -6,6 +6,7 @@
 add_library(roomcast_level STATIC
   asset_listing.cpp
   asset_store.cpp
+  asset_thumbnail.cpp
   asset_upload.cpp
   edit_history.cpp
   edit_ops.cpp

@@ -116,6 +116,8 @@ asset_listing list_assets(const fs::path& root) {
     if (kind != asset_kind::model && kind != asset_kind::texture) continue;
     if (!is_listable_file(entry, root)) continue;
     std::string relative = entry.path().lexically_relative(root).generic_string();
+    const std::uintmax_t size = entry.file_size(tec);
+    out.bytes[relative] = tec ? 0 : std::uint64_t(size);
     (kind == asset_kind::model ? out.models : out.textures).push_back(std::move(relative));
   }
   std::sort(out.models.begin(), out.models.end());

@@ -26,6 +26,8 @@ struct asset_listing {
   std::vector<std::string> textured_models;
   // Per textured model, the images its library names (obj_texture_images).
   std::map<std::string, std::vector<std::string>> texture_images;
+  // Every listed model's and image's size in bytes.
+  std::map<std::string, std::uint64_t> bytes;
 };
 
 // The images that the material libraries the OBJ names, in one of its first

@@ -399,8 +399,11 @@ result<bool> server::start() {
     return create_session(std::move(level), std::move(name));
   };
   // Every session, not only those naming the file: an image or MTL is used through the models.
+  thumbnails_ = std::make_unique<thumbnails>(*assets_);
+  net_.thumbs = thumbnails_.get();
   net_.asset_changed = [this](const fs::path& file) {
     assets_->forget(file);
+    thumbnails_->forget_all();
     for (const auto& session : state_.sessions()) session->reload_assets();
   };
   share_settings();
@@ -472,6 +475,7 @@ void server::wait() {
     if (t.joinable()) t.join();
   threads_.clear();
   if (state_.renderer) state_.renderer->stop();
+  if (thumbnails_) thumbnails_->stop();
 }
 
 std::string server::listen_url() const {

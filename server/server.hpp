@@ -23,6 +23,7 @@
 #include "server/net/net_state.hpp"
 #include "server/session/protocol.hpp"
 #include "server/session/server_state.hpp"
+#include "server/session/thumbnails.hpp"
 
 namespace roomcast::server {
 
@@ -171,6 +172,7 @@ class server {
   server_state state_;                   // what the sessions share
   net_state net_;  // what the connections share besides; refers to state_, so comes after it
   std::unique_ptr<level::asset_store> assets_;
+  std::unique_ptr<thumbnails> thumbnails_;  // after assets_: it renders from the store
   boost::asio::io_context ioc_;
   boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work_;
   boost::asio::signal_set signals_;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <string>
+#include <variant>
 
 #include <boost/beast/version.hpp>
 #include <boost/json/array.hpp>
@@ -12,10 +13,12 @@
 
 #include "level/asset_listing.hpp"
 #include "level/asset_upload.hpp"
+#include "level/level_files.hpp"
 #include "server/net/boost_names.hpp"
 #include "server/net/net_state.hpp"
 #include "server/net/request_target.hpp"
 #include "server/net/security_headers.hpp"
+#include "server/session/thumbnails.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -201,11 +204,19 @@ http::message_generator assets_response(const request& req, const api_context& a
   json::object images;
   for (const auto& [model, names] : listing.texture_images)
     images[model] = json::array(names.begin(), names.end());
+  json::object bytes, triangles;
+  for (const auto& [file, size] : listing.bytes) {
+    bytes[file] = size;
+    if (!api.state || !api.state->thumbs) continue;
+    if (auto n = api.state->thumbs->triangles_of(api.levels_root / file)) triangles[file] = *n;
+  }
   return json_response(req, api, http::status::ok,
                        json::object{{"models", std::move(models)},
                                     {"textures", std::move(textures)},
                                     {"textured", std::move(textured)},
-                                    {"texture_images", std::move(images)}},
+                                    {"texture_images", std::move(images)},
+                                    {"bytes", std::move(bytes)},
+                                    {"triangles", std::move(triangles)}},
                        req.keep_alive());
 }
 
@@ -292,7 +303,79 @@ http::message_generator upload_error(const request& req, const api_context& api,
   return error_response(req, api, http::status::internal_server_error, "internal", out.message, keep_alive);
 }
 
+// The PNG of a thumbnail, or the error that stands for it.
+http::message_generator thumbnail_answer(const http_request_header& req, const api_context& api,
+                                         bool keep_alive, const thumbnails::made& m) {
+  if (!m.png)
+    return error_response(req, api,
+                          m.busy ? http::status::service_unavailable : http::status::unprocessable_entity,
+                          m.busy ? "unavailable" : "asset_error", m.error, keep_alive);
+  const bool unchanged = !m.etag.empty() && req[http::field::if_none_match] == m.etag;
+  http::response<http::string_body> res{unchanged ? http::status::not_modified : http::status::ok,
+                                        req.version()};
+  res.set(http::field::server, "roomcast");
+  add_security_headers(res, api.https, false);
+  res.set(http::field::content_type, "image/png");
+  // Behind a token: a browser may keep it, a shared cache may not; ask again to learn of a replace.
+  res.set(http::field::cache_control, "private, no-cache");
+  res.set(http::field::etag, m.etag);
+  if (m.triangles) res.set("X-Triangles", std::to_string(*m.triangles));
+  if (!unchanged && req.method() != http::verb::head) res.body().assign(m.png->begin(), m.png->end());
+  res.content_length(unchanged ? 0 : m.png->size());
+  res.keep_alive(keep_alive);
+  return res;
+}
+
+// The file a thumbnail request names, or the answer that refuses it.
+std::variant<std::filesystem::path, http::message_generator> thumbnail_file(const request& req,
+                                                                            const api_context& api) {
+  const bool keep_alive = req.keep_alive();
+  const auto bad = [&](http::status status, std::string_view code, const std::string& message) {
+    return error_response(req, api, status, code, message, keep_alive);
+  };
+  const auto path = query_param(req.target(), "path");
+  if (!path)
+    return bad(http::status::bad_request, "invalid_argument",
+               "name the asset in the query: /api/assets/thumbnail?path=<path as GET /api/assets lists it>");
+  const level::asset_kind kind = level::asset_kind_of(std::filesystem::path(*path).filename().string());
+  if (kind != level::asset_kind::model && kind != level::asset_kind::texture)
+    return bad(http::status::bad_request, "invalid_argument",
+               "\"" + *path + "\" is not a model (.obj, .glb, .gltf) or an image (.png, .jpg, .jpeg)");
+  for (const auto& part : std::filesystem::path(*path))
+    if (part.string().starts_with("."))
+      return bad(http::status::bad_request, "invalid_argument",
+                 "\"" + *path + "\" names a hidden file or leaves the levels folder");
+  auto file = level::resolve_under_root(api.levels_root, api.levels_root, *path);
+  if (!file) return bad(http::status::bad_request, "invalid_argument", file.message());
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(*file, ec))
+    return bad(http::status::not_found, "not_found", "no asset \"" + *path + "\"");
+  return std::move(*file);
+}
+
 }  // namespace
+
+bool is_thumbnail_request(const http_request_header& req) {
+  return (req.method() == http::verb::get || req.method() == http::verb::head) &&
+         target_path(req.target()) == "/api/assets/thumbnail";
+}
+
+void answer_thumbnail(http::request<http::string_body>&& req, const api_context& api,
+                      std::function<void(http::message_generator)> send) {
+  if (auto refused = check_participant(req, api)) return send(std::move(*refused));
+  auto file = thumbnail_file(req, api);
+  if (auto* refused = std::get_if<http::message_generator>(&file)) return send(std::move(*refused));
+  if (!api.state || !api.state->thumbs)
+    return send(error_response(req, api, http::status::service_unavailable, "unavailable",
+                               "this server makes no thumbnails", req.keep_alive()));
+  // The answer is made on the thumbnail thread: the request's header is all it needs.
+  const bool keep_alive = req.keep_alive();
+  auto header = std::make_shared<http_request_header>(std::move(req.base()));
+  api.state->thumbs->get(std::get<std::filesystem::path>(file),
+                         [header, api, keep_alive, send = std::move(send)](thumbnails::made m) {
+                           send(thumbnail_answer(*header, api, keep_alive, m));
+                         });
+}
 
 bool is_api_target(std::string_view target) {
   return target_path(target).starts_with("/api/");

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -27,6 +28,8 @@ namespace roomcast::server {
 //   PUT  /api/assets?name=<file> the same, replacing an uploaded file: 200, or 404 not_found (none)
 //   DELETE /api/assets?name=<file> the editor token: 200 {"deleted":"assets/uploads/<file>"},
 //        404 not_found, 409 conflict (a running session's level uses it, named)
+//   GET  /api/assets/thumbnail?path=<asset> a session's token: 200 image/png (128x128, ETag),
+//        400 invalid_argument (path), 404 not_found, 422 asset_error (does not load), 503 unavailable (busy)
 //   GET  /api/sessions           Authorization: Bearer <admin token>
 //        200 {"sessions":[{"session","node","level","participants","editor_link","viewer_link"},...]}
 //   POST /api/sessions[?session=<name>] body {"level":..., "session": optional}; the admin
@@ -71,6 +74,16 @@ std::optional<boost::beast::http::message_generator> answer_before_body(const ht
 boost::beast::http::message_generator api_error(const http_request_header& req, const api_context& api,
                                                 boost::beast::http::status status, std::string_view code,
                                                 std::string_view message);
+
+// GET and HEAD /api/assets/thumbnail?path=<asset>: answered through
+// answer_thumbnail, since the picture may have to be rendered first.
+bool is_thumbnail_request(const http_request_header& req);
+// Checks the token and the path, then has the thumbnail made (or taken from
+// those kept) and calls `send` with the answer: at once on the caller's
+// thread, or later on the thumbnail thread (post to your strand there).
+void answer_thumbnail(boost::beast::http::request<boost::beast::http::string_body>&& req,
+                      const api_context& api,
+                      std::function<void(boost::beast::http::message_generator)> send);
 
 // Answers a request whose target is_api_target.
 boost::beast::http::message_generator handle_api_request(

@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 #include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
 #include <boost/beast/core/bind_handler.hpp>
 #include <boost/beast/http/empty_body.hpp>
 #include <boost/beast/http/read.hpp>
@@ -113,6 +114,17 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
   spdlog::debug("http: {} {}", std::string(req.method_string()),
                 std::string(req.target().substr(0, req.target().find('?'))));
   const bool keep_alive = req.keep_alive();
+  if (api_request_ && is_thumbnail_request(req)) {
+    // Made off the I/O threads; the answer comes back to this connection's strand.
+    return answer_thumbnail(
+        parser_->release(), api(), [self = shared_from_this(), keep_alive](http::message_generator res) {
+          auto held = std::make_shared<http::message_generator>(std::move(res));
+          asio::post(self->stream_.get_executor(), [self, keep_alive, held] {
+            beast::async_write(self->stream_, std::move(*held),
+                               beast::bind_front_handler(&http_session::on_write, self, keep_alive));
+          });
+        });
+  }
   beast::async_write(stream_,
                      handle_http_request(parser_->release(), state_.web_root, state_.shared.stats, api()),
                      beast::bind_front_handler(&http_session::on_write, shared_from_this(), keep_alive));

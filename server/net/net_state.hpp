@@ -14,6 +14,7 @@
 #include "renderer/obj_loader.hpp"
 #include "server/session/protocol.hpp"
 #include "server/session/server_state.hpp"
+#include "server/session/thumbnails.hpp"
 #include "server/session/tokens.hpp"
 
 namespace roomcast::server {
@@ -59,6 +60,8 @@ struct net_state {
   // root): the asset store forgets it and every session of this node builds
   // its scene again, so everyone sees the new file. Set by the server.
   std::function<void(const std::filesystem::path& file)> asset_changed;
+  // The asset browser's thumbnails (GET /api/assets/thumbnail); set by the server.
+  thumbnails* thumbs = nullptr;
 
   // Fleet mode: every session of the fleet, as Redis has them (an error
   // when it cannot be read). Set by the server; empty when alone.

@@ -20,6 +20,7 @@ add_library(roomcast_session STATIC
   scene_publisher.cpp
   session_persistence.cpp
   sprite_motion.cpp
+  thumbnails.cpp
   tokens.cpp
 )
 roomcast_include_root(roomcast_session server/session)
