@@ -15,6 +15,7 @@ import { HandleTool } from './handles.js';
 import { Outliner } from './outliner.js';
 import { keyIs } from '../ui/keys.js';
 import { kindOf } from './scene.js';
+import { ViewDrop } from './view_drop.js';
 
 const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
 const DEFAULT_SUN = { direction: [-0.3, -1, -0.2], power: 0.5, color: '#ffffff' };
@@ -67,6 +68,10 @@ export class Editor {
     this.followSession_({ scene, requests, mode });
     this.bindView_(canvas);
     this.dropTarget_();
+    this.viewDrop_ = new ViewDrop({
+      stage: $('stage'), picker, marker: $('drop-marker'), camera: () => state.camera,
+      allowed: () => this.editor, place: (kind, asset, position) => this.add(kind, asset, position),
+    });
     this.createHandles_({ canvas, picker, scene, storage, state, looking, requests, mode });
     this.createBoxSelect_({ canvas, picker, scene, mode });
     this.exposeState_(state, feedback);
@@ -104,7 +109,7 @@ export class Editor {
       elements: {
         models: $('asset-models'), textures: $('asset-textures'), addModel: $('add-model'),
         addSprite: $('add-sprite'), addLight: $('add-light'), fileInput: $('upload-files'),
-        uploads: $('uploads'), status: $('assets-status'),
+        uploads: $('uploads'), status: $('assets-status'), browser: $('asset-browser'),
       },
     });
     this.levels_ = new Levels({
@@ -393,8 +398,9 @@ export class Editor {
     this.edit({ op: redo ? 'redo' : 'undo' }, redo ? 'redo' : 'undo');
   }
 
-  // A model or sprite where the centre of the view points, then selected.
-  async add(kind, asset) {
+  // A model or sprite at `position`, or where the centre of the view
+  // points, then selected.
+  async add(kind, asset, at = null) {
     const origin = `add.${kind}`;
     if (!asset) {
       this.feedback_.set(origin, `there is no ${kind === 'model' ? 'model' : 'texture'} to add; upload one`);
@@ -403,7 +409,7 @@ export class Editor {
     const button = $(kind === 'model' ? 'add-model' : 'add-sprite');
     button.disabled = true;
     try {
-      const position = await this.picker_.placement(this.state_.camera, origin);
+      const position = at ?? await this.picker_.placement(this.state_.camera, origin);
       const op = kind === 'model'
         ? { op: 'add_model', asset, position }
         : { op: 'add_sprite', texture: asset, position };

@@ -41,8 +41,11 @@ export async function listLevels(token) {
   return Array.isArray(body?.levels) ? body.levels : [];
 }
 
+const objectOr = (v) => (v && typeof v === 'object' && !Array.isArray(v) ? v : {});
+
 // {models: [path], textures: [path], textured: [model path],
-//  textureImages: {model path: [image path]}}.
+//  textureImages: {model path: [image path]}, bytes: {path: size},
+//  triangles: {model path: count} (those the server knows)}.
 export async function listAssets(token) {
   const body = await getJson('/api/assets', token);
   const images = body?.texture_images;
@@ -51,6 +54,8 @@ export async function listAssets(token) {
     textures: Array.isArray(body?.textures) ? body.textures : [],
     textured: Array.isArray(body?.textured) ? body.textured : [],
     textureImages: images && typeof images === 'object' && !Array.isArray(images) ? images : {},
+    bytes: objectOr(body?.bytes),
+    triangles: objectOr(body?.triangles),
   };
 }
 
@@ -88,4 +93,66 @@ export async function uploadAsset(file, token) {
   }
   const body = await readJson(response);
   return { asset: body?.asset, warnings: Array.isArray(body?.warnings) ? body.warnings : [] };
+}
+
+// Sends one file as POST (a new upload) or PUT (replacing the upload of the
+// same name) through XMLHttpRequest, whose upload events report the bytes
+// sent (fetch has none): onProgress(sent, total). Resolves and rejects as
+// uploadAsset.
+export function sendAsset(file, token, { method = 'POST', onProgress = () => {} } = {}) {
+  return new Promise((resolve, reject) => {
+    const xhr = new XMLHttpRequest();
+    xhr.open(method, `/api/assets?name=${encodeURIComponent(file.name)}`);
+    xhr.setRequestHeader('Authorization', `Bearer ${token}`);
+    xhr.setRequestHeader('Content-Type', 'application/octet-stream');
+    xhr.upload.addEventListener('progress', (e) => onProgress(e.loaded, e.lengthComputable ? e.total : file.size));
+    xhr.addEventListener('error', () => reject(new ApiError(0, 'network', 'the server could not be reached')));
+    xhr.addEventListener('load', () => {
+      let body = null;
+      try {
+        body = JSON.parse(xhr.responseText);
+      } catch (e) {
+        // Not JSON: the status says enough.
+      }
+      if (xhr.status < 200 || xhr.status >= 300) {
+        const err = body && body.error;
+        reject(new ApiError(xhr.status, err?.code || `http_${xhr.status}`, err?.message || `${xhr.status} ${xhr.statusText}`));
+        return;
+      }
+      onProgress(file.size, file.size);
+      resolve({ asset: body?.asset, warnings: Array.isArray(body?.warnings) ? body.warnings : [] });
+    });
+    xhr.send(file);
+  });
+}
+
+// Deletes an uploaded file (its name under assets/uploads/). Rejects with
+// the server's message, which names the level and session using it.
+export async function deleteAsset(name, token) {
+  let response;
+  try {
+    response = await fetch(`/api/assets?name=${encodeURIComponent(name)}`, {
+      method: 'DELETE', headers: { Authorization: `Bearer ${token}` },
+    });
+  } catch (e) {
+    throw new ApiError(0, 'network', 'the server could not be reached');
+  }
+  return readJson(response);
+}
+
+// An asset's thumbnail (GET /api/assets/thumbnail): resolves with {blob,
+// triangles (a model's, else null)}; rejects with an ApiError. Revalidated
+// against the server's ETag each time, so a replaced file shows its new one.
+export async function fetchThumbnail(path, token) {
+  let response;
+  try {
+    response = await fetch(`/api/assets/thumbnail?path=${encodeURIComponent(path)}`, {
+      cache: 'no-cache', headers: { Authorization: `Bearer ${token}` },
+    });
+  } catch (e) {
+    throw new ApiError(0, 'network', 'the server could not be reached');
+  }
+  if (!response.ok) await readJson(response);
+  const triangles = response.headers.get('X-Triangles');
+  return { blob: await response.blob(), triangles: triangles === null ? null : Number(triangles) };
 }
