@@ -45,7 +45,8 @@ result<file_identity> identity_of(const fs::path& file) {
   if (ec) return error{file.string() + ": " + ec.message()};
   const auto time = fs::last_write_time(file, ec);
   if (ec) return error{file.string() + ": " + ec.message()};
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(time.time_since_epoch()).count();
+  const auto sys = std::chrono::file_clock::to_sys(time);  // Unix time, so the tag reads as one
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(sys.time_since_epoch()).count();
   return file_identity{std::uint64_t(bytes), std::int64_t(ns)};
 }
 

@@ -44,23 +44,38 @@ test('an uploaded glb shows its thumbnail, is dropped onto the floor under the p
   fs.mkdirSync(artifactDir, { recursive: true });
   await page.locator('#asset-browser').screenshot({ path: path.join(artifactDir, 'asset_browser.png') });
 
-  // Drag it onto the floor, a little below the middle of the view.
+  // Drag it over the view until the marker says the floor (y = 0) is under the pointer.
   const view = await page.locator('#view').boundingBox();
-  const target = { x: view.x + view.width * 0.45, y: view.y + view.height * 0.8 };
+  const marker = page.locator('#drop-marker');
+  const frame = await page.locator('#view').evaluate((c) => ({ width: c.width, height: c.height }));
+  // The landing point the marker shows for the frame pixel under p (null over background).
+  const landingAt = async (p) => {
+    const pixel = `${Math.floor(((p.x - view.x) / view.width) * frame.width)},${Math.floor(((p.y - view.y) / view.height) * frame.height)}`;
+    await page.mouse.move(p.x, p.y, { steps: 3 });
+    return waitFor(async () => {
+      await page.mouse.move(p.x, p.y);
+      if ((await marker.getAttribute('data-pixel')) !== pixel) return false;
+      return { at: JSON.parse(await marker.getAttribute('data-landing')) };
+    }, { timeoutMs: 20000, what: `the landing point of pixel ${pixel} shown while dragging` }).then((r) => r.at);
+  };
   await tile(page, ASSET).hover();
   await page.mouse.down();
-  await page.mouse.move(target.x - 40, target.y - 20, { steps: 4 });
-  await page.mouse.move(target.x, target.y, { steps: 4 });
-  // Before the drop the marker says where it will stand: on the house's floor (y = 0).
-  const marker = page.locator('#drop-marker');
-  const landing = await waitFor(async () => {
-    await page.mouse.move(target.x, target.y);
-    const l = await marker.getAttribute('data-landing');
-    return l && l !== 'null' ? JSON.parse(l) : null;
-  }, { timeoutMs: 20000, what: 'the landing point shown while dragging' });
-  assert.equal(await marker.isVisible(), true);
+  let target = null;
+  let landing = null;
+  for (const [u, v] of [[0.45, 0.8], [0.3, 0.9], [0.6, 0.9], [0.5, 0.95], [0.2, 0.95], [0.8, 0.95]]) {
+    const p = { x: view.x + view.width * u, y: view.y + view.height * v };
+    const l = await landingAt(p);
+    if (l && Math.abs(l[1]) < 0.01) {
+      target = p;
+      landing = l;
+      break;
+    }
+  }
+  assert.ok(target, 'some point low in the view shows the floor');
+  // Before the drop the marker says where it will stand: on the house's floor.
+  assert.equal(await marker.locator('.drop-landing').isVisible(), true);
+  await page.screenshot({ path: path.join(artifactDir, 'asset_drop_marker.png') });
   assert.match(await marker.textContent(), /^on m\d+ at -?\d+\.\d\d, -?0\.00, -?\d+\.\d\d$/);
-  assert.ok(Math.abs(landing[1]) < 0.01, `lands on the floor: ${landing}`);
   await page.mouse.up();
 
   const s = await waitFor(async () => {
@@ -68,12 +83,12 @@ test('an uploaded glb shows its thumbnail, is dropped onto the floor under the p
     return st.lastApplied?.op?.op === 'add_model' && st.lastApplied.op.asset === ASSET ? st : null;
   }, { timeoutMs: 20000, what: 'the dropped model added' });
   const op = s.lastApplied.op;
-  assert.equal(await marker.isVisible(), false, 'the marker is gone after the drop');
+  assert.equal(await marker.locator('.drop-landing').isVisible(), false, 'the marker is gone after the drop');
   // The applied op stands the model (pivot base: its bottom) on the picked point.
   op.position.forEach((v, i) => assert.ok(Math.abs(v - landing[i]) < 0.002, `${op.position} vs ${landing}`));
   assert.ok(op.pivot === undefined || op.pivot === 'base', `pivot ${op.pivot}`);
   // And that point is under the pointer: projected through the frame's camera.
-  const size = await page.locator('#view').evaluate((c) => ({ width: c.width, height: c.height }));
+  const size = frame;
   const at = projectPoint(s.camera, op.position, { ...size, fov: 60 });
   const pointer = { x: ((target.x - view.x) / view.width) * size.width, y: ((target.y - view.y) / view.height) * size.height };
   assert.ok(Math.hypot(at.x - pointer.x, at.y - pointer.y) < 3, `${JSON.stringify(at)} vs ${JSON.stringify(pointer)}`);

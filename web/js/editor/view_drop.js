@@ -9,6 +9,7 @@ import { pointAhead } from '../input/picker.js';
 import { ASSET_DRAG_TYPE } from './asset_browser.js';
 
 export const PICK_EVERY_MS = 100;
+const LEAVE_MS = 150;
 
 const round3 = (v) => Math.round(v * 1000) / 1000 || 0;
 
@@ -16,7 +17,8 @@ const round3 = (v) => Math.round(v * 1000) / 1000 || 0;
 export function landingText(picked) {
   if (!picked || !Array.isArray(picked.position)) return 'no surface here: placed 3 m ahead';
   const where = picked.position.map((v) => round3(v).toFixed(2)).join(', ');
-  return picked.object ? `on ${picked.object} at ${where}` : `at ${where}`;
+  const on = picked.object?.id ?? picked.object?.kind;
+  return on ? `on ${on} at ${where}` : `at ${where}`;
 }
 
 export class ViewDrop {
@@ -33,26 +35,24 @@ export class ViewDrop {
     this.inFlight_ = false;
     this.lastPick_ = 0;
     this.pending_ = null; // the newest pointer position not yet asked about
-    this.depth_ = 0;
     const ours = (e) => [...(e.dataTransfer?.types || [])].includes(ASSET_DRAG_TYPE);
-    stage.addEventListener('dragenter', (e) => {
-      if (ours(e)) this.depth_ += 1;
-    });
     stage.addEventListener('dragover', (e) => {
       if (!ours(e) || !this.allowed_()) return;
       e.preventDefault();
       e.dataTransfer.dropEffect = 'copy';
+      clearTimeout(this.leave_);
       this.follow_(e, stage);
     });
+    // A leave between the view's own elements is followed at once by a
+    // dragover: the marker goes only when none comes.
     stage.addEventListener('dragleave', (e) => {
       if (!ours(e)) return;
-      this.depth_ = Math.max(0, this.depth_ - 1);
-      if (this.depth_ === 0) this.hide_();
+      clearTimeout(this.leave_);
+      this.leave_ = setTimeout(() => this.hide_(), LEAVE_MS);
     });
     stage.addEventListener('drop', (e) => {
       if (!ours(e)) return;
       e.preventDefault();
-      this.depth_ = 0;
       this.drop_(e);
     });
   }
@@ -85,6 +85,7 @@ export class ViewDrop {
       .then((picked) => {
         if (this.marker_.hidden) return;
         this.marker_.dataset.landing = JSON.stringify(picked.position ?? null);
+        this.marker_.dataset.pixel = `${pixel.x},${pixel.y}`;
         this.marker_.querySelector('.drop-landing').textContent = landingText(picked);
       })
       .catch(() => {})
@@ -96,9 +97,11 @@ export class ViewDrop {
 
   hide_() {
     clearTimeout(this.timer_);
+    clearTimeout(this.leave_);
     this.pending_ = null;
     this.marker_.hidden = true;
     delete this.marker_.dataset.landing;
+    delete this.marker_.dataset.pixel;
     this.marker_.querySelector('.drop-landing').textContent = '';
   }
 
