@@ -21,15 +21,23 @@ std::string named(const fs::path& file, const asset_store& assets) {
   return file.lexically_relative(assets.root()).generic_string();
 }
 
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
 result<thumbnail> model_thumbnail(const fs::path& file, asset_store& assets, int size) {
+  const auto t0 = std::chrono::steady_clock::now();
   auto opened = open_level(file, assets);
   if (!opened) return error{assets.relative(opened.message())};
   auto built = build_scene(opened->level, opened->level_dir, assets);
   if (!built) return error{named(file, assets) + ": " + assets.relative(built.message())};
   thumbnail out;
+  out.load_ms = ms_since(t0);
+  const auto t1 = std::chrono::steady_clock::now();
   out.picture = render::image(size, size);
   render::render_context context(1);
   render::render_frame(built->scene, built->spawn, {&out.picture, nullptr}, context);
+  out.draw_ms = ms_since(t1);
   std::uint64_t triangles = 0;
   for (const auto& m : built->scene.models)
     if (m.mesh) triangles += m.mesh->triangle_count();
@@ -82,11 +90,18 @@ result<thumbnail> make_thumbnail(const fs::path& file, asset_store& assets, int 
   const asset_kind kind = asset_kind_of(file.filename().string());
   if (kind == asset_kind::model) return model_thumbnail(file, assets, size);
   if (kind != asset_kind::texture)
-    return error{named(file, assets) + ": only models (.obj, .glb, .gltf) and images (.png, .jpg, .jpeg) have thumbnails"};
+    return error{named(file, assets) +
+                 ": only models (.obj, .glb, .gltf) and images (.png, .jpg, .jpeg) have thumbnails"};
   // Read afresh, not through the store: a thumbnail is made once per file anyway.
+  const auto t0 = std::chrono::steady_clock::now();
   auto image = render::read_image(file);
   if (!image) return error{assets.relative(image.message())};
-  return thumbnail{fit_image(*image, size), std::nullopt};
+  thumbnail out;
+  out.load_ms = ms_since(t0);
+  const auto t1 = std::chrono::steady_clock::now();
+  out.picture = fit_image(*image, size);
+  out.draw_ms = ms_since(t1);
+  return out;
 }
 
 }  // namespace roomcast::level

@@ -20,8 +20,9 @@ namespace roomcast::level {
 inline constexpr int thumbnail_size = 128;
 
 struct thumbnail {
-  render::image picture;                 // thumbnail_size square
+  render::image picture;                   // thumbnail_size square
   std::optional<std::uint64_t> triangles;  // a model's
+  double load_ms = 0, draw_ms = 0;         // reading the file (or the store's copy), drawing or scaling
 };
 
 // What a thumbnail is kept against: the file's size and modification time.

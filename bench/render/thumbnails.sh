@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # What a thumbnail costs (docs/http-api.md "GET /api/assets/thumbnail"): for
 # each model and image of the levels folder, and a big model of 1M
-# triangles written for the run, the time of the first request (the server
-# loads the file if no session has, draws it at 128x128 and encodes the PNG)
-# and of a second one (kept), as curl measures them against a real server.
+# triangles written for the run: what making its thumbnail took on the
+# server (its Server-Timing: loading, drawing at 128x128, encoding the PNG,
+# in ms) and the first and second (kept) request as curl measures them.
 #
 #   bench/render/thumbnails.sh [--triangles 1000000] [--no-build]
 #
@@ -54,11 +54,14 @@ done
 [[ -n $port ]] || { cat "$work/log" >&2; exit 1; }
 assets=$(curl -sf -H "Authorization: Bearer $token" "http://127.0.0.1:$port/api/assets" |
   python3 -c 'import json,sys; d=json.load(sys.stdin); print("\n".join(d["models"]+d["textures"]))')
-printf '%-36s %10s %10s %8s\n' asset "first ms" "kept ms" status
+printf '%-28s %8s %8s %8s %8s %8s %6s\n' asset load draw png first kept status
 for a in $assets; do
   url="http://127.0.0.1:$port/api/assets/thumbnail?path=$a"
-  first=$(curl -s -o /dev/null -w '%{http_code} %{time_total}' -H "Authorization: Bearer $token" "$url")
+  first=$(curl -s -o /dev/null -D "$work/headers" -w '%{http_code} %{time_total}' -H "Authorization: Bearer $token" "$url")
   kept=$(curl -s -o /dev/null -w '%{time_total}' -H "Authorization: Bearer $token" "$url")
   read -r code t1 <<<"$first"
-  printf '%-36s %10.1f %10.1f %8s\n' "$a" "$(awk "BEGIN{print $t1*1000}")" "$(awk "BEGIN{print $kept*1000}")" "$code"
+  # Server-Timing: load;dur=A, draw;dur=B, png;dur=C
+  read -r load draw png < <(grep -i '^server-timing:' "$work/headers" | grep -o 'dur=[0-9.]*' | cut -d= -f2 | tr '\n' ' '; echo)
+  printf '%-28s %8s %8s %8s %8.1f %8.1f %6s\n' "$a" "${load:--}" "${draw:--}" "${png:--}" \
+    "$(awk "BEGIN{print $t1*1000}")" "$(awk "BEGIN{print $kept*1000}")" "$code"
 done

@@ -320,6 +320,7 @@ http::message_generator thumbnail_answer(const http_request_header& req, const a
   res.set(http::field::cache_control, "private, no-cache");
   res.set(http::field::etag, m.etag);
   if (m.triangles) res.set("X-Triangles", std::to_string(*m.triangles));
+  if (!m.timing.empty()) res.set("Server-Timing", m.timing);
   if (!unchanged && req.method() != http::verb::head) res.body().assign(m.png->begin(), m.png->end());
   res.content_length(unchanged ? 0 : m.png->size());
   res.keep_alive(keep_alive);

@@ -1,5 +1,7 @@
 #include "server/session/thumbnails.hpp"
 
+#include <chrono>
+#include <cstdio>
 #include <exception>
 
 #include "codecs/image_encoders.hpp"
@@ -18,7 +20,9 @@ thumbnails::made failed(std::string why, bool busy = false) {
 
 thumbnails::thumbnails(level::asset_store& assets) : assets_(assets), thread_([this] { run(); }) {}
 
-thumbnails::~thumbnails() { stop(); }
+thumbnails::~thumbnails() {
+  stop();
+}
 
 void thumbnails::stop() {
   {
@@ -86,8 +90,10 @@ void thumbnails::run() {
     }
     made m;
     auto id = level::identity_of(file);
-    if (!id) m.error = assets_.relative(id.message());
-    else m = render(file, *id);
+    if (!id)
+      m.error = assets_.relative(id.message());
+    else
+      m = render(file, *id);
     std::vector<callback> done;
     {
       std::lock_guard lock(mutex_);
@@ -118,7 +124,14 @@ thumbnails::made thumbnails::render(const std::filesystem::path& file, const lev
       m.error = t.message();
       return m;
     }
+    const auto t0 = std::chrono::steady_clock::now();
     auto png = render::encode_png(t->picture, 6);
+    const double png_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    char timing[96];
+    std::snprintf(timing, sizeof timing, "load;dur=%.2f, draw;dur=%.2f, png;dur=%.2f", t->load_ms, t->draw_ms,
+                  png_ms);
+    m.timing = timing;
     if (!png) {
       m.error = png.message();
       return m;

@@ -29,14 +29,15 @@ class thumbnails {
   struct made {
     std::shared_ptr<const std::vector<std::uint8_t>> png;  // null on failure
     std::optional<std::uint64_t> triangles;
-    std::string etag;   // "<bytes>-<mtime ns>" of the file it was made from
-    std::string error;  // why not: the file does not load, or the queue is full
-    bool busy = false;  // refused because max_queued files wait already
+    std::string etag;    // "<bytes>-<mtime ns>" of the file it was made from
+    std::string error;   // why not: the file does not load, or the queue is full
+    std::string timing;  // how long making it took, as a Server-Timing header: load, draw, png
+    bool busy = false;   // refused because max_queued files wait already
   };
   using callback = std::function<void(made)>;
 
-  static constexpr std::size_t max_queued = 64;     // files waiting for their render
-  static constexpr std::size_t max_kept = 4096;     // thumbnails kept; beyond, the oldest go
+  static constexpr std::size_t max_queued = 64;  // files waiting for their render
+  static constexpr std::size_t max_kept = 4096;  // thumbnails kept; beyond, the oldest go
 
   explicit thumbnails(level::asset_store& assets);
   ~thumbnails();

@@ -5,8 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <boost/json/parse.hpp>
-#include <filesystem>
 #include <cstring>
+#include <filesystem>
 #include <span>
 #include <string>
 
@@ -26,8 +26,8 @@ test::http_reply thumbnail(const test_server& srv, const std::string& path, cons
 }
 
 render::image decoded(const test::http_reply& r) {
-  auto img = render::decode_png(
-      std::span(reinterpret_cast<const std::uint8_t*>(r.body.data()), r.body.size()));
+  auto img =
+      render::decode_png(std::span(reinterpret_cast<const std::uint8_t*>(r.body.data()), r.body.size()));
   EXPECT_TRUE(img) << img.message();
   return img ? *img : render::image{};
 }
@@ -53,6 +53,7 @@ TEST(Thumbnail, AModelIsAPngOfTheThumbnailSizeShowingTheModel) {
   EXPECT_EQ(r.content_type, "image/png");
   EXPECT_EQ(r.field("x-triangles"), "12");
   EXPECT_FALSE(r.field("etag").empty());
+  EXPECT_NE(r.field("server-timing").find("draw;dur="), std::string::npos) << r.field("server-timing");
   const render::image img = decoded(r);
   EXPECT_EQ(img.width, level::thumbnail_size);
   EXPECT_EQ(img.height, level::thumbnail_size);
@@ -70,20 +71,22 @@ TEST(Thumbnail, AModelIsAPngOfTheThumbnailSizeShowingTheModel) {
 TEST(Thumbnail, KeptUntilTheFileIsReplacedThenDrawnAgain) {
   tiny_site site;
   test_server srv(site);
-  ASSERT_EQ(http_call(srv.port(), "POST", "/api/assets?name=t.obj", triangle_obj(0.2), srv.editor_token()).status,
-            201);
+  ASSERT_EQ(
+      http_call(srv.port(), "POST", "/api/assets?name=t.obj", triangle_obj(0.2), srv.editor_token()).status,
+      201);
   const auto first = thumbnail(srv, "assets/uploads/t.obj", srv.editor_token());
   ASSERT_EQ(first.status, 200) << first.body;
   const auto again = thumbnail(srv, "assets/uploads/t.obj", srv.viewer_token());
   EXPECT_EQ(again.body, first.body);
   EXPECT_EQ(again.field("etag"), first.field("etag"));
   // A browser's revalidation of the same file: 304 with no body.
-  const auto same = test::http_request(srv.port(), "/api/assets/thumbnail?path=assets/uploads/t.obj", "GET",
-                                       "Authorization: Bearer " + srv.viewer_token() +
-                                           "\r\nIf-None-Match: " + first.field("etag"));
+  const auto same = test::http_request(
+      srv.port(), "/api/assets/thumbnail?path=assets/uploads/t.obj", "GET",
+      "Authorization: Bearer " + srv.viewer_token() + "\r\nIf-None-Match: " + first.field("etag"));
   EXPECT_EQ(same.status, 304);
-  ASSERT_EQ(http_call(srv.port(), "PUT", "/api/assets?name=t.obj", triangle_obj(3.0), srv.editor_token()).status,
-            200);
+  ASSERT_EQ(
+      http_call(srv.port(), "PUT", "/api/assets?name=t.obj", triangle_obj(3.0), srv.editor_token()).status,
+      200);
   const auto replaced = thumbnail(srv, "assets/uploads/t.obj", srv.viewer_token());
   ASSERT_EQ(replaced.status, 200) << replaced.body;
   EXPECT_NE(replaced.body, first.body);
@@ -125,7 +128,8 @@ TEST(Thumbnail, BadRequestsAreRefusedCleanly) {
     EXPECT_EQ(code(r), "asset_error");
     EXPECT_NE(r.body.find(broken), std::string::npos) << r.body;
   }
-  for (const char* bad : {"../outside.obj", "%2e%2e/outside.obj", "/etc/passwd.png", "notes.txt", ".hidden.obj"}) {
+  for (const char* bad :
+       {"../outside.obj", "%2e%2e/outside.obj", "/etc/passwd.png", "notes.txt", ".hidden.obj"}) {
     const auto r = thumbnail(srv, bad, srv.viewer_token());
     EXPECT_EQ(r.status, 400) << bad << ": " << r.body;
     EXPECT_EQ(code(r), "invalid_argument") << bad;
