@@ -7,6 +7,7 @@
 
 import { fetchThumbnail } from '../net/api.js';
 import { el } from '../ui/fields.js';
+import { keyIs } from '../ui/keys.js';
 
 // The data type a dragged tile carries: the asset's path and its kind.
 export const ASSET_DRAG_TYPE = 'application/x-roomcast-asset';
@@ -207,23 +208,21 @@ export class AssetBrowser {
   // go to the ends. The grid keeps every key it is given (none reaches the
   // camera or the page's shortcuts while it has the focus), except Escape.
   onKey_(e) {
-    if (e.key === 'Escape') return;
+    if (keyIs('deselect', e)) return;
     e.stopPropagation();
     const paths = this.visible_();
     if (!paths.length) return;
     const i = Math.max(0, paths.indexOf(this.chosen_));
-    const columns = this.columns_();
-    const step = { ArrowLeft: -1, ArrowRight: 1, ArrowUp: -columns, ArrowDown: columns }[e.key];
-    if (step !== undefined) {
+    if (keyIs('asset-move', e)) {
       e.preventDefault();
-      this.choose_(paths[Math.min(paths.length - 1, Math.max(0, i + step))], true);
-    } else if (e.key === 'Home' || e.key === 'End') {
-      e.preventDefault();
-      this.choose_(paths[e.key === 'Home' ? 0 : paths.length - 1], true);
-    } else if (e.key === 'Enter') {
+      const { key } = e;
+      const columns = this.columns_();
+      const to = { ArrowLeft: i - 1, ArrowRight: i + 1, ArrowUp: i - columns, ArrowDown: i + columns, Home: 0, End: paths.length - 1 }[key];
+      this.choose_(paths[Math.min(paths.length - 1, Math.max(0, to))], true);
+    } else if (keyIs('asset-add', e)) {
       e.preventDefault();
       this.addChosen_();
-    } else if (e.key === 'Delete') {
+    } else if (keyIs('asset-delete', e)) {
       e.preventDefault();
       this.removeChosen_();
     }

@@ -57,6 +57,13 @@ export const KEY_TABLE = Object.freeze([
   { id: 'mode', modes: BOTH, keys: 'Tab', does: 'switch between walking and building (editors)', hint: 'Tab: walk / build',
     match: { key: 'Tab', shift: null } },
   { id: 'help', modes: BOTH, keys: '?', does: 'this sheet of keys', hint: '?: all keys', match: { key: '?' } },
+  // In the asset browser's grid (editor/asset_browser.js), which keeps the keys it is given.
+  { id: 'asset-move', modes: ['construct'], keys: 'arrows, Home, End in the asset browser', does: 'choose another asset (up and down by a row, or the first and last)',
+    match: { key: ['ArrowLeft', 'ArrowRight', 'ArrowUp', 'ArrowDown', 'Home', 'End'], shift: null } },
+  { id: 'asset-add', modes: ['construct'], keys: 'Enter in the asset browser, double-click', does: 'add the chosen asset where the centre of the view points',
+    match: { key: 'Enter', shift: null } },
+  { id: 'asset-delete', modes: ['construct'], keys: 'Delete in the asset browser', does: 'delete the chosen upload', match: { key: 'Delete', shift: null } },
+  { id: 'asset-drop', modes: ['construct'], keys: 'drag an asset onto the view', does: 'place it where the pointer meets the scene (a marker shows where first)' },
   // In a text box the keys are the box's.
   { id: 'text-done', modes: ['text'], keys: 'Enter', does: 'send the value', match: { key: 'Enter', shift: null } },
   { id: 'text-revert', modes: ['text'], keys: 'Esc', does: 'put back the value from before', match: { key: 'Escape', shift: null } },
