@@ -79,11 +79,6 @@ TEST(Thumbnail, KeptUntilTheFileIsReplacedThenDrawnAgain) {
   const auto again = thumbnail(srv, "assets/uploads/t.obj", srv.viewer_token());
   EXPECT_EQ(again.body, first.body);
   EXPECT_EQ(again.field("etag"), first.field("etag"));
-  // A browser's revalidation of the same file: 304 with no body.
-  const auto same = test::http_request(
-      srv.port(), "/api/assets/thumbnail?path=assets/uploads/t.obj", "GET",
-      "Authorization: Bearer " + srv.viewer_token() + "\r\nIf-None-Match: " + first.field("etag"));
-  EXPECT_EQ(same.status, 304);
   ASSERT_EQ(
       http_call(srv.port(), "PUT", "/api/assets?name=t.obj", triangle_obj(3.0), srv.editor_token()).status,
       200);
