@@ -79,6 +79,8 @@ TEST(Thumbnail, KeptUntilTheFileIsReplacedThenDrawnAgain) {
   const auto again = thumbnail(srv, "assets/uploads/t.obj", srv.viewer_token());
   EXPECT_EQ(again.body, first.body);
   EXPECT_EQ(again.field("etag"), first.field("etag"));
+  // Kept, not drawn again: the same record of how it was made.
+  EXPECT_EQ(again.field("server-timing"), first.field("server-timing"));
   ASSERT_EQ(
       http_call(srv.port(), "PUT", "/api/assets?name=t.obj", triangle_obj(3.0), srv.editor_token()).status,
       200);
