@@ -9,6 +9,7 @@
 #include <system_error>
 #include <utility>
 
+#include "common/file_trace.hpp"
 #include "common/files.hpp"
 
 namespace roomcast::common {
@@ -45,7 +46,7 @@ result<fs::path> write_temporary(const fs::path& dir, const std::string& stem, c
   for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
     tmp =
         dir / ("." + stem + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rng() % 1000000000));
-    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
+    fd = traced_open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, mode);
     if (fd < 0 && errno != EEXIST) return error{"cannot create a temporary file: " + errno_text(errno)};
   }
   if (fd < 0) return error{"cannot create a temporary file"};
@@ -58,13 +59,13 @@ result<fs::path> write_temporary(const fs::path& dir, const std::string& stem, c
   const char* p = bytes.data();
   std::size_t left = bytes.size();
   while (left > 0) {
-    const ssize_t n = ::write(file.get(), p, left);
+    const ssize_t n = traced_write(file.get(), p, left);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) return fail("cannot write", n < 0 ? errno : EIO);
     p += n;
     left -= static_cast<std::size_t>(n);
   }
-  if (::fsync(file.get()) != 0) return fail("cannot flush", errno);
+  if (traced_fsync(file.get()) != 0) return fail("cannot flush", errno);
   if (!file.close()) return fail("cannot close", errno);
   return tmp;
 }
@@ -74,7 +75,7 @@ result<bool> replace_file(const fs::path& dir, const std::string& name, const st
   auto tmp = write_temporary(dir, name, bytes, mode);
   if (!tmp) return error{name + ": " + tmp.message()};
   std::error_code ec;
-  fs::rename(*tmp, dir / name, ec);
+  traced_rename(*tmp, dir / name, ec);
   if (ec) {
     std::error_code ignored;
     fs::remove(*tmp, ignored);
@@ -86,7 +87,9 @@ result<bool> replace_file(const fs::path& dir, const std::string& name, const st
 
 bool sync_folder(const fs::path& dir) {
   file_descriptor folder(::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
-  return folder.get() >= 0 && ::fsync(folder.get()) == 0;
+  if (folder.get() < 0 || ::fsync(folder.get()) != 0) return false;
+  record_folder_sync(dir);
+  return true;
 }
 
 }  // namespace roomcast::common

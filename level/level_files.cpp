@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "common/durable_file.hpp"
+#include "common/file_trace.hpp"
 #include "common/files.hpp"
 #include "common/paths.hpp"
 #include "common/text.hpp"
@@ -148,14 +149,14 @@ result<bool> write_level_file(const fs::path& file, const level_doc& level) {
     if (!previous) return fail(file.string() + ": the previous version: " + previous.message());
     auto bak_tmp = common::write_temporary(dir, file_name + ".bak", *previous);
     if (!bak_tmp) return fail(file.string() + ".bak: " + bak_tmp.message());
-    fs::rename(*bak_tmp, dir / (file_name + ".bak"), ec);
+    common::traced_rename(*bak_tmp, dir / (file_name + ".bak"), ec);
     if (ec) {
       std::error_code ignored;
       fs::remove(*bak_tmp, ignored);
       return fail(file.string() + ".bak: cannot write: " + ec.message());
     }
   }
-  fs::rename(tmp, file, ec);
+  common::traced_rename(tmp, file, ec);
   if (ec) return fail(file.string() + ": cannot replace: " + ec.message());
   // The renames live in the folder: flush it too.
   if (!common::sync_folder(dir))

@@ -13,6 +13,7 @@
 #include <boost/json.hpp>
 
 #include "common/durable_file.hpp"
+#include "common/file_trace.hpp"
 #include "common/files.hpp"
 #include "level/exact_json.hpp"
 #include "level/level_reader.hpp"
@@ -192,17 +193,21 @@ session_store::session_store(fs::path dir, int fd, std::uint64_t bytes)
 
 session_store::~session_store() {
   if (fd_ >= 0) {
-    if (dirty_) ::fdatasync(fd_);
+    if (dirty_) common::traced_fdatasync(fd_);
     ::close(fd_);
   }
 }
 
 result<std::unique_ptr<session_store>> session_store::open(const fs::path& dir) {
   std::error_code ec;
-  fs::create_directories(dir, ec);
+  const bool made = fs::create_directories(dir, ec);
   if (ec) return error{"cannot make the session's folder: " + ec.message()};
+  // A new folder's entry is flushed too, or a power cut could take it with
+  // everything in it.
+  if (made && !common::sync_folder(dir.parent_path()))
+    return error{"cannot flush the state folder: " + common::errno_text(errno)};
   const fs::path file = dir / journal_file;
-  const int fd = ::open(file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600);
+  const int fd = common::traced_open(file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0600);
   if (fd < 0) return error{std::string(journal_file) + ": cannot open: " + common::errno_text(errno)};
   const off_t end = ::lseek(fd, 0, SEEK_END);
   if (end < 0) {
@@ -248,7 +253,7 @@ result<bool> session_store::write_snapshot(std::uint64_t op_seq, const std::opti
   if (!written) return written;
   // Every record is in the snapshot now; those left would be skipped, but
   // the journal need not keep them.
-  if (::ftruncate(fd_, 0) != 0 || ::fdatasync(fd_) != 0)
+  if (common::traced_ftruncate(fd_, 0) != 0 || common::traced_fdatasync(fd_) != 0)
     return error{std::string(journal_file) + ": cannot empty: " + common::errno_text(errno)};
   bytes_ = 0;
   records_ = 0;
@@ -257,31 +262,34 @@ result<bool> session_store::write_snapshot(std::uint64_t op_seq, const std::opti
 }
 
 result<bool> session_store::append(const journal_record& record) {
-  const std::string line = journal_line(record);
-  const char* p = line.data();
-  std::size_t left = line.size();
+  return append_lines(journal_line(record), 1);
+}
+
+result<bool> session_store::append_lines(std::string_view lines, std::size_t records) {
+  const char* p = lines.data();
+  std::size_t left = lines.size();
   while (left > 0) {
-    const ssize_t n = ::write(fd_, p, left);
+    const ssize_t n = common::traced_write(fd_, p, left);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) {
       const int e = n < 0 ? errno : EIO;
-      // Take back what part of the record got written (best effort: the
+      // Take back what part of the records got written (best effort: the
       // reader drops a partial last record anyway).
-      (void)!::ftruncate(fd_, off_t(bytes_));
+      (void)!common::traced_ftruncate(fd_, off_t(bytes_));
       return error{std::string(journal_file) + ": cannot write: " + common::errno_text(e)};
     }
     p += n;
     left -= std::size_t(n);
   }
-  bytes_ += line.size();
-  ++records_;
+  bytes_ += lines.size();
+  records_ += records;
   dirty_ = true;
   return true;
 }
 
 result<bool> session_store::sync() {
   if (!dirty_) return true;
-  if (::fdatasync(fd_) != 0)
+  if (common::traced_fdatasync(fd_) != 0)
     return error{std::string(journal_file) + ": cannot flush: " + common::errno_text(errno)};
   dirty_ = false;
   return true;

@@ -68,7 +68,8 @@ struct replayed_session {
 replayed_session replay(stored_session stored, id_counters& ids, const edit_context& ctx);
 
 // Writes a session's folder and appends to its journal. Not thread-safe: a
-// session uses it from its strand.
+// session uses it from its journal's flusher thread (write_meta excepted,
+// which touches nothing else).
 class session_store {
  public:
   // Makes the folder if needed and opens (or creates) its journal for appending.
@@ -88,6 +89,9 @@ class session_store {
   // Writes the record whole, or on failure cuts the journal back to where
   // it was, so that a later record never follows a partial one.
   result<bool> append(const journal_record& record);
+  // The same for `records` records whose lines (journal_line) are `lines`,
+  // with one write.
+  result<bool> append_lines(std::string_view lines, std::size_t records);
   // Flushes appended records to the disk (they survive a killed process
   // as soon as append returns; this makes them survive a power cut).
   result<bool> sync();

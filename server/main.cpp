@@ -24,7 +24,6 @@ struct command_line {
   bool no_state = false;
   bool no_video = false;
   int snapshot_every = 0;
-  int journal_sync_ms = 0;
 };
 
 // An option with a default shown in --help and a range it must fall in.
@@ -81,10 +80,6 @@ void add_state_options(CLI::App& app, command_line& c) {
               "Seconds to wait at start for --redis to answer, trying again twice a second", 0, 3600);
   add_bounded(app, "--snapshot-every", c.snapshot_every, "Journal records between snapshots of a session", 1,
               100000000);
-  add_bounded(app, "--journal-sync-ms", c.journal_sync_ms,
-              "Longest a journal record waits to be flushed to the disk (a killed server loses none; "
-              "this bounds what a power cut can)",
-              1, 60000);
 }
 
 // The limits of docs/sessions.md "Limits".
@@ -129,7 +124,6 @@ server_options finish(command_line& c) {
     o.state_dir = levels.parent_path() / "state";
   }
   o.snapshot_every = std::size_t(c.snapshot_every);
-  o.journal_sync = std::chrono::milliseconds(c.journal_sync_ms);
   o.handle_signals = true;
   return o;
 }
@@ -142,7 +136,6 @@ int main(int argc, char** argv) {
   c.options.levels_dir = ROOMCAST_DEFAULT_LEVELS;
   c.options.web_dir = ROOMCAST_DEFAULT_WEB;
   c.snapshot_every = int(c.options.snapshot_every);
-  c.journal_sync_ms = int(c.options.journal_sync.count());
 
   CLI::App app{"roomcast: a level editor server that renders and streams frames to a browser"};
   add_basic_options(app, c);

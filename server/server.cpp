@@ -30,25 +30,28 @@ int cores() {
   return std::max(1, int(std::thread::hardware_concurrency()));
 }
 
-// A session's folder, written afresh: its tokens and a snapshot at op_seq
-// (an empty journal). New sessions start at op 0; a recovered one at the op
+// A session's folder, written afresh: a snapshot at op_seq (an empty
+// journal) and its tokens. New sessions start at op 0; a recovered one at the op
 // its replay reached.
 level_session::persistence open_store(const server_options& o, const level_session& session,
                                       std::uint64_t op_seq, const level::level_doc& level,
                                       const std::optional<std::string>& level_file) {
   level_session::persistence p;
   p.snapshot_every = o.snapshot_every;
-  p.sync_every = o.journal_sync;
   p.op_seq = op_seq;
   auto store = level::session_store::open(o.state_dir / session.name());
   if (!store) {
     p.failure = store.message();
     return p;
   }
-  if (auto w = (*store)->write_meta(session.name(), session.tokens().editor(), session.tokens().viewer()); !w)
-    p.failure = w.message();
-  else if (auto s = (*store)->write_snapshot(op_seq, level_file, level); !s)
+  // The snapshot first: a folder is a session once its session.json is
+  // there, so a power cut between the two leaves no session without a level.
+  if (auto s = (*store)->write_snapshot(op_seq, level_file, level); !s)
     p.failure = s.message();
+  else if (auto w =
+               (*store)->write_meta(session.name(), session.tokens().editor(), session.tokens().viewer());
+           !w)
+    p.failure = w.message();
   else
     p.store = std::move(*store);
   return p;

@@ -50,9 +50,8 @@ struct server_options {
   // Where sessions keep their state (session_store) and are recovered from
   // at start; empty: edits live in memory only.
   std::filesystem::path state_dir;
-  std::size_t snapshot_every = 1000;            // journal records between snapshots
-  std::chrono::milliseconds journal_sync{200};  // most time a record waits to be flushed
-  bool handle_signals = false;                  // stop on SIGINT and SIGTERM
+  std::size_t snapshot_every = 1000;  // journal records between snapshots
+  bool handle_signals = false;        // stop on SIGINT and SIGTERM
   // How long an edit lock lasts without an edit or a renewal by its holder.
   std::chrono::milliseconds lock_idle{5000};
   // A client text message (docs/protocol.md: 64 KiB); a larger one closes with 1009.

@@ -12,7 +12,6 @@ std::optional<op_refusal> journal_op_log::append(level::journal_record record) {
   // The journal keeps no client's seq: after a restart nobody waits for an answer.
   record.re.reset();
   if (!persistence_.append(record)) return op_refusal{error_kind::read_only, persistence_.read_only()};
-  if (persistence_.stored() && appended_) appended_();
   return std::nullopt;
 }
 

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -99,11 +100,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::uint64_t op_seq = 0;                     // the op number the store's snapshot is at
     std::optional<level::id_counters> ids;        // a recovered session's (ids are never reused)
     std::size_t snapshot_every = 1000;            // ops between snapshots
-    std::chrono::milliseconds sync_every{200};
   };
-  // Every op is then written to the store's journal before it is announced,
-  // and a snapshot replaces the journal now and then and at stop(). Without
-  // this, edits live in memory only.
+  // Every op's record then goes to the store's journal, and the op is
+  // announced ("applied") once the disk holds it (group commit, on a thread
+  // of the store's own); a snapshot replaces the journal now and then and at
+  // stop(). Without this, edits live in memory only.
   void persist_to(persistence p);
   // Fleet mode (docs/scale-out.md): the session's state is in Redis, as of
   // op_seq when this is called (the server made or loaded it there), and
@@ -196,7 +197,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void make_current(level::applied_edit& a, render::scene scene, const std::string& by,
                     std::optional<std::uint32_t> re);
   void dispatch_edit(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
-  void schedule_sync();
+  // Announcing what the disk holds (level_session_edits.cpp).
+  void send_or_hold(std::uint64_t op_seq, const std::string& to, const std::string& by,
+                    std::optional<std::uint32_t> re, std::shared_ptr<const std::string> text);
+  void on_flushed(std::uint64_t durable, const std::string& error);
+  void release_held(std::uint64_t durable, const std::string& error);
   std::optional<std::string> lock_refusal(const participant& p, const level::applied_edit& a) const;
   std::uint64_t lock_hold(participant& p, const level::applied_edit& a);
   void schedule_lock_expiry();
@@ -270,9 +275,17 @@ class level_session : public std::enable_shared_from_this<level_session> {
   clock::time_point last_sprite_tick_;
   bool sprites_running_ = false;
 
-  std::chrono::milliseconds sync_every_{200};
-  boost::asio::steady_timer sync_timer_;
-  bool sync_pending_ = false;
+  // Messages that wait for the disk, in the order they were made: an
+  // "applied" (to everyone) until its op is on the disk, and the answers to
+  // an editor sent after it (to `to` alone), which keep their place behind it.
+  struct held_message {
+    std::uint64_t op_seq = 0;  // the op it announces; 0: an answer, which waits for nothing of its own
+    std::string to;            // empty: everyone (an applied); else one participant
+    std::string by;            // an applied's sender, told instead when the disk refuses the op
+    std::optional<std::uint32_t> re;
+    std::shared_ptr<const std::string> text;
+  };
+  std::deque<held_message> held_;
 
   boost::asio::steady_timer lock_timer_;
   bool lock_timer_armed_ = false;

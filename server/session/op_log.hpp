@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -40,8 +41,13 @@ class op_log {
   virtual std::optional<op_refusal> forward(const participant& p, boost::json::object request,
                                             std::optional<std::uint32_t> re, const std::string& kind) = 0;
   // Commits `record`, the session's next op; refused, it is not committed
-  // and the session must not apply it.
+  // and the session must not apply it. Accepted, it may reach the disk only
+  // later: see durable_seq().
   virtual std::optional<op_refusal> append(level::journal_record record) = 0;
+  // The last op that is committed for good (on the disk), which may be
+  // announced; ops after it are announced once it passes them. A log that
+  // commits an op within append() holds them all.
+  virtual std::uint64_t durable_seq() const { return std::numeric_limits<std::uint64_t>::max(); }
   // Op op_seq is the session's now: a snapshot, when one is due.
   virtual void after_op(std::uint64_t op_seq, const level::level_doc& level,
                         const std::optional<std::filesystem::path>& level_file) = 0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <mutex>
 #include <sstream>
 #include <vector>
 
@@ -33,10 +34,18 @@ class Persistence : public ::testing::Test {
   void attach(std::size_t snapshot_every) {
     auto store = level::session_store::open(folder());
     ASSERT_TRUE(store) << store.message();
-    persistence_.attach(std::move(*store), snapshot_every, "");
+    persistence_.attach(std::move(*store), snapshot_every, "", 0,
+                        [this](std::uint64_t durable, const std::string& error) {
+                          std::lock_guard lock(mutex_);
+                          flushes_.push_back({durable, error});
+                        });
   }
   fs::path folder() const { return dir_.path() / "state" / "lobby"; }
-  std::string journal() const { return read_all(folder() / "journal"); }
+  // The journal once everything handed over is on the disk.
+  std::string journal() {
+    persistence_.drain();
+    return read_all(folder() / "journal");
+  }
   level::journal_record record(std::uint64_t op_seq) const {
     return {op_seq, "c1", boost::json::object{{"op", "set_ambient"}, {"ambient", 0.5}}, std::nullopt};
   }
@@ -49,6 +58,8 @@ class Persistence : public ::testing::Test {
 
   temp_dir dir_;
   std::vector<std::string> offs_;
+  std::mutex mutex_;
+  std::vector<std::pair<std::uint64_t, std::string>> flushes_;  // what the flusher's thread said
   session_persistence persistence_;
   level::level_doc level_;
   std::optional<fs::path> level_file_ = dir_.path() / "sub" / "lab.json";
@@ -59,15 +70,20 @@ TEST_F(Persistence, EachOpIsOneJournalLine) {
   ASSERT_TRUE(op(1));
   ASSERT_TRUE(op(2));
   EXPECT_EQ(journal(), level::journal_line(record(1)) + level::journal_line(record(2)));
-  persistence_.sync();
+  EXPECT_EQ(persistence_.durable_seq(), 2u);
   EXPECT_TRUE(offs_.empty());
   EXPECT_TRUE(persistence_.read_only().empty());
+  // The flusher's thread said so, once per flush, with no error.
+  std::lock_guard lock(mutex_);
+  ASSERT_FALSE(flushes_.empty());
+  EXPECT_EQ(flushes_.back(), (std::pair<std::uint64_t, std::string>{2, ""}));
 }
 
 TEST_F(Persistence, ASnapshotReplacesTheJournalEveryNRecords) {
   attach(3);
   ASSERT_TRUE(op(1));
   ASSERT_TRUE(op(2));
+  persistence_.drain();
   EXPECT_FALSE(fs::exists(folder() / "snapshot.json"));
   ASSERT_TRUE(op(3));
   EXPECT_EQ(journal(), "");
@@ -104,7 +120,7 @@ TEST_F(Persistence, WithoutAStoreEditsLiveInMemory) {
 }
 
 TEST_F(Persistence, NoStoreTurnsEditingOffSayingWhy) {
-  persistence_.attach(nullptr, 10, "the state folder is full");
+  persistence_.attach(nullptr, 10, "the state folder is full", 0, nullptr);
   ASSERT_EQ(offs_.size(), 1u);
   EXPECT_EQ(offs_[0], persistence_.read_only());
   EXPECT_NE(offs_[0].find("editing is off in session lobby"), std::string::npos) << offs_[0];
@@ -116,14 +132,19 @@ TEST_F(Persistence, NoStoreTurnsEditingOffSayingWhy) {
 TEST_F(Persistence, ASnapshotThatCannotBeWrittenTurnsEditingOffOnce) {
   attach(10);
   ASSERT_TRUE(op(1));
+  persistence_.drain();
   fs::remove_all(folder());
-  EXPECT_FALSE(persistence_.write_snapshot(2, level_, level_file_));
-  EXPECT_FALSE(persistence_.write_snapshot(2, level_, level_file_));
+  // Handed over, the snapshot fails on the flusher's thread: op 2 is never
+  // on the disk, and editing turns off when the session hears of it.
+  EXPECT_TRUE(persistence_.write_snapshot(2, level_, level_file_));
+  persistence_.drain();
+  EXPECT_EQ(persistence_.durable_seq(), 1u);
   ASSERT_EQ(offs_.size(), 1u);
   EXPECT_NE(offs_[0].find("the snapshot cannot be written"), std::string::npos) << offs_[0];
-  // Nothing more is tried once editing is off.
+  // Nothing more is taken once editing is off.
+  EXPECT_FALSE(persistence_.write_snapshot(2, level_, level_file_));
+  EXPECT_FALSE(op(3));
   persistence_.at_stop(2, level_, level_file_);
-  persistence_.sync();
   EXPECT_EQ(offs_.size(), 1u);
 }
 
