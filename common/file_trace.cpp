@@ -53,14 +53,19 @@ ssize_t traced_write(int fd, const void* bytes, std::size_t size) {
   const ssize_t n = ::write(fd, bytes, size);
   if (n > 0)
     if (file_recorder* r = detail::recorder.load())
-      (*r)({file_event::kind::write, inode_of(fd), {}, {}, std::uint64_t(at),
+      (*r)({file_event::kind::write,
+            inode_of(fd),
+            {},
+            {},
+            std::uint64_t(at),
             std::string(static_cast<const char*>(bytes), std::size_t(n))});
   return n;
 }
 
 int traced_ftruncate(int fd, off_t size) {
   const int rc = ::ftruncate(fd, size);
-  if (rc == 0 && file_recording()) report({file_event::kind::truncate, inode_of(fd), {}, {}, std::uint64_t(size), {}});
+  if (rc == 0 && file_recording())
+    report({file_event::kind::truncate, inode_of(fd), {}, {}, std::uint64_t(size), {}});
   return rc;
 }
 

@@ -21,9 +21,9 @@ namespace roomcast::common {
 struct file_event {
   enum class kind { create, write, truncate, sync, rename, sync_folder };
   kind what = kind::write;
-  std::uint64_t inode = 0;  // the file written, cut, flushed or created
-  std::string path;         // create: the new file; rename: its source; sync_folder: the folder
-  std::string to;           // rename: the target
+  std::uint64_t inode = 0;   // the file written, cut, flushed or created
+  std::string path;          // create: the new file; rename: its source; sync_folder: the folder
+  std::string to;            // rename: the target
   std::uint64_t offset = 0;  // write: where it starts; truncate: the new size
   std::string bytes;         // write: what it wrote (as far as it got)
 };
@@ -37,7 +37,9 @@ void set_file_recorder(file_recorder* recorder);
 namespace detail {
 extern std::atomic<file_recorder*> recorder;
 }
-inline bool file_recording() { return detail::recorder.load(std::memory_order_relaxed) != nullptr; }
+inline bool file_recording() {
+  return detail::recorder.load(std::memory_order_relaxed) != nullptr;
+}
 
 // open(2); a file it creates is reported.
 int traced_open(const char* path, int flags, unsigned mode);

@@ -31,7 +31,8 @@ class journal_flusher {
   using flushed_handler = std::function<void(std::uint64_t durable, const std::string& error)>;
 
   // `durable` is the op number the store's snapshot is at.
-  journal_flusher(std::unique_ptr<level::session_store> store, std::uint64_t durable, flushed_handler flushed);
+  journal_flusher(std::unique_ptr<level::session_store> store, std::uint64_t durable,
+                  flushed_handler flushed);
   // Writes and flushes what was handed over, then stops the thread.
   ~journal_flusher();
   journal_flusher(const journal_flusher&) = delete;
