@@ -49,17 +49,16 @@ json::object edit_of(std::size_t i, const level::level_doc& level) {
   if (level.lights.empty() || i % 4 == 0)
     return json::object{{"op", "add_light"}, {"position", json::array{x, 2.0, -x}}, {"power", 1.5 + x}};
   if (i % 4 == 1) return json::object{{"op", "set_ambient"}, {"ambient", 0.05 * double(i % 10)}};
-  return json::object{{"op", "update_light"},
-                      {"id", level.lights[i % level.lights.size()].id},
-                      {"power", 0.125 * double(i)}};
+  return json::object{
+      {"op", "update_light"}, {"id", level.lights[i % level.lights.size()].id}, {"power", 0.125 * double(i)}};
 }
 
 // One recorded run: every file event, the op each flush made durable (at
 // the event it came after), the level after each op, and each save.
 struct recorded_run {
   std::vector<common::file_event> events;
-  std::vector<std::pair<std::size_t, std::uint64_t>> acks;  // (events before it, durable op)
-  std::vector<level::level_doc> levels;                     // [op] the level after it
+  std::vector<std::pair<std::size_t, std::uint64_t>> acks;   // (events before it, durable op)
+  std::vector<level::level_doc> levels;                      // [op] the level after it
   std::vector<std::pair<std::uint64_t, std::string>> saves;  // (op, the level file's text)
 };
 
@@ -69,9 +68,9 @@ class CrashStates : public ::testing::Test {
   fs::path levels() const { return dir_.path() / "levels"; }
 
   // The session's life as the server leads it (open_store, then the edit
-  // pipeline): its folder made with a snapshot at op 0 and session.json, then ops handed to the flusher (some waited for, some
-  // in flight together), a snapshot every 5 records, a save every 9 ops.
-  // The level file written before is on the disk whole: `model` starts so.
+  // pipeline): its folder made with a snapshot at op 0 and session.json, then ops handed to the flusher (some
+  // waited for, some in flight together), a snapshot every 5 records, a save every 9 ops. The level file
+  // written before is on the disk whole: `model` starts so.
   recorded_run run(std::size_t ops, crash_model& model) {
     recorded_run r;
     fs::create_directories(levels());
@@ -190,8 +189,8 @@ TEST_F(CrashStates, EveryAckedOpSurvivesEveryCutOfARun) {
     if (k < r.events.size()) model.apply(r.events[k]);
   }
   std::cout << "crash states: " << ops << " ops, " << r.events.size() << " file events, " << points
-            << " points, " << states << " states recovered, " << failures << " lost an acked op or were refused"
-            << std::endl;
+            << " points, " << states << " states recovered, " << failures
+            << " lost an acked op or were refused" << std::endl;
   EXPECT_EQ(failures, 0u);
 }
 

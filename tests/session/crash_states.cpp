@@ -152,7 +152,8 @@ std::vector<crash_model::disk> crash_model::states(std::size_t random_states, st
       }
   for (std::size_t r = 0; r < random_states && !units.empty(); ++r) {
     std::vector<keep> p;
-    for (const auto& o : opts) p.push_back(o[std::uniform_int_distribution<std::size_t>(0, o.size() - 1)(rng)]);
+    for (const auto& o : opts)
+      p.push_back(o[std::uniform_int_distribution<std::size_t>(0, o.size() - 1)(rng)]);
     picks.push_back(std::move(p));
   }
   std::vector<disk> out;

@@ -59,7 +59,7 @@ class crash_model {
     std::size_t count = 0;  // changes pending
   };
   struct keep {
-    std::size_t ops = 0;            // a prefix of the pending changes
+    std::size_t ops = 0;              // a prefix of the pending changes
     std::size_t last_cut = SIZE_MAX;  // bytes kept of the last write kept, when it is cut short
   };
 
