@@ -6,6 +6,7 @@ add_library(roomcast_session STATIC
   edit_locks.cpp
   fleet_link.cpp
   fleet_op_log.cpp
+  held_messages.cpp
   journal_flusher.cpp
   journal_op_log.cpp
   level_session.cpp

@@ -111,13 +111,15 @@ void level_session::persist_to(persistence p) {
   asio::post(strand_, [self = shared_from_this(), p = std::move(p)]() mutable {
     self->op_seq_ = p.op_seq;
     if (p.ids) self->ids_ = *p.ids;
-    // The flusher's thread says how far the disk got; the strand announces it.
-    auto flushed = [strand = self->strand_, weak = self->weak_from_this()](std::uint64_t durable,
-                                                                           const std::string& error) {
+    // The flusher's thread sends what the disk holds; a refusal goes to the strand.
+    auto flushed = [held = self->held_, strand = self->strand_, weak = self->weak_from_this()](
+                       std::uint64_t durable, const std::string& error) {
+      if (error.empty()) return held->release(durable);
       asio::post(strand, [weak, durable, error] {
         if (auto s = weak.lock()) s->on_flushed(durable, error);
       });
     };
+    if (p.store) self->held_->start_at(p.op_seq);
     self->persistence_.attach(std::move(p.store), p.snapshot_every, p.failure, p.op_seq, std::move(flushed));
   });
 }
@@ -131,7 +133,7 @@ void level_session::stop() {
     self->lock_timer_.cancel();
     self->log_->at_stop(self->op_seq_, self->level_, self->level_file_);
     // at_stop waited for the disk: what it holds is announced before everyone goes.
-    self->release_held(self->log_->durable_seq(), self->log_->read_only());
+    self->on_flushed(self->log_->durable_seq(), self->log_->read_only());
     self->participants_.for_each_client(
         [](const participant&, session_client& c) { c.disconnect(end_code::stopping); });
   });
@@ -151,9 +153,6 @@ void level_session::join(participant_info who, std::optional<std::uint32_t> re,
       return done(std::move(refused));
     }
     const participant& p = *arrived.who;
-    // Its welcome shows the level as of op_seq_: an applied held for the disk
-    // up to there is not sent to it again.
-    self->participants_.find(p.id)->welcomed_at = self->op_seq_;
     self->update_summary();
     auto text = std::make_shared<const std::string>(self->welcome(p, arrived.resumed, re));
     spdlog::info("session {}: {} {} as {} ({} participants)", self->name_, p.id,
@@ -230,9 +229,10 @@ void level_session::select(std::string client_id, std::vector<std::string> ids,
 
 void level_session::reply_error(const participant& p, error_kind kind, const std::string& message,
                                 std::optional<std::uint32_t> re) {
-  if (p.client.lock())
-    return send_or_hold(0, p.id, {}, re,
-                        std::make_shared<const std::string>(error_message(kind, message, re)));
+  // Behind the applied it may follow, so that answers keep their order.
+  if (auto c = p.client.lock())
+    return held_->hold(
+        {0, {c}, {}, re, std::make_shared<const std::string>(error_message(kind, message, re))});
   // A participant of another node (fleet mode): the answer goes to its node.
   if (auto it = remote_.find(p.id); it != remote_.end() && &it->second.who == &p)
     fleet_->answer(it->second.node, p.id, error_message(kind, message, re));

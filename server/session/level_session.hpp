@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <filesystem>
 #include <functional>
 #include <map>
@@ -25,6 +24,7 @@
 #include "level/session_store.hpp"
 #include "server/session/edit_locks.hpp"
 #include "server/session/fleet_op_log.hpp"
+#include "server/session/held_messages.hpp"
 #include "server/session/journal_op_log.hpp"
 #include "server/session/metrics.hpp"
 #include "server/session/paced_timer.hpp"
@@ -198,10 +198,7 @@ class level_session : public std::enable_shared_from_this<level_session> {
                     std::optional<std::uint32_t> re);
   void dispatch_edit(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   // Announcing what the disk holds (level_session_edits.cpp).
-  void send_or_hold(std::uint64_t op_seq, const std::string& to, const std::string& by,
-                    std::optional<std::uint32_t> re, std::shared_ptr<const std::string> text);
   void on_flushed(std::uint64_t durable, const std::string& error);
-  void release_held(std::uint64_t durable, const std::string& error);
   std::optional<std::string> lock_refusal(const participant& p, const level::applied_edit& a) const;
   std::uint64_t lock_hold(participant& p, const level::applied_edit& a);
   void schedule_lock_expiry();
@@ -275,17 +272,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
   clock::time_point last_sprite_tick_;
   bool sprites_running_ = false;
 
-  // Messages that wait for the disk, in the order they were made: an
-  // "applied" (to everyone) until its op is on the disk, and the answers to
-  // an editor sent after it (to `to` alone), which keep their place behind it.
-  struct held_message {
-    std::uint64_t op_seq = 0;  // the op it announces; 0: an answer, which waits for nothing of its own
-    std::string to;            // empty: everyone (an applied); else one participant
-    std::string by;            // an applied's sender, told instead when the disk refuses the op
-    std::optional<std::uint32_t> re;
-    std::shared_ptr<const std::string> text;
-  };
-  std::deque<held_message> held_;
+  // Messages that wait for the disk; shared with the flusher's thread, which releases them.
+  std::shared_ptr<held_messages> held_ = std::make_shared<held_messages>();
 
   boost::asio::steady_timer lock_timer_;
   bool lock_timer_armed_ = false;

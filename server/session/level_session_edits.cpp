@@ -276,45 +276,28 @@ void level_session::broadcast_applied(const std::string& by, json::object op,
   out["op"] = std::move(op);
   // Everyone's marker of changes not in the level file (an undo back to it clears it).
   out["unsaved"] = level_ != saved_;
-  send_or_hold(op_seq_, {}, by, re, std::make_shared<const std::string>(json::serialize(out)));
+  // To everyone here now (who joins later has it in its welcome), once the
+  // disk holds the op.
+  held_messages::message m{op_seq_, {}, {}, re, std::make_shared<const std::string>(json::serialize(out))};
+  participants_.for_each_client([&](const participant& q, session_client&) {
+    m.to.push_back(q.client);
+    if (q.id == by) m.sender = q.client;
+  });
+  held_->hold(std::move(m));
 }
 
-// An applied (op_seq, to everyone) goes out once the disk holds its op, an
-// answer to `to` once everything before it went: each participant hears in
-// the order the session decided, and nobody of an op the disk does not hold.
-void level_session::send_or_hold(std::uint64_t op_seq, const std::string& to, const std::string& by,
-                                 std::optional<std::uint32_t> re, std::shared_ptr<const std::string> text) {
-  held_.push_back({op_seq, to, by, re, std::move(text)});
-  release_held(log_->durable_seq(), {});
-}
-
+// The flusher's refusal, on the strand (or at stop, with what the disk held):
+// editing turns off, and no op after `durable` is announced; each one's
+// sender is told instead.
 void level_session::on_flushed(std::uint64_t durable, const std::string& error) {
-  persistence_.flushed(durable, error);
-  release_held(durable, error);
-}
-
-// Sends what the disk holds, up to op `durable`. After `error` (the disk
-// refused), ops past it never will be: each sender is told instead.
-void level_session::release_held(std::uint64_t durable, const std::string& error) {
-  while (!held_.empty() && (held_.front().op_seq <= durable || !error.empty())) {
-    held_message m = std::move(held_.front());
-    held_.pop_front();
-    if (m.op_seq > durable) {
-      m.to = m.by;
-      m.text = std::make_shared<const std::string>(error_message(
-          error_kind::read_only,
-          "op " + std::to_string(m.op_seq) + " cannot be saved, so it is not announced: " + log_->read_only(),
-          m.re));
-    }
-    if (!m.to.empty()) {
-      if (const participant* p = participants_.find(m.to))
-        if (auto c = p->client.lock()) c->deliver_text(m.text, false);
-      continue;
-    }
-    participants_.for_each_client([&](const participant& q, session_client& c) {
-      if (q.welcomed_at < m.op_seq) c.deliver_text(m.text, false);
-    });
-  }
+  if (persistence_.stored()) persistence_.flushed(durable, error);
+  if (error.empty()) return held_->release(durable);
+  held_->refuse_after(durable, [&](std::uint64_t op_seq, std::optional<std::uint32_t> re) {
+    return error_message(
+        error_kind::read_only,
+        "op " + std::to_string(op_seq) + " cannot be saved, so it is not announced: " + log_->read_only(),
+        re);
+  });
 }
 
 }  // namespace roomcast::server

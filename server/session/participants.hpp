@@ -39,7 +39,6 @@ struct participant {
   level::undo_stacks steps;
   std::string resume_token;
   std::optional<std::uint32_t> last_edit_seq;  // the highest edit seq handled
-  std::uint64_t welcomed_at = 0;               // the op_seq its last welcome showed
   std::vector<held_lock> locks;                // the objects they hold (edit_locks), while connected
 };
 

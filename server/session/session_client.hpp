@@ -8,7 +8,8 @@
 
 namespace roomcast::server {
 
-// What a level_session sees of a participant. Called on the session's strand;
+// What a level_session sees of a participant. Called on the session's strand
+// (deliver_text also on its journal's flusher thread, held_messages.hpp);
 // an implementation posts the work onto its own strand.
 class session_client {
  public:
