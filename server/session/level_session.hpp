@@ -25,6 +25,7 @@
 #include "level/session_store.hpp"
 #include "server/session/edit_locks.hpp"
 #include "server/session/fleet_op_log.hpp"
+#include "server/session/held_messages.hpp"
 #include "server/session/journal_op_log.hpp"
 #include "server/session/metrics.hpp"
 #include "server/session/paced_timer.hpp"
@@ -107,15 +108,15 @@ class level_session : public std::enable_shared_from_this<level_session> {
     std::uint64_t op_seq = 0;                     // the op number the store's snapshot is at
     std::optional<level::id_counters> ids;        // a recovered session's (ids are never reused)
     std::size_t snapshot_every = 1000;            // ops between snapshots
-    std::chrono::milliseconds sync_every{200};
     // A recovered session's history: the snapshot's level and the journal's
     // records replayed onto it (restore can go back as far as the snapshot).
     std::optional<level::level_doc> history_base;
     std::vector<level::journal_record> history_records;
   };
-  // Every op is then written to the store's journal before it is announced,
-  // and a snapshot replaces the journal now and then and at stop(). Without
-  // this, edits live in memory only.
+  // Every op's record then goes to the store's journal, and the op is
+  // announced ("applied") once the disk holds it (group commit, on a thread
+  // of the store's own); a snapshot replaces the journal now and then and at
+  // stop(). Without this, edits live in memory only.
   void persist_to(persistence p);
   // Fleet mode (docs/scale-out.md): the session's state is in Redis, as of
   // op_seq when this is called (the server made or loaded it there), and
@@ -215,7 +216,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void make_current(level::applied_edit& a, render::scene scene, const std::string& by,
                     std::optional<std::uint32_t> re);
   void dispatch_edit(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
-  void schedule_sync();
+  // Announcing what the disk holds (level_session_edits.cpp).
+  void on_flushed(std::uint64_t durable, const std::string& error);
   std::optional<std::string> lock_refusal(const participant& p, const level::applied_edit& a) const;
   std::uint64_t lock_hold(participant& p, const level::applied_edit& a);
   void schedule_lock_expiry();
@@ -300,9 +302,8 @@ class level_session : public std::enable_shared_from_this<level_session> {
   clock::time_point last_sprite_tick_;
   bool sprites_running_ = false;
 
-  std::chrono::milliseconds sync_every_{200};
-  boost::asio::steady_timer sync_timer_;
-  bool sync_pending_ = false;
+  // Messages that wait for the disk; shared with the flusher's thread, which releases them.
+  std::shared_ptr<held_messages> held_ = std::make_shared<held_messages>();
 
   boost::asio::steady_timer lock_timer_;
   bool lock_timer_armed_ = false;

@@ -269,18 +269,6 @@ void level_session::forward(const participant& p, json::object request, std::opt
     reply_error(p, refused->kind, refused->message, re);
 }
 
-// Journal records reach the disk within sync_every_ of being written (a
-// killed server loses none of them in any case: they are in the kernel).
-void level_session::schedule_sync() {
-  if (sync_pending_) return;
-  sync_pending_ = true;
-  sync_timer_.expires_after(sync_every_);
-  sync_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
-    self->sync_pending_ = false;
-    if (!ec) self->persistence_.sync();
-  });
-}
-
 void level_session::broadcast_applied(const std::string& by, json::object op,
                                       std::optional<std::uint32_t> re) {
   json::object out;
@@ -291,7 +279,28 @@ void level_session::broadcast_applied(const std::string& by, json::object op,
   out["op"] = std::move(op);
   // Everyone's marker of changes not in the level file (an undo back to it clears it).
   out["unsaved"] = level_ != saved_;
-  participants_.send_all(std::make_shared<const std::string>(json::serialize(out)), false);
+  // To everyone here now (who joins later has it in its welcome), once the
+  // disk holds the op.
+  held_messages::message m{op_seq_, {}, {}, re, std::make_shared<const std::string>(json::serialize(out))};
+  participants_.for_each_client([&](const participant& q, session_client&) {
+    m.to.push_back(q.client);
+    if (q.id == by) m.sender = q.client;
+  });
+  held_->hold(std::move(m));
+}
+
+// The flusher's refusal, on the strand (or at stop, with what the disk held):
+// editing turns off, and no op after `durable` is announced; each one's
+// sender is told instead.
+void level_session::on_flushed(std::uint64_t durable, const std::string& error) {
+  if (persistence_.stored()) persistence_.flushed(durable, error);
+  if (error.empty()) return held_->release(durable);
+  held_->refuse_after(durable, [&](std::uint64_t op_seq, std::optional<std::uint32_t> re) {
+    return error_message(
+        error_kind::read_only,
+        "op " + std::to_string(op_seq) + " cannot be saved, so it is not announced: " + log_->read_only(),
+        re);
+  });
 }
 
 }  // namespace roomcast::server
