@@ -32,6 +32,8 @@ edit_result set_sun(const op_call& c);
 edit_result set_ambient(const op_call& c);
 // The level's own fields: name, ambient, spawn, fov, background, shadows.
 edit_result set_level(const op_call& c);
+// Puts objects in a group (a folder in the outliner), or in none.
+edit_result group(const op_call& c);
 // Each member applied to the document the one before it left, all or none.
 edit_result batch(const op_call& c);
 

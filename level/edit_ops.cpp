@@ -102,12 +102,13 @@ struct object_kind {
   std::span<const std::string_view> updatable() const { return fields.subspan(fixed); }
 };
 
-constexpr std::array<std::string_view, 11> model_fields{
-    "asset",         "position", "rotation",     "scale",   "color", "pivot",
-    "backface_cull", "collide",  "cast_shadows", "texture", "name"};
-constexpr std::array<std::string_view, 9> sprite_fields{"texture", "position",  "size", "target", "speed",
-                                                        "loop",    "billboard", "yaw",  "name"};
-constexpr std::array<std::string_view, 4> light_fields{"position", "power", "color", "name"};
+constexpr std::array<std::string_view, 13> model_fields{
+    "asset",   "position",     "rotation", "scale", "color", "pivot", "backface_cull",
+    "collide", "cast_shadows", "texture",  "name",  "group", "frozen"};
+constexpr std::array<std::string_view, 11> sprite_fields{
+    "texture", "position", "size", "target", "speed", "loop", "billboard", "yaw", "name", "group", "frozen"};
+constexpr std::array<std::string_view, 6> light_fields{"position", "power", "color",
+                                                       "name",     "group", "frozen"};
 
 const object_kind<model_doc> model_kind{
     "model",           'm',           &level_doc::models, max_models,         model_fields, 1, 1,
@@ -241,12 +242,15 @@ edit_result update_op(const object_kind<Doc>& kind, const level_doc& level, cons
   const std::string name = std::string("update_") + kind.noun;
   out.op = with_op(name, kind.write(*d));
   out.inverse = with_op(name, kind.write(old));
-  // A clearable field is written only when set, a name only when there is
-  // one, a model's cast_shadows only when false: where one side has such a
+  // A clearable field is written only when set, a name and a group only
+  // when there is one, frozen only when true, a model's cast_shadows only
+  // when false: where one side has such a
   // field and the other not, the other says its default, so that the op and
   // its undo both set it.
   if (!kind.clearable.empty()) say_default(out, kind.clearable, nullptr);
   say_default(out, "name", "");
+  say_default(out, "group", "");
+  say_default(out, "frozen", false);
   if constexpr (std::is_same_v<Doc, model_doc>) say_default(out, "cast_shadows", true);
   return out;
 }
@@ -315,6 +319,75 @@ edit_result set_level_op(const level_doc& level, const json::object& op) {
   out.level = std::move(*next);
   out.op = with_op("set_level", level_settings_to_json(out.level));
   out.inverse = with_op("set_level", level_settings_to_json(level));
+  return out;
+}
+
+// The group of the object `id` names, to set: nullptr for an unknown id.
+std::string* group_of(level_doc& level, std::string_view id) {
+  const auto find = [&](auto& docs) -> std::string* {
+    for (auto& d : docs)
+      if (d.id == id) return &d.group;
+    return nullptr;
+  };
+  if (std::string* g = find(level.models)) return g;
+  if (std::string* g = find(level.lights)) return g;
+  return find(level.sprites);
+}
+
+// The ids of a group op, each once, or why they will not do.
+std::variant<std::vector<std::string>, edit_failure> group_ids(const json::object& op) {
+  const json::value* v = present(op, "ids");
+  if (!v) return invalid("ids: required");
+  const json::array* a = v->if_array();
+  if (!a || a->empty() || a->size() > max_batch_ops)
+    return invalid("ids: expected an array of 1.." + std::to_string(max_batch_ops) + " object ids");
+  std::vector<std::string> ids;
+  for (const json::value& e : *a) {
+    const json::string* s = e.if_string();
+    if (!s || s->empty()) return invalid("ids: expected an array of non-empty strings");
+    if (std::find(ids.begin(), ids.end(), *s) == ids.end()) ids.emplace_back(*s);
+  }
+  return ids;
+}
+
+json::object group_op_json(const std::vector<std::string>& ids, const std::string& group) {
+  json::array a;
+  for (const std::string& id : ids) a.emplace_back(id);
+  return {{"op", "group"}, {"ids", std::move(a)}, {"group", group}};
+}
+
+// Puts the objects `ids` names in `group` (empty: in none). The inverse puts
+// each back in the group it was in: one group op, or a batch of one per
+// group they came from.
+edit_result group_op(const level_doc& level, const json::object& op) {
+  auto listed = group_ids(op);
+  if (auto* f = std::get_if<edit_failure>(&listed)) return *f;
+  const auto& ids = std::get<std::vector<std::string>>(listed);
+  const json::value* g = op.if_contains("group");
+  const json::string* name = g ? g->if_string() : nullptr;
+  if (!name) return invalid("group: required, a string (\"\" takes the objects out of their group)");
+  if (name->size() > max_object_name_bytes)
+    return invalid("group: at most " + std::to_string(max_object_name_bytes) + " bytes");
+  applied_edit out;
+  out.level = level;
+  std::vector<std::pair<std::string, std::vector<std::string>>> before;  // old group, its ids
+  for (const std::string& id : ids) {
+    std::string* group = group_of(out.level, id);
+    if (!group) return edit_failure{edit_error::not_found, "ids: no object \"" + id + "\""};
+    auto it = std::find_if(before.begin(), before.end(), [&](const auto& b) { return b.first == *group; });
+    if (it == before.end()) it = before.insert(before.end(), {*group, {}});
+    it->second.push_back(id);
+    *group = std::string(*name);
+    out.changes.push_back({id, name->empty() ? "ungrouped" : "grouped"});
+  }
+  out.op = group_op_json(ids, std::string(*name));
+  if (before.size() == 1) {
+    out.inverse = group_op_json(ids, before.front().first);
+  } else {
+    json::array members;
+    for (const auto& [old, of] : before) members.push_back(group_op_json(of, old));
+    out.inverse = {{"op", "batch"}, {"ops", std::move(members)}};
+  }
   return out;
 }
 
@@ -387,6 +460,9 @@ edit_result set_ambient(const op_call& c) {
 }
 edit_result set_level(const op_call& c) {
   return set_level_op(c.level, c.op);
+}
+edit_result group(const op_call& c) {
+  return group_op(c.level, c.op);
 }
 
 namespace {
@@ -463,7 +539,7 @@ edit_result batch(const op_call& c) {
     auto& a = std::get<applied_edit>(r);
     out.level = std::move(a.level);
     out.updates_only = out.updates_only && a.updates_only;
-    out.changes.push_back(std::move(a.changes.front()));
+    for (auto& change : a.changes) out.changes.push_back(std::move(change));
     applied.push_back(std::move(a.op));
     inverses.push_back(std::move(a.inverse));
   }

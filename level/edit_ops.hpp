@@ -64,7 +64,7 @@ struct applied_edit {
   boost::json::object op;       // as broadcast: the op, its id and every field of the result
   boost::json::object inverse;  // the op that takes `level` back to the document before
   level_doc level;              // the document after the op
-  // What it changed: one entry, or one per member of a batch, in order.
+  // What it changed: one entry per object (a group op's, a batch's members'), in order.
   std::vector<edit_change> changes;
   bool updates_only = false;  // every change an update_* (an edit that may join an undo step)
 };

@@ -32,9 +32,18 @@ std::optional<rgb> parse_hex_color(std::string_view text);
 // outliner shows it); empty: none, and the file leaves it out.
 inline constexpr std::size_t max_object_name_bytes = 64;
 
+// What models, sprites and lights share besides their id: the name a person
+// gave them, the group (a folder in the outliner: objects with the same
+// group select, move and duplicate as one; empty: none, at most
+// max_object_name_bytes) and whether they are frozen (drawn, but a click or
+// a box selection in the view passes through them). Each is written only
+// when set, so that files from before them keep their bytes.
+
 struct model_doc {
   std::string id;
   std::string name;
+  std::string group;
+  bool frozen = false;
   std::string asset;  // as written: relative to the level file's folder
   vec3 position{0, 0, 0};
   vec3 rotation{0, 0, 0};  // [rx, ry, rz] degrees
@@ -54,6 +63,8 @@ struct model_doc {
 struct sprite_doc {
   std::string id;
   std::string name;
+  std::string group;
+  bool frozen = false;
   std::string texture;  // as written: relative to the level file's folder
   vec3 position{};
   std::array<double, 2> size{1, 1};
@@ -68,6 +79,8 @@ struct sprite_doc {
 struct light_doc {
   std::string id;
   std::string name;
+  std::string group;
+  bool frozen = false;
   vec3 position{};
   double power = 5;
   rgb color{255, 255, 255};

@@ -291,10 +291,11 @@ const json::array* read_list(checker& c, const json::value& v, const std::string
 
 bool read_model(checker& c, const json::object& o, const std::string& path, model_doc& m) {
   c.warn_unknown_fields(o, path,
-                        {"id", "name", "asset", "position", "rotation", "scale", "color", "pivot",
-                         "backface_cull", "collide", "cast_shadows", "texture"});
+                        {"id", "name", "group", "frozen", "asset", "position", "rotation", "scale", "color",
+                         "pivot", "backface_cull", "collide", "cast_shadows", "texture"});
   const object_fields f(c, o, path);
   return f.optional("id", read_id, m.id) && f.optional("name", read_object_name, m.name) &&
+         f.optional("group", read_object_name, m.group) && f.optional("frozen", read_bool, m.frozen) &&
          f.required("asset", "a non-empty path string", read_path, m.asset) &&
          f.optional("position", read_vec3, coordinate_rule, m.position) &&
          f.optional("rotation", read_vec3, coordinate_rule, m.rotation) &&
@@ -307,10 +308,12 @@ bool read_model(checker& c, const json::object& o, const std::string& path, mode
 }
 
 bool read_sprite(checker& c, const json::object& o, const std::string& path, sprite_doc& s) {
-  c.warn_unknown_fields(
-      o, path, {"id", "name", "texture", "position", "size", "target", "speed", "loop", "billboard", "yaw"});
+  c.warn_unknown_fields(o, path,
+                        {"id", "name", "group", "frozen", "texture", "position", "size", "target", "speed",
+                         "loop", "billboard", "yaw"});
   const object_fields f(c, o, path);
   return f.optional("id", read_id, s.id) && f.optional("name", read_object_name, s.name) &&
+         f.optional("group", read_object_name, s.group) && f.optional("frozen", read_bool, s.frozen) &&
          f.required("texture", "a non-empty path string", read_path, s.texture) &&
          f.required("position", "[x,y,z]", read_vec3, coordinate_rule, s.position) &&
          f.optional("size", read_size, s.size) && f.optional("target", read_target, s.target) &&
@@ -320,9 +323,10 @@ bool read_sprite(checker& c, const json::object& o, const std::string& path, spr
 }
 
 bool read_light(checker& c, const json::object& o, const std::string& path, light_doc& l) {
-  c.warn_unknown_fields(o, path, {"id", "name", "position", "power", "color"});
+  c.warn_unknown_fields(o, path, {"id", "name", "group", "frozen", "position", "power", "color"});
   const object_fields f(c, o, path);
   return f.optional("id", read_id, l.id) && f.optional("name", read_object_name, l.name) &&
+         f.optional("group", read_object_name, l.group) && f.optional("frozen", read_bool, l.frozen) &&
          f.required("position", "[x,y,z]", read_vec3, coordinate_rule, l.position) &&
          f.optional("power", read_number, power_rule, l.power) && f.optional("color", read_color, l.color);
 }

@@ -86,19 +86,22 @@ void append_inline(std::string& out, const json::value& v) {
 
 // The shape every object writer shares: the id first, when there is one (a
 // document not yet parsed may have none: parse_level assigns it).
-// The name a person gave the object follows, only when it has one, so that
-// files written before names existed keep their bytes.
-json::object with_id(const std::string& id, const std::string& name = {}) {
+// The name a person gave the object, its group and frozen follow, each only
+// when set, so that files written before them keep their bytes.
+template <class Doc>
+json::object with_id(const Doc& d) {
   json::object o;
-  if (!id.empty()) o["id"] = id;
-  if (!name.empty()) o["name"] = name;
+  if (!d.id.empty()) o["id"] = d.id;
+  if (!d.name.empty()) o["name"] = d.name;
+  if (!d.group.empty()) o["group"] = d.group;
+  if (d.frozen) o["frozen"] = true;
   return o;
 }
 
 }  // namespace
 
 json::object model_to_json(const model_doc& m) {
-  json::object o = with_id(m.id, m.name);
+  json::object o = with_id(m);
   o["asset"] = m.asset;
   o["position"] = vec_json(m.position);
   o["rotation"] = vec_json(m.rotation);
@@ -115,7 +118,7 @@ json::object model_to_json(const model_doc& m) {
 }
 
 json::object sprite_to_json(const sprite_doc& s) {
-  json::object o = with_id(s.id, s.name);
+  json::object o = with_id(s);
   o["texture"] = s.texture;
   o["position"] = vec_json(s.position);
   o["size"] = number_array(s.size.data(), s.size.size());
@@ -128,7 +131,7 @@ json::object sprite_to_json(const sprite_doc& s) {
 }
 
 json::object light_to_json(const light_doc& l) {
-  json::object o = with_id(l.id, l.name);
+  json::object o = with_id(l);
   o["position"] = vec_json(l.position);
   o["power"] = number(l.power);
   o["color"] = to_hex(l.color);

@@ -12,7 +12,7 @@ using h = op_handling;
 using o = object_noun;
 
 // docs/protocol.md "Editing" lists them in this order (a test compares).
-constexpr std::array<op_spec, 17> ops{{
+constexpr std::array<op_spec, 18> ops{{
     {"add_model", h::document, true, "model", "add", object_add<o::model>},
     {"update_model", h::document, true, "model", "update", object_update<o::model>},
     {"remove_model", h::document, true, "model", "remove", object_remove<o::model>},
@@ -25,6 +25,7 @@ constexpr std::array<op_spec, 17> ops{{
     {"add_sprite", h::document, true, "sprite", "add", object_add<o::sprite>},
     {"update_sprite", h::document, true, "sprite", "update", object_update<o::sprite>},
     {"remove_sprite", h::document, true, "sprite", "remove", object_remove<o::sprite>},
+    {"group", h::document, true, "group", "set", group},
     {"load_level", h::load_level, false, "", "", nullptr},
     {"save_level", h::save_level, false, "", "", nullptr},
     {"undo", h::undo, false, "", "", nullptr},

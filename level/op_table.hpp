@@ -39,7 +39,8 @@ struct op_spec {
   op_handling handling;
   bool batchable;  // may stand in a batch's "ops"
   // What it changes: the object its "id" names (of kind "model", "light"
-  // or "sprite"), "sun", "ambient" or "level" (its own fields); empty for the ops that change no one
+  // or "sprite"), "sun", "ambient", "level" (its own fields) or "group" (the
+  // group of the objects its "ids" name); empty for the ops that change no one
   // object (load_level, save_level, undo, redo, batch).
   std::string_view target;
   // How the page's words for it go: "add", "update", "remove" or "set";

@@ -337,7 +337,7 @@ void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp
   ctx.models.clear();
   std::size_t vertex_total = 0;
   for (const model_instance& m : s.models) {
-    if (!m.mesh) continue;
+    if (!m.mesh || !m.drawn) continue;
     stats.triangles_submitted += m.mesh->triangle_count();
     const glm::dmat4 world = model_matrix(m);
     const glm::mat4 mvp(view_proj * world);

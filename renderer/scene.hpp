@@ -46,6 +46,10 @@ struct model_instance {
   // coordinates (mesh::has_uv); null: the mesh's own textures.
   std::shared_ptr<const render::texture> texture_override;
   std::uint32_t id = 0;  // written to the id buffer (picking); 0 means none
+  // Whether frames draw it: off for an object one client hides, or that a
+  // pick passes through (a frozen one). Shadows do not read it: a hidden
+  // model still casts its shadow, since it is still in the level.
+  bool drawn = true;
 };
 
 struct point_light {
@@ -69,6 +73,7 @@ struct sprite_instance {
   bool billboard = true;  // turned about +Y to face the camera
   float yaw = 0.0f;       // without billboard: the way it faces (0 faces +Z)
   std::uint32_t id = 0;
+  bool drawn = true;  // as model_instance::drawn
 };
 
 class shadow_maps;  // renderer/shadow_maps.hpp

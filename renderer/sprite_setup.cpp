@@ -83,7 +83,7 @@ void setup_sprites(const std::vector<sprite_instance>& sprites, const camera& ca
   static constexpr float uv[4][2] = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};
   static constexpr int halves[2][3] = {{0, 1, 2}, {0, 2, 3}};
   for (const sprite_instance& sp : sprites) {
-    if (!sp.texture || sp.texture->width <= 0 || sp.texture->height <= 0) continue;
+    if (!sp.drawn || !sp.texture || sp.texture->width <= 0 || sp.texture->height <= 0) continue;
     const sprite_quad q = make_sprite_quad(sp, cam, rig);
     for (const auto& half : halves) {
       clip_vertex in[3];

@@ -11,6 +11,7 @@
 #include <glm/geometric.hpp>
 
 #include "server/session/messages.hpp"
+#include "server/session/scene_publisher.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -49,6 +50,8 @@ template <>
 constexpr message_rule rule_for<view_cmd>{.input = true};
 template <>
 constexpr message_rule rule_for<mode_cmd>{.input = true};
+template <>
+constexpr message_rule rule_for<hide_cmd>{.input = true};
 template <>
 constexpr message_rule rule_for<regenerate_link_cmd>{.viewer_refusal =
                                                          "regenerate_link: viewers cannot change links"};
@@ -209,6 +212,20 @@ bool client_session::on(handles_cmd& h, std::optional<std::uint32_t>) {
   if (h.kind != handles_) stream_.changed();
   handles_ = h.kind;
   return true;
+}
+
+bool client_session::on(hide_cmd& h, std::optional<std::uint32_t>) {
+  if (h.ids != hidden_) stream_.changed();
+  hidden_ = std::move(h.ids);
+  return true;
+}
+
+std::vector<std::uint32_t> client_session::left_out(bool pick) const {
+  std::vector<std::uint32_t> out;
+  for (const std::string& id : hidden_)
+    if (const std::uint32_t b = buffer_id(*scene_, id)) out.push_back(b);
+  if (pick) out.insert(out.end(), scene_->frozen.begin(), scene_->frozen.end());
+  return out;
 }
 
 bool client_session::on(ack_cmd& a, std::optional<std::uint32_t> seq) {
@@ -407,6 +424,7 @@ void client_session::start_render(clock::time_point now, bool refresh) {
       continue;
     job.avatars.push_back({cam, a.color.r, a.color.g, a.color.b});
   }
+  job.left_out = left_out(false);
   add_overlay(job);
   state_.renderer->submit(
       std::move(job), [self = link_.self(), this, strand = strand_](frame_result r) mutable {
@@ -466,7 +484,11 @@ bool client_session::on(pick_cmd& p, std::optional<std::uint32_t> seq) {
     return false;
   }
   picking_ = true;
-  frame_job job{.scene = scene_of(scene_), .camera = sent->camera, .view = v, .pick = std::pair{p.x, p.y}};
+  frame_job job{.scene = scene_of(scene_),
+                .camera = sent->camera,
+                .view = v,
+                .pick = std::pair{p.x, p.y},
+                .left_out = left_out(true)};
   add_overlay(job);
   state_.renderer->submit(std::move(job), [self = link_.self(), this, strand = strand_, snap = scene_,
                                            seq](frame_result r) mutable {
@@ -481,9 +503,11 @@ void client_session::add_overlay(frame_job& job) const {
   if (handles_ == render::handle_kind::none || role_ == participant_role::viewer) return;
   const render::scene& s = scene_->scene;
   for (std::size_t i = 0; i < s.lights.size(); ++i) {
+    const std::uint32_t id = render::light_id_bit | std::uint32_t(i + 1);
+    if (std::find(job.left_out.begin(), job.left_out.end(), id) != job.left_out.end()) continue;
     const glm::vec3 c = glm::clamp(s.lights[i].color, 0.0f, 1.0f) * 255.0f + 0.5f;
-    job.lights.push_back({glm::dvec3(s.lights[i].position), std::uint8_t(c.r), std::uint8_t(c.g),
-                          std::uint8_t(c.b), render::light_id_bit | std::uint32_t(i + 1)});
+    job.lights.push_back(
+        {glm::dvec3(s.lights[i].position), std::uint8_t(c.r), std::uint8_t(c.g), std::uint8_t(c.b), id});
   }
   job.handles = handles_of(*scene_);
 }

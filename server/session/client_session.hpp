@@ -81,11 +81,14 @@ class client_session {
   bool on(edit_cmd& e, std::optional<std::uint32_t> seq);
   bool on(lock_cmd& l, std::optional<std::uint32_t> seq);
   bool on(unlock_cmd& u, std::optional<std::uint32_t> seq);
+  bool on(hide_cmd& h, std::optional<std::uint32_t> seq);
 
   void on_joined(level_session::joined j);
   void on_picked(const frame_result& r, const scene_snapshot& scene, std::optional<std::uint32_t> seq);
   // With handles on: the lights' markers and the handles at this client's selection.
   void add_overlay(frame_job& job) const;
+  // The frame's left_out: what this client hides, and for a pick what is frozen.
+  std::vector<std::uint32_t> left_out(bool pick) const;
   render::handle_set handles_of(const scene_snapshot& snap) const;
   void reply_error(error_kind kind, std::string message, std::optional<std::uint32_t> seq);
   // Refuses with an error, then ends the connection for `code`.
@@ -124,6 +127,7 @@ class client_session {
   client_stream stream_;
   bool picking_ = false;                                     // a pick job is out: one at a time
   render::handle_kind handles_ = render::handle_kind::none;  // the "handles" message
+  std::vector<std::string> hidden_;                          // the "hide" message
 
   boost::asio::steady_timer wake_timer_;
   bool wake_armed_ = false;

@@ -316,6 +316,12 @@ parsed parse_lock(field_reader& r) {
   return lock_cmd{std::get<std::vector<std::string>>(std::move(ids))};
 }
 
+parsed parse_hide(field_reader& r) {
+  auto ids = parse_ids(r.find("ids"), "hide.ids");
+  if (auto* rule = std::get_if<std::string>(&ids)) return std::move(*rule);
+  return hide_cmd{std::get<std::vector<std::string>>(std::move(ids))};
+}
+
 parsed parse_unlock(field_reader& r) {
   const json::value* v = r.find("ids");
   if (!v) return unlock_cmd{};
@@ -348,6 +354,7 @@ constexpr message_parser parsers[] = {
     {"edit", parse_edit},
     {"lock", parse_lock},
     {"unlock", parse_unlock},
+    {"hide", parse_hide},
     {"regenerate_link", parse_regenerate_link},
     {"remove_participant", parse_remove_participant},
     {"keyframe", [](field_reader&) -> parsed { return keyframe_cmd{}; }},

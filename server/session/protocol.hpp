@@ -101,13 +101,18 @@ struct keyframe_cmd {};
 struct handles_cmd {
   render::handle_kind kind = render::handle_kind::none;
 };
+// The objects this client's frames leave out (docs/protocol.md "Groups,
+// hiding and freezing"): the whole set, at most max_lock_ids.
+struct hide_cmd {
+  std::vector<std::string> ids;
+};
 struct edit_cmd {
   boost::json::object op;  // the whole message, checked by the level model
 };
 
 using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
                              select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd,
-                             handles_cmd, lock_cmd, unlock_cmd, remove_participant_cmd>;
+                             handles_cmd, lock_cmd, unlock_cmd, remove_participant_cmd, hide_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;

@@ -108,6 +108,20 @@ frame_result render_pool::run_job(const frame_job& job, worker& w) {
   return result;
 }
 
+namespace {
+
+// The models and sprites of `ids` not drawn. The instances keep their
+// places, so a pick's id still names its index in the job's scene.
+void leave_out(render::scene& s, const std::vector<std::uint32_t>& ids) {
+  const auto out = [&](std::uint32_t id) { return std::find(ids.begin(), ids.end(), id) != ids.end(); };
+  for (auto& m : s.models)
+    if (out(m.id)) m.drawn = false;
+  for (auto& sp : s.sprites)
+    if (out(sp.id)) sp.drawn = false;
+}
+
+}  // namespace
+
 void render_pool::draw(const frame_job& job, worker& w) {
   w.color.resize(job.view.width, job.view.height);
   const bool overlay = job.handles.kind != render::handle_kind::none || !job.lights.empty();
@@ -115,10 +129,11 @@ void render_pool::draw(const frame_job& job, worker& w) {
   const render::scene* scene = job.scene.get();
   render::scene with_avatars;
   std::vector<render::outline_mark> outlines = job.outlines;
-  if (!job.pick && !job.avatars.empty()) {
+  if ((!job.pick && !job.avatars.empty()) || !job.left_out.empty()) {
     // A copy of the instance lists (meshes are shared): a few microseconds.
     with_avatars = *job.scene;
-    render::add_avatars(with_avatars, job.avatars, outlines);
+    leave_out(with_avatars, job.left_out);
+    if (!job.pick) render::add_avatars(with_avatars, job.avatars, outlines);
     scene = &with_avatars;
   }
   render::render_frame(*scene, job.camera, {&w.color, job.pick || marked ? &w.ids : nullptr}, w.context);

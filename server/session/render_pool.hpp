@@ -53,6 +53,10 @@ struct frame_job {
   // what the frame showed: the editor's handles and the lights' markers.
   render::handle_set handles{};
   std::vector<render::light_marker> lights{};
+  // Models and sprites left out of the frame (or the pick's id buffer), by
+  // their id in the id buffer: those the client hides, and in a pick job the
+  // frozen ones too (docs/protocol.md "Groups, hiding and freezing").
+  std::vector<std::uint32_t> left_out{};
 };
 
 struct frame_result {

@@ -26,6 +26,13 @@ std::shared_ptr<scene_snapshot> make_snapshot(render::scene scene, const level::
   for (const level::model_doc& m : level.models) s->model_ids.push_back(m.id);
   for (const level::sprite_doc& sp : level.sprites) s->sprite_ids.push_back(sp.id);
   for (const level::light_doc& l : level.lights) s->light_ids.push_back(l.id);
+  const auto frozen = [&](const auto& docs, std::uint32_t bits) {
+    for (std::size_t i = 0; i < docs.size(); ++i)
+      if (docs[i].frozen) s->frozen.push_back(bits | std::uint32_t(i + 1));
+  };
+  frozen(level.models, 0);
+  frozen(level.sprites, level::sprite_id_bit);
+  frozen(level.lights, render::light_id_bit);
   return s;
 }
 
@@ -71,11 +78,6 @@ void scene_publisher::send(std::shared_ptr<scene_snapshot> next, const participa
   who.for_each_client([&](const participant&, session_client& c) { c.deliver_scene(current_); });
 }
 
-namespace {
-
-// The id in the frame's id buffer of the model, sprite or light `id` (a
-// light's is its marker's, which editors' frames with handles show); 0 for
-// an unknown id.
 std::uint32_t buffer_id(const scene_snapshot& s, const std::string& id) {
   for (std::size_t i = 0; i < s.model_ids.size(); ++i)
     if (s.model_ids[i] == id) return std::uint32_t(i + 1);
@@ -85,8 +87,6 @@ std::uint32_t buffer_id(const scene_snapshot& s, const std::string& id) {
     if (s.light_ids[i] == id) return render::light_id_bit | std::uint32_t(i + 1);
   return 0;
 }
-
-}  // namespace
 
 // A participant's first selection is marked first (the one a single
 // selection had before multi-selection).

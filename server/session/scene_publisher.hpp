@@ -47,6 +47,11 @@ class scene_publisher {
 
 // The selections as frames outline them: each participant's selected model
 // or sprite, in the participant's colour (lights are not drawn).
+// The id in the frame's id buffer of the model, sprite or light `id` (a
+// light's is its marker's, which editors' frames with handles show); 0 for
+// an unknown id.
+std::uint32_t buffer_id(const scene_snapshot& s, const std::string& id);
+
 void mark_selections(scene_snapshot& s, const std::vector<participant>& who, bool afresh = true);
 // Every participant's camera, to draw as an avatar in the others' frames.
 void mark_avatars(scene_snapshot& s, const std::vector<participant>& who, bool afresh = true);

@@ -21,6 +21,9 @@ struct scene_snapshot {
   std::vector<std::string> model_ids;
   std::vector<std::string> sprite_ids;
   std::vector<std::string> light_ids;
+  // The frozen objects' ids in the id buffer (a light's its marker's): a
+  // pick passes through them (docs/protocol.md "Groups, hiding and freezing").
+  std::vector<std::uint32_t> frozen;
   // Participants' selections, to outline: the object's id in the frame's id
   // buffer and the participant's colour. A light's id is its marker's
   // (render::light_id_bit), drawn only in frames that show light markers.

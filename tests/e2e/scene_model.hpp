@@ -43,6 +43,25 @@ inline void apply(json::object& scene, const json::object& op) {
     return;
   }
   if (name == "save_level") return;
+  if (name == "group") {
+    // Every object named takes the group; the scene object writes a group
+    // only when there is one.
+    for (const char* list : {"models", "lights", "sprites"}) {
+      for (json::value& item : scene[list].as_array()) {
+        const auto& ids = op.at("ids").as_array();
+        if (std::find(ids.begin(), ids.end(), item.at("id")) == ids.end()) continue;
+        if (text(op, "group").empty())
+          item.as_object().erase("group");
+        else
+          item.as_object()["group"] = op.at("group");
+      }
+    }
+    return;
+  }
+  if (name == "batch") {
+    for (const json::value& member : op.at("ops").as_array()) apply(scene, member.as_object());
+    return;
+  }
   const std::size_t us = name.find('_');
   const std::string verb = name.substr(0, us), list = name.substr(us + 1) + "s";
   json::array& items = scene[list].as_array();
@@ -51,6 +70,12 @@ inline void apply(json::object& scene, const json::object& op) {
   if (verb == "remove") {
     if (at != items.end()) items.erase(at);
   } else if (verb == "update") {
+    // An update says a name, a group and frozen even when off (so that its
+    // undo sets them); the scene object writes them only when set.
+    if (fields.contains("name") && text(fields, "name").empty()) fields.erase("name");
+    if (fields.contains("group") && text(fields, "group").empty()) fields.erase("group");
+    if (const json::value* f = fields.if_contains("frozen"); f && *f == json::value(false))
+      fields.erase("frozen");
     if (at != items.end()) *at = fields;
   } else {
     std::size_t index = items.size();

@@ -130,6 +130,11 @@ TEST_F(EditOps, EveryOpAppliesAndItsInverseRestoresTheDocumentExactly) {
       R"({"op":"update_sprite","id":"s1","speed":3,"yaw":10})",
       R"({"op":"update_sprite","id":"s1","name":"Ann"})",
       R"({"op":"remove_sprite","id":"s1"})",
+      R"({"op":"update_model","id":"m1","group":"Table","frozen":true})",
+      R"({"op":"update_light","id":"l1","frozen":true})",
+      R"({"op":"update_sprite","id":"s1","group":"Walkers"})",
+      R"({"op":"group","ids":["m1","m2","l1"],"group":"Table"})",
+      R"({"op":"batch","ops":[{"op":"group","ids":["m1"],"group":"A"},{"op":"group","ids":["m1","m2","s1"],"group":"B"}]})",
   };
   for (const char* op : ops) {
     SCOPED_TRACE(op);
@@ -144,6 +149,52 @@ TEST_F(EditOps, EveryOpAppliesAndItsInverseRestoresTheDocumentExactly) {
     ASSERT_TRUE(std::holds_alternative<applied_edit>(again)) << std::get<edit_failure>(again).message;
     EXPECT_EQ(std::get<applied_edit>(again).level, a.level);
   }
+}
+
+// group puts every object it names in one group; its inverse puts each back
+// in the group it came from, one group op per old group.
+TEST_F(EditOps, GroupSetsTheGroupOfEachObjectAndItsInverseRestoresEachOne) {
+  level_.models[1].group = "Old";
+  const applied_edit a = ok(R"({"op":"group","ids":["m1","m2","l1","m1"],"group":"Table"})");
+  EXPECT_EQ(a.level.models[0].group, "Table");
+  EXPECT_EQ(a.level.models[1].group, "Table");
+  EXPECT_EQ(a.level.lights[0].group, "Table");
+  EXPECT_EQ(a.level.sprites[0].group, "");
+  EXPECT_EQ(a.op, json::parse(R"({"op":"group","ids":["m1","m2","l1"],"group":"Table"})").as_object());
+  EXPECT_EQ(a.inverse, json::parse(R"({"op":"batch","ops":[{"op":"group","ids":["m1","l1"],"group":""},
+                                       {"op":"group","ids":["m2"],"group":"Old"}]})")
+                           .as_object());
+  ASSERT_EQ(a.changes.size(), 3u);
+  EXPECT_EQ(a.changes[1].target, "m2");
+  EXPECT_EQ(a.changes[1].verb, "grouped");
+  const applied_edit out = ok(R"({"op":"group","ids":["m2"],"group":""})");
+  EXPECT_EQ(out.level.models[1].group, "");
+  EXPECT_EQ(out.changes.at(0).verb, "ungrouped");
+  EXPECT_EQ(out.inverse, json::parse(R"({"op":"group","ids":["m2"],"group":"Old"})").as_object());
+
+  const std::pair<const char*, const char*> refused[] = {
+      {R"({"op":"group","group":"T"})", "ids: required"},
+      {R"({"op":"group","ids":[],"group":"T"})", "ids: expected an array of 1..1000 object ids"},
+      {R"({"op":"group","ids":["m1",3],"group":"T"})", "ids: expected an array of non-empty strings"},
+      {R"({"op":"group","ids":["m1"]})",
+       "group: required, a string (\"\" takes the objects out of their group)"},
+      {R"({"op":"group","ids":["m1"],"group":null})",
+       "group: required, a string (\"\" takes the objects out of their group)"},
+  };
+  for (const auto& [op, message] : refused) {
+    const edit_result r = apply(op);
+    ASSERT_TRUE(std::holds_alternative<edit_failure>(r)) << op;
+    EXPECT_EQ(std::get<edit_failure>(r).code, edit_error::invalid_argument) << op;
+    EXPECT_EQ(std::get<edit_failure>(r).message, message) << op;
+  }
+  const edit_result missing = apply(R"({"op":"group","ids":["m1","m9"],"group":"T"})");
+  ASSERT_TRUE(std::holds_alternative<edit_failure>(missing));
+  EXPECT_EQ(std::get<edit_failure>(missing).code, edit_error::not_found);
+  EXPECT_EQ(std::get<edit_failure>(missing).message, "ids: no object \"m9\"");
+  const edit_result long_name =
+      apply(R"({"op":"group","ids":["m1"],"group":")" + std::string(65, 'g') + "\"}");
+  ASSERT_TRUE(std::holds_alternative<edit_failure>(long_name));
+  EXPECT_EQ(std::get<edit_failure>(long_name).message, "group: at most 64 bytes");
 }
 
 TEST_F(EditOps, InvalidFieldsAreRefusedNamingTheFieldAndTheRule) {

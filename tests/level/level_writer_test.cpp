@@ -82,6 +82,44 @@ TEST(LevelWriter, ShadowFieldsAreWrittenOnlyWhenNotTheirDefaults) {
   EXPECT_EQ(serialize_level(back->level), serialize_level(level));
 }
 
+// A group and frozen are written only when set, after the id (and name),
+// on models, sprites and lights alike; they read back as written, and a
+// broken one names its field.
+TEST(LevelWriter, GroupAndFrozenAreWrittenOnlyWhenSetAndReadBack) {
+  level_doc level = sample_level();
+  EXPECT_EQ(serialize_level(level).find("group"), std::string::npos);
+  EXPECT_EQ(serialize_level(level).find("frozen"), std::string::npos);
+  level.models[0].group = "Table";
+  level.models[0].frozen = true;
+  level.sprites[0].group = "Table";
+  level.lights[0].frozen = true;
+  const json::object model = model_to_json(level.models[0]);
+  std::vector<std::string> keys;
+  for (const auto& e : model) keys.emplace_back(e.key());
+  EXPECT_EQ(std::vector<std::string>(keys.begin(), keys.begin() + 3),
+            (std::vector<std::string>{"id", "group", "frozen"}));
+  EXPECT_FALSE(sprite_to_json(level.sprites[0]).contains("frozen"));
+  EXPECT_FALSE(light_to_json(level.lights[0]).contains("group"));
+  auto back = parse_level(serialize_level(level), "groups.json");
+  ASSERT_TRUE(back.ok()) << back.message();
+  EXPECT_TRUE(back->warnings.empty());
+  EXPECT_EQ(back->level, level);
+  EXPECT_EQ(back->level.models[0].group, "Table");
+  EXPECT_TRUE(back->level.lights[0].frozen);
+
+  auto bad = parse_level(R"({"models":[{"asset":"a.obj","frozen":"yes"}]})", "f.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.message(), "f.json: models[0].frozen: expected true or false");
+  bad = parse_level(R"({"lights":[{"position":[0,0,0],"group":7}]})", "f.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.message(), "f.json: lights[0].group: expected a string");
+  bad = parse_level(
+      R"({"sprites":[{"texture":"t.png","position":[0,0,0],"group":")" + std::string(65, 'g') + R"("}]})",
+      "f.json");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.message(), "f.json: sprites[0].group: at most 64 bytes");
+}
+
 TEST(LevelWriter, IntegralNumbersAreIntegers) {
   EXPECT_TRUE(ambient_to_json(1.0).is_int64());
   EXPECT_TRUE(ambient_to_json(0.5).is_double());

@@ -6,6 +6,9 @@
 
 import { BoxSelect } from './box_select.js';
 import { ChangeLog } from './changes.js';
+import { Clipboard } from './clipboard.js';
+import { dropUploads } from './drop.js';
+import { Groups, regroup } from './groups.js';
 import { errorText } from '../ui/feedback.js';
 import { Inspector } from './inspector.js';
 import { isFormField } from '../input/input.js';
@@ -61,14 +64,24 @@ export class Editor {
     this.nameOfParticipant_ = nameOf;
     this.changes_ = new ChangeLog({ nameOf, selfId: () => state.clientId });
 
+    this.groups_ = new Groups({ scene, edit: (op, origin) => this.edit(op, origin),
+      send: (m, origin) => requests.send(m, origin), notices });
     this.createPanel_({ scene, requests, feedback });
     this.createSections_({ feedback, token });
     this.bindButtons_(feedback);
     this.followSession_({ scene, requests, mode });
     this.bindView_(canvas);
-    this.dropTarget_();
+    dropUploads({
+      shade: $('drop'), editor: () => this.editor, notices: this.notices_,
+      upload: (files) => { this.mode_.set('construct'); this.library_.upload(files); },
+    });
     this.createHandles_({ canvas, picker, scene, storage, state, looking, requests, mode });
     this.createBoxSelect_({ canvas, picker, scene, mode });
+    this.clipboard_ = new Clipboard({
+      active: () => this.editor && mode.mode === 'construct' && !isFormField(document.activeElement),
+      selection: () => this.selected_, scene, picker, canvas, camera: () => state.camera,
+      edit: (op, origin) => this.edit(op, origin), groups: this.groups_, select: (ids) => this.setSelection_(ids), notices,
+    });
     this.exposeState_(state, feedback);
   }
 
@@ -78,6 +91,7 @@ export class Editor {
       root: $('outliner'), filter: $('outliner-filter'), scene,
       select: (id, add) => this.select(id, { add }),
       rename: (id, name) => this.edit({ op: `update_${kindOf(id)}`, id, name }, `${id}.name`),
+      groups: this.groups_, selectGroup: (name) => this.setSelection_(this.groups_.members(name)),
     });
     this.inspector_ = new Inspector({
       root: $('inspector'), scene, requests, feedback, changes: this.changes_,
@@ -198,8 +212,10 @@ export class Editor {
       frame: () => this.handles_.frame,
       active: () => this.editor && mode.mode === 'construct',
       tookHandle: () => this.handles_.tookClick(),
-      objects: () => [...scene.data.models, ...scene.data.lights, ...scene.data.sprites],
-      select: (ids, add) => this.selectMany_(ids, add),
+      // What a click may take: neither hidden nor frozen; a group whole.
+      objects: () => [...scene.data.models, ...scene.data.lights, ...scene.data.sprites]
+        .filter((o) => this.groups_.pickable(o.id)),
+      select: (ids, add) => this.selectMany_(this.groups_.expand(ids), add),
     });
   }
 
@@ -222,6 +238,7 @@ export class Editor {
     this.levels_.follow(message);
     this.mode_.setRole(message.role);
     this.handles_.sync(true);
+    if (this.groups_.hidden.length) this.groups_.sendHidden();
   }
 
   // A frame on the view: its camera is the one a handle drag projects with.
@@ -346,8 +363,8 @@ export class Editor {
     const step = this.handles_.snap.grid;
     const yaw = ((this.state_.camera?.yaw ?? 0) * Math.PI) / 180;
     const offset = [Math.cos(yaw) * step, 0, -Math.sin(yaw) * step];
-    const ops = this.selected_.filter(isObject).map((id) => [kindOf(id), this.scene_.find(id)])
-      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, offset));
+    const ops = regroup(this.selected_.filter(isObject).map((id) => [kindOf(id), this.scene_.find(id)])
+      .filter(([, o]) => o).map(([kind, o]) => copyOp(kind, o, offset)), this.groups_.names());
     if (!ops.length) return;
     try {
       const applied = await this.edit({ op: 'batch', ops }, 'duplicate');
@@ -472,7 +489,7 @@ export class Editor {
       return;
     }
     // A refused select or lock has no control of its own.
-    if (origin === 'select' || origin === 'lock') this.notices_.show(text);
+    if (['select', 'lock', 'paste', 'group', 'freeze', 'hide'].includes(origin)) this.notices_.show(text);
     else this.feedback_.set(origin, text);
   }
 
@@ -495,7 +512,10 @@ export class Editor {
       const add = e.shiftKey || e.ctrlKey || e.metaKey;
       const id = picked.object?.id ?? null;
       if (add && !id) return;
-      this.select(id, { add });
+      // A click on one of a group selects the group.
+      const group = this.scene_.find(id)?.group;
+      if (group && !add) this.setSelection_(this.groups_.expand([id]));
+      else this.select(id, { add });
     } catch (err) {
       // A pick refused (e.g. the view was just resized): shown as a notice.
     }
@@ -529,6 +549,7 @@ export class Editor {
       return;
     }
     if (this.mode_.mode !== 'construct') return;
+    if (this.groups_.onKey(e, this.selected_)) return;
     if (keyIs('duplicate', e)) {
       e.preventDefault();
       if (!e.repeat) this.duplicate();
@@ -543,41 +564,6 @@ export class Editor {
       if (this.armed_) this.disarm_();
       else this.select(null);
     }
-  }
-
-  // Files dragged over the page: a drop uploads them (editors only; for
-  // anyone else the drop is swallowed so the browser does not open the file).
-  dropTarget_() {
-    const shade = $('drop');
-    let depth = 0;
-    const hasFiles = (e) => [...(e.dataTransfer?.types || [])].includes('Files');
-    window.addEventListener('dragenter', (e) => {
-      if (!hasFiles(e)) return;
-      depth += 1;
-      shade.hidden = !this.editor;
-    });
-    window.addEventListener('dragleave', (e) => {
-      if (!hasFiles(e)) return;
-      depth = Math.max(0, depth - 1);
-      if (depth === 0) shade.hidden = true;
-    });
-    window.addEventListener('dragover', (e) => {
-      if (!hasFiles(e)) return;
-      e.preventDefault();
-      e.dataTransfer.dropEffect = this.editor ? 'copy' : 'none';
-    });
-    window.addEventListener('drop', (e) => {
-      if (!hasFiles(e)) return;
-      e.preventDefault();
-      depth = 0;
-      shade.hidden = true;
-      if (!this.editor) {
-        this.notices_.show('Only an editor link can upload files.');
-        return;
-      }
-      this.mode_.set('construct');
-      this.library_.upload([...e.dataTransfer.files]);
-    });
   }
 
   // The level's spawn where the camera is, looking where it looks.

@@ -1,7 +1,8 @@
 // The edit ops the server knows, as its op table (level/op_table.cpp) lists
 // them: a unit test there fails when this list and the table disagree.
 // `target` is what an op changes: an object of that kind (the one its "id"
-// names), "sun", "ambient" or "level" (the level's own fields); null for the ops that change no one object.
+// names), "sun", "ambient" or "level" (the level's own fields), "group" (the
+// group of the objects its "ids" name); null for the ops that change no one object.
 
 export const OPS = Object.freeze([
   { name: 'add_model', batchable: true, target: 'model', action: 'add' },
@@ -16,6 +17,7 @@ export const OPS = Object.freeze([
   { name: 'add_sprite', batchable: true, target: 'sprite', action: 'add' },
   { name: 'update_sprite', batchable: true, target: 'sprite', action: 'update' },
   { name: 'remove_sprite', batchable: true, target: 'sprite', action: 'remove' },
+  { name: 'group', batchable: true, target: 'group', action: 'set' },
   { name: 'load_level', batchable: false, target: null, action: null },
   { name: 'save_level', batchable: false, target: null, action: null },
   { name: 'undo', batchable: false, target: null, action: null },

@@ -4,7 +4,10 @@
 // lock on marked with a lock and the holder's name. A click selects;
 // Shift- or Ctrl-click adds to the selection or takes out. An object shows
 // its name when it has one (else its id); a double click on it, or F2 on
-// the selection, renames it in place.
+// the selection, renames it in place. Objects in a group are listed in the
+// group's folder (its head selects every member); each object's row has a
+// hide toggle (this view only) and a freeze toggle (a click in the view
+// passes through it), both buttons, so Tab and Enter reach them.
 
 import { el } from '../ui/fields.js';
 import { keyIs } from '../ui/keys.js';
@@ -20,6 +23,8 @@ function describe(kind, o) {
   }
 }
 
+const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
+
 const GROUPS = [
   { kind: 'light', list: 'lights', title: 'Lights' },
   { kind: 'model', list: 'models', title: 'Models' },
@@ -29,9 +34,12 @@ const GROUPS = [
 export class Outliner {
   // root: the outliner's element; filter: a text input narrowing the list;
   // select(id, add): called when a row is clicked; add for Shift/Ctrl;
-  // rename(id, name): gives an object a name ('' takes it off).
-  constructor({ root, filter, scene, select, rename }) {
+  // rename(id, name): gives an object a name ('' takes it off);
+  // groups: the page's Groups (groups.js); selectGroup(name): selects its members.
+  constructor({ root, filter, scene, select, rename, groups, selectGroup }) {
     this.root_ = root;
+    this.groups_ = groups;
+    this.selectGroup_ = selectGroup;
     this.rename_ = rename;
     this.filter_ = filter;
     this.scene_ = scene;
@@ -42,13 +50,31 @@ export class Outliner {
     this.locks_ = new Map(); // id -> the name of the participant holding it
 
     scene.addEventListener('reset', () => this.render());
+    scene.addEventListener('view', (e) => {
+      for (const id of e.detail.ids) this.markToggles_(id);
+    });
     scene.addEventListener('change', (e) => {
       const { kind, id, action } = e.detail;
-      if (action === 'update' && this.rows_.has(id) && kind !== 'sun') this.updateRow_(kind, id);
-      else this.render();
+      // An object that changed group moves to another folder: all again.
+      const moved = (this.rows_.get(id)?.dataset.folder ?? '') !== (this.scene_.find(id)?.group || '');
+      if (action === 'update' && this.rows_.has(id) && kind !== 'sun' && !(OBJECT_KINDS.has(kind) && moved)) {
+        this.updateRow_(kind, id);
+      } else this.render();
     });
     filter.addEventListener('input', () => this.render());
     root.addEventListener('click', (e) => {
+      const toggle = e.target.closest('button[data-toggle]');
+      const folder = e.target.closest('button[data-group]');
+      if (toggle) {
+        const id = toggle.closest('[data-id]').dataset.id;
+        if (toggle.dataset.toggle === 'hide') this.groups_.toggleHidden([id]);
+        else this.groups_.toggleFrozen([id]);
+        return;
+      }
+      if (folder) {
+        this.selectGroup_(folder.dataset.group);
+        return;
+      }
       const row = e.target.closest('[data-id]');
       if (row) this.select_(row.dataset.id, e.shiftKey || e.ctrlKey || e.metaKey);
     });
@@ -132,10 +158,16 @@ export class Outliner {
     if (matches('sun', 'sun')) env.push(this.row_('sun', 'Sun', data.sun ? `power ${data.sun.power}` : 'none'));
     if (matches('ambient', 'ambient')) env.push(this.row_('ambient', 'Ambient', String(data.ambient)));
     frag.append(this.group_('Environment', env, 3));
+    const shown = (kind, o) => matches(o.id, `${o.name || ''} ${o.group || ''} ${describe(kind, o)}`);
+    const objectRow = (kind, o) => this.row_(o.id, o.name || o.id, detailOf(kind, o), true);
+    for (const name of this.groups_.names()) {
+      const members = GROUPS.flatMap((g) => data[g.list].filter((o) => o.group === name).map((o) => [g.kind, o]));
+      const rows = members.filter(([kind, o]) => shown(kind, o)).map(([kind, o]) => objectRow(kind, o));
+      if (rows.length) frag.append(this.folder_(name, rows, members.length));
+    }
     for (const g of GROUPS) {
-      const all = data[g.list];
-      const rows = all.filter((o) => matches(o.id, `${o.name || ''} ${describe(g.kind, o)}`))
-        .map((o) => this.row_(o.id, o.name || o.id, detailOf(g.kind, o)));
+      const all = data[g.list].filter((o) => !o.group);
+      const rows = all.filter((o) => shown(g.kind, o)).map((o) => objectRow(g.kind, o));
       frag.append(this.group_(g.title, rows, all.length));
     }
     const scrollTop = this.root_.scrollTop;
@@ -149,16 +181,52 @@ export class Outliner {
     return el('ul', { class: 'outliner-group', role: 'group' }, head, ...rows);
   }
 
-  row_(id, name, detail) {
+  // A group's folder: its head, a button that selects every member, then
+  // the members' rows.
+  folder_(name, rows, total) {
+    const head = el('li', { class: 'group folder' },
+      el('button', { type: 'button', class: 'folder-select', dataset: { group: name },
+        textContent: `\u{1F4C1} ${name} (${total})`, title: `select the ${total} objects of ${name}` }));
+    return el('ul', { class: 'outliner-group outliner-folder', role: 'group' }, head, ...rows);
+  }
+
+  row_(id, name, detail, object = false) {
     const row = el('li', { class: 'row', role: 'option', dataset: { id } },
       el('span', { class: 'row-name', textContent: name }),
       el('span', { class: 'row-detail', textContent: detail }),
       el('span', { class: 'row-lock' }),
       el('span', { class: 'row-others' }));
+    if (object) {
+      row.dataset.folder = this.scene_.find(id)?.group || '';
+      row.append(
+        el('button', { type: 'button', class: 'row-toggle row-hide', dataset: { toggle: 'hide' } }),
+        el('button', { type: 'button', class: 'row-toggle row-freeze', dataset: { toggle: 'freeze' } }));
+    }
     row.setAttribute('aria-selected', 'false');
     this.rows_.set(id, row);
     this.markOthers_(row, id);
+    this.markToggles_(id);
     return row;
+  }
+
+  // The hide and freeze buttons of id's row as they now are.
+  markToggles_(id) {
+    const row = this.rows_.get(id);
+    const hide = row?.querySelector('.row-hide');
+    const freeze = row?.querySelector('.row-freeze');
+    if (!hide || !freeze) return;
+    const hidden = this.groups_.isHidden(id);
+    const frozen = this.groups_.isFrozen(id);
+    hide.textContent = hidden ? '\u{1F648}' : '\u{1F441}';
+    hide.setAttribute('aria-pressed', String(hidden));
+    hide.setAttribute('aria-label', `${hidden ? 'show' : 'hide'} ${id} in this view`);
+    hide.title = hidden ? 'hidden in this view: show it' : 'hide in this view (others still see it)';
+    freeze.textContent = frozen ? '\u2744' : '\u25CB';
+    freeze.setAttribute('aria-pressed', String(frozen));
+    freeze.setAttribute('aria-label', `${frozen ? 'unfreeze' : 'freeze'} ${id}`);
+    freeze.title = frozen ? 'frozen: clicks in the view pass through it; unfreeze' : 'freeze: clicks in the view pass through it';
+    row.classList.toggle('hidden-object', hidden);
+    row.classList.toggle('frozen-object', frozen);
   }
 
   updateRow_(kind, id) {
@@ -172,6 +240,7 @@ export class Outliner {
     row.querySelector('.row-detail').textContent = o.name ? `${o.id} · ${describe(kind, o)}` : describe(kind, o);
     const label = row.querySelector('.row-name');
     if (label) label.textContent = o.name || o.id;
+    this.markToggles_(id);
   }
 
   markOthers_(row, id) {

@@ -73,6 +73,8 @@ const LEVEL_FIELDS = ['name', 'ambient', 'spawn', 'fov', 'background', 'shadows'
 //   reset   [{reason}]            the whole scene was replaced (welcome, load_level)
 //   change  [{kind, id, action}]  one object was added, updated or removed;
 //                                 action is 'add' | 'update' | 'remove'
+//                                 (a group op: kind 'group', id null, ids)
+//   view    [{ids}]               objects were hidden or shown in this view
 export class SceneStore extends EventTarget {
   constructor() {
     super();
@@ -123,6 +125,12 @@ export class SceneStore extends EventTarget {
     } else if (info?.target === 'ambient') {
       if (Number.isFinite(op.ambient)) this.data.ambient = op.ambient;
       change = { kind: 'ambient', id: 'ambient', action: 'update' };
+    } else if (info?.target === 'group') {
+      const ids = new Set(Array.isArray(op.ids) ? op.ids : []);
+      for (const list of Object.values(LISTS)) {
+        for (const o of this.data[list]) if (ids.has(o.id)) o.group = op.group || undefined;
+      }
+      change = { kind: 'group', id: null, action: 'update', ids: [...ids] };
     } else if (info?.target === 'level') {
       const fields = normalizeScene(objectOf(op));
       for (const k of LEVEL_FIELDS) if (op[k] !== undefined) this.data[k] = fields[k];
