@@ -98,6 +98,7 @@ test('Ctrl+G groups two models into one folder, H hides them here only, a freeze
   }, { timeoutMs: 10000, what: 'the model frozen' });
   assert.equal(frozen.lastApplied.op.id, a);
   assert.equal(await row(page, a).locator('.row-freeze').getAttribute('aria-pressed'), 'true');
+  await page.locator('#view').focus();
   await page.keyboard.press('Control+z');
   await waitFor(async () => !(await pageState(page)).scene.models[0].frozen, { timeoutMs: 10000, what: 'the freeze undone' });
   assert.deepEqual(consoleErrors, []);
@@ -149,6 +150,7 @@ test('two models copied in one session are pasted in another tab\'s session at t
     box.id = 'clip-source';
     box.value = text;
     document.body.append(box);
+    box.focus();
     box.select();
   }, json);
   await to.page.keyboard.press('Control+c');

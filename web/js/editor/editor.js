@@ -489,7 +489,9 @@ export class Editor {
       return;
     }
     // A refused select or lock has no control of its own.
-    if (['select', 'lock', 'paste', 'group', 'freeze', 'hide'].includes(origin)) this.notices_.show(text);
+    // Nor do paste, group and freeze: a notice, and their line in the errors.
+    if (['paste', 'group', 'freeze'].includes(origin)) this.notices_.show(text);
+    if (origin === 'select' || origin === 'lock') this.notices_.show(text);
     else this.feedback_.set(origin, text);
   }
 
