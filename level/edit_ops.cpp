@@ -541,7 +541,15 @@ edit_result batch(const op_call& c) {
     out.updates_only = out.updates_only && a.updates_only;
     for (auto& change : a.changes) out.changes.push_back(std::move(change));
     applied.push_back(std::move(a.op));
-    inverses.push_back(std::move(a.inverse));
+    // A member whose inverse is a batch (a group op's, of objects from
+    // several groups) gives its members, since no batch holds a batch: in
+    // reverse, as they come out in order once the whole list is reversed.
+    if (op_name(a.inverse) == "batch") {
+      json::array& members = a.inverse.at("ops").as_array();
+      for (auto it = members.rbegin(); it != members.rend(); ++it) inverses.push_back(std::move(*it));
+    } else {
+      inverses.push_back(std::move(a.inverse));
+    }
   }
   // Undone last member first, so each inverse meets the document its member left.
   std::reverse(inverses.begin(), inverses.end());

@@ -101,6 +101,17 @@ TEST_F(Groups, GroupPutsObjectsInOneGroupForEveryoneAndOneUndoTakesThemOut) {
             "ids: expected an array of 1..1000 object ids");
   EXPECT_EQ(refusal(R"({"op":"update_model","id":"m1","frozen":"yes"})", 8),
             "frozen: expected true or false");
+  // An object another participant holds an edit lock on is not grouped.
+  bob.send(json::object{{"type", "lock"}, {"seq", 1}, {"ids", json::array{"m2"}}});
+  const auto bob_holds = [&](const json::object& presence) {
+    for (const json::value& p : presence.at("participants").as_array())
+      if (const json::value* locks = p.as_object().if_contains("locks");
+          p.at("id") == json::value(bob_id) && locks && locks->is_array() && !locks->as_array().empty())
+        return true;
+    return false;
+  };
+  for (auto p = ann.next("presence"); p && !bob_holds(*p);) p = ann.next("presence");
+  EXPECT_EQ(refusal(R"({"op":"group","ids":["m1","m2"],"group":"T"})", 9), "m2 is being edited by Bob");
   EXPECT_EQ(scene_now(srv.port(), srv.viewer_token()), before);
 }
 

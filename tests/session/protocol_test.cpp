@@ -231,6 +231,17 @@ TEST(Protocol, UnknownFieldsAndNullsAreIgnored) {
   EXPECT_EQ(v.height, 100);
 }
 
+// hide carries the whole set of ids this client's frames leave out.
+TEST(Protocol, HideTakesTheWholeListOfIds) {
+  EXPECT_EQ(command_of<hide_cmd>(R"({"type":"hide","seq":3,"ids":["m3","s1","m3"]})").ids,
+            (std::vector<std::string>{"m3", "s1"}));
+  EXPECT_TRUE(command_of<hide_cmd>(R"({"type":"hide","ids":[]})").ids.empty());
+  const std::string rule = "hide.ids: must be an array of at most 1000 non-empty strings of at most 64 bytes";
+  EXPECT_EQ(error_of(R"({"type":"hide"})").message, rule);
+  EXPECT_EQ(error_of(R"({"type":"hide","ids":"m3"})").message, rule);
+  EXPECT_EQ(error_of(R"({"type":"hide","ids":[""]})").kind, error_kind::invalid_argument);
+}
+
 TEST(Protocol, LockAndUnlockTakeListsOfIds) {
   EXPECT_EQ(command_of<lock_cmd>(R"({"type":"lock","seq":2,"ids":["m3","l1","m3"]})").ids,
             (std::vector<std::string>{"m3", "l1"}));
