@@ -75,7 +75,8 @@ TEST_F(Groups, GroupPutsObjectsInOneGroupForEveryoneAndOneUndoTakesThemOut) {
   ASSERT_EQ(refusal(R"({"op":"add_model","asset":"cube.obj","position":[2,0,0]})", 1), "");
   const json::value before = scene_now(srv.port(), srv.viewer_token());
   ann.edit(R"({"op":"group","ids":["m1","m2","l1"],"group":"Table"})", 2);
-  auto applied = bob.next("applied");
+  auto applied = bob.next("applied");  // Bob's copy of the add first, then the group
+  while (applied && text(applied->at("op").as_object(), "op") != "group") applied = bob.next("applied");
   ASSERT_TRUE(applied);
   const json::object& op = applied->at("op").as_object();
   EXPECT_EQ(op, json::parse(R"({"op":"group","ids":["m1","m2","l1"],"group":"Table"})").as_object());
