@@ -25,6 +25,7 @@ constexpr std::array<op_spec, 18> ops{{
     {"add_sprite", h::document, true, "sprite", "add", object_add<o::sprite>},
     {"update_sprite", h::document, true, "sprite", "update", object_update<o::sprite>},
     {"remove_sprite", h::document, true, "sprite", "remove", object_remove<o::sprite>},
+    {"group", h::document, true, "group", "set", group},
     {"load_level", h::load_level, false, "", "", nullptr},
     {"save_level", h::save_level, false, "", "", nullptr},
     {"undo", h::undo, false, "", "", nullptr},
