@@ -10,6 +10,7 @@ import { Clipboard } from './clipboard.js';
 import { dropUploads } from './drop.js';
 import { Groups, regroup } from './groups.js';
 import { errorText } from '../ui/feedback.js';
+import { FieldLock } from './field_lock.js';
 import { Inspector } from './inspector.js';
 import { isFormField } from '../input/input.js';
 import { Levels } from './levels.js';
@@ -25,8 +26,6 @@ const OBJECT_KINDS = new Set(['model', 'light', 'sprite']);
 const DEFAULT_SUN = { direction: [-0.3, -1, -0.2], power: 0.5, color: '#ffffff' };
 // A sprite given a target while standing (speed 0) starts walking at this.
 const DEFAULT_SPEED = 1;
-// A held edit lock is renewed this often; the server drops one idle for 5 s.
-const LOCK_RENEW_MS = 2000;
 
 const round3 = (v) => Math.round(v * 1000) / 1000;
 const isObject = (id) => OBJECT_KINDS.has(kindOf(id));
@@ -59,7 +58,6 @@ export class Editor {
     this.selection_ = null; // the first selected, which the inspector shows
     this.selected_ = []; // everything selected, selection_ first
     this.sentSelection_ = null;
-    this.locked_ = null; // the ids of the edit lock held while a field is worked in
     this.lockRenew_ = null;
     this.armed_ = null; // id of the sprite whose target the next click sets
     this.participants_ = [];
@@ -161,7 +159,10 @@ export class Editor {
     $('redo').addEventListener('click', () => this.undo(true));
     $('delete').addEventListener('click', () => this.removeSelected_());
     $('duplicate').addEventListener('click', () => this.duplicate());
-    this.lockWhileEditing_($('inspector'));
+    this.fieldLock_ = new FieldLock({
+      root: $('inspector'), ids: () => this.selected_.filter(isObject), allowed: () => this.editor,
+      send: (m) => this.requests_.send(m, 'lock'),
+    });
   }
 
   // Answers to our requests, the scene's changes and resets, and the mode.
@@ -323,7 +324,7 @@ export class Editor {
   setSelection_(ids, { rebuild = false } = {}) {
     const id = ids[0] ?? null;
     const changed = id !== this.selection_;
-    if (this.locked_) this.unlock_();
+    this.fieldLock_.release();
     this.selection_ = id;
     this.selected_ = ids;
     if (this.armed_ && this.armed_ !== id) this.disarm_();
@@ -347,7 +348,7 @@ export class Editor {
   // a vector only the components that changed are shared (typing x = 3
   // lines the selection up at x = 3 and leaves each one's y and z).
   editShared_(op, origin) {
-    this.lock_();
+    this.fieldLock_.take();
     const kind = kindOf(op.id);
     const others = this.selected_.filter((id) => id !== op.id && kindOf(id) === kind);
     if (!String(op.op).startsWith('update_') || op.id !== this.selection_ || !others.length) {
@@ -392,32 +393,6 @@ export class Editor {
     } catch (e) {
       // Shown beside the button by onSettled_.
     }
-  }
-
-  // An edit made in the inspector (a value typed, a label dragged) takes an
-  // edit lock on the selection, held until the keyboard leaves the
-  // inspector or the pointer lets go, so nobody else's edit fights it and
-  // all of it is one undo step. A field merely focused holds nothing.
-  lockWhileEditing_(root) {
-    root.addEventListener('focusout', (e) => { if (!root.contains(e.relatedTarget)) this.unlock_(); });
-    window.addEventListener('pointerup', () => { if (!root.contains(document.activeElement)) this.unlock_(); });
-  }
-
-  lock_() {
-    const ids = this.selected_.filter(isObject);
-    if (!this.editor || !ids.length || this.locked_?.join(' ') === ids.join(' ')) return;
-    this.unlock_();
-    this.locked_ = ids;
-    const send = () => this.requests_.send({ type: 'lock', ids }, 'lock');
-    send();
-    this.lockRenew_ = setInterval(send, LOCK_RENEW_MS);
-  }
-
-  unlock_() {
-    if (!this.locked_) return;
-    clearInterval(this.lockRenew_);
-    this.requests_.send({ type: 'unlock', ids: this.locked_ }, 'lock');
-    this.locked_ = null;
   }
 
   remove(id) {
