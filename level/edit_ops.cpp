@@ -242,16 +242,10 @@ edit_result update_op(const object_kind<Doc>& kind, const level_doc& level, cons
   const std::string name = std::string("update_") + kind.noun;
   out.op = with_op(name, kind.write(*d));
   out.inverse = with_op(name, kind.write(old));
-  // A clearable field is written only when set, a name and a group only
-  // when there is one, frozen only when true, a model's cast_shadows only
-  // when false: where one side has such a
-  // field and the other not, the other says its default, so that the op and
-  // its undo both set it.
-  if (!kind.clearable.empty()) say_default(out, kind.clearable, nullptr);
-  say_default(out, "name", "");
-  say_default(out, "group", "");
-  say_default(out, "frozen", false);
-  if constexpr (std::is_same_v<Doc, model_doc>) say_default(out, "cast_shadows", true);
+  // A field written only when it is not its default (a name, a group, a
+  // model's texture, ...): where one side has it and the other not, the other
+  // says its default, so that the op and its undo both set it.
+  for (auto& [key, fallback] : omitted_defaults(kind.noun)) say_default(out, key, std::move(fallback));
   return out;
 }
 

@@ -117,6 +117,15 @@ json::object model_to_json(const model_doc& m) {
   return o;
 }
 
+std::vector<std::pair<std::string_view, json::value>> omitted_defaults(std::string_view noun) {
+  std::vector<std::pair<std::string_view, json::value>> out{{"name", ""}, {"group", ""}, {"frozen", false}};
+  if (noun == "model") {
+    out.emplace_back("cast_shadows", true);
+    out.emplace_back("texture", nullptr);
+  }
+  return out;
+}
+
 json::object sprite_to_json(const sprite_doc& s) {
   json::object o = with_id(s);
   o["texture"] = s.texture;

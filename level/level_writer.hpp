@@ -1,6 +1,9 @@
 #pragma once
 
 #include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
 
 #include <boost/json/object.hpp>
 #include <boost/json/value.hpp>
@@ -15,6 +18,11 @@ namespace roomcast::level {
 boost::json::object model_to_json(const model_doc& model);
 boost::json::object sprite_to_json(const sprite_doc& sprite);
 boost::json::object light_to_json(const light_doc& light);
+// The fields an object of `noun` ("model", "light" or "sprite") is written
+// without while they hold their default (so that files from before them keep
+// their bytes), each with that default: an op that must set such a field
+// says the default where the object's JSON says nothing.
+std::vector<std::pair<std::string_view, boost::json::value>> omitted_defaults(std::string_view noun);
 boost::json::object sun_to_json(const sun_doc& sun);
 // The ambient value, as scene_to_json writes numbers (an integral one as an integer).
 boost::json::value ambient_to_json(double ambient);

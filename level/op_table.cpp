@@ -12,7 +12,7 @@ using h = op_handling;
 using o = object_noun;
 
 // docs/protocol.md "Editing" lists them in this order (a test compares).
-constexpr std::array<op_spec, 18> ops{{
+constexpr std::array<op_spec, 19> ops{{
     {"add_model", h::document, true, "model", "add", object_add<o::model>},
     {"update_model", h::document, true, "model", "update", object_update<o::model>},
     {"remove_model", h::document, true, "model", "remove", object_remove<o::model>},

@@ -14,12 +14,8 @@ namespace json = boost::json;
 // What an update of `noun` must say so that the object ends as `fields`
 // describes it: the fields an object leaves out when they hold their default.
 void fill_defaults(std::string_view noun, json::object& fields) {
-  if (!fields.contains("name")) fields["name"] = "";
-  if (noun == "model") {
-    if (!fields.contains("texture")) fields["texture"] = nullptr;
-    if (!fields.contains("cast_shadows")) fields["cast_shadows"] = true;
-  }
-  if (noun == "sprite" && !fields.contains("target")) fields["target"] = nullptr;
+  for (auto& [key, fallback] : omitted_defaults(noun))
+    if (!fields.contains(key)) fields[key] = std::move(fallback);
 }
 
 json::object with_op(std::string op, json::object fields) {

@@ -117,10 +117,10 @@ struct edit_cmd {
   boost::json::object op;  // the whole message, checked by the level model
 };
 
-using command = std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd,
-                             select_cmd, pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd,
-                             handles_cmd, lock_cmd, unlock_cmd, remove_participant_cmd, history_cmd,
-                             hide_cmd>;
+using command =
+    std::variant<hello_cmd, key_cmd, keys_cmd, look_cmd, set_camera_cmd, view_cmd, ack_cmd, select_cmd,
+                 pick_cmd, edit_cmd, regenerate_link_cmd, keyframe_cmd, mode_cmd, handles_cmd, lock_cmd,
+                 unlock_cmd, remove_participant_cmd, history_cmd, hide_cmd>;
 
 struct client_message {
   std::optional<std::uint32_t> seq;

@@ -9,7 +9,7 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 import {
-  pageState, projectPoint, recordSentMessages, stillServerAndBrowser, waitFor,
+  openConstructorTab, pageState, projectPoint, stillServerAndBrowser, waitFor,
 } from './harness.mjs';
 
 const ADMIN = 'groups-test-admin-token';
@@ -17,21 +17,7 @@ const ctx = stillServerAndBrowser(['--admin-token', ADMIN]);
 
 const row = (page, id) => page.locator(`#outliner [data-id="${id}"]`);
 
-// An editor's page on `link` in constructor mode, in `context` (tabs of one
-// context share the clipboard, as tabs of one browser do).
-async function openTab(context, link) {
-  const page = await context.newPage();
-  const consoleErrors = [];
-  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
-  page.on('pageerror', (e) => consoleErrors.push(String(e)));
-  const sent = recordSentMessages(page);
-  await page.goto(link);
-  await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
-  await page.locator('#view').focus();
-  await page.keyboard.press('Tab');
-  await waitFor(async () => (await pageState(page)).mode === 'construct', { timeoutMs: 5000, what: 'constructor mode' });
-  return { page, consoleErrors, sent };
-}
+const openTab = openConstructorTab;
 
 async function selectTwo(page, a, b) {
   await row(page, a).click();

@@ -9,7 +9,7 @@ import assert from 'node:assert/strict';
 import path from 'node:path';
 import { test } from 'node:test';
 import {
-  artifactDir, canvasProbe, pageState, pictureDifference, projectPoint, recordSentMessages, sleep,
+  artifactDir, canvasProbe, dragThrough, handleView, pageState, pictureDifference, recordSentMessages, sleep,
   stillServerAndBrowser, waitFor,
 } from './harness.mjs';
 
@@ -49,41 +49,6 @@ async function enterConstructor(page) {
 }
 
 const model = (state, id) => state.scene.models.find((m) => m.id === id);
-
-// The view as the handles are drawn in it: project a world point to page
-// coordinates, and the arrow length the server uses at the centre
-// (renderer/handles.cpp: 16% of the view's height).
-async function viewOf(page, centre) {
-  const s = await pageState(page);
-  const box = await page.locator('#view').boundingBox();
-  const size = { width: s.view.width, height: s.view.height, fov: s.scene.fov ?? 60 };
-  const cam = s.camera;
-  const yaw = (cam.yaw * Math.PI) / 180;
-  const pitch = (cam.pitch * Math.PI) / 180;
-  const forward = [-Math.sin(yaw) * Math.cos(pitch), Math.sin(pitch), -Math.cos(yaw) * Math.cos(pitch)];
-  const depth = forward.reduce((sum, f, i) => sum + f * (centre[i] - cam.position[i]), 0);
-  const length = 0.16 * 2 * depth * Math.tan((size.fov * Math.PI) / 360);
-  const at = (p) => {
-    const q = projectPoint(cam, p, size);
-    return { x: box.x + (q.x * box.width) / size.width, y: box.y + (q.y * box.height) / size.height };
-  };
-  return { at, length };
-}
-
-// Presses at world point `from`, moves through `path` (world points) and lets
-// go; `during()` runs, the button held, once half of the path is done.
-async function drag(page, view, from, path, { pauseMs = 0, during = null } = {}) {
-  const a = view.at(from);
-  await page.mouse.move(a.x, a.y);
-  await page.mouse.down();
-  for (const [k, p] of path.entries()) {
-    const q = view.at(p);
-    await page.mouse.move(q.x, q.y, { steps: 4 });
-    if (pauseMs) await sleep(pauseMs);
-    if (during && k === Math.floor(path.length / 2)) await during();
-  }
-  await page.mouse.up();
-}
 
 // The inspector's x field of the selected object.
 const xField = (page) => page.locator('#inspector [data-field="position"] input[type=text]').first();
@@ -129,7 +94,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
 
     // The X arrow, dragged 1 m along x while the other browser watches.
     let start = model(await pageState(a.page), id);
-    let view = await viewOf(a.page, start.position);
+    let view = await handleView(a.page, start.position);
     const [x, y, z] = start.position;
     const L = view.length;
     const seenByB = new Set();
@@ -147,7 +112,7 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
       t.diagnostic(`b's edit during the drag: ${refusal}`);
       assert.match(refusal, new RegExp(`being edited by ${names[annId]}`));
     };
-    await drag(a.page, view, [x + L / 3, y, z], route, { pauseMs: 60, during: bobTypes });
+    await dragThrough(a.page, view, [x + L / 3, y, z], route, { pauseMs: 60, during: bobTypes });
     clearInterval(watch);
     await b.page.locator('#view').focus();
     let s = await settled(a, id, (m) => m.position[0] !== x);
@@ -164,9 +129,9 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     // Right after it, the xz plane square: x and z change, y does not.
     const moved = m;
     const [mx, , mz] = moved.position;
-    view = await viewOf(a.page, moved.position);
+    view = await handleView(a.page, moved.position);
     const mid = 0.32 * L;
-    await drag(a.page, view, [mx + mid, y, mz + mid], [[mx + mid + 0.5, y, mz + mid + 0.3]]);
+    await dragThrough(a.page, view, [mx + mid, y, mz + mid], [[mx + mid + 0.5, y, mz + mid + 0.3]]);
     s = await settled(a, id, (mm) => mm.position[0] !== mx);
     m = model(s, id);
     t.diagnostic(`xz square: ${moved.position} -> ${m.position}`);
@@ -188,9 +153,9 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     await a.page.locator('#snap').click();
     await a.page.locator('#view').focus();
     start = m;
-    view = await viewOf(a.page, start.position);
+    view = await handleView(a.page, start.position);
     const [x2, y2, z2] = start.position;
-    await drag(a.page, view, [x2 + L / 3, y2, z2], [[x2 + L / 3 + 0.6, y2, z2]]);
+    await dragThrough(a.page, view, [x2 + L / 3, y2, z2], [[x2 + L / 3 + 0.6, y2, z2]]);
     s = await settled(a, id, (mm) => mm.position[0] !== x2);
     m = model(s, id);
     t.diagnostic(`snapped x: ${x2} -> ${m.position[0]}`);
@@ -204,13 +169,13 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
     await waitFor(async () => (await pageState(a.page)).handles.kind === 'rotate', { what: 'rotate handles' });
     await stillPicture(a.page);
     start = m;
-    view = await viewOf(a.page, start.position);
+    view = await handleView(a.page, start.position);
     const ring = (deg) => {
       const r = (deg * Math.PI) / 180;
       return [start.position[0] + L * Math.cos(r), start.position[1], start.position[2] - L * Math.sin(r)];
     };
     await a.page.screenshot({ path: path.join(artifactDir, 'roomcast-handles-rotate.png') });
-    await drag(a.page, view, ring(-45), [ring(-35), ring(-25), ring(-15), ring(-10)]);
+    await dragThrough(a.page, view, ring(-45), [ring(-35), ring(-25), ring(-15), ring(-10)]);
     s = await settled(a, id, (mm) => mm.rotation[1] !== start.rotation[1]);
     m = model(s, id);
     t.diagnostic(`y ring: ${start.rotation} -> ${m.rotation}`);
@@ -229,12 +194,12 @@ test('handles: axis, plane and ring drags, snapping, one undo step, seen live by
       return mm?.position[0] === m.position[0] + 0.5 ? mm : null;
     }, { timeoutMs: 10000, what: "b's x on a's page" });
     await stillPicture(a.page);
-    view = await viewOf(a.page, turned.position);
+    view = await handleView(a.page, turned.position);
     const ring2 = (deg) => {
       const r = (deg * Math.PI) / 180;
       return [turned.position[0] + L * Math.cos(r), turned.position[1], turned.position[2] - L * Math.sin(r)];
     };
-    await drag(a.page, view, ring2(-45), [ring2(-35), ring2(-25)]);
+    await dragThrough(a.page, view, ring2(-45), [ring2(-35), ring2(-25)]);
     const held = await waitFor(async () => (await pageState(a.page)).errors.handles, { timeoutMs: 5000, what: 'refusal' });
     t.diagnostic(`a's drag of a locked model: ${held}`);
     assert.match(held, new RegExp(`being edited by ${names[bobId]}`));
@@ -283,11 +248,11 @@ test('handles of three selected models move all three as one batch per update, o
     await a.page.locator('#view').focus();
     await stillPicture(a.page);
 
-    const view = await viewOf(a.page, centre);
+    const view = await handleView(a.page, centre);
     const L = view.length;
     const [x, y, z] = centre;
     const from = sent.length;
-    await drag(a.page, view, [x + L / 3, y, z], [1, 2, 3, 4].map((k) => [x + L / 3 + k / 8, y, z]), { pauseMs: 60 });
+    await dragThrough(a.page, view, [x + L / 3, y, z], [1, 2, 3, 4].map((k) => [x + L / 3 + k / 8, y, z]), { pauseMs: 60 });
     s = await waitFor(async () => {
       const st = await pageState(a.page);
       return !st.handles.dragging && ids.every((id, i) => model(st, id).position[0] !== starts[i].position[0]) &&

@@ -171,20 +171,77 @@ export function stillServerAndBrowser(extraArgs = []) {
   return ctx;
 }
 
-// An editor's page on `link` in constructor mode, its console errors and
-// page errors collected, in a new context of `browser`.
-export async function openConstructorPage(browser, link) {
-  const context = await browser.newContext({ viewport: { width: 1100, height: 620 } });
+// An editor's page on `link` in constructor mode, in `context` (tabs of one
+// context share the clipboard, as tabs of one browser do): its console
+// errors and page errors collected, and the messages it sends.
+export async function openConstructorTab(context, link) {
   const page = await context.newPage();
   const consoleErrors = [];
   page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
   page.on('pageerror', (e) => consoleErrors.push(String(e)));
+  const sent = recordSentMessages(page);
   await page.goto(link);
   await waitFor(async () => (await pageState(page))?.framesDrawn > 0, { timeoutMs: 30000, what: 'a first frame' });
   await page.locator('#view').focus();
   await page.keyboard.press('Tab');
   await waitFor(async () => (await pageState(page)).mode === 'construct', { timeoutMs: 5000, what: 'constructor mode' });
-  return { context, page, consoleErrors };
+  return { page, consoleErrors, sent };
+}
+
+// The same in a new context of `browser`.
+export async function openConstructorPage(browser, link) {
+  const context = await browser.newContext({ viewport: { width: 1100, height: 620 } });
+  return { context, ...(await openConstructorTab(context, link)) };
+}
+
+// The view as the handles are drawn in it: project a world point to page
+// coordinates, and the arrow length the server uses at the centre
+// (renderer/handles.cpp: 16% of the view's height).
+export async function handleView(page, centre) {
+  const s = await pageState(page);
+  const box = await page.locator('#view').boundingBox();
+  const size = { width: s.view.width, height: s.view.height, fov: s.scene.fov ?? 60 };
+  const cam = s.camera;
+  const yaw = (cam.yaw * Math.PI) / 180;
+  const pitch = (cam.pitch * Math.PI) / 180;
+  const forward = [-Math.sin(yaw) * Math.cos(pitch), Math.sin(pitch), -Math.cos(yaw) * Math.cos(pitch)];
+  const depth = forward.reduce((sum, f, i) => sum + f * (centre[i] - cam.position[i]), 0);
+  const length = 0.16 * 2 * depth * Math.tan((size.fov * Math.PI) / 360);
+  const at = (p) => {
+    const q = projectPoint(cam, p, size);
+    return { x: box.x + (q.x * box.width) / size.width, y: box.y + (q.y * box.height) / size.height };
+  };
+  return { at, length };
+}
+
+// Presses at world point `from`, moves through `path` (world points) and lets
+// go; `during()` runs, the button held, once half of the path is done.
+export async function dragThrough(page, view, from, path, { pauseMs = 0, during = null } = {}) {
+  const a = view.at(from);
+  await page.mouse.move(a.x, a.y);
+  await page.mouse.down();
+  for (const [k, p] of path.entries()) {
+    const q = view.at(p);
+    await page.mouse.move(q.x, q.y, { steps: 4 });
+    if (pauseMs) await sleep(pauseMs);
+    if (during && k === Math.floor(path.length / 2)) await during();
+  }
+  await page.mouse.up();
+}
+
+// The page's camera once it has held still for a while (the server's, from
+// the frames and presence), and moved from `changedFrom` when that is given.
+export async function settledCamera(page, changedFrom = null) {
+  let last = null;
+  return waitFor(async () => {
+    const c = (await pageState(page)).camera;
+    const same = last && distance(c.position, last.position) < 1e-4 && Math.abs(c.yaw - last.yaw) < 1e-3;
+    const moved = !changedFrom || distance(c.position, changedFrom.position) > 0.05 ||
+      Math.abs(c.yaw - changedFrom.yaw) > 0.5;
+    last = c;
+    await sleep(250);
+    return same && moved ? c : null;
+  }, { timeoutMs: 15000, what: 'the camera to move and settle' });
 }
 
 // extraArgs: more Chromium switches (a host resolver rule, certificate errors).

@@ -9,7 +9,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import { test } from 'node:test';
-import { openConstructorPage, pageState, stillServerAndBrowser, waitFor } from './harness.mjs';
+import { openConstructorPage, pageState, settledCamera, stillServerAndBrowser, waitFor } from './harness.mjs';
 
 const ctx = stillServerAndBrowser();
 const openConstructor = (link) => openConstructorPage(ctx.browser, link);
@@ -37,13 +37,12 @@ test('the Level entry sets the field of view, shadows and the spawn for everyone
   await ann.page.keyboard.down('KeyA');
   await ann.page.waitForTimeout(400);
   await ann.page.keyboard.up('KeyA');
-  await ann.page.waitForTimeout(300);
+  const cam = await settledCamera(ann.page);
   await ann.page.locator('[data-action="spawn-here"]').click();
   const s = await waitFor(async () => {
     const st = await pageState(bob.page);
     return st.lastApplied?.op?.op === 'set_level' && st.lastApplied.op.spawn ? st : null;
   }, { timeoutMs: 10000, what: 'the spawn set' });
-  const cam = (await pageState(ann.page)).camera;
   for (let i = 0; i < 3; i++) assert.ok(Math.abs(s.scene.spawn.position[i] - cam.position[i]) < 0.01, 'the spawn is the camera');
   assert.ok(await field(ann.page, 'spawn').textContent().then((t) => t.includes('yaw')), 'the inspector shows the spawn');
 
@@ -123,7 +122,7 @@ test('unsaved changes are marked on every page; a load and a save over another l
   await ann.page.locator('#level-select').selectOption('default');
   await ann.page.locator('#level-load').click();
   await waitFor(() => dialogs.length === 2, { timeoutMs: 5000, what: 'the load to ask' });
-  assert.match(dialogs[1], /moved to its spawn: Bob/);
+  assert.match(dialogs[1], /moved to its spawn: (.*, )?Bob\b/);  // pages of other tests may not be gone yet
   await ann.page.waitForTimeout(500);
   assert.notEqual((await pageState(bob.page)).lastApplied?.op?.op, 'load_level');
   answer = true;

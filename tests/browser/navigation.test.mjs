@@ -6,23 +6,9 @@
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { distance, openConstructorPage, pageState, stillServerAndBrowser, waitFor } from './harness.mjs';
+import { distance, openConstructorPage, pageState, settledCamera, stillServerAndBrowser, waitFor } from './harness.mjs';
 
 const ctx = stillServerAndBrowser();
-
-// The camera once it has held still for a while (the server's, from the frames and presence).
-async function settledCamera(page, changedFrom) {
-  let last = null;
-  return waitFor(async () => {
-    const c = (await pageState(page)).camera;
-    const same = last && distance(c.position, last.position) < 1e-4 && Math.abs(c.yaw - last.yaw) < 1e-3;
-    const moved = !changedFrom || distance(c.position, changedFrom.position) > 0.05 ||
-      Math.abs(c.yaw - changedFrom.yaw) > 0.5;
-    last = c;
-    await new Promise((r) => setTimeout(r, 250));
-    return same && moved ? c : null;
-  }, { timeoutMs: 15000, what: 'the camera to move and settle' });
-}
 
 test('F frames, Alt+drag orbits, the wheel zooms and a middle drag pans the server\'s camera', { timeout: 150000 }, async () => {
   const ann = await openConstructorPage(ctx.browser, `${ctx.server.editor}&name=Ann`);

@@ -8,6 +8,7 @@
 #include <boost/json.hpp>
 
 #include "codecs/image_encoders.hpp"
+#include "level/restore_ops.hpp"
 #include "renderer/image.hpp"
 #include "renderer/image_io.hpp"
 #include "tests/test_support.hpp"
@@ -92,6 +93,26 @@ class EditOps : public ::testing::Test {
   level_doc level_;
   id_counters ids_;
 };
+
+// Restore's batch, applied, gives the level it was made for exactly, also
+// where that level's objects hold the defaults a file leaves out (no name,
+// group, texture; not frozen; casting shadows) and the current ones do not.
+TEST_F(EditOps, ARestoreBatchTakesBackEveryFieldAFileLeavesOut) {
+  level_doc now = level_;
+  now.models[0].name = "Table";
+  now.models[0].group = "Set";
+  now.models[0].frozen = true;
+  now.models[0].cast_shadows = false;
+  now.models[0].texture = "dot.png";
+  now.lights[0].name = "Lamp";
+  now.lights[0].group = "Set";
+  now.sprites[0].name = "Ann";
+  now.sprites[0].frozen = true;
+  const json::object batch{{"op", "batch"}, {"ops", restore_ops(now, level_)}};
+  edit_result r = apply_edit(now, batch, ids_, ctx_, true);
+  ASSERT_TRUE(std::holds_alternative<applied_edit>(r)) << std::get<edit_failure>(r).message;
+  EXPECT_EQ(std::get<applied_edit>(r).level, level_);
+}
 
 TEST_F(EditOps, AddModelAssignsAFreshIdAndReportsEveryField) {
   const applied_edit a = ok(R"({"op":"add_model","asset":"cube.obj","position":[1,0,-2],"scale":2})");
