@@ -128,7 +128,10 @@ TEST(Api, AssetsListsModelsAndTexturesRecursively) {
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(json::parse(r.body), json::parse(R"({"models":["assets/house.obj","assets/inside.obj","cube.obj"],
                                                  "textures":["assets/ghost.png"],"textured":[],
-                                                 "texture_images":{}})"));
+                                                 "texture_images":{},
+                                                 "bytes":{"assets/ghost.png":1,"assets/house.obj":32,
+                                                          "assets/inside.obj":164,"cube.obj":164},
+                                                 "triangles":{}})"));
 }
 
 TEST(Api, AssetListMarksTheModelsWithTexturesAndNamesTheirImages) {

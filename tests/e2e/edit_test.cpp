@@ -409,11 +409,24 @@ TEST(Edit, LoadLevelReplacesTheSceneForEveryoneAndStartsHistoryAfresh) {
   EXPECT_EQ(op.at("scene").at("models").as_array().size(), 1u);
   EXPECT_EQ(op.at("scene").at("lights").as_array().size(), 0u);
   EXPECT_EQ(op.at("scene").at("ambient").to_number<double>(), 0);
-  // Everyone is at the new spawn, and the frame shows the dark level.
-  auto presence = b.next("presence");
-  ASSERT_TRUE(presence);
-  for (const json::value& p : presence->at("participants").as_array())
-    EXPECT_EQ(p.at("camera").at("position"), (json::array{0, 0.5, 2.5}));
+  // Everyone is at the new spawn, and the frame shows the dark level. The
+  // presence that says so may come before the load's applied, which waits
+  // for the disk (docs/durability.md), so it is looked for among the
+  // messages skipped on the way too.
+  const auto all_at_spawn = [](const json::object& m) {
+    if (text(m, "type") != "presence") return false;
+    const json::array& people = m.at("participants").as_array();
+    return std::all_of(people.begin(), people.end(), [](const json::value& p) {
+      return p.at("camera").at("position") == json::value(json::array{0, 0.5, 2.5});
+    });
+  };
+  bool at_spawn = std::any_of(b.skipped.begin(), b.skipped.end(), all_at_spawn);
+  for (int i = 0; i < 20 && !at_spawn; ++i) {
+    auto presence = b.next("presence");
+    ASSERT_TRUE(presence);
+    at_spawn = all_at_spawn(*presence);
+  }
+  EXPECT_TRUE(at_spawn);
   EXPECT_LT(b.settled_brightness(), before - 5);
 
   // Edits before the load cannot be undone across it.

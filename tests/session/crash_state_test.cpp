@@ -111,7 +111,11 @@ class CrashStates : public ::testing::Test {
         op = a.op;
       }
       r.levels.push_back(level);
-      EXPECT_TRUE(p.append({i, "c1", op, std::nullopt}));
+      level::journal_record record;
+      record.op_seq = i;
+      record.by = "c1";
+      record.op = op;
+      EXPECT_TRUE(p.append(std::move(record)));
       p.after_op(i, level, levels() / "lab.json");
       if (i % 3 == 0) p.drain();  // the others go on in flight together
     }
