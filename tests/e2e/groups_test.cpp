@@ -15,6 +15,7 @@
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/scene_model.hpp"
 #include "tests/e2e/server_test_support.hpp"
+#include "tests/e2e/two_editors.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -22,16 +23,11 @@ namespace {
 namespace json = boost::json;
 using test::child_server;
 using test::peer;
+using test::scene_now;
 using test::temp_dir;
 using test::test_server;
 using test::text;
 using test::tiny_site;
-
-json::value scene_now(std::uint16_t port, const std::string& token) {
-  peer look(port);
-  EXPECT_FALSE(look.join(token, "Look").empty());
-  return look.welcome.at("scene");
-}
 
 // The mean difference of two frames' channels (0..255); 255 when their sizes differ.
 double difference(const render::image& a, const render::image& b) {
@@ -42,18 +38,8 @@ double difference(const render::image& a, const render::image& b) {
   return sum / (3.0 * double(a.pixel_count()));
 }
 
-class Groups : public ::testing::Test {
+class Groups : public test::two_editors {
  protected:
-  // The error Ann's edit `op` is answered with, or "" when it was applied.
-  std::string refusal(const std::string& op, int seq) {
-    ann.edit(op, seq);
-    for (;;) {
-      auto m = ann.next_text();
-      if (!m) return "no answer";
-      if (!m->contains("re") || m->at("re").to_number<int>() != seq) continue;
-      return text(*m, "type") == "error" ? text(*m, "message") : "";
-    }
-  }
   // What `p` picks at the centre of its 64x48 view: the object's id, or "".
   static std::string picked_id(peer& p, int seq, json::value* position = nullptr) {
     p.send(json::object{{"type", "pick"}, {"seq", seq}, {"x", 32}, {"y", 24}});
@@ -63,12 +49,6 @@ class Groups : public ::testing::Test {
     const json::value& o = picked->at("object");
     return o.is_object() ? text(o.as_object(), "id") : "";
   }
-
-  tiny_site site;
-  test_server srv{site};
-  peer ann{srv.port()}, bob{srv.port()};
-  std::string ann_id = ann.join(srv.editor_token(), "Ann");
-  std::string bob_id = bob.join(srv.editor_token(), "Bob");
 };
 
 TEST_F(Groups, GroupPutsObjectsInOneGroupForEveryoneAndOneUndoTakesThemOut) {

@@ -14,6 +14,7 @@
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/scene_model.hpp"
 #include "tests/e2e/server_test_support.hpp"
+#include "tests/e2e/two_editors.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -21,16 +22,11 @@ namespace {
 namespace json = boost::json;
 using test::child_server;
 using test::peer;
+using test::scene_now;
 using test::temp_dir;
 using test::test_server;
 using test::text;
 using test::tiny_site;
-
-json::value scene_now(std::uint16_t port, const std::string& token) {
-  peer look(port);
-  EXPECT_FALSE(look.join(token, "Look").empty());
-  return look.welcome.at("scene");
-}
 
 // The page of history that `who` asks for.
 json::object history(peer& who, int seq, std::optional<std::uint64_t> before, int limit) {
@@ -64,14 +60,7 @@ std::string moved(int x) {
   return R"({"op":"update_model","id":"m1","position":[)" + std::to_string(x) + ",0,0]}";
 }
 
-class History : public ::testing::Test {
- protected:
-  tiny_site site;
-  test_server srv{site};
-  peer ann{srv.port()}, bob{srv.port()};
-  std::string ann_id = ann.join(srv.editor_token(), "Ann");
-  std::string bob_id = bob.join(srv.editor_token(), "Bob");
-};
+class History : public test::two_editors {};
 
 TEST_F(History, PagesAreNewestFirstWithWhoWhenAndWhat) {
   const auto start = std::chrono::duration_cast<std::chrono::milliseconds>(

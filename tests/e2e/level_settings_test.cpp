@@ -13,6 +13,7 @@
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/scene_model.hpp"
 #include "tests/e2e/server_test_support.hpp"
+#include "tests/e2e/two_editors.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -21,6 +22,7 @@ namespace fs = std::filesystem;
 namespace json = boost::json;
 using test::child_server;
 using test::peer;
+using test::scene_now;
 using test::temp_dir;
 using test::test_server;
 using test::text;
@@ -30,32 +32,7 @@ constexpr const char* settings_op =
     R"({"op":"set_level","name":"hall","fov":75,"background":"#102030","shadows":true,
         "spawn":{"position":[1,1.7,2],"yaw":90,"pitch":-10}})";
 
-json::value scene_now(std::uint16_t port, const std::string& token, std::string* level = nullptr) {
-  peer look(port);
-  EXPECT_FALSE(look.join(token, "Look").empty());
-  if (level) *level = text(look.welcome, "level");
-  return look.welcome.at("scene");
-}
-
-class LevelSettings : public ::testing::Test {
- protected:
-  // The error Ann's edit `op` is answered with, or "" when it was applied.
-  std::string refusal(const std::string& op, int seq) {
-    ann.edit(op, seq);
-    for (;;) {
-      auto m = ann.next_text();
-      if (!m) return "no answer";
-      if (!m->contains("re") || m->at("re").to_number<int>() != seq) continue;
-      return text(*m, "type") == "error" ? text(*m, "message") : "";
-    }
-  }
-
-  tiny_site site;
-  test_server srv{site};
-  peer ann{srv.port()}, bob{srv.port()};
-  std::string ann_id = ann.join(srv.editor_token(), "Ann");
-  std::string bob_id = bob.join(srv.editor_token(), "Bob");
-};
+class LevelSettings : public test::two_editors {};
 
 TEST_F(LevelSettings, SetLevelChangesTheLevelForEveryoneAndOneUndoTakesItBack) {
   const json::value before = scene_now(srv.port(), srv.viewer_token());
