@@ -149,36 +149,21 @@ TEST_F(Groups, APickPassesThroughAFrozenObjectToWhatIsBehindForEveryone) {
 
 // The group op and frozen survive a kill -9: the journal replays them.
 TEST(GroupsRecovery, GroupAndFreezeReplayAfterKillNine) {
-  tiny_site site;
-  temp_dir state;
-  std::optional<child_server> srv;
-  srv.emplace(child_server::options{site.levels(), state.path() / "state", {"--log-level", "warn"}, {}});
-  peer ann(srv->port());
-  ASSERT_FALSE(ann.join(srv->editor_token(), "Ann").empty());
+  test::killable_server k;
+  peer ann(k.srv->port());
+  ASSERT_FALSE(ann.join(k.srv->editor_token(), "Ann").empty());
   json::object scene = ann.welcome.at("scene").as_object();
   int seq = 0;
-  for (const char* op :
-       {R"({"op":"add_model","asset":"cube.obj","position":[2,0,0]})",
-        R"({"op":"group","ids":["m1","m2","l1"],"group":"Table"})",
-        R"({"op":"group","ids":["l1"],"group":""})", R"({"op":"update_model","id":"m2","frozen":true})"}) {
-    ann.edit(op, ++seq);
-    auto applied = ann.next("applied");
-    ASSERT_TRUE(applied) << op;
-    test::apply(scene, applied->at("op").as_object());
-  }
-  ann.edit(R"({"op":"undo"})", ++seq);
-  auto undone = ann.next("applied");
-  ASSERT_TRUE(undone);
-  test::apply(scene, undone->at("op").as_object());
-  ann.edit(R"({"op":"update_model","id":"m1","frozen":true})", ++seq);
-  auto frozen = ann.next("applied");
-  ASSERT_TRUE(frozen);
-  test::apply(scene, frozen->at("op").as_object());
-  const std::string token = srv->editor_token();
-  srv->kill();
-  srv.emplace(child_server::options{site.levels(), state.path() / "state", {"--log-level", "warn"}, {}});
-  peer after(srv->port());
-  ASSERT_FALSE(after.join(token, "After").empty()) << srv->log();
+  test::apply_all(
+      ann, scene,
+      {R"({"op":"add_model","asset":"cube.obj","position":[2,0,0]})",
+       R"({"op":"group","ids":["m1","m2","l1"],"group":"Table"})",
+       R"({"op":"group","ids":["l1"],"group":""})", R"({"op":"update_model","id":"m2","frozen":true})",
+       R"({"op":"undo"})", R"({"op":"update_model","id":"m1","frozen":true})"},
+      seq);
+  const std::string token = k.kill_and_restart();
+  peer after(k.srv->port());
+  ASSERT_FALSE(after.join(token, "After").empty()) << k.srv->log();
   EXPECT_EQ(after.welcome.at("scene"), json::value(scene));
   const json::value& models = after.welcome.at("scene").at("models");
   EXPECT_EQ(models.at(0).at("group"), json::value("Table"));

@@ -185,10 +185,8 @@ TEST(HistoryCompacted, RestoreBeforeTheSnapshotIsRefused) {
 // recovered level is the restored one, and the history read back from the
 // journal still names who made each op.
 TEST(HistoryRecovery, RestoreReplaysAfterKillNine) {
-  tiny_site site;
-  temp_dir state;
-  std::optional<child_server> srv;
-  srv.emplace(child_server::options{site.levels(), state.path() / "state", {"--log-level", "warn"}, {}});
+  test::killable_server k;
+  auto& srv = k.srv;
   peer ann(srv->port());
   ASSERT_FALSE(ann.join(srv->editor_token(), "Ann").empty());
   ASSERT_TRUE(answer(ann, moved(2), 1).contains("op"));
@@ -197,9 +195,7 @@ TEST(HistoryRecovery, RestoreReplaysAfterKillNine) {
   ASSERT_TRUE(answer(ann, R"({"op":"set_level","fov":90})", 3).contains("op"));
   ASSERT_TRUE(answer(ann, R"({"op":"restore","to":1})", 4).contains("op"));
   ASSERT_EQ(scene_now(srv->port(), srv->editor_token()), at1);
-  const std::string token = srv->editor_token();
-  srv->kill();
-  srv.emplace(child_server::options{site.levels(), state.path() / "state", {"--log-level", "warn"}, {}});
+  const std::string token = k.kill_and_restart();
   peer after(srv->port());
   ASSERT_FALSE(after.join(token, "After").empty()) << srv->log();
   EXPECT_EQ(after.welcome.at("scene"), at1);

@@ -140,27 +140,18 @@ TEST_F(LevelSettings, EveryoneIsToldWhetherTheLevelHasUnsavedChanges) {
 
 // Applied ops of every new kind survive a kill -9: the journal replays them.
 TEST(LevelSettingsRecovery, SetLevelAndNamesReplayAfterKillNine) {
-  tiny_site site;
-  temp_dir state;
-  std::optional<child_server> srv;
-  srv.emplace(child_server::options{site.levels(), state.path() / "state", {"--log-level", "warn"}, {}});
-  peer ann(srv->port());
-  ASSERT_FALSE(ann.join(srv->editor_token(), "Ann").empty());
+  test::killable_server k;
+  peer ann(k.srv->port());
+  ASSERT_FALSE(ann.join(k.srv->editor_token(), "Ann").empty());
   json::object scene = ann.welcome.at("scene").as_object();
   int seq = 0;
-  for (const std::string& op :
-       {std::string(settings_op), std::string(R"({"op":"add_model","asset":"cube.obj","name":"crate"})"),
-        std::string(R"({"op":"update_light","id":"l1","name":"lamp"})")}) {
-    ann.edit(op, ++seq);
-    auto applied = ann.next("applied");
-    ASSERT_TRUE(applied) << op;
-    test::apply(scene, applied->at("op").as_object());
-  }
-  const std::string token = srv->editor_token();
-  srv->kill();
-  srv.emplace(child_server::options{site.levels(), state.path() / "state", {"--log-level", "warn"}, {}});
-  peer after(srv->port());
-  ASSERT_FALSE(after.join(token, "After").empty()) << srv->log();
+  test::apply_all(ann, scene,
+                  {settings_op, R"({"op":"add_model","asset":"cube.obj","name":"crate"})",
+                   R"({"op":"update_light","id":"l1","name":"lamp"})"},
+                  seq);
+  const std::string token = k.kill_and_restart();
+  peer after(k.srv->port());
+  ASSERT_FALSE(after.join(token, "After").empty()) << k.srv->log();
   EXPECT_EQ(after.welcome.at("scene"), json::value(scene));
   EXPECT_EQ(text(after.welcome, "level"), "hall");
   EXPECT_EQ(after.welcome.at("op_seq").to_number<int>(), 3);
