@@ -11,7 +11,6 @@
 
 #include <boost/json.hpp>
 
-#include "tests/e2e/child_server.hpp"
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/scene_model.hpp"
 #include "tests/e2e/server_test_support.hpp"
@@ -21,13 +20,9 @@ namespace roomcast::server {
 namespace {
 
 namespace json = boost::json;
-using test::child_server;
 using test::peer;
 using test::scene_now;
-using test::temp_dir;
-using test::test_server;
 using test::text;
-using test::tiny_site;
 
 // The mean difference of two frames' channels (0..255); 255 when their sizes differ.
 double difference(const render::image& a, const render::image& b) {

@@ -10,7 +10,6 @@
 
 #include <boost/json.hpp>
 
-#include "tests/e2e/child_server.hpp"
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/scene_model.hpp"
 #include "tests/e2e/server_test_support.hpp"
@@ -20,10 +19,8 @@ namespace roomcast::server {
 namespace {
 
 namespace json = boost::json;
-using test::child_server;
 using test::peer;
 using test::scene_now;
-using test::temp_dir;
 using test::test_server;
 using test::text;
 using test::tiny_site;

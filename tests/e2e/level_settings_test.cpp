@@ -9,7 +9,6 @@
 
 #include <boost/json.hpp>
 
-#include "tests/e2e/child_server.hpp"
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/scene_model.hpp"
 #include "tests/e2e/server_test_support.hpp"
@@ -20,13 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace json = boost::json;
-using test::child_server;
 using test::peer;
 using test::scene_now;
-using test::temp_dir;
-using test::test_server;
 using test::text;
-using test::tiny_site;
 
 constexpr const char* settings_op =
     R"({"op":"set_level","name":"hall","fov":75,"background":"#102030","shadows":true,
