@@ -84,6 +84,19 @@ test('Ctrl+G groups two models into one folder, H hides them here only, a freeze
   }, { timeoutMs: 10000, what: 'the model frozen' });
   assert.equal(frozen.lastApplied.op.id, a);
   assert.equal(await row(page, a).locator('.row-freeze').getAttribute('aria-pressed'), 'true');
+  // The inspector shows the group and the freeze, and its group field regroups.
+  await row(page, a).click();
+  const fieldOf = (key) => page.locator(`#inspector [data-field="${key}"]`);
+  await waitFor(() => fieldOf('frozen').locator('input[type=checkbox]').isChecked(), { timeoutMs: 5000, what: 'frozen in the inspector' });
+  assert.equal(await fieldOf('group').locator('input').inputValue(), name);
+  await fieldOf('group').locator('input').fill('Shelf');
+  await fieldOf('group').locator('input').press('Enter');
+  await waitFor(async () => (await pageState(page)).scene.models.find((m) => m.id === a)?.group === 'Shelf',
+    { timeoutMs: 10000, what: 'the group typed in the inspector' });
+  await page.locator('#view').focus();
+  await page.keyboard.press('Control+z');
+  await waitFor(async () => (await pageState(page)).scene.models.find((m) => m.id === a)?.group === name,
+    { timeoutMs: 10000, what: 'the inspector\'s regroup undone' });
   await page.locator('#view').focus();
   await page.keyboard.press('Control+z');
   await waitFor(async () => !(await pageState(page)).scene.models[0].frozen, { timeoutMs: 10000, what: 'the freeze undone' });

@@ -16,6 +16,10 @@ const AGO_REFRESH_MS = 1000;
 
 const NAME = { key: 'name', label: 'name', type: TextField, placeholder: 'no name',
   hint: 'what the outliner calls it (at most 64 bytes); empty: its id' };
+const GROUP = { key: 'group', label: 'group', type: TextField, placeholder: 'no group',
+  hint: 'the outliner folder it is in (at most 64 bytes); empty: none' };
+const FROZEN = { key: 'frozen', label: 'frozen', type: CheckField,
+  hint: 'clicks in the view pass through it; the outliner still selects it' };
 const spawnText = (s) => (s ? `${s.position.map(formatNumber).join(', ')} · yaw ${formatNumber(s.yaw)} · pitch ${formatNumber(s.pitch)}` : '');
 
 // What each kind of object shows, in order. step: change per arrow press
@@ -23,6 +27,8 @@ const spawnText = (s) => (s ? `${s.position.map(formatNumber).join(', ')} · yaw
 const SCHEMAS = {
   model: [
     NAME,
+    GROUP,
+    FROZEN,
     { key: 'asset', label: 'asset', type: ReadOnlyField },
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
     { key: 'rotation', label: 'rotation', type: VectorField, step: 1, hint: 'degrees about x, y, z' },
@@ -39,12 +45,16 @@ const SCHEMAS = {
   ],
   light: [
     NAME,
+    GROUP,
+    FROZEN,
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
     { key: 'power', label: 'power', type: NumberField, step: 0.1, min: 0 },
     { key: 'color', label: 'colour', type: ColorField },
   ],
   sprite: [
     NAME,
+    GROUP,
+    FROZEN,
     { key: 'texture', label: 'texture', type: ReadOnlyField },
     { key: 'position', label: 'position', type: VectorField, step: 0.05, hint: 'metres' },
     { key: 'size', label: 'size', type: VectorField, axes: ['w', 'h'], step: 0.02, hint: 'width, height in metres' },
