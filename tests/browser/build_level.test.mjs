@@ -11,7 +11,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { test } from 'node:test';
 import {
-  distance, dragThrough, handleView, openConstructorTab, pageState, settledCamera, stillServerAndBrowser, waitFor,
+  altDragAcross, distance, dragThrough, handleView, openConstructorTab, pageState, settledCamera, stillServerAndBrowser, waitFor,
 } from './harness.mjs';
 
 const ADMIN = 'build-level-test-admin-token';
@@ -89,14 +89,7 @@ test('a level built from an empty one with the page alone, saved, reloaded, rest
   await page.keyboard.press('f');
   const framed = await settledCamera(page, start);
   const centre = centreOf([model(grouped, crate), model(grouped, barrel)]);
-  const box = await page.locator('#view').boundingBox();
-  const [cx, cy] = [box.x + box.width / 2, box.y + box.height / 2];
-  await page.keyboard.down('Alt');
-  await page.mouse.move(cx, cy);
-  await page.mouse.down();
-  for (let i = 1; i <= 8; i++) await page.mouse.move(cx + i * 15, cy);
-  await page.mouse.up();
-  await page.keyboard.up('Alt');
+  await altDragAcross(page, 8, 15);
   const orbited = await settledCamera(page, framed);
   assert.ok(Math.abs(distance(orbited.position, centre) - distance(framed.position, centre)) < 0.15,
     'the orbit keeps its distance from the group');

@@ -229,6 +229,20 @@ export async function dragThrough(page, view, from, path, { pauseMs = 0, during 
   await page.mouse.up();
 }
 
+// An Alt+drag (constructor mode's orbit) from the view's centre, `steps`
+// moves of `stepPx` to the right.
+export async function altDragAcross(page, steps, stepPx) {
+  const box = await page.locator('#view').boundingBox();
+  const [cx, cy] = [box.x + box.width / 2, box.y + box.height / 2];
+  await page.keyboard.down('Alt');
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  for (let i = 1; i <= steps; i++) await page.mouse.move(cx + i * stepPx, cy);
+  await page.mouse.up();
+  await page.keyboard.up('Alt');
+  return { cx, cy };
+}
+
 // The page's camera once it has held still for a while (the server's, from
 // the frames and presence), and moved from `changedFrom` when that is given.
 export async function settledCamera(page, changedFrom = null) {

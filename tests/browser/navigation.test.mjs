@@ -6,7 +6,7 @@
 
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
-import { distance, openConstructorPage, pageState, settledCamera, stillServerAndBrowser, waitFor } from './harness.mjs';
+import { altDragAcross, distance, openConstructorPage, pageState, settledCamera, stillServerAndBrowser, waitFor } from './harness.mjs';
 
 const ctx = stillServerAndBrowser();
 
@@ -27,14 +27,7 @@ test('F frames, Alt+drag orbits, the wheel zooms and a middle drag pans the serv
   assert.equal((await pageState(page)).movement, 'fly', 'navigating flies');
 
   // Alt+drag: about the model, at the same distance.
-  const box = await page.locator('#view').boundingBox();
-  const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
-  await page.keyboard.down('Alt');
-  await page.mouse.move(cx, cy);
-  await page.mouse.down();
-  for (let i = 1; i <= 10; i++) await page.mouse.move(cx + i * 20, cy);
-  await page.mouse.up();
-  await page.keyboard.up('Alt');
+  const { cx, cy } = await altDragAcross(page, 10, 20);
   const orbited = await settledCamera(page, framed);
   assert.ok(Math.abs(distance(orbited.position, model.position) - d) < 0.1, 'the same distance from the pivot');
   assert.ok(Math.abs(orbited.yaw - framed.yaw) > 20, `turned (yaw ${framed.yaw} → ${orbited.yaw})`);
