@@ -56,6 +56,13 @@ if(ROOMCAST_FUZZ)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
+# The ThreadSanitizer tree (scripts/test) is built for its reports, not its
+# speed: -O1 (TSan's own advice is -O1 or -O2) and line tables only (-g1: a
+# report's stacks keep their files and lines) build it in about half the time
+# of -O3 -g.
+if(ROOMCAST_TSAN)
+  set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O1 -g1 -DNDEBUG")
+endif()
 
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
