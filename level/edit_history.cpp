@@ -60,9 +60,9 @@ edit_history::edit_history(now_function now, std::chrono::milliseconds merge_win
     : now_(std::move(now)), merge_window_(merge_window), max_steps_(std::max<std::size_t>(1, max_steps)) {}
 
 void edit_history::edited(undo_stacks& mine, const history_author& by, const applied_edit& a,
-                          std::uint64_t op_seq, std::uint64_t hold) {
+                          std::uint64_t op_seq, std::uint64_t hold, std::optional<bool> decided) {
   const auto now = now_();
-  const bool merge = merges(mine, by, a, now, hold);
+  const bool merge = decided ? *decided && !mine.undo.empty() : merges(mine, by, a, now, hold);
   record_change(by, a, op_seq, now);
   mine.redo.clear();
   if (merge) {
@@ -106,6 +106,14 @@ void edit_history::undone(undo_stacks& mine, const history_author& by, bool redo
                           std::uint64_t op_seq) {
   record_change(by, a, op_seq, now_());
   (redo ? mine.undo : mine.redo).push_back(history_step{op_seq, a.inverse, targets_of(a)});
+}
+
+void edit_history::undone_elsewhere(undo_stacks& mine, const history_author& by, bool redo,
+                                    const applied_edit& a, std::uint64_t op_seq) {
+  auto& from = redo ? mine.redo : mine.undo;
+  if (!from.empty()) from.pop_back();
+  if (!mine.undo.empty()) mine.undo.back().mergeable = false;
+  undone(mine, by, redo, a, op_seq);
 }
 
 // Anyone else's change to any object of the step after it wins.

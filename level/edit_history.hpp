@@ -74,8 +74,16 @@ class edit_history {
   // was undone stays undone (a new edit starts a new branch). `hold` names
   // the edit lock hold of `by` that covers everything `a` changed (0: none):
   // updates within one hold join one step whatever the time between them.
+  // `merge` says whether it joins the last step, as would_merge() said where
+  // the op was decided (a fleet replica follows the owner's word); by
+  // default it is decided here and now.
   void edited(undo_stacks& mine, const history_author& by, const applied_edit& a, std::uint64_t op_seq,
-              std::uint64_t hold = 0);
+              std::uint64_t hold = 0, std::optional<bool> merge = std::nullopt);
+  // Whether `a`, made now by `by` under `hold`, would join the last step.
+  bool would_merge(const undo_stacks& mine, const history_author& by, const applied_edit& a,
+                   std::uint64_t hold) const {
+    return merges(mine, by, a, now_(), hold);
+  }
   // Takes the step an undo (or redo) would apply off its stack. A refused
   // step is dropped too, so the next undo reaches the edit before it. An
   // edit after an undo starts a new step.
@@ -89,6 +97,11 @@ class edit_history {
   // the other stack.
   void undone(undo_stacks& mine, const history_author& by, bool redo, const applied_edit& a,
               std::uint64_t op_seq);
+  // An undo (or redo) that was decided elsewhere and applied as `a`, op
+  // number op_seq: its step leaves the top of its stack (unchecked: the
+  // deciding session checked it) and its inverse goes on the other.
+  void undone_elsewhere(undo_stacks& mine, const history_author& by, bool redo, const applied_edit& a,
+                        std::uint64_t op_seq);
 
   // Who last changed each object (and the sun and the ambient light), for a
   // newcomer's inspector: {"<target>": {"by","name","verb","ago_ms"}}.

@@ -75,8 +75,12 @@ result<journal_record> parse_journal_line(std::string_view line) {
   const auto seq = count_field(o, "op_seq");
   json::value* op = o.if_contains("op");
   if (!seq || !op || !op->is_object()) return error{"no op_seq or op"};
-  journal_record out{*seq,         string_field(o, "by"),   std::move(op->as_object()),
-                     std::nullopt, string_field(o, "name"), 0};
+  journal_record out;
+  out.op_seq = *seq;
+  out.by = string_field(o, "by");
+  out.op = std::move(op->as_object());
+  out.name = string_field(o, "name");
+  out.step = string_field(o, "step");
   if (const auto re = count_field(o, "re"); re && *re <= UINT32_MAX) out.re = std::uint32_t(*re);
   if (const auto at = count_field(o, "at"); at && *at <= std::uint64_t(INT64_MAX))
     out.at_ms = std::int64_t(*at);
@@ -91,6 +95,7 @@ std::string journal_line(const journal_record& record) {
   if (record.re) o["re"] = *record.re;
   if (!record.name.empty()) o["name"] = record.name;
   if (record.at_ms > 0) o["at"] = record.at_ms;
+  if (!record.step.empty()) o["step"] = record.step;
   const std::string body = json::serialize(o);
   char crc[9];
   std::snprintf(crc, sizeof crc, "%08x", unsigned(crc32(body)));

@@ -40,6 +40,11 @@ struct journal_record {
   std::optional<std::uint32_t> re;  // the seq of the edit message it answers (a fleet's log has it)
   std::string name;                 // the maker's name then (the history shows it); may be empty
   std::int64_t at_ms = 0;           // when, in milliseconds since 1970 (UTC); 0: not known
+  // What the op did to its maker's undo history, as the session that decided
+  // it says (a fleet's replicas keep everyone's history by it): "edit" (a new
+  // step), "merge" (joined the maker's last step), "undo" or "redo"; empty
+  // for an op that is no step (save_level, load_level).
+  std::string step;
 };
 
 // What a session's folder holds.

@@ -149,12 +149,8 @@ session_keys::session_keys(const std::string& session) {
   epoch = base + "epoch";
   inbox = base + "inbox";
   cursor = base + "cursor";
-  nodes = base + "nodes";
+  presence = base + "presence";
   locks = base + "locks";
-}
-
-std::string session_keys::presence(const std::string& node) const {
-  return meta.substr(0, meta.size() - 4) + "presence:" + node;
 }
 
 std::string session_keys::outbox(const std::string& node) const {
@@ -264,7 +260,10 @@ result<refusal> session_log::snapshot(const lease& held, std::uint64_t op_seq,
 
 result<refusal> session_log::load_level(const lease& held, std::uint64_t op_seq,
                                         const std::string& snapshot_text, const std::string& by) {
-  const level::journal_record marker{op_seq, by, json::object{{"op", "load_level"}}, std::nullopt, "", 0};
+  level::journal_record marker;
+  marker.op_seq = op_seq;
+  marker.by = by;
+  marker.op = json::object{{"op", "load_level"}};
   return refusal_of(
       redis_.command(eval(load_level_script, {keys_.lease, keys_.seq, keys_.snap, keys_.log},
                           {held.value(), std::to_string(op_seq), snapshot_text, record_text(marker)})));

@@ -27,18 +27,18 @@ namespace roomcast::fleet {
 //   rc:{S}:inbox      stream: edits made on other nodes, for the owner
 //   rc:{S}:cursor     the last inbox entry the owner handled
 //   rc:{S}:out:<node> stream: the owner's answers to a node's clients
-//   rc:{S}:presence:<node>  a node's participants (presence entries), while it has any
-//   rc:{S}:nodes      set: the nodes that have served the session
-//   rc:{S}:locks      the owner's edit locks of other nodes' participants, PX 3000
+//   rc:{S}:presence   stream: each node's participants (field n the node, p
+//                     their presence entries) when they change and once a
+//                     second; the owner's also the edit locks (field l)
+//   rc:{S}:locks      the owner's edit locks, {"<client>":["m3",...]}, for the next owner
 //
 // and one set for the fleet, rc:sessions, of every session's name.
 struct session_keys {
   explicit session_keys(const std::string& session);
   std::string meta, snap, seq, log, lease, epoch, inbox, cursor;
   std::string outbox(const std::string& node) const;
-  std::string presence(const std::string& node) const;  // a node's participants, PX 3000
-  std::string nodes;                                    // set: the nodes that have served the session
-  std::string locks;  // {"<client>":["m3",...]}: what the owner holds for other nodes' participants
+  std::string presence;  // stream: every node's participants
+  std::string locks;     // {"<client>":["m3",...]}: the locks the owner holds
 };
 inline const std::string sessions_key = "rc:sessions";
 

@@ -64,18 +64,24 @@ http::message_generator file_response(const request& req, bool https, const std:
 std::string metrics_text(const metrics& stats, const api_context& api) {
   std::string out = stats.exposition();
   if (!api.state) return out;
-  bool described = false;
+  std::string owners, presence;
   for (const auto& s : api.state->shared.sessions()) {
     const auto info = s->info();
     if (!info.fleet) continue;
-    if (!described) {
-      out.append("# HELP roomcast_session_owner Whether this node owns the session (fleet mode).\n");
-      out.append("# TYPE roomcast_session_owner gauge\n");
-      described = true;
-    }
-    out.append("roomcast_session_owner{session=\"").append(s->name()).append("\"} ");
-    out.append(info.owner ? "1\n" : "0\n");
+    const std::string label = "{session=\"" + s->name() + "\"} ";
+    owners.append("roomcast_session_owner").append(label).append(info.owner ? "1\n" : "0\n");
+    presence.append("roomcast_fleet_presence_messages_total")
+        .append(label)
+        .append(std::to_string(s->fleet_presence_messages()))
+        .append("\n");
   }
+  if (owners.empty()) return out;
+  out.append("# HELP roomcast_session_owner Whether this node owns the session (fleet mode).\n");
+  out.append("# TYPE roomcast_session_owner gauge\n").append(owners);
+  out.append(
+      "# HELP roomcast_fleet_presence_messages_total Presence messages of other nodes read for the session "
+      "(fleet mode).\n");
+  out.append("# TYPE roomcast_fleet_presence_messages_total counter\n").append(presence);
   return out;
 }
 

@@ -369,10 +369,7 @@ void level_session::publish_scene() {
 
 void level_session::broadcast_presence() {
   presence_pace_.ran();
-  if (fleet_) {
-    fleet_->link().set_local_presence(json::serialize(participants_.own_json()));
-    if (fleet_->owner()) fleet_->link().set_remote_locks(remote_locks_json());
-  }
+  if (fleet_) share_presence();
   participants_.send_all(std::make_shared<const std::string>(participants_.presence_message()), true);
 }
 
@@ -391,6 +388,8 @@ void level_session::schedule_avatars() {
     if (self->stopped_) return;
     self->avatar_pace_.ran();
     self->publish_scene();
+    // Other nodes draw the avatars as often as this one does.
+    if (self->fleet_) self->share_presence();
   });
 }
 

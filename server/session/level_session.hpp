@@ -137,6 +137,9 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // The session's editor and viewer tokens; thread-safe.
   const session_tokens& tokens() const { return tokens_; }
   summary info() const;
+  // Fleet mode: how many presence messages of other nodes this node has
+  // read for the session (their avatars' moves); safe from any thread.
+  std::uint64_t fleet_presence_messages() const;
 
   // Builds the scene again from the asset store (after an asset file was
   // replaced and the store forgot it), so that everyone sees the new file;
@@ -201,8 +204,10 @@ class level_session : public std::enable_shared_from_this<level_session> {
   // The edit pipeline (level_session_edits.cpp).
   void do_edit(participant& p, const boost::json::object& op, std::optional<std::uint32_t> re);
   void do_undo(participant& p, bool redo, std::optional<std::uint32_t> re);
-  std::optional<std::uint64_t> commit(participant& p, level::applied_edit& a,
-                                      std::optional<std::uint32_t> re);
+  // `step`: what the op does to p's undo history (journal_record::step).
+  std::optional<std::uint64_t> commit(participant& p, level::applied_edit& a, std::optional<std::uint32_t> re,
+                                      const std::string& step);
+  void commit_edit(participant& p, level::applied_edit& a, std::optional<std::uint32_t> re);
   // What commits an op whose scene is built: the owner's limits and op log,
   // or, for an op already in the log (a replica's), nothing to refuse.
   using commit_step = std::function<std::optional<op_refusal>(const render::scene& built)>;
@@ -249,10 +254,11 @@ class level_session : public std::enable_shared_from_this<level_session> {
   void on_outbox(std::vector<fleet::outbox_entry> entries);
   void on_others_presence(const boost::json::array& others);
   void on_locks(const boost::json::object& table);
-  std::string remote_locks_json() const;
+  std::string locks_json() const;
+  void share_presence();
   void apply_logged(const level::journal_record& r);
   void resync(bool new_level, const std::string& by);
-  void become_owner(fleet::lease held, std::uint64_t op_seq);
+  void become_owner(fleet::lease held, std::uint64_t op_seq, const boost::json::object& locks);
   void lose_ownership(const std::string& why);
 
   // What clients see.
@@ -311,13 +317,16 @@ class level_session : public std::enable_shared_from_this<level_session> {
   paced_timer presence_pace_;
   paced_timer avatar_pace_;
 
-  // Fleet mode: the owner's participants of other nodes (their undo steps), by client id.
+  // Fleet mode: the participants of other nodes, by client id: their undo
+  // steps (every node keeps them, from the log) and, on the owner, their locks.
   struct remote_participant {
     participant who;
     std::string node;
     bool seen = false;  // in its node's presence: when it is not any more, its locks go
   };
   std::map<std::string, remote_participant> remote_;
+  remote_participant& remote_of(const std::string& client, const std::string& name, const std::string& node);
+  void follow_step(const level::journal_record& r, const level::applied_edit& a);
   std::string inbox_done_ = "0-0";    // the last inbox entry handled as the owner
   std::uint64_t tokens_version_ = 0;  // of the fleet's tokens this node has
 };

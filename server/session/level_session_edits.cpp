@@ -95,7 +95,18 @@ void level_session::do_edit(participant& p, const json::object& op, std::optiona
   auto& a = std::get<level::applied_edit>(r);
   if (auto held = lock_refusal(p, a)) return reply_error(p, error_kind::locked, *held, re);
   ids_ = std::move(ids);
-  if (const auto seq = commit(p, a, re)) history_.edited(p.steps, author(p), a, *seq, lock_hold(p, a));
+  commit_edit(p, a, re);
+}
+
+// p's edit `a` committed as a step of p's history: a step of its own, or
+// part of p's last one. The record says which, so that a fleet's replicas
+// keep everyone's steps as the owner does (and one that becomes the owner
+// can undo them).
+void level_session::commit_edit(participant& p, level::applied_edit& a, std::optional<std::uint32_t> re) {
+  const std::uint64_t hold = lock_hold(p, a);
+  const bool merge = history_.would_merge(p.steps, author(p), a, hold);
+  if (const auto seq = commit(p, a, re, merge ? "merge" : "edit"))
+    history_.edited(p.steps, author(p), a, *seq, hold, merge);
 }
 
 // Undo applies the inverse of the participant's last edit as a new op, so
@@ -119,7 +130,7 @@ void level_session::do_undo(participant& p, bool redo, std::optional<std::uint32
     return reply_error(p, error_kind::locked, what + " refused: " + *held, re);
   }
   ids_ = std::move(ids);
-  if (const auto seq = commit(p, a, re)) history_.undone(p.steps, author(p), redo, a, *seq);
+  if (const auto seq = commit(p, a, re, what)) history_.undone(p.steps, author(p), redo, a, *seq);
 }
 
 // Why `a` may not be made by `p`: an object of it someone else holds.
@@ -198,7 +209,7 @@ void level_session::schedule_lock_expiry() {
 // number, or nothing when it was refused (then nothing changed, and the
 // sender was told). `a.level` is moved away.
 std::optional<std::uint64_t> level_session::commit(participant& p, level::applied_edit& a,
-                                                   std::optional<std::uint32_t> re) {
+                                                   std::optional<std::uint32_t> re, const std::string& step) {
   const auto refused =
       apply_and_publish(a, p.id, re, [&](const render::scene& built) -> std::optional<op_refusal> {
         auto over = level::over_level_triangles(built, max_level_triangles_);
@@ -206,7 +217,8 @@ std::optional<std::uint64_t> level_session::commit(participant& p, level::applie
         if (over)
           return op_refusal{error_kind::too_large,
                             std::string(level::op_name(a.op).value_or("edit")) + ": " + *over};
-        return log_->append({op_seq_ + 1, p.id, a.op, re, p.name, now_ms()});
+        level::journal_record record{op_seq_ + 1, p.id, a.op, re, p.name, now_ms(), step};
+        return log_->append(std::move(record));
       });
   if (!refused) return op_seq_;
   reply_error(p, refused->kind, refused->message, re);
@@ -258,7 +270,7 @@ void level_session::make_current(level::applied_edit& a, render::scene scene, co
 // Commits op number op_seq_ + 1 to the op log; false (the sender told)
 // when it is refused.
 bool level_session::journal(const participant& p, const json::object& op, std::optional<std::uint32_t> re) {
-  auto refused = log_->append({op_seq_ + 1, p.id, op, re, p.name, now_ms()});
+  auto refused = log_->append({op_seq_ + 1, p.id, op, re, p.name, now_ms(), ""});
   if (refused) reply_error(p, refused->kind, refused->message, re);
   return !refused;
 }

@@ -44,7 +44,9 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
     };
   };
   fleet_link::handlers h;
-  h.on_owner = on_strand([](level_session& s, fleet::lease l, std::uint64_t seq) { s.become_owner(l, seq); });
+  h.on_owner = on_strand([](level_session& s, fleet::lease l, std::uint64_t seq, json::object locks) {
+    s.become_owner(l, seq, locks);
+  });
   h.on_demoted = on_strand([](level_session& s) { s.lose_ownership("the lease lapsed"); });
   h.on_records = on_strand([](level_session& s, std::vector<level::journal_record> records) {
     for (const auto& r : records) s.apply_logged(r);
@@ -73,6 +75,10 @@ void level_session::join_fleet(fleet_settings settings, std::uint64_t op_seq, st
     summary_.fleet = true;
   }
   fleet_->link().start();
+}
+
+std::uint64_t level_session::fleet_presence_messages() const {
+  return fleet_ ? fleet_->link().presence_received() : 0;
 }
 
 // A new link is made in Redis first, whichever node is asked (the tokens
@@ -136,25 +142,21 @@ void level_session::on_inbox(std::vector<fleet::inbox_entry> entries, bool backl
     if (!fleet_->owner() || stopped_) return;                  // the next owner reads them from the cursor
     if (!fleet::stream_id_after(e.id, inbox_done_)) continue;  // read already, in become_owner
     inbox_done_ = e.id;
-    auto [it, added] = remote_.try_emplace(e.client);
-    remote_participant& r = it->second;
-    if (added) {
-      r.who.id = e.client;
-      r.who.role = participant_role::editor;  // the node it came from let an editor send it
-      r.node = e.node;
-    }
-    r.who.name = e.name;
+    // This node's own participant (a request it sent while a replica) is
+    // itself, with its undo steps; another node's is its record here.
+    participant* local = e.node == fleet_->link().settings().node ? participants_.find(e.client) : nullptr;
+    participant& who = local ? *local : remote_of(e.client, e.name, e.node).who;
     fleet_->handling_inbox(e.id);
     if (!e.kind.empty()) {
       const auto ids = lock_ids(e.op);
-      // Lock requests sent before this node owned the session are dropped
-      // with the locks the last owner held.
-      if (e.kind == "lock" && ids && !backlog) take_lock(r.who, *ids, e.re);
-      if (e.kind == "unlock" && edit_locks::unlock(r.who, ids ? &*ids : nullptr)) schedule_presence();
+      // Lock requests sent before this node owned the session were the
+      // last owner's to decide: the locks it held come from the shared state.
+      if (e.kind == "lock" && ids && !backlog) take_lock(who, *ids, e.re);
+      if (e.kind == "unlock" && edit_locks::unlock(who, ids ? &*ids : nullptr)) schedule_presence();
     } else if (const std::string& off = log_->read_only(); !off.empty())
-      reply_error(r.who, error_kind::read_only, off, e.re);
+      reply_error(who, error_kind::read_only, off, e.re);
     else
-      dispatch_edit(r.who, e.op, e.re);
+      dispatch_edit(who, e.op, e.re);
     fleet_->handling_inbox("");
   }
 }
@@ -199,8 +201,42 @@ void level_session::apply_logged(const level::journal_record& r) {
   if (refused) {
     spdlog::error("session {}: op {} from the log cannot be shown here: {}", name_, r.op_seq,
                   refused->message);
-    resync(false, r.by);
+    return resync(false, r.by);
   }
+  follow_step(r, a);
+}
+
+// A replica keeps everyone's undo steps as the owner does, by what each
+// record says it did to its maker's history, so that whichever node owns
+// the session next can undo them: its own participants' in their
+// participant, other nodes' in remote_.
+void level_session::follow_step(const level::journal_record& r, const level::applied_edit& a) {
+  if (r.step.empty()) return;
+  level::undo_stacks* steps = nullptr;
+  if (participant* p = participants_.find(r.by))
+    steps = &p->steps;
+  else
+    steps = &remote_of(r.by, r.name, "").who.steps;
+  const level::history_author by{r.by, r.name};
+  if (r.step == "undo" || r.step == "redo")
+    history_.undone_elsewhere(*steps, by, r.step == "redo", a, r.op_seq);
+  else
+    history_.edited(*steps, by, a, r.op_seq, 0, r.step == "merge");
+}
+
+// The owner's (or a replica's) record of a participant of another node.
+level_session::remote_participant& level_session::remote_of(const std::string& client,
+                                                            const std::string& name,
+                                                            const std::string& node) {
+  auto [it, added] = remote_.try_emplace(client);
+  remote_participant& r = it->second;
+  if (added) {
+    r.who.id = client;
+    r.who.role = participant_role::editor;  // the node it came from let an editor send it
+  }
+  if (!name.empty()) r.who.name = name;
+  if (!node.empty()) r.node = node;
+  return r;
 }
 
 // The session's state read again from Redis: after a gap in the log (a
@@ -232,6 +268,10 @@ void level_session::resync(bool new_level, const std::string& by) {
   ids_ = ids;
   op_seq_ = r.op_seq;
   op_history_.rebase(op_seq_, level_);  // the ops in between were not seen here
+  // Nor were their undo steps: everyone's steps before them may name
+  // objects those ops changed or removed.
+  for (participant& p : participants_.list()) p.steps.clear();
+  for (auto& entry : remote_) entry.second.who.steps.clear();
   fleet_->link().followed_to(op_seq_);
   if (new_level) {
     saved_ = level_;
@@ -291,22 +331,46 @@ void level_session::on_locks(const json::object& table) {
   if (changed) schedule_presence();
 }
 
-std::string level_session::remote_locks_json() const {
+// Every lock the owner holds, this node's participants' and other nodes':
+// what replicas show and the next owner takes over.
+std::string level_session::locks_json() const {
   json::object table;
-  for (const auto& [id, r] : remote_) {
-    if (r.who.locks.empty()) continue;
-    json::array& list = table[id].emplace_array();
-    for (const held_lock& l : r.who.locks) list.push_back(json::value(l.object));
-  }
+  const auto add = [&](const participant& p) {
+    if (p.locks.empty()) return;
+    json::array& list = table[p.id].emplace_array();
+    for (const held_lock& l : p.locks) list.push_back(json::value(l.object));
+  };
+  for (const participant& p : participants_.list()) add(p);
+  for (const auto& entry : remote_) add(entry.second.who);
   return json::serialize(table);
 }
 
-void level_session::become_owner(fleet::lease held, std::uint64_t op_seq) {
+// This node's participants, and as the owner the locks, for the other nodes.
+void level_session::share_presence() {
+  fleet_->link().set_local_presence(json::serialize(participants_.own_json()),
+                                    fleet_->owner() ? locks_json() : std::string());
+}
+
+void level_session::become_owner(fleet::lease held, std::uint64_t op_seq, const json::object& locks) {
   if (stopped_) return;
   if (op_seq_ != op_seq) resync(false, "");
   fleet_->own(held, op_seq_);
-  // The last owner's locks are dropped; holders take them again.
+  // The last owner's locks go on, each a hold of its own, renewed now (a
+  // holder that is gone lets them fall idle); an object that is gone is
+  // nobody's.
   for (participant& p : participants_.list()) p.locks.clear();
+  for (auto& entry : remote_) entry.second.who.locks.clear();
+  for (const auto& [client, ids] : locks) {
+    if (!ids.is_array()) continue;
+    std::vector<std::string> objects;
+    for (const json::value& id : ids.as_array())
+      if (id.is_string() && has_object(std::string(id.get_string()))) objects.emplace_back(id.get_string());
+    if (objects.empty()) continue;
+    const std::string id(client);
+    participant* p = participants_.find(id);
+    locks_.lock(p ? *p : remote_of(id, "", "").who, objects);
+  }
+  schedule_lock_expiry();
   schedule_presence();
   {
     std::lock_guard lock(summary_mutex_);
@@ -333,11 +397,10 @@ void level_session::lose_ownership(const std::string& why) {
   spdlog::warn("session {}: this node no longer owns it ({}); it follows the log from op {}", name_, why,
                op_seq_);
   fleet_->disown(op_seq_);
-  // Other nodes' participants (their undo steps) go, but not before the
-  // edit being handled, which may be one of theirs, is answered.
-  asio::post(strand_, [self = shared_from_this()] {
-    if (!self->fleet_->owner()) self->remote_.clear();
-  });
+  // The locks this node held go with the lease (the next owner takes
+  // them over from the fleet's shared state); everyone's undo steps stay,
+  // kept from the log as a replica keeps them.
+  for (auto& entry : remote_) entry.second.who.locks.clear();
   std::lock_guard lock(summary_mutex_);
   summary_.owner = false;
 }

@@ -135,7 +135,7 @@ void level_session::do_restore(participant& p, const json::object& op, std::opti
   if (auto held = lock_refusal(p, a))
     return reply_error(p, error_kind::locked, label + " refused: " + *held, re);
   ids_ = std::move(ids);
-  if (const auto seq = commit(p, a, re)) history_.edited(p.steps, author(p), a, *seq, lock_hold(p, a));
+  commit_edit(p, a, re);
 }
 
 }  // namespace roomcast::server

@@ -55,7 +55,7 @@ level::level_doc small_level() {
 }
 
 level::journal_record record(std::uint64_t seq, double ambient) {
-  return {seq, "c1", json::object{{"op", "set_ambient"}, {"ambient", ambient}}, std::nullopt, "", 0};
+  return {seq, "c1", json::object{{"op", "set_ambient"}, {"ambient", ambient}}, std::nullopt, "", 0, ""};
 }
 
 // A folder with a snapshot at op 0 and records 1..n (ambient 0.1, 0.2, ...).

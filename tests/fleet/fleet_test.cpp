@@ -6,6 +6,7 @@
 // node, and an edit lock taken on one node holding on all.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
 #include <boost/json.hpp>
@@ -52,7 +53,10 @@ class fleet_test : public ::testing::Test {
         if (text(*m, "type") == "applied" && m->contains("re") && m->at("re").to_number<int>() == seq)
           return m;
         if (text(*m, "type") == "error" && text(*m, "code") == "unavailable") break;
-        if (text(*m, "type") == "error") return std::nullopt;
+        if (text(*m, "type") == "error") {
+          std::printf("refused: %s\n", json::serialize(*m).c_str());
+          return std::nullopt;
+        }
       }
       std::this_thread::sleep_for(100ms);
     }
@@ -399,6 +403,120 @@ TEST_F(fleet_test, an_edit_lock_taken_on_one_node_holds_on_every_node) {
   b_node.reset();
   EXPECT_TRUE(
       edit_until_unlocked(ann, ann_id, R"({"op":"update_model","id":"m1","position":[5,0,0]})", seq_a));
+}
+
+// Every node keeps everyone's undo steps from the log, as the owner decided
+// them (two quick moves of one object are one step): the node that owns the
+// session next undoes the right one.
+TEST_F(fleet_test, an_undo_after_ownership_moves_undoes_the_right_step) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  peer bob(b_node->port());
+  const std::string bob_id = bob.join(b_node->editor_token(), "Bob");
+  ASSERT_FALSE(bob_id.empty());
+  int seq = 0;
+  ASSERT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.4})", seq)) << "rc1 owns it";
+  bob.edit(R"({"op":"update_model","id":"m1","position":[1,0,0]})", ++seq);
+  ASSERT_TRUE(bob.next("applied"));
+  bob.edit(R"({"op":"update_model","id":"m1","position":[2,0,0]})", ++seq);
+  ASSERT_TRUE(bob.next("applied"));
+
+  a_node.reset();  // the owner goes: rc2 owns the session, and decides Bob's undo
+  auto undone = edit_until_applied(bob, R"({"op":"undo"})", seq);
+  ASSERT_TRUE(undone) << "rc2 owns the session and undoes";
+  EXPECT_EQ(text(*undone, "by"), bob_id);
+  const json::object& op = undone->at("op").as_object();
+  EXPECT_EQ(text(op, "op"), "update_model");
+  EXPECT_EQ(op.at("position"), (json::array{0, 0, 0})) << "both moves were one step: m1 back where it began";
+  bob.edit(R"({"op":"undo"})", ++seq);
+  auto second = bob.next("applied");
+  ASSERT_TRUE(second);
+  EXPECT_EQ(text(second->at("op").as_object(), "op"), "set_ambient");
+  EXPECT_EQ(second->at("op").at("ambient"), json::value(0.3));
+  // And the redo of it, then nothing more to undo than the move.
+  bob.edit(R"({"op":"redo"})", ++seq);
+  auto redone = bob.next("applied");
+  ASSERT_TRUE(redone);
+  EXPECT_EQ(redone->at("op").at("ambient"), json::value(0.4));
+  bob.edit(R"({"op":"undo"})", ++seq);
+  ASSERT_TRUE(bob.next("applied"));
+  bob.edit(R"({"op":"undo"})", ++seq);
+  auto none = bob.next("error");
+  ASSERT_TRUE(none);
+  EXPECT_EQ(text(*none, "message"), "undo: nothing to undo");
+}
+
+// The owner's locks are in the fleet's shared state: the next owner takes
+// them over, so a lock held through the move still refuses everyone else.
+TEST_F(fleet_test, a_lock_held_through_an_ownership_move_still_refuses_another_editor) {
+  const auto no_idle = [](server_options& o) { o.lock_idle = std::chrono::hours(1); };
+  auto a_node = node("rc1", no_idle);
+  auto b_node = node("rc2", no_idle);
+  auto c_node = node("rc3", no_idle);
+  peer bob(b_node->port()), cat(c_node->port());
+  const std::string bob_id = bob.join(b_node->editor_token(), "Bob");
+  const std::string cat_id = cat.join(c_node->editor_token(), "Cat");
+  ASSERT_FALSE(bob_id.empty() || cat_id.empty());
+  int seq_b = 0, seq_c = 0;
+  ASSERT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.4})", seq_b)) << "rc1 owns it";
+  bob.send(json::object{{"type", "lock"}, {"seq", ++seq_b}, {"ids", json::array{"m1"}}});
+  ASSERT_TRUE(shows_lock(cat, bob_id, "m1")) << "rc3 is shown the lock rc1 holds for Bob";
+
+  a_node.reset();  // the owner goes; rc2 or rc3 owns the session next
+  // Cat's edit is refused for Bob's lock by the new owner, whichever it is.
+  const auto deadline = std::chrono::steady_clock::now() + test::long_wait;
+  std::optional<json::object> answer;
+  while (std::chrono::steady_clock::now() < deadline) {
+    cat.edit(R"({"op":"update_model","id":"m1","position":[3,0,0]})", ++seq_c);
+    for (;;) {
+      answer = cat.next_text(5s);
+      if (!answer || (answer->contains("re") && answer->at("re").to_number<int>() == seq_c)) break;
+    }
+    if (answer && !(text(*answer, "type") == "error" && text(*answer, "code") == "unavailable")) break;
+    std::this_thread::sleep_for(100ms);
+  }
+  ASSERT_TRUE(answer) << "the session has a new owner";
+  EXPECT_EQ(text(*answer, "type"), "error");
+  EXPECT_EQ(text(*answer, "code"), "locked");
+  EXPECT_EQ(text(*answer, "message"), "m1 is being edited by Bob");
+  // The holder edits it, and once it lets go, Cat may.
+  bob.edit(R"({"op":"update_model","id":"m1","position":[1,0,0]})", ++seq_b);
+  auto held = bob.next("applied");
+  ASSERT_TRUE(held);
+  EXPECT_EQ(text(*held, "by"), bob_id);
+  bob.send(json::object{{"type", "unlock"}});
+  EXPECT_TRUE(
+      edit_until_unlocked(cat, cat_id, R"({"op":"update_model","id":"m1","position":[4,0,0]})", seq_c));
+}
+
+// Presence goes over a stream that wakes every node's reader: a camera
+// turning on one node moves its avatar on another as often as the node
+// draws avatars, far more than the 20 times a second asked.
+TEST_F(fleet_test, another_nodes_avatar_moves_at_least_20_times_a_second) {
+  auto a_node = node("rc1");
+  auto b_node = node("rc2");
+  peer ann(a_node->port()), bob(b_node->port());
+  ASSERT_FALSE(ann.join(a_node->editor_token(), "Ann").empty());
+  ASSERT_FALSE(bob.join(b_node->editor_token(), "Bob").empty());
+  const auto received = [&] {
+    const std::string body = test::http_request(b_node->port(), "/metrics").body;
+    const std::string key = "roomcast_fleet_presence_messages_total{session=\"lobby\"} ";
+    const auto at = body.find(key);
+    return at == std::string::npos ? -1.0 : std::stod(body.substr(at + key.size()));
+  };
+  ASSERT_GE(received(), 0.0) << "rc2's /metrics counts presence messages";
+  std::this_thread::sleep_for(500ms);
+  const double before = received();
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < 2s) {
+    ann.send(json::object{{"type", "look"}, {"dyaw", 2}, {"dpitch", 0}});
+    (void)ann.frames_within(15ms);
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // Less one message a second: a node says it lives once a second, moving or not.
+  const double rate = (received() - before) / seconds - 1.0;
+  std::printf("another node's avatar: %.1f moves a second\n", rate);
+  EXPECT_GE(rate, 20.0);
 }
 
 TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_refuses_edits) {

@@ -18,7 +18,8 @@ using std::chrono::milliseconds;
 level::journal_record record(std::uint64_t seq, double x) {
   return {
       seq, "rc1-c1", json::object{{"op", "update_model"}, {"id", "m1"}, {"position", json::array{x, 0, 0}}},
-      7,   "",       0};
+      7,   "",       0,
+      ""};
 }
 
 std::string snapshot_at(std::uint64_t seq, const std::string& name) {

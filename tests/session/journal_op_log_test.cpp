@@ -31,7 +31,7 @@ class JournalOpLog : public ::testing::Test {
     return read_file(folder() / "journal");
   }
   static level::journal_record record(std::uint64_t op_seq, std::optional<std::uint32_t> re) {
-    return {op_seq, "c1", boost::json::object{{"op", "set_ambient"}, {"ambient", 0.5}}, re, "", 0};
+    return {op_seq, "c1", boost::json::object{{"op", "set_ambient"}, {"ambient", 0.5}}, re, "", 0, ""};
   }
 
   temp_dir dir_;

@@ -47,7 +47,8 @@ class Persistence : public ::testing::Test {
     return read_all(folder() / "journal");
   }
   level::journal_record record(std::uint64_t op_seq) const {
-    return {op_seq, "c1", boost::json::object{{"op", "set_ambient"}, {"ambient", 0.5}}, std::nullopt, "", 0};
+    return {op_seq, "c1", boost::json::object{{"op", "set_ambient"}, {"ambient", 0.5}}, std::nullopt, "",
+            0,      ""};
   }
   // Op number op_seq as the session writes it: the record, then the snapshot policy.
   bool op(std::uint64_t op_seq) {
