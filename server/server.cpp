@@ -124,8 +124,8 @@ result<std::shared_ptr<level_session>> server::load_session(const std::string& s
     relative = where.file.lexically_relative(assets.root()).generic_string();
   }
   const level::level_doc first = next.level;
-  auto s = std::make_shared<level_session>(ioc_, session, std::move(next), state_.stats, assets, level_file,
-                                           std::move(tokens));
+  auto s = std::make_shared<level_session>(session_context(), session, std::move(next), state_.stats, assets,
+                                           level_file, std::move(tokens));
   s->set_max_level_triangles(options_.max_level_triangles);
   s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
@@ -214,8 +214,9 @@ result<server::rebuilt> server::rebuild_session(level::stored_session stored, to
   // work); edits that add to it are refused.
   auto opened = level::open_session_level(r.level, "the level", *assets_, std::nullopt);
   if (auto* f = std::get_if<level::open_failure>(&opened)) return error{f->message};
-  auto s = std::make_shared<level_session>(ioc_, name, std::move(std::get<level::session_level>(opened)),
-                                           state_.stats, *assets_, level_file, std::move(tokens));
+  auto s = std::make_shared<level_session>(session_context(), name,
+                                           std::move(std::get<level::session_level>(opened)), state_.stats,
+                                           *assets_, level_file, std::move(tokens));
   s->set_max_level_triangles(options_.max_level_triangles);
   s->set_lock_idle(options_.lock_idle);
   s->set_link_base(options_.public_url);
@@ -397,12 +398,18 @@ result<bool> server::start() {
   state_.node_id = node_id_of(options_);
   state_.stats.node = state_.node_id;
   if (auto fleet = fleet_options(); !fleet) return fleet.err();
+  if (fleet_) start_fleet_threads();
   // In fleet mode every session's state is in Redis, not in the state folder.
   if (!options_.state_dir.empty() && !fleet_) recover_sessions();
   if (auto opened = open_first_session(); !opened) return opened;
-  if (fleet_)
-    state_.open_shared_session = [this](const std::string& name) { return open_shared_session(name); };
-  if (fleet_) net_.fleet_sessions = [f = *fleet_] { return list_fleet_sessions(f); };
+  if (fleet_) {
+    state_.open_shared_session = [this](const std::string& name,
+                                        std::function<void(std::shared_ptr<level_session>)> done) {
+      asio::post(fleet_ioc_, [this, name, done = std::move(done)] { done(open_shared_session(name)); });
+    };
+    net_.fleet_sessions = [f = *fleet_] { return list_fleet_sessions(f); };
+    net_.off_io = [this](std::function<void()> work) { asio::post(fleet_ioc_, std::move(work)); };
+  }
   net_.create_session = [this](std::string level, std::optional<std::string> name) {
     return create_session(std::move(level), std::move(name));
   };
@@ -482,6 +489,7 @@ void server::wait() {
   for (auto& t : threads_)
     if (t.joinable()) t.join();
   threads_.clear();
+  stop_fleet_threads();
   if (state_.renderer) state_.renderer->stop();
   if (thumbnails_) thumbnails_->stop();
 }

@@ -159,6 +159,10 @@ class server {
                                                        const std::optional<level::level_location>& level,
                                                        token_pair tokens, error_kind& code);
   std::shared_ptr<level_session> open_shared_session(const std::string& name);
+  // Where sessions run: in fleet mode fleet_ioc_, else ioc_.
+  boost::asio::io_context& session_context() { return fleet_ ? fleet_ioc_ : ioc_; }
+  void start_fleet_threads();
+  void stop_fleet_threads();
   result<std::shared_ptr<level_session>> fleet_new_session(const std::string& name,
                                                            const level::level_location& where, bool named,
                                                            error_kind& code);
@@ -179,6 +183,12 @@ class server {
   std::shared_ptr<listener> listener_;
   std::shared_ptr<tls_files> tls_;
   std::vector<std::thread> threads_;
+  // Fleet mode: the sessions' strands and every call that waits on Redis
+  // (opening a session, listing the fleet's) run here, on threads of their
+  // own, so that a slow Redis never holds an I/O thread.
+  boost::asio::io_context fleet_ioc_;
+  std::optional<boost::asio::executor_work_guard<boost::asio::io_context::executor_type>> fleet_work_;
+  std::vector<std::thread> fleet_threads_;
   std::atomic<bool> stopping_{false};
   std::chrono::steady_clock::time_point stop_deadline_{};
   std::uint16_t port_ = 0;

@@ -95,6 +95,34 @@ result<bool> server::wait_for_redis(const fleet_settings& f) {
   }
 }
 
+namespace {
+
+// Threads that may wait on Redis: each session's strand waits for its
+// appends there, and several sessions (and openings, and listings) may wait
+// at once.
+constexpr int fleet_thread_count = 4;
+
+}  // namespace
+
+void server::start_fleet_threads() {
+  fleet_work_.emplace(fleet_ioc_.get_executor());
+  for (int i = 0; i < fleet_thread_count; ++i) fleet_threads_.emplace_back([this] { fleet_ioc_.run(); });
+}
+
+// After the I/O threads have ended: the sessions' last steps (each one's
+// snapshot to Redis) run out, for at most a few seconds more.
+void server::stop_fleet_threads() {
+  if (!fleet_work_) return;
+  fleet_work_.reset();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (!fleet_ioc_.stopped() && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  fleet_ioc_.stop();
+  for (auto& t : fleet_threads_)
+    if (t.joinable()) t.join();
+  fleet_threads_.clear();
+}
+
 // --redis and --node-id: fleet mode's settings.
 result<bool> server::fleet_options() {
   if (options_.redis.empty()) return true;

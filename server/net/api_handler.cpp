@@ -387,6 +387,10 @@ bool is_api_target(std::string_view target) {
   return target_path(target).starts_with("/api/");
 }
 
+bool waits_on_fleet(const http_request_header& req) {
+  return target_path(req.target()) == "/api/sessions";
+}
+
 bool is_upload_request(const http_request_header& req) {
   return (req.method() == http::verb::post || req.method() == http::verb::put) &&
          target_path(req.target()) == "/api/assets";

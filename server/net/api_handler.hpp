@@ -52,6 +52,9 @@ struct api_context {
 using http_request_header = boost::beast::http::request_header<>;
 
 bool is_api_target(std::string_view target);
+// Whether answering `req` waits on Redis in fleet mode (the session
+// listing, a new session): it is answered off the I/O threads.
+bool waits_on_fleet(const http_request_header& req);
 
 // True for POST and PUT /api/assets, the routes whose body may be large.
 bool is_upload_request(const http_request_header& req);

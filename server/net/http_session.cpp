@@ -125,6 +125,17 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
           });
         });
   }
+  if (api_request_ && state_.off_io && waits_on_fleet(req)) {
+    auto held = std::make_shared<http::request<http::string_body>>(parser_->release());
+    return state_.off_io([self = shared_from_this(), held, keep_alive, api = api()] {
+      auto res = std::make_shared<http::message_generator>(
+          handle_http_request(std::move(*held), self->state_.web_root, self->state_.shared.stats, api));
+      asio::post(self->stream_.get_executor(), [self, keep_alive, res] {
+        beast::async_write(self->stream_, std::move(*res),
+                           beast::bind_front_handler(&http_session::on_write, self, keep_alive));
+      });
+    });
+  }
   beast::async_write(stream_,
                      handle_http_request(parser_->release(), state_.web_root, state_.shared.stats, api()),
                      beast::bind_front_handler(&http_session::on_write, shared_from_this(), keep_alive));

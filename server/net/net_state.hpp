@@ -70,6 +70,9 @@ struct net_state {
     std::string owner;  // the node holding its lease; empty: none now
   };
   std::function<result<std::vector<shared_session>>()> fleet_sessions;
+  // Fleet mode: runs `work` off the I/O threads, for a request that waits
+  // on Redis (waits_on_fleet). Set by the server; empty when alone.
+  std::function<void(std::function<void()> work)> off_io;
 };
 
 }  // namespace roomcast::server

@@ -285,20 +285,40 @@ bool client_session::on(hello_cmd& h, std::optional<std::uint32_t> seq) {
     return false;
   }
   auto session = state_.find_session(h.session);
-  if (!session && state_.open_shared_session) session = state_.open_shared_session(h.session);
+  if (!session && state_.open_shared_session) {
+    // Fleet mode: the session is read from Redis off the I/O threads; the
+    // hello goes on here once it is open (or known not to be).
+    phase_ = phase::joining;
+    const std::string name = h.session;
+    state_.open_shared_session(name, [self = link_.self(), this, strand = strand_, h = std::move(h),
+                                      seq](std::shared_ptr<level_session> opened) mutable {
+      asio::post(strand,
+                 [self = std::move(self), this, h = std::move(h), seq, opened = std::move(opened)]() mutable {
+                   phase_ = phase::before_hello;
+                   if (!closed_) join_session(std::move(opened), h, seq);
+                 });
+    });
+    return false;
+  }
+  join_session(std::move(session), h, seq);
+  return false;
+}
+
+void client_session::join_session(std::shared_ptr<level_session> session, hello_cmd& h,
+                                  std::optional<std::uint32_t> seq) {
   if (!session) {
     reply_error(error_kind::not_found, "hello.session: no session \"" + h.session + "\"", seq);
-    return false;
+    return;
   }
   const auto role = session->tokens().role_for(h.token);
   if (!role) {
     spdlog::info("ws: refused a hello with a wrong token");
     end(end_code::unauthorized, error_kind::unauthorized, "hello.token: not a valid token", seq);
-    return false;
+    return;
   }
   if (auto over = over_view_limit("hello", h.width, h.height)) {
     reply_error(error_kind::invalid_argument, *over, seq);
-    return false;
+    return;
   }
   stream_.start(h.width, h.height, h.takes_h264 && state_.video, h.frame_header >= 2);
   role_ = *role;
@@ -310,7 +330,6 @@ bool client_session::on(hello_cmd& h, std::optional<std::uint32_t> seq) {
                      on_joined(std::move(j));
                    });
                  });
-  return false;
 }
 
 void client_session::on_joined(level_session::joined j) {

@@ -65,6 +65,9 @@ class client_session {
   // changed what the client sees (then its camera and frames are looked at).
   void handle(client_message&& m);
   bool on(hello_cmd& h, std::optional<std::uint32_t> seq);
+  // The hello's session found (none: there is no such session): the role
+  // checked, then the join.
+  void join_session(std::shared_ptr<level_session> session, hello_cmd& h, std::optional<std::uint32_t> seq);
   bool on(key_cmd& k, std::optional<std::uint32_t> seq);
   bool on(keys_cmd& k, std::optional<std::uint32_t> seq);
   bool on(look_cmd& l, std::optional<std::uint32_t> seq);

@@ -37,9 +37,12 @@ struct server_state {
   std::uint32_t max_send_window = 16;  // the window's bound (send_window)
   bool video = true;                   // clients that decode H.264 get the video stream (off: --no-video)
   std::unique_ptr<render_pool> renderer;
-  // Fleet mode: opens here a session another node made (none: no such
-  // session in the fleet either). Set by the server; empty when alone.
-  std::function<std::shared_ptr<level_session>(const std::string& name)> open_shared_session;
+  // Fleet mode: opens here a session another node made, off the calling
+  // thread (it waits on Redis); `done` gets it, or none when the fleet has
+  // no such session, on a thread of the server's. Set by the server; empty
+  // when alone.
+  std::function<void(const std::string& name, std::function<void(std::shared_ptr<level_session>)> done)>
+      open_shared_session;
 
   std::shared_ptr<level_session> find_session(const std::string& name) const {
     std::lock_guard lock(mutex_);

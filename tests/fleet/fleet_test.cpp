@@ -6,14 +6,18 @@
 // node, and an edit lock taken on one node holding on all.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <random>
+#include <thread>
 
 #include <boost/json.hpp>
 
 #include "tests/e2e/peer.hpp"
 #include "tests/e2e/server_test_support.hpp"
 #include "tests/fleet/redis_process.hpp"
+#include "tests/fleet/slow_link.hpp"
 
 namespace roomcast::server {
 namespace {
@@ -517,6 +521,66 @@ TEST_F(fleet_test, another_nodes_avatar_moves_at_least_20_times_a_second) {
   const double rate = (received() - before) / seconds - 1.0;
   std::printf("another node's avatar: %.1f moves a second\n", rate);
   EXPECT_GE(rate, 20.0);
+}
+
+// Every call that waits on Redis runs off the I/O threads. With Redis
+// 200 ms a round trip away (100 ms each way, through a slow proxy), a node
+// with one I/O thread answers /healthz at once all along while its clients
+// edit, open a session it has not got, and list and make sessions.
+TEST_F(fleet_test, a_slow_redis_never_stalls_an_io_thread) {
+  auto a_node = node("rc1");
+  const std::string body = R"({"level":"default"})";
+  auto other =
+      test::http_call(a_node->port(), "POST", "/api/sessions?session=other", body, a_node->admin_token());
+  ASSERT_EQ(other.status, 201) << other.body;
+  const std::string other_link = text(json::parse(other.body).as_object(), "editor_link");
+
+  test::slow_link slow(redis_->port(), 100ms);
+  auto b_node = std::make_unique<test_server>(site_, [&](server_options& o) {
+    o.redis = slow.url();
+    o.node_id = "rc2";
+    o.io_threads = 1;
+  });
+  std::atomic<bool> done{false};
+  double worst_ms = 0;
+  int probes = 0;
+  std::thread probe([&] {
+    while (!done) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto r = test::http_request(b_node->port(), "/healthz");
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      EXPECT_EQ(r.status, 200);
+      worst_ms = std::max(worst_ms, ms);
+      ++probes;
+      std::this_thread::sleep_for(10ms);
+    }
+  });
+
+  peer bob(b_node->port());
+  ASSERT_FALSE(bob.join(b_node->editor_token(), "Bob").empty());
+  int seq = 0;
+  ASSERT_TRUE(edit_until_applied(bob, R"({"op":"set_ambient","ambient":0.4})", seq));
+  for (int i = 1; i <= 3; ++i) {
+    bob.edit(R"({"op":"update_model","id":"m1","position":[)" + std::to_string(i) + ",0,0]}", ++seq);
+    ASSERT_TRUE(bob.next("applied"));
+  }
+  auto listed = test::http_call(b_node->port(), "GET", "/api/sessions", "", b_node->admin_token());
+  EXPECT_EQ(listed.status, 200) << listed.body;
+  EXPECT_NE(listed.body.find("\"other\""), std::string::npos) << listed.body;
+  auto third =
+      test::http_call(b_node->port(), "POST", "/api/sessions?session=third", body, b_node->admin_token());
+  EXPECT_EQ(third.status, 201) << third.body;
+  peer dee(b_node->port());
+  EXPECT_FALSE(dee.join(other_link.substr(other_link.find("token=") + 6), "Dee", "other").empty())
+      << "rc2 opens the session from Redis";
+  done = true;
+  probe.join();
+  std::printf("one I/O thread, Redis 200 ms away: %d probes, the slowest answered in %.1f ms\n", probes,
+              worst_ms);
+  EXPECT_GT(probes, 20);
+  // A call to Redis on the I/O thread would hold it 200 ms or more.
+  EXPECT_LT(worst_ms, 100.0);
 }
 
 TEST_F(fleet_test, the_replica_takes_over_when_the_owner_stops_and_redis_down_refuses_edits) {
