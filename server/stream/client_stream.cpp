@@ -173,8 +173,12 @@ client_stream::ack_outcome client_stream::acked(std::uint32_t frame, std::chrono
     return out;
   }
   window_.acked(frame, now, held);
+  // Frames that waited for the window while the client set the pace waited
+  // for the client: they are no sign of a slow link.
+  const bool client_paced = window_.take_client_paced();
+  const bool link_limited = std::exchange(window_blocked_, false) && !client_paced;
   rate_.update(window_.recent_min_rtt_seconds(), window_.min_rtt_seconds(),
-               window_.delivery_rate_bytes_per_second(), now, std::exchange(window_blocked_, false));
+               window_.delivery_rate_bytes_per_second(), now, link_limited);
   out.format_change = pick_format(now);
   out.report = report(now);
   // A frame that waited while the client was behind is stale once the view has

@@ -50,10 +50,18 @@ void send_window::acked(std::uint32_t frame, clock::time_point now, clock::durat
   // When the newest frame came: no earlier than it went, nor than the last ack's.
   const auto came = std::max({now - std::max(held, clock::duration{}), last->sent_at, delivered_time_});
   delivered_time_ = came;
+  held_sum_ += now - came;
+  link_sum_ += came - last->sent_at;
   // An ack that ends a stall says how long the client slept, not the link.
   if (last->frame <= stalled_upto_ || now < last->sent_at) return;
   sample(*last, bytes, came);
   update_window();
+}
+
+bool send_window::take_client_paced() {
+  const bool paced = held_sum_ > clock::duration{} && held_sum_ >= link_sum_;
+  held_sum_ = link_sum_ = {};
+  return paced;
 }
 
 double send_window::recent_min_rtt_seconds() const {

@@ -56,6 +56,12 @@ class send_window {
   // while the stream sends less than it could (the delivery rate then only
   // says what was sent).
   double burst_rate_bytes_per_second() const { return burst_rate_; }
+  // Whether the client, not the link, set the pace of the acks since the
+  // last call: it held the frames (decoding, or waiting to) at least as long
+  // as the link took to bring them. Frames that waited for the window then
+  // waited for the client, and say nothing of the link (BBR's app-limited
+  // samples, seen from the other end).
+  bool take_client_paced();
 
  private:
   struct record {
@@ -85,6 +91,9 @@ class send_window {
   clock::time_point burst_at_{};
   clock::time_point rate_round_at_{};
   double mean_frame_bytes_ = 0;
+  // Since the last take_client_paced: the time the acked frames were held by
+  // the client and the time they took on the link.
+  clock::duration held_sum_{}, link_sum_{};
 };
 
 }  // namespace roomcast::server

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <deque>
+
 #include <boost/json.hpp>
 
 #include "tests/e2e/server_test_support.hpp"
@@ -179,6 +182,62 @@ TEST_F(LyingClients, AcksOfTheSameFrameAgainAndAgainFreeNothing) {
   got = read_for(c, 1000ms, true);
   ASSERT_FALSE(got.frames.empty());
   EXPECT_EQ(got.frames.front(), last + 1);
+}
+
+// A page held to 30 frames a second by its decoder, on loopback: it acks
+// each frame once decoded, a frame every 33 ms at most (the others wait
+// their turn), saying how long it held it. The client, not the link, sets
+// the pace, so the bitrate stays what the view needs (about 950 kbit/s at
+// 640x360) instead of falling to the floor (300) as for a slow link.
+TEST(SlowDecoder, APageHeldTo30FpsByItsDecoderKeepsTheBitrateOfTheLink) {
+  tiny_site site;
+  test_server srv{site};
+  ws_client c{srv.port()};
+  ASSERT_TRUE(c.join(srv.editor_token(), 640, 360, "lobby", video_formats));
+  c.send(R"({"type":"view","format":"h264"})");
+  using clock = std::chrono::steady_clock;
+  struct frame_in {
+    std::uint32_t frame;
+    clock::time_point came;
+  };
+  std::deque<frame_in> waiting;
+  frame_in decoding{0, {}};  // frame 0: none
+  clock::time_point decoded_at{};
+  const auto start = clock::now();
+  auto keys_at = start;
+  int lowest_late = 1 << 30, reports = 0, acks = 0;
+  for (auto now = start; now < start + 8s; now = clock::now()) {
+    if (now >= keys_at) {
+      c.send(turn_key);
+      keys_at = now + 250ms;
+    }
+    if (decoding.frame != 0 && now >= decoded_at) {
+      const auto held = std::chrono::duration_cast<std::chrono::milliseconds>(now - decoding.came).count();
+      c.send(json::serialize(json::object{{"type", "ack"}, {"frame", decoding.frame}, {"held_ms", held}}));
+      ++acks;
+      decoding.frame = 0;
+    }
+    if (decoding.frame == 0 && !waiting.empty()) {
+      decoding = waiting.front();
+      waiting.pop_front();
+      decoded_at = now + 33ms;
+    }
+    auto m = c.next(2ms);
+    if (!m) continue;
+    if (m->binary) {
+      if (auto h = read_frame_header(bytes_of(m->data))) waiting.push_back({h->frame, clock::now()});
+      continue;
+    }
+    const json::object o = json::parse(m->data).as_object();
+    if (o.at("type").as_string() != "stream" || !o.contains("bitrate_kbps") || now - start < 4s) continue;
+    ++reports;
+    lowest_late = std::min(lowest_late, o.at("bitrate_kbps").to_number<int>());
+  }
+  std::printf(
+      "a page decoding 30 frames a second: %d acks in 8 s, lowest bitrate of the last 4 s %d kbit/s\n", acks,
+      lowest_late);
+  ASSERT_GT(reports, 0) << "stream reports come once a second";
+  EXPECT_GE(lowest_late, 700);
 }
 
 }  // namespace

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <deque>
+
+#include <boost/json.hpp>
+
 #include "server/stream/frame_header.hpp"
 
 namespace roomcast::server {
@@ -173,6 +177,93 @@ TEST(ClientStream, AFormatTheClientAskedForStopsThePick) {
     ASSERT_NE(s.take_frame(now + 25ms), nullptr);
     s.frame_written();
     EXPECT_EQ(s.acked(++sent, 0ms, now + 26ms).format_change, "");
+  }
+}
+
+// A walker at 1280x720 on a link of `link_kbps` (2 ms each way, one frame
+// after another) whose page takes `decode_time` a frame: each frame waits
+// its turn at the decoder and is acked when decoded, with how long the page
+// held it. The bitrate of the stream's last report after `seconds`, the
+// lowest of the last half, and what the stream sent in the last half.
+struct paced_run {
+  int last_kbps = 0, lowest_late_kbps = 0;
+  double late_sent_kbps = 0;
+};
+paced_run walk(clock::duration decode_time, int link_kbps, int seconds) {
+  client_stream s(view_settings{}, 2, 16);
+  s.start(1280, 720, true, false);
+  struct arrival {
+    std::uint32_t frame;
+    clock::time_point at;
+  };
+  std::deque<arrival> on_the_way, at_the_page;
+  std::deque<std::pair<arrival, clock::time_point>> acks;  // frame and when it came, when acked
+  clock::time_point decoder_free{}, link_free{};
+  const auto start = clock::now();
+  paced_run out;
+  out.lowest_late_kbps = 1 << 30;
+  for (auto now = start; now < start + std::chrono::seconds(seconds); now += 1ms) {
+    s.changed();  // walking: every frame is new
+    if (s.next(now).next == step::render) {
+      const stream_frame f = s.begin_frame(now, {}, false);
+      // The encoder meets its bitrate: a 60th of a second's bits a frame.
+      (void)s.rendered(now, message(std::size_t(f.bitrate_kbps) * 125 / 60));
+    }
+    if (auto m = s.take_frame(now)) {
+      if (now - start >= std::chrono::seconds(seconds) / 2)
+        out.late_sent_kbps += double(m->size()) * 8 / 1000 / (seconds / 2.0);
+      const auto h = read_frame_header(*m);
+      EXPECT_TRUE(h);
+      s.frame_written();
+      link_free = std::max(link_free, now) + std::chrono::microseconds(m->size() * 8000 / link_kbps);
+      if (h) on_the_way.push_back({h->frame, link_free + 2ms});
+    }
+    while (!on_the_way.empty() && on_the_way.front().at <= now) {
+      at_the_page.push_back(on_the_way.front());
+      on_the_way.pop_front();
+    }
+    if (!at_the_page.empty() && now >= decoder_free) {
+      decoder_free = now + decode_time;
+      acks.push_back({at_the_page.front(), decoder_free});
+      at_the_page.pop_front();
+    }
+    while (!acks.empty() && acks.front().second + 2ms <= now) {
+      const auto [frame, acked_at] = acks.front();
+      acks.pop_front();
+      const auto held = std::chrono::duration_cast<std::chrono::milliseconds>(acked_at - frame.at);
+      const std::string report = s.acked(frame.frame, held, now).report;
+      if (report.empty()) continue;
+      const auto kbps = boost::json::parse(report).as_object().at("bitrate_kbps").to_number<int>();
+      out.last_kbps = kbps;
+      if (now - start < std::chrono::seconds(seconds) / 2) continue;
+      out.lowest_late_kbps = std::min(out.lowest_late_kbps, kbps);
+    }
+  }
+  return out;
+}
+
+// BBR's app-limited samples: while the page, not the link, sets the pace
+// (it holds each frame longer than the link takes to bring it), frames that
+// wait for the window do not lower the bitrate.
+TEST(ClientStream, APageHeldTo30FpsByItsDecoderKeepsTheBitrateOfAFastLink) {
+  const paced_run run = walk(33ms, 100000, 12);
+  EXPECT_GE(run.lowest_late_kbps, 3000) << "last " << run.last_kbps;
+}
+
+// The same page decoding as fast as frames come: the stream's own bitrate.
+TEST(ClientStream, APageDecodingAtFullSpeedKeepsTheBitrate) {
+  const paced_run run = walk(4ms, 100000, 12);
+  EXPECT_GE(run.lowest_late_kbps, 3000) << "last " << run.last_kbps;
+}
+
+// A link slower than the stream still holds what the stream sends to about
+// the link's rate, with the fast page and with the slow one (which takes
+// half the frames, so its bitrate may be up to twice the link's).
+TEST(ClientStream, ALinkSlowerThanTheStreamHoldsItToTheLinkWhateverThePageDecodes) {
+  for (const auto decode : {4ms, 33ms}) {
+    const paced_run run = walk(decode, 1500, 12);
+    EXPECT_LE(run.late_sent_kbps, 1500 * 1.05) << decode.count() << " ms a frame; last " << run.last_kbps;
+    EXPECT_GE(run.late_sent_kbps, 1500 * 0.5) << decode.count() << " ms a frame; last " << run.last_kbps;
   }
 }
 
