@@ -54,6 +54,7 @@ struct options {
   double warmup = 1;
   std::string input = "key";
   int gap_ms = 50;
+  int min_gap_ms = 0;
   int timeout_ms = 2000;
   std::string url;
   std::string token;
@@ -99,7 +100,8 @@ input_kind parse_input(const std::string& s) {
   if (s == "keys") return input_kind::keys;
   if (s == "look") return input_kind::look;
   if (s == "none") return input_kind::none;
-  throw failure{"--input: expected key, keys, look or none, got \"" + s + "\""};
+  if (s == "press") return input_kind::press;
+  throw failure{"--input: expected key, keys, look, press or none, got \"" + s + "\""};
 }
 
 // ---------------------------------------------------------------------------------
@@ -323,7 +325,8 @@ void print_intro(const options& o, const run_config& cfg, const std::string& wha
 int run_input_scenario(const options& o, const run_config& cfg, const std::vector<run_plan>& plan,
                        server_process* server) {
   print_intro(o, cfg,
-              "input " + o.input + ", gap 0.." + std::to_string(o.gap_ms) + " ms" +
+              "input " + o.input + ", gap " + std::to_string(std::min(o.min_gap_ms, o.gap_ms)) + ".." +
+                  std::to_string(o.gap_ms) + " ms" +
                   (cfg.mode.empty() ? std::string() : ", mode " + cfg.mode));
   const auto results = run_all(plan, cfg, o, server, input_output);
   print_notes(results, input_output);
@@ -367,10 +370,16 @@ void add_run_options(CLI::App& app, options& o) {
       ->check(CLI::Range(0.5, 3600.0));
   app.add_option("--warmup", o.warmup, "unmeasured seconds before each run (default 1)")
       ->check(CLI::Range(0.0, 60.0));
-  app.add_option("--input", o.input,
-                 "input message: key (KeyJ/KeyL held alternately), keys, look, or none (a still camera: "
-                 "only frames and bytes are counted) (default key)");
+  app.add_option(
+      "--input", o.input,
+      "input message: key (KeyJ/KeyL held alternately), keys, look, press (KeyW, then KeyS, held "
+      "until the frame that answers it), or none (a still camera: only frames and bytes are counted) "
+      "(default key)");
   app.add_option("--gap", o.gap_ms, "max random pause in ms before the next input (default 50)")
+      ->check(CLI::Range(0, 10000));
+  app.add_option("--min-gap", o.min_gap_ms,
+                 "least pause in ms before the next input (default 0); over 300 the view is still first, "
+                 "and its sharper frame is sent")
       ->check(CLI::Range(0, 10000));
   app.add_option("--stream-log", o.cfg.stream_log,
                  "append the server's stream messages, with wall-clock ms, to this file");
@@ -416,6 +425,7 @@ run_config make_config(const options& o) {
   cfg.edit_gap = std::chrono::milliseconds(o.edit_gap_ms);
   cfg.input = parse_input(o.input);
   cfg.gap = std::chrono::milliseconds(o.gap_ms);
+  cfg.min_gap = std::chrono::milliseconds(o.min_gap_ms);
   cfg.input_timeout = std::chrono::milliseconds(o.timeout_ms);
   if (cfg.ssim_every > 0) {
     cfg.frame_header = 2;

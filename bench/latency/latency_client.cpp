@@ -126,8 +126,13 @@ void latency_client::on_frame(const server::frame_header& h, std::size_t size, c
   if (frames_seen() == 1 && !closing()) return schedule_input();
   if (pending_ && h.seq >= seq_) {
     pending_ = false;
-    if (phase_.measuring && sent_at_ >= phase_.measure_start)
+    if (cfg_.input == input_kind::press)
+      send(std::string(R"({"type":"key","code":")") + (seq_ % 2 == 1 ? "KeyW" : "KeyS") +
+           R"(","down":false})");
+    if (phase_.measuring && sent_at_ >= phase_.measure_start) {
       stats_.latencies_ms.push_back(ms_between(sent_at_, now));
+      stats_.answer_bytes.push_back(double(size));
+    }
     if (!closing()) schedule_input();
   }
 }
@@ -149,11 +154,12 @@ void latency_client::on_image(const server::frame_header& h, std::span<const std
 // ---------------------------------------------------------------------------------
 // --scenario input.
 
-// The next input goes out a random 0..gap ms after the frame that answered the last
-// one, so inputs land at random points of the server's render cycle.
+// The next input goes out a random min_gap..gap ms after the frame that answered
+// the last one, so inputs land at random points of the server's render cycle.
 void latency_client::schedule_input() {
   if (cfg_.input == input_kind::none) return;
-  std::uniform_int_distribution<int> dist(0, int(cfg_.gap.count()));
+  std::uniform_int_distribution<int> dist(int(std::min(cfg_.min_gap, cfg_.gap).count()),
+                                          int(cfg_.gap.count()));
   arm_timer(clock_type::now() + std::chrono::milliseconds(dist(rng_)), [this] { on_input_timer(); });
 }
 
@@ -180,6 +186,10 @@ void latency_client::send_input() {
       break;
     case input_kind::keys:
       send(std::string(R"({"type":"keys","down":[")") + (odd ? "KeyJ" : "KeyL") + R"("],"seq":)" +
+           std::to_string(seq_) + "}");
+      break;
+    case input_kind::press:
+      send(std::string(R"({"type":"key","code":")") + (odd ? "KeyW" : "KeyS") + R"(","down":true,"seq":)" +
            std::to_string(seq_) + "}");
       break;
     case input_kind::none:

@@ -21,12 +21,15 @@
 
 namespace roomcast::bench::latency {
 
-enum class input_kind { key, keys, look, none };
+// press: a step, KeyW (then KeyS, and so on) held from the input until the
+// frame that answers it; then the view stands still until the next input.
+enum class input_kind { key, keys, look, none, press };
 enum class scenario_kind { input, edit };
 
 struct run_config : client_config {
   input_kind input = input_kind::key;
   std::chrono::milliseconds gap{50};
+  std::chrono::milliseconds min_gap{0};  // the pause before the next input is min_gap..gap
   std::chrono::milliseconds input_timeout{2000};
   // --scenario edit: client 0 is the editor, the others are viewers.
   scenario_kind scenario = scenario_kind::input;
@@ -68,7 +71,8 @@ struct edit_log {
 
 struct client_stats {
   std::vector<double> latencies_ms;
-  frame_totals frames;  // received while measuring
+  std::vector<double> answer_bytes;  // the size of each frame that answered an input
+  frame_totals frames;               // received while measuring
   std::uint64_t timeouts = 0;
   std::uint64_t server_errors = 0;
   // --scenario edit, viewers: per edit sent while measuring, editor's send to the

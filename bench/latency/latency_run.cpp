@@ -98,13 +98,14 @@ class run {
 
   // What every client measured.
   void sum_clients() {
-    std::vector<double> all, fps;
+    std::vector<double> all, fps, answers;
     frame_totals frames;
     for (std::size_t i = 0; i < clients_.size(); ++i) {
       const auto& c = *clients_[i];
       const auto& s = c.stats();
       const std::string who = "client " + std::to_string(i) + ": ";
       append(all, s.latencies_ms);
+      append(answers, s.answer_bytes);
       if (result_.seconds > 0) fps.push_back(double(s.frames.frames) / result_.seconds);
       frames += s.frames;
       result_.timeouts += s.timeouts;
@@ -116,6 +117,11 @@ class run {
         result_.failures.push_back(who + "never got welcome and a frame");
     }
     result_.latency = spread_of(std::move(all));
+    if (!answers.empty()) {
+      const spread a = spread_of(std::move(answers));
+      result_.notes.push_back("the frames that answered an input: p50 " + fmt("%.1f", a.p50 / 1000) +
+                              " kB, p99 " + fmt("%.1f", a.p99 / 1000) + " kB");
+    }
     std::tie(result_.fps_mean, result_.fps_min) = mean_and_min(fps);
     result_.render_ms = frames.render_ms();
     result_.encode_ms = frames.encode_ms();
