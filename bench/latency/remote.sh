@@ -8,10 +8,8 @@
 # bitrate took to follow each change (bench/latency/link_change.py); then a still
 # camera on loopback (no input: what it costs after the join, and with it).
 #
-# The level is the default one with its sprites standing where they start:
-# a frame header carries the camera but not where a walking sprite was, so
-# only a level where nothing moves but the camera has a lossless render to
-# compare with, and only there does a still camera send nothing.
+# The level is the default one with its sprites standing where they start
+# (standing_level.sh says why).
 #
 #   bench/latency/remote.sh [BUILD_DIR] [SECONDS] [all|profiles|change|still] [LOW]
 set -eu
@@ -23,20 +21,9 @@ here=$(cd "$(dirname "$0")/../.." && pwd)
 port=18931
 proxy=18932
 token=remote-bench-token
-log=$(mktemp)
 streams=$(mktemp)
-site=$(mktemp -d)
-cp -r "$here/levels/assets" "$site/assets"
-python3 - "$here/levels/default.json" "$site/default.json" <<'EOF'
-import json, sys
-level = json.load(open(sys.argv[1]))
-for sprite in level["sprites"]:
-    sprite["target"] = None
-json.dump(level, open(sys.argv[2], "w"))
-EOF
-"$build/server/roomcast" --port $port --levels "$site" --level default --web "$here/web" \
-  --no-state --token $token >"$log" 2>&1 &
-server=$!
+. "$here/bench/latency/standing_level.sh"
+serve_standing_level $port $token
 trap 'kill $server 2>/dev/null; rm -rf "$log" "$streams" "$site"' EXIT
 sleep 2
 latency() {

@@ -17,19 +17,8 @@ here=$(cd "$(dirname "$0")/../.." && pwd)
 port=18941
 proxy=18942
 token=still-key-bench-token
-log=$(mktemp)
-site=$(mktemp -d)
-cp -r "$here/levels/assets" "$site/assets"
-python3 - "$here/levels/default.json" "$site/default.json" <<'PY'
-import json, sys
-level = json.load(open(sys.argv[1]))
-for sprite in level["sprites"]:
-    sprite["target"] = None
-json.dump(level, open(sys.argv[2], "w"))
-PY
-"$build/server/roomcast" --port $port --levels "$site" --level default --web "$here/web" \
-  --no-state --token $token >"$log" 2>&1 &
-server=$!
+. "$here/bench/latency/standing_level.sh"
+serve_standing_level $port $token
 "$build/bench/roomcast-link" --listen $proxy --target 127.0.0.1:$port --delay 50 --rate 10 >/dev/null &
 link=$!
 trap 'kill $server $link 2>/dev/null; rm -rf "$log" "$site"' EXIT
