@@ -55,7 +55,10 @@ async function startServer(bin, stateDir) {
       out += d;
       const base = /roomcast listening on (http:\/\/\S+)/.exec(out);
       const editor = /editor link: (http:\/\/\S+)/.exec(out);
-      if (base && editor) resolve({ base: base[1], token: new URLSearchParams(new URL(editor[1]).hash.slice(1)).get('token') });
+      // The token is in the link's fragment (older builds put it in the query).
+      const link = editor && new URL(editor[1]);
+      const token = link && (new URLSearchParams(link.hash.slice(1)).get('token') ?? link.searchParams.get('token'));
+      if (base && token) resolve({ base: base[1], token });
     });
   });
   child.removeAllListeners('exit');
@@ -80,8 +83,10 @@ async function editor(server, name) {
     e.onAck?.();
   };
   await new Promise((r) => { ws.onopen = r; });
-  const welcome = await new Promise((r) => {
+  const welcome = await new Promise((r, reject) => {
     e.welcome = r;
+    const late = setTimeout(() => reject(new Error(`${name}: no welcome within 10 s`)), 10000);
+    e.welcome = (msg) => { clearTimeout(late); r(msg); };
     ws.send(JSON.stringify({ type: 'hello', protocol: 1, session: 'lobby', token: server.token, name, width: 64, height: 48 }));
   });
   e.send = (op) => {
