@@ -4,7 +4,7 @@
 // undo step. A field merely focused holds nothing (docs/editing.md "Edit
 // locks").
 
-const RENEW_MS = 2000; // the server lets a lock go after 5 s without a renewal
+import { holdLock } from './held_lock.js';
 
 export class FieldLock {
   // root: the inspector's element; ids(): the objects to hold now;
@@ -13,27 +13,23 @@ export class FieldLock {
     this.ids_ = ids;
     this.allowed_ = allowed;
     this.send_ = send;
-    this.held_ = null; // the ids held, or null
+    this.held_ = null; // the lock held (holdLock), or null
     root.addEventListener('focusout', (e) => { if (!root.contains(e.relatedTarget)) this.release(); });
     window.addEventListener('pointerup', () => { if (!root.contains(document.activeElement)) this.release(); });
   }
 
-  get held() { return this.held_; }
+  get held() { return this.held_?.ids ?? null; }
 
   take() {
     const ids = this.ids_();
-    if (!this.allowed_() || !ids.length || this.held_?.join(' ') === ids.join(' ')) return;
+    if (!this.allowed_() || !ids.length || this.held?.join(' ') === ids.join(' ')) return;
     this.release();
-    this.held_ = ids;
-    const send = () => this.send_({ type: 'lock', ids });
-    send();
-    this.renew_ = setInterval(send, RENEW_MS);
+    this.held_ = holdLock(this.send_, ids);
   }
 
   release() {
     if (!this.held_) return;
-    clearInterval(this.renew_);
-    this.send_({ type: 'unlock', ids: this.held_ });
+    this.held_.release();
     this.held_ = null;
   }
 }

@@ -11,12 +11,11 @@
 import { dragResult, frameRay, groupOps, ringStep } from './handle_math.js';
 import { keyIs } from '../ui/keys.js';
 import { isFormField } from '../input/input.js';
+import { holdLock } from './held_lock.js';
 import { kindOf } from './scene.js';
 
 export const HANDLE_KINDS = ['translate', 'rotate', 'scale'];
 const SEND_MS = 50;
-// The drag's lock is renewed this often; the server drops one idle for 5 s.
-const LOCK_RENEW_MS = 2000;
 const STORAGE_KEY = 'roomcast.snap';
 export const DEFAULT_SNAP = { on: false, grid: 0.25, angle: 15, scale: 0.1 };
 
@@ -300,9 +299,7 @@ export class HandleTool {
   // The lock of everything the drag moves, taken at its start and renewed
   // while it lasts. The server answers only a refusal (lockRefused).
   lock_(drag) {
-    const send = () => this.send_({ type: 'lock', ids: drag.ids }, 'handles.lock');
-    send();
-    drag.renew = setInterval(send, LOCK_RENEW_MS);
+    drag.lock = holdLock(this.send_, drag.ids, 'handles.lock');
   }
 
   // Someone else took the object first: the drag stops sending (the
@@ -336,10 +333,9 @@ export class HandleTool {
   end_(drag) {
     clearTimeout(drag.timer);
     drag.timer = null;
-    if (drag.renew) {
-      clearInterval(drag.renew);
-      drag.renew = null;
-      this.send_({ type: 'unlock', ids: drag.ids }, 'handles.lock');
+    if (drag.lock) {
+      drag.lock.release();
+      drag.lock = null;
     }
     this.el_.label.hidden = true;
     this.state_.handles.dragging = null;
