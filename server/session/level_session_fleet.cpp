@@ -125,9 +125,9 @@ void level_session::adopt_tokens(const fleet::link_tokens& t, const std::string&
 
 namespace {
 
-// The ids of a forwarded lock request; none when it names none (an unlock of all).
-std::optional<std::vector<std::string>> lock_ids(const json::object& op) {
-  const json::value* v = op.if_contains("ids");
+// The object ids a list names (a lock request's "ids", a lock table's
+// entry), its strings only; none when `v` is not a list.
+std::optional<std::vector<std::string>> ids_in(const json::value* v) {
   if (!v || !v->is_array()) return std::nullopt;
   std::vector<std::string> ids;
   for (const json::value& id : v->as_array())
@@ -148,7 +148,8 @@ void level_session::on_inbox(std::vector<fleet::inbox_entry> entries, bool backl
     participant& who = local ? *local : remote_of(e.client, e.name, e.node).who;
     fleet_->handling_inbox(e.id);
     if (!e.kind.empty()) {
-      const auto ids = lock_ids(e.op);
+      // None: an unlock of all.
+      const auto ids = ids_in(e.op.if_contains("ids"));
       // Lock requests sent before this node owned the session were the
       // last owner's to decide: the locks it held come from the shared state.
       if (e.kind == "lock" && ids && !backlog) take_lock(who, *ids, e.re);
@@ -317,10 +318,7 @@ void level_session::on_locks(const json::object& table) {
   if (fleet_->owner() || stopped_) return;
   bool changed = false;
   for (participant& p : participants_.list()) {
-    std::vector<std::string> held;
-    if (const json::value* v = table.if_contains(p.id); v && v->is_array())
-      for (const json::value& id : v->as_array())
-        if (id.is_string()) held.emplace_back(id.get_string());
+    std::vector<std::string> held = ids_in(table.if_contains(p.id)).value_or(std::vector<std::string>{});
     std::vector<std::string> had;
     for (const held_lock& l : p.locks) had.push_back(l.object);
     if (had == held) continue;
@@ -361,10 +359,8 @@ void level_session::become_owner(fleet::lease held, std::uint64_t op_seq, const 
   for (participant& p : participants_.list()) p.locks.clear();
   for (auto& entry : remote_) entry.second.who.locks.clear();
   for (const auto& [client, ids] : locks) {
-    if (!ids.is_array()) continue;
-    std::vector<std::string> objects;
-    for (const json::value& id : ids.as_array())
-      if (id.is_string() && has_object(std::string(id.get_string()))) objects.emplace_back(id.get_string());
+    std::vector<std::string> objects = ids_in(&ids).value_or(std::vector<std::string>{});
+    std::erase_if(objects, [&](const std::string& id) { return !has_object(id); });
     if (objects.empty()) continue;
     const std::string id(client);
     participant* p = participants_.find(id);
