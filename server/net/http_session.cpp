@@ -114,31 +114,32 @@ void http_session::on_read(beast::error_code ec, std::size_t) {
   spdlog::debug("http: {} {}", std::string(req.method_string()),
                 std::string(req.target().substr(0, req.target().find('?'))));
   const bool keep_alive = req.keep_alive();
-  if (api_request_ && is_thumbnail_request(req)) {
-    // Made off the I/O threads; the answer comes back to this connection's strand.
-    return answer_thumbnail(
-        parser_->release(), api(), [self = shared_from_this(), keep_alive](http::message_generator res) {
-          auto held = std::make_shared<http::message_generator>(std::move(res));
-          asio::post(self->stream_.get_executor(), [self, keep_alive, held] {
-            beast::async_write(self->stream_, std::move(*held),
-                               beast::bind_front_handler(&http_session::on_write, self, keep_alive));
-          });
-        });
-  }
+  // Answers made off the I/O threads come back to this connection's strand.
+  if (api_request_ && is_thumbnail_request(req))
+    return answer_thumbnail(parser_->release(), api(),
+                            [self = shared_from_this(), keep_alive](http::message_generator res) {
+                              self->write_later(std::move(res), keep_alive);
+                            });
   if (api_request_ && state_.off_io && waits_on_fleet(req)) {
     auto held = std::make_shared<http::request<http::string_body>>(parser_->release());
     return state_.off_io([self = shared_from_this(), held, keep_alive, api = api()] {
-      auto res = std::make_shared<http::message_generator>(
-          handle_http_request(std::move(*held), self->state_.web_root, self->state_.shared.stats, api));
-      asio::post(self->stream_.get_executor(), [self, keep_alive, res] {
-        beast::async_write(self->stream_, std::move(*res),
-                           beast::bind_front_handler(&http_session::on_write, self, keep_alive));
-      });
+      self->write_later(
+          handle_http_request(std::move(*held), self->state_.web_root, self->state_.shared.stats, api),
+          keep_alive);
     });
   }
   beast::async_write(stream_,
                      handle_http_request(parser_->release(), state_.web_root, state_.shared.stats, api()),
                      beast::bind_front_handler(&http_session::on_write, shared_from_this(), keep_alive));
+}
+
+// From another thread: the answer is written on this connection's strand.
+void http_session::write_later(http::message_generator res, bool keep_alive) {
+  auto held = std::make_shared<http::message_generator>(std::move(res));
+  asio::post(stream_.get_executor(), [self = shared_from_this(), keep_alive, held] {
+    beast::async_write(self->stream_, std::move(*held),
+                       beast::bind_front_handler(&http_session::on_write, self, keep_alive));
+  });
 }
 
 void http_session::on_write(bool keep_alive, beast::error_code ec, std::size_t) {

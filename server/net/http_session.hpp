@@ -35,6 +35,7 @@ class http_session : public std::enable_shared_from_this<http_session> {
   void do_read_body();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   void on_write(bool keep_alive, boost::beast::error_code ec, std::size_t bytes);
+  void write_later(boost::beast::http::message_generator res, bool keep_alive);
   api_context api() const {
     return {state_.levels_root,
             &state_,
