@@ -152,7 +152,10 @@ void fleet_link::catch_up_presence(fleet::redis_connection& conn) {
     if (!node || !p || *node == settings_.node || others_.count(*node)) continue;
     const std::uint64_t ms = stream_ms(e.id);
     const auto age = milliseconds(redis_ms > ms ? redis_ms - ms : 0);
-    if (age < presence_ttl) others_[*node] = {*p, now - age};
+    if (age < presence_ttl) {
+      others_[*node] = {*p, now - age};
+      others_changed_ = true;
+    }
     if (const std::string* l = e.field("l"); l && owner_locks_.empty()) owner_locks_ = *l;
   }
 }
@@ -164,28 +167,33 @@ void fleet_link::read_presence(const std::vector<fleet::stream_entry>& entries, 
     const std::string* p = e.field("p");
     if (!node || !p || *node == settings_.node) continue;
     ++presence_received_;
-    others_[*node] = {*p, now};
+    node_presence& known = others_[*node];
+    if (known.entries != *p) {
+      known.entries = *p;
+      others_changed_ = true;
+    }
+    known.at = now;
     if (const std::string* l = e.field("l")) owner_locks_ = *l;
   }
 }
 
 // The other nodes' participants, when they changed (a node that has not
 // been heard from for presence_ttl is gone); as a replica, the owner's locks.
+// Called after every read, so the list is made again only on a change.
 void fleet_link::report_presence(clock::time_point now) {
-  boost::json::array others;
-  for (auto it = others_.begin(); it != others_.end();) {
-    if (now - it->second.at >= presence_ttl) {
-      it = others_.erase(it);
-      continue;
+  if (std::erase_if(others_, [&](const auto& o) { return now - o.second.at >= presence_ttl; }) > 0)
+    others_changed_ = true;
+  if (others_changed_) {
+    others_changed_ = false;
+    boost::json::array others;
+    for (const auto& [node, known] : others_)
+      if (auto parsed = level::parse_json_exact(known.entries); parsed && parsed->is_array())
+        for (boost::json::value& e : parsed->as_array()) others.push_back(std::move(e));
+    std::string text = boost::json::serialize(others);
+    if (text != others_presence_) {
+      others_presence_ = std::move(text);
+      handlers_.on_presence(std::move(others));
     }
-    if (auto parsed = level::parse_json_exact(it->second.entries); parsed && parsed->is_array())
-      for (boost::json::value& e : parsed->as_array()) others.push_back(std::move(e));
-    ++it;
-  }
-  std::string text = boost::json::serialize(others);
-  if (text != others_presence_) {
-    others_presence_ = std::move(text);
-    handlers_.on_presence(std::move(others));
   }
   if (lease_ || owner_locks_.empty() || owner_locks_ == others_locks_) return;
   auto parsed = level::parse_json_exact(owner_locks_);

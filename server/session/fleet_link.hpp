@@ -128,6 +128,7 @@ class fleet_link {
     std::chrono::steady_clock::time_point at{};
   };
   std::map<std::string, node_presence> others_;
+  bool others_changed_ = false;  // since report_presence last made the list
   std::string presence_pos_ = "$";
   std::string others_presence_ = "[]";           // what on_presence was last given
   std::optional<std::uint64_t> tokens_version_;  // what on_tokens was last given
