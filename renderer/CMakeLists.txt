@@ -15,6 +15,8 @@ add_library(roomcast_renderer STATIC
   rasterizer.cpp
   shadow_maps.cpp
   shadow_pass.cpp
+  shadow_pass_avx2.cpp
+  shadow_pass_generic.cpp
   sprite_setup.cpp
   texture.cpp
   tile_raster.cpp
@@ -33,7 +35,7 @@ target_link_libraries(roomcast_renderer
 target_compile_definitions(roomcast_renderer PUBLIC GLM_ENABLE_EXPERIMENTAL)
 # The AVX2 kernels; no FMA contraction, so both kernel sets give the same pixels.
 # errno is never read after maths calls, so sqrt may use vector instructions.
-set_source_files_properties(tile_raster_avx2.cpp vertex_avx2.cpp PROPERTIES
+set_source_files_properties(tile_raster_avx2.cpp vertex_avx2.cpp shadow_pass_avx2.cpp PROPERTIES
   COMPILE_OPTIONS "-mavx2;-ffp-contract=off;-fno-math-errno")
-set_source_files_properties(tile_raster_generic.cpp vertex_generic.cpp PROPERTIES
+set_source_files_properties(tile_raster_generic.cpp vertex_generic.cpp shadow_pass_generic.cpp PROPERTIES
   COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno")

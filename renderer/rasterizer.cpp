@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <utility>
 
 #include <oneapi/tbb/blocked_range.h>
@@ -75,8 +76,29 @@ struct model_work {
   glm::mat4 mvp;
   glm::mat4 world;
   glm::mat3 normal;
-  // Shadowed: drawn white with shadow refs for ids, lit by the shading pass.
+  // Shadowed: a triangle some light reaches in part is drawn white with a
+  // shadow ref for its id and lit by the shading pass; the others are lit
+  // by their corners, less the lights the maps say cannot reach them.
   bool deferred;
+  std::size_t model_index;  // in the scene's models
+};
+
+// What triangle set-up needs of a shadowed frame's maps.
+struct shadow_frame {
+  const shadow_maps* maps = nullptr;  // null: every receiving triangle goes to the shading pass
+  std::size_t lights = 0;             // the point lights, then the sun
+  const float* radiance = nullptr;    // per light, colour x power (r, g, b)
+  const float* factors = nullptr;     // the frame's, per vertex (vertex_job::factors)
+};
+
+// A receiving triangle as the maps see it, per side (front, back): `sure`
+// when every light reaches all of that side or none of it; `light` is then
+// each corner's light as in vertex_cold, less the lights that reach none of
+// it, and not clamped (docs/rendering.md "Shadows": the clamp comes after
+// interpolation).
+struct shadow_verdict {
+  bool sure[2] = {false, false};
+  float light[3][6];
 };
 
 // A bin entry with this bit names a triangle of chunk::mapped, without it
@@ -110,6 +132,9 @@ struct render_context::impl {
   std::vector<chunk> chunks;
   std::size_t chunk_count = 0;
   std::vector<float> light_soa;
+  std::vector<float> radiance;  // per light, the sun last (shadow_frame)
+  std::vector<float> factors;   // vertex_job::factors of a shadowed frame
+  shadow_frame shadow;
   detail::sprite_triangles sprites;
   std::vector<detail::shadow_chunk> shadow_chunks;
 
@@ -170,7 +195,8 @@ template <bool Textured>
                                                  const std::int32_t (&y)[3], const float (&inv_w)[3],
                                                  const float* const (&light)[3], const float* const (&uv)[3],
                                                  const model_work& w, std::uint32_t triangle, bool cull,
-                                                 std::uint32_t id, bool coloured = false) {
+                                                 std::uint32_t id, bool coloured = false,
+                                                 const shadow_verdict* verdict = nullptr) {
   placement p;
   if (!detail::place_triangle(x, y, vp, p)) return;
   if (cull && !p.front) return;
@@ -180,17 +206,22 @@ template <bool Textured>
   const glm::vec3 base = coloured ? glm::vec3(1.0f) : w.model->color * m.materials[material];
   shaded_triangle t;
   const int side = p.front ? 0 : 3;
+  // A sure side of a shadowed triangle keeps its sums unclamped: the tile
+  // kernels clamp per pixel.
+  const bool sure = verdict && verdict->sure[p.front ? 0 : 1];
+  const float lo = sure ? -std::numeric_limits<float>::infinity() : 0.0f;
+  const float hi = sure ? std::numeric_limits<float>::infinity() : 1.0f;
   for (int k = 0; k < 3; ++k) {
     const int v = p.order[k];
     t.x[k] = x[v];
     t.y[k] = y[v];
     t.inv_w[k] = inv_w[v];
-    t.r[k] = std::clamp(base.r * light[v][side], 0.0f, 1.0f);
-    t.g[k] = std::clamp(base.g * light[v][side + 1], 0.0f, 1.0f);
-    t.b[k] = std::clamp(base.b * light[v][side + 2], 0.0f, 1.0f);
+    t.r[k] = std::clamp(base.r * light[v][side], lo, hi);
+    t.g[k] = std::clamp(base.g * light[v][side + 1], lo, hi);
+    t.b[k] = std::clamp(base.b * light[v][side + 2], lo, hi);
   }
   t.id = id;
-  if (w.deferred) {
+  if (w.deferred && !sure) {
     // White, so that the pixel keeps the texel alone for the shading pass.
     std::fill(std::begin(t.r), std::end(t.r), 1.0f);
     std::fill(std::begin(t.g), std::end(t.g), 1.0f);
@@ -220,57 +251,100 @@ template <bool Textured>
 
 // Set-up of a chunk's triangles; `Textured` when the mesh has a texture, so
 // that untextured meshes run the code they ran before textures existed.
+// The verdict of the maps on receiving triangle `t` (corners `idx`) of a
+// deferred model; false when they have none for it.
+bool judge(const shadow_frame& sf, const model_work& w, std::uint32_t t, const std::uint32_t* idx,
+           const detail::vertex_cold* cold, const float* factors, shadow_verdict& out) {
+  const shadow_maps::coverage* cover = sf.maps->coverage_of(w.model_index, w.model->mesh.get(), t);
+  if (!cover) return false;
+  const float* f[3] = {factors + idx[0] * sf.lights, factors + idx[1] * sf.lights,
+                       factors + idx[2] * sf.lights};
+  out.sure[0] = out.sure[1] = true;
+  for (int k = 0; k < 3; ++k) std::memcpy(out.light[k], cold[idx[k]].light, sizeof out.light[k]);
+  for (std::size_t l = 0; l < sf.lights; ++l) {
+    if (cover[l] == shadow_maps::coverage::lit) continue;
+    const bool front = f[0][l] > 0.0f || f[1][l] > 0.0f || f[2][l] > 0.0f;
+    const bool back = f[0][l] < 0.0f || f[1][l] < 0.0f || f[2][l] < 0.0f;
+    if (cover[l] == shadow_maps::coverage::mixed) {
+      out.sure[0] = out.sure[0] && !front;
+      out.sure[1] = out.sure[1] && !back;
+      continue;
+    }
+    const float* r = sf.radiance + 3 * l;
+    for (int k = 0; k < 3; ++k) {
+      const float in_front = std::max(f[k][l], 0.0f), behind = std::max(-f[k][l], 0.0f);
+      for (int ch = 0; ch < 3; ++ch) {
+        out.light[k][ch] -= r[ch] * in_front;
+        out.light[k][3 + ch] -= r[ch] * behind;
+      }
+    }
+  }
+  return out.sure[0] || out.sure[1];
+}
+
 template <bool Textured>
 void setup_triangles(chunk& c, const model_work& w, const detail::vertex_hot* hot,
-                     const detail::vertex_cold* cold, const viewport& vp) {
+                     const detail::vertex_cold* cold, const viewport& vp, const shadow_frame& sf) {
   const mesh& m = *w.model->mesh;
   const bool cull = w.model->backface_cull;
   const std::uint32_t id = w.model->id;
   const float* const no_uv[3] = {nullptr, nullptr, nullptr};
+  const bool judged = w.deferred && sf.maps;
+  const float* factors = judged ? sf.factors + w.first_vertex * sf.lights : nullptr;
+  shadow_verdict verdict;
   for (std::uint32_t t = c.first_triangle; t < c.end_triangle; ++t) {
     const std::uint32_t* idx = &m.indices[std::size_t(t) * 3];
     const detail::vertex_hot* v[3] = {&hot[idx[0]], &hot[idx[1]], &hot[idx[2]]};
     if (v[0]->outcode & v[1]->outcode & v[2]->outcode & detail::frustum_planes) continue;
     const std::uint32_t crossing = (v[0]->outcode | v[1]->outcode | v[2]->outcode) & detail::clipping_planes;
+    const bool sure = judged && judge(sf, w, t, idx, cold, factors, verdict);
     if (!crossing) {
       const std::int32_t x[3] = {v[0]->sx, v[1]->sx, v[2]->sx};
       const std::int32_t y[3] = {v[0]->sy, v[1]->sy, v[2]->sy};
       const float iw[3] = {v[0]->inv_w, v[1]->inv_w, v[2]->inv_w};
       // Addresses only: the light is read once the triangle proves visible.
-      const float* const light[3] = {cold[idx[0]].light, cold[idx[1]].light, cold[idx[2]].light};
+      const float* const light[3] = {sure ? verdict.light[0] : cold[idx[0]].light,
+                                     sure ? verdict.light[1] : cold[idx[1]].light,
+                                     sure ? verdict.light[2] : cold[idx[2]].light};
       if constexpr (Textured) {
         const float* const uv[3] = {&m.uvs[idx[0]].x, &m.uvs[idx[1]].x, &m.uvs[idx[2]].x};
-        emit_triangle<true>(c, vp, x, y, iw, light, uv, w, t, cull, id);
+        emit_triangle<true>(c, vp, x, y, iw, light, uv, w, t, cull, id, false, sure ? &verdict : nullptr);
       } else {
-        emit_triangle<false>(c, vp, x, y, iw, light, no_uv, w, t, cull, id);
+        emit_triangle<false>(c, vp, x, y, iw, light, no_uv, w, t, cull, id, false, sure ? &verdict : nullptr);
       }
       continue;
     }
     // Colours are clamped at the vertices, then clipped (as in OpenGL): a
-    // vertex lit beyond 1 must not brighten the points clipping makes.
+    // vertex lit beyond 1 must not brighten the points clipping makes. A
+    // sure side of a shadowed triangle is clipped unclamped instead.
     clip_vertex in[3];
     const glm::vec3 base = w.model->color * m.materials[m.triangle_material[t]];
     for (int k = 0; k < 3; ++k) {
       const detail::vertex_cold& vc = cold[idx[k]];
       in[k].pos = vc.clip;
-      for (int side = 0; side < 6; side += 3)
-        for (int ch = 0; ch < 3; ++ch)
-          in[k].attr[std::size_t(side + ch)] = std::clamp(base[ch] * vc.light[side + ch], 0.0f, 1.0f);
+      for (int side = 0; side < 6; side += 3) {
+        const bool keep = sure && verdict.sure[side / 3];
+        for (int ch = 0; ch < 3; ++ch) {
+          const float lit = base[ch] * (keep ? verdict.light[k][side + ch] : vc.light[side + ch]);
+          in[k].attr[std::size_t(side + ch)] = keep ? lit : std::clamp(lit, 0.0f, 1.0f);
+        }
+      }
       if constexpr (Textured) {
         in[k].attr[6] = m.uvs[idx[k]].x;
         in[k].attr[7] = m.uvs[idx[k]].y;
       }
     }
-    detail::clip_and_emit(
-        in, crossing, vp, [&](const auto& x, const auto& y, const auto& iw, const auto& attr) {
-          const float* const uv[3] = {attr[0] + 6, attr[1] + 6, attr[2] + 6};
-          emit_triangle<Textured>(c, vp, x, y, iw, attr, uv, w, t, cull, id, /*coloured=*/true);
-        });
+    detail::clip_and_emit(in, crossing, vp,
+                          [&](const auto& x, const auto& y, const auto& iw, const auto& attr) {
+                            const float* const uv[3] = {attr[0] + 6, attr[1] + 6, attr[2] + 6};
+                            emit_triangle<Textured>(c, vp, x, y, iw, attr, uv, w, t, cull, id,
+                                                    /*coloured=*/true, sure ? &verdict : nullptr);
+                          });
   }
 }
 
 void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
-                 const detail::vertex_cold* cold, const viewport& vp) {
+                 const detail::vertex_cold* cold, const viewport& vp, const shadow_frame& sf) {
   c.triangles.clear();
   c.mapped.clear();
   c.bins.clear();
@@ -279,9 +353,9 @@ void setup_chunk(chunk& c, const model_work& w, const detail::vertex_hot* hot,
   // without any draws an override untextured.
   const mesh& m = *w.model->mesh;
   if ((m.textured() || w.model->texture_override) && m.uvs.size() == m.positions.size())
-    setup_triangles<true>(c, w, hot, cold, vp);
+    setup_triangles<true>(c, w, hot, cold, vp, sf);
   else
-    setup_triangles<false>(c, w, hot, cold, vp);
+    setup_triangles<false>(c, w, hot, cold, vp, sf);
   c.bins.sort(std::size_t(vp.tiles_x) * std::size_t(vp.tiles_y));
 }
 
@@ -346,7 +420,7 @@ void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp
       continue;
     }
     ctx.models.push_back({&m, vertex_total, mvp, glm::mat4(world), glm::mat3(normal_matrix(world)),
-                          shadowed && m.receive_shadows});
+                          shadowed && m.receive_shadows, std::size_t(&m - s.models.data())});
     vertex_total += m.mesh->vertex_count();
   }
   ctx.hot.resize(vertex_total);
@@ -363,6 +437,30 @@ void plan_models(const scene& s, const glm::dmat4& view_proj, const viewport& vp
       c.end_triangle = std::uint32_t(std::min(tris, first + triangles_per_chunk));
     }
   }
+}
+
+// The frame's shadow_frame: the maps' verdicts are read when they are the
+// maps of a scene with this one's lights (another scene's, see
+// maps_for_frame, may have others); else every receiving triangle goes to
+// the shading pass.
+void prepare_verdicts(const scene& s, const light_rig& rig, const maps_for_frame& maps,
+                      render_context::impl& ctx) {
+  ctx.shadow = {};
+  if (!maps.maps || maps.maps->light_count() != s.lights.size() || !ctx.options.shadow_shortcuts) return;
+  const std::size_t n = s.lights.size();
+  ctx.radiance.assign(3 * (n + 1), 0.0f);
+  for (std::size_t i = 0; i < n; ++i) {
+    ctx.radiance[3 * i] = rig.pr[i];
+    ctx.radiance[3 * i + 1] = rig.pg[i];
+    ctx.radiance[3 * i + 2] = rig.pb[i];
+  }
+  if (rig.has_sun) {
+    ctx.radiance[3 * n] = rig.sun_radiance.r;
+    ctx.radiance[3 * n + 1] = rig.sun_radiance.g;
+    ctx.radiance[3 * n + 2] = rig.sun_radiance.b;
+  }
+  ctx.factors.resize(ctx.hot.size() * (n + 1));
+  ctx.shadow = {maps.maps.get(), n + 1, ctx.radiance.data(), ctx.factors.data()};
 }
 
 // Vertex stage: every vertex of every visible model, once. Runs in the arena.
@@ -382,6 +480,7 @@ void transform_models(const light_rig& rig, const viewport& vp, render_context::
     job.snap_y = vp.snap_y;
     job.hot = ctx.hot.data() + w.first_vertex;
     job.cold = ctx.cold.data() + w.first_vertex;
+    if (w.deferred && ctx.shadow.maps) job.factors = ctx.factors.data() + w.first_vertex * ctx.shadow.lights;
     if constexpr (frames_on_one_thread) {
       detail::transform_vertices(job, 0, n);
     } else {
@@ -398,7 +497,7 @@ void setup_chunks(const viewport& vp, render_context::impl& ctx) {
   for_each_index(std::size_t(0), ctx.chunk_count, [&](std::size_t ci) {
     chunk& c = ctx.chunks[ci];
     const model_work& w = ctx.models[c.model];
-    setup_chunk(c, w, ctx.hot.data() + w.first_vertex, ctx.cold.data() + w.first_vertex, vp);
+    setup_chunk(c, w, ctx.hot.data() + w.first_vertex, ctx.cold.data() + w.first_vertex, vp, ctx.shadow);
   });
 }
 
@@ -464,7 +563,8 @@ void shade_shadows(const scene& s, const maps_for_frame& maps, const detail::pix
   const int tasks = (fb.height + rows_per_task - 1) / rows_per_task;
   for_each_index(0, tasks, [&](int task) {
     detail::shade_shadowed_rows(s, *maps.maps, ctx.shadow_chunks, rays, fb, frame, task * rows_per_task,
-                                std::min(fb.height, (task + 1) * rows_per_task));
+                                std::min(fb.height, (task + 1) * rows_per_task),
+                                ctx.options.shadow_shortcuts);
   });
 }
 
@@ -516,6 +616,7 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
       maps = shadow_maps_of(s, !frames_on_one_thread);
       stats.shadow_build_ms = ms_since(t_build);
     }
+    prepare_verdicts(s, rig, maps, ctx);
     transform_models(rig, vp, ctx);
     stats.vertex_ms = ms_since(t0);
     t_stage = std::chrono::steady_clock::now();

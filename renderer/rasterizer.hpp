@@ -34,6 +34,10 @@ struct render_options {
   // The coarse depth test per 8x8 block (docs/renderer.md "Coarse depth"):
   // skips blocks a triangle cannot reach. Off only to measure what it saves.
   bool coarse_depth = true;
+  // In a shadowed frame (docs/renderer.md "Shadows"): triangles the maps are
+  // sure of drawn without the shading pass, and the pass eight pixels at a
+  // time. Off, every receiving pixel is lit one by one: only to compare.
+  bool shadow_shortcuts = true;
 };
 
 // The reusable working memory of one frame pipeline: vertex and bin buffers,

@@ -1,8 +1,7 @@
 #include "renderer/shadow_maps.hpp"
 
-// One file of about 650 lines on purpose: building the maps, classifying
-// triangles against them and looking them up must agree on the same slack
-// (self distance, normal offset, bias per texel), which lives here once.
+// One file of about 650 lines on purpose: building the maps and classifying
+// triangles against them share the grids' walks and the caster groups.
 
 #include <algorithm>
 #include <cmath>
@@ -19,12 +18,10 @@
 namespace roomcast::render {
 namespace {
 
-// docs/rendering.md "Shadows": hits closer than this to the lit point, or to
-// the light, do not count.
-constexpr float self_distance = 0.02f;
+using shadow_rules::bias_for;
+using shadow_rules::normal_offset;
+using shadow_rules::self_distance;
 constexpr float infinity = std::numeric_limits<float>::infinity();
-// How far, in texels, a looked-up point moves off its surface (see sees_light).
-constexpr float normal_offset = 1.5f;
 // Rows of the sun map per task: the sun's map is one big grid, split so that
 // both cores share it.
 constexpr int sun_rows_per_task = 256;
@@ -233,13 +230,6 @@ shadow_maps::sun_map sun_frame(const std::vector<glm::vec3>& tris, const glm::ve
   m.v0 = v_lo - m.texel;
   m.d0 = d_lo - 1.0f;
   return m;
-}
-
-// The slack a depth comparison allows: the self distance of the rules, plus
-// how far the surface's depth can change within the texel it falls in.
-float bias_for(float texel_world, float cos_theta) {
-  const float c = std::clamp(cos_theta, 0.1f, 1.0f);
-  return self_distance + texel_world * std::sqrt(1.0f - c * c) / c;
 }
 
 using coverage = shadow_maps::coverage;

@@ -11,6 +11,23 @@
 
 namespace roomcast::render {
 
+// The slack of every depth comparison (docs/renderer.md "Shadows"): building
+// the maps, classifying triangles against them and looking them up (scalar
+// or in lanes) must agree on it.
+namespace shadow_rules {
+// docs/rendering.md "Shadows": hits closer than this to the lit point, or to
+// the light, do not count.
+inline constexpr float self_distance = 0.02f;
+// How far, in texels, a looked-up point moves off its surface (see sees_light).
+inline constexpr float normal_offset = 1.5f;
+// The slack a depth comparison allows: the self distance of the rules, plus
+// how far the surface's depth can change within the texel it falls in.
+inline float bias_for(float texel_world, float cos_theta) {
+  const float c = cos_theta < 0.1f ? 0.1f : (cos_theta > 1.0f ? 1.0f : cos_theta);
+  return self_distance + texel_world * __builtin_sqrtf(1.0f - c * c) / c;
+}
+}  // namespace shadow_rules
+
 // How finely shadow maps sample the scene. The defaults keep a shadow's edge
 // within a pixel or two of the exact one at room distances and the maps of a
 // level with a handful of lights well under 64 MiB.
@@ -76,6 +93,9 @@ class shadow_maps {
     std::vector<float> depth;                 // along `travel`; +infinity where nothing casts
     std::vector<float> block_min, block_max;  // per 8 x 8 texels
   };
+  const cube& cube_of(std::size_t light) const { return cubes_[light]; }
+  const sun_map& sun() const { return sun_; }
+
   // What the maps were built from, for matches().
   struct model_key {
     const mesh* geometry;

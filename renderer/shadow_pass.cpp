@@ -6,32 +6,12 @@
 
 #include <glm/geometric.hpp>
 
+#include "renderer/tile_raster.hpp"
+
 namespace roomcast::render::detail {
 namespace {
 
-// The triangle a run of pixels shows, set up once for the run: its plane and
-// barycentric frame in world space, its base colour, and per light the
-// unclamped terms of its three corners on the side the eye sees.
-struct surface {
-  std::uint64_t frame = 0;
-  std::uint32_t ref = 0;
-  std::uint32_t id = 0;
-  glm::vec3 p0{0.0f}, e1{0.0f}, e2{0.0f}, n{0.0f};  // n: unit geometric normal
-  float d00 = 0, d01 = 0, d11 = 0, inv_den = 0;
-  // At each corner: the ambient term and the terms of the lights that reach
-  // the whole triangle, summed (they need no lookup).
-  glm::vec3 sure[3];
-  // The lights that reach part of it: which (the point lights, then the sun),
-  // C x colour x power, the unit normal on the light's side, and the factor
-  // at each corner (max(0, N.L)/max(d^2, 1e-4), or max(0, N.L) for the sun).
-  struct partial {
-    std::size_t light;
-    glm::vec3 color;
-    glm::vec3 normal;
-    float k[3];
-  };
-  std::vector<partial> partly;
-};
+using surface = shadow_surface;
 
 // Light i's factor at a point with unit normal n (zero: none), the same
 // operations as the vertex kernels.
@@ -119,9 +99,26 @@ std::uint32_t channel(float lit, std::uint32_t texel) {
 
 }  // namespace
 
+namespace avx2 {
+void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups);
+}  // namespace avx2
+namespace generic {
+void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups);
+}  // namespace generic
+
+void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups) {
+  if (active_simd() == simd_level::avx2)
+    avx2::shade_lanes(f, maps, point_count, rays, fb, y, x, groups);
+  else
+    generic::shade_lanes(f, maps, point_count, rays, fb, y, x, groups);
+}
+
 void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<const shadow_chunk> chunks,
                          const pixel_rays& rays, const frame_buffers& fb, std::uint64_t frame, int row0,
-                         int row1) {
+                         int row1, bool lanes) {
   const bool sun = s.sun && s.sun->power > 0.0f && glm::length(s.sun->direction) > 0.0f;
   const glm::vec3 sun_toward = sun ? -glm::normalize(s.sun->direction) : glm::vec3(0.0f);
   const std::size_t point_count = s.lights.size();
@@ -141,6 +138,17 @@ void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<cons
         last = &e;
       }
       const surface& f = *last;
+      // Eight pixels of one surface at once, as many times as they follow.
+      int groups = 0;
+      while (lanes && x + 8 * (groups + 1) <= fb.width &&
+             std::all_of(ids + x + 8 * groups, ids + x + 8 * (groups + 1),
+                         [&](std::uint32_t r) { return r == ref; }))
+        ++groups;
+      if (groups > 0) {
+        shade_lanes(f, maps, point_count, rays, fb, y, x, groups);
+        x += 8 * groups - 1;
+        continue;
+      }
       // The point the pixel centre's eye ray meets the triangle's plane, and
       // its barycentric coordinates there (perspective-correct by construction).
       const glm::vec3 dir = row_ray + float(x) * rays.ray_dx;

@@ -2,6 +2,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include <glm/mat3x3.hpp>
 #include <glm/mat4x4.hpp>
@@ -40,13 +41,44 @@ struct pixel_rays {
   glm::vec3 eye, ray00, ray_dx, ray_dy;
 };
 
+// The triangle a run of pixels shows, set up once for the run: its plane and
+// barycentric frame in world space, its base colour, and per light the
+// unclamped terms of its three corners on the side the eye sees.
+struct shadow_surface {
+  std::uint64_t frame = 0;
+  std::uint32_t ref = 0;
+  std::uint32_t id = 0;
+  glm::vec3 p0{0.0f}, e1{0.0f}, e2{0.0f}, n{0.0f};  // n: unit geometric normal
+  float d00 = 0, d01 = 0, d11 = 0, inv_den = 0;
+  // At each corner: the ambient term and the terms of the lights that reach
+  // the whole triangle, summed (they need no lookup).
+  glm::vec3 sure[3];
+  // The lights that reach part of it: which (the point lights, then the sun),
+  // C x colour x power, the unit normal on the light's side, and the factor
+  // at each corner (max(0, N.L)/max(d^2, 1e-4), or max(0, N.L) for the sun).
+  struct partial {
+    std::size_t light;
+    glm::vec3 color;
+    glm::vec3 normal;
+    float k[3];
+  };
+  std::vector<partial> partly;
+};
+
+// Lights `groups` runs of eight pixels of row y from column x on, all showing
+// surface `f`, eight at a time, as shade_shadowed_rows does one by one:
+// with the kernels the processor supports best.
+void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups);
+
 // Lights rows [row0, row1) of the frame: every pixel holding a shadow ref gets
 // docs/rendering.md "Shadows"' colour, the terms of the lights its point sees
-// summed and clamped, times the texel it holds. `frame`: a number no other
+// summed and clamped, times the texel it holds; with `lanes`, runs of
+// eight pixels of one triangle go through shade_lanes. `frame`: a number no other
 // frame of the process has (see surface_cache in shadow_pass.cpp). `maps`
 // may be another scene's (see maps_for_frame): they then show its shadows.
 void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<const shadow_chunk> chunks,
                          const pixel_rays& rays, const frame_buffers& fb, std::uint64_t frame, int row0,
-                         int row1);
+                         int row1, bool lanes = true);
 
 }  // namespace roomcast::render::detail

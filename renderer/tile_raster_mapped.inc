@@ -187,6 +187,7 @@ void raster_mapped(const frame_buffers& fb, pixel_rect tile, const mapped_triang
   const float tw = float(tex.width()), th = float(tex.height());
   const v8i id = splat(std::int32_t(s.id));
   constexpr float inv_255 = 1.0f / 255.0f;
+  const v8f ones = splat(1.0f);
   // 1/w of pixels outside the triangle, which the derivatives still read, may
   // be zero or negative: this floor keeps their w finite.
   constexpr float min_inv_w = 1e-30f;
@@ -226,9 +227,14 @@ void raster_mapped(const frame_buffers& fb, pixel_rect tile, const mapped_triang
         }
         const float fy = float(by + j + r - oy);
         const rgb_lanes texel = sample_trilinear(mips, lambda, u[r], v[r]);
-        const v8i rgb =
-            pack_rgb((at(p_r, fy) * w[r]) * (texel.r * inv_255), (at(p_g, fy) * w[r]) * (texel.g * inv_255),
-                     (at(p_b, fy) * w[r]) * (texel.b * inv_255));
+        // The light is clamped before the texel multiplies it: a shadowed
+        // frame's corners are not (docs/rendering.md "Shadows").
+        const auto light = [&](const plane& p) {
+          const v8f c = at(p, fy) * w[r];
+          return c < ones ? c : ones;
+        };
+        const v8i rgb = pack_rgb(light(p_r) * (texel.r * inv_255), light(p_g) * (texel.g * inv_255),
+                                 light(p_b) * (texel.b * inv_255));
         const v8f new_depth = pass[r] ? iw[r] : old_depth[r];
         farthest = farthest < new_depth ? farthest : new_depth;
         store(fb.depth + offset[r], new_depth);

@@ -62,6 +62,8 @@ void eight(const vertex_job& j, std::size_t first, int count) {
   mz *= inv_len;
 
   const light_rig& rig = *j.rig;
+  const std::size_t factor_stride = std::size_t(rig.point_count) + 1;
+  float* factors = j.factors ? j.factors + first * factor_stride : nullptr;
   v8f fr = splat(rig.ambient.r), fg = splat(rig.ambient.g), fb = splat(rig.ambient.b);
   v8f br = fr, bg = fg, bb = fb;
   const v8f zero{};
@@ -74,6 +76,12 @@ void eight(const vertex_job& j, std::size_t first, int count) {
     br += back * rig.sun_radiance.r;
     bg += back * rig.sun_radiance.g;
     bb += back * rig.sun_radiance.b;
+    if (factors)
+      for (int i = 0; i < count; ++i)
+        factors[std::size_t(i) * factor_stride + std::size_t(rig.point_count)] = d[i];
+  } else if (factors) {
+    for (int i = 0; i < count; ++i)
+      factors[std::size_t(i) * factor_stride + std::size_t(rig.point_count)] = 0.0f;
   }
   for (int l = 0; l < rig.point_count; ++l) {
     const v8f lx = rig.px[l] - wx, ly = rig.py[l] - wy, lz = rig.pz[l] - wz;
@@ -91,6 +99,8 @@ void eight(const vertex_job& j, std::size_t first, int count) {
     br += back * rig.pr[l];
     bg += back * rig.pg[l];
     bb += back * rig.pb[l];
+    if (factors)
+      for (int i = 0; i < count; ++i) factors[std::size_t(i) * factor_stride + std::size_t(l)] = k[i];
   }
 
   const clip_bounds& b = j.bounds;

@@ -37,6 +37,12 @@ struct vertex_job {
   float snap_x, snap_y;  // half the window size in sub-pixels
   vertex_hot* hot;
   vertex_cold* cold;
+  // Optional (a shadowed frame's receiving models): per vertex, each light's
+  // signed factor, the point lights' N.L/d/max(d^2, 1e-4) then the sun's
+  // N.L, point_count + 1 floats a vertex. Positive lights the front side,
+  // negative the back; the shadow maps' verdicts take lights back out of
+  // `cold.light` with them.
+  float* factors = nullptr;
 };
 
 // Rounds to the nearest integer (ties to even) for |v| < 2^22, with float

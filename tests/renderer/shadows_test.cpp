@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <memory>
 #include <string>
 
@@ -14,6 +15,7 @@
 #include "level/scene_builder.hpp"
 #include "renderer/obj_loader.hpp"
 #include "renderer/rasterizer.hpp"
+#include "renderer/tile_raster.hpp"
 #include "renderer/transform.hpp"
 #include "tests/test_support.hpp"
 
@@ -169,18 +171,72 @@ TEST(Shadows, MovingTheOccluderMovesTheShadow) {
   EXPECT_EQ(red_at(after, {-3.5f, 0.0f, 0.0f}), 26);
 }
 
-// The default level's maps, with its five lights and the sun, stay within
-// the 64 MiB docs/performance.md allows them.
-TEST(Shadows, TheDefaultLevelsMapsFitTheirBudget) {
+scene default_level() {
   const auto root = test::source_dir() / "levels";
   level::asset_store assets(root);
   auto opened = level::open_level(root / "default.json", assets);
-  ASSERT_TRUE(opened.ok()) << opened.message();
+  EXPECT_TRUE(opened.ok()) << opened.message();
+  if (!opened.ok()) return {};
   auto built = level::build_scene(opened->level, opened->level_dir, assets);
-  ASSERT_TRUE(built.ok()) << built.message();
-  const auto maps = shadow_maps::build(built->scene, false);
-  EXPECT_EQ(maps->light_count(), built->scene.lights.size());
+  EXPECT_TRUE(built.ok()) << built.message();
+  return built.ok() ? built->scene : scene{};
+}
+
+// The default level's maps, with its five lights and the sun, stay within
+// the 64 MiB docs/performance.md allows them.
+TEST(Shadows, TheDefaultLevelsMapsFitTheirBudget) {
+  const scene s = default_level();
+  const auto maps = shadow_maps::build(s, false);
+  EXPECT_EQ(maps->light_count(), s.lights.size());
   EXPECT_LE(maps->bytes(), std::size_t(64) << 20);
+}
+
+// The default level's hall from its spawn, with shadows, at a small size.
+image default_level_frame(const scene& s, render_options options = {}) {
+  render_context ctx(2, options);
+  image out(320, 180);
+  render_frame(s, camera{{-4.0f, 1.7f, 7.0f}, 0.0f, -6.0f}, {&out, nullptr}, ctx);
+  return out;
+}
+
+// How many pixels of a and b differ by more than `by` in some channel.
+int pixels_off(const image& a, const image& b, int by) {
+  int off = 0;
+  for (std::size_t i = 0; i < a.rgba.size(); i += 4)
+    for (std::size_t c = 0; c < 3; ++c)
+      if (std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c])) > by) {
+        ++off;
+        break;
+      }
+  return off;
+}
+
+// The triangles the maps are sure of, drawn by the tile kernels with their
+// corners' light, and the shading pass in lanes, give the frame that lights
+// every pixel one by one: to the rounding of two ways of interpolating.
+TEST(Shadows, TheShortcutsDrawThePixelByPixelFrame) {
+  scene s = default_level();
+  s.shadows = true;
+  render_options exact;
+  exact.shadow_shortcuts = false;
+  const image fast = default_level_frame(s), slow = default_level_frame(s, exact);
+  EXPECT_LE(pixels_off(fast, slow, 2), 320 * 180 / 1000) << "at most 0.1% of pixels off by more than 2";
+  // And shadows are drawn: without them, much of the hall differs.
+  scene off = s;
+  off.shadows = false;
+  EXPECT_GT(pixels_off(default_level_frame(off), slow, 16), 320 * 180 / 20);
+}
+
+TEST(Shadows, PortableAndAvx2LanesShadeTheSamePixels) {
+  using detail::simd_level;
+  if (detail::detect_simd_support() != simd_level::avx2) GTEST_SKIP() << "this processor has no AVX2";
+  scene s = default_level();
+  s.shadows = true;
+  detail::force_simd(simd_level::generic);
+  const image generic = default_level_frame(s);
+  detail::force_simd(simd_level::avx2);
+  const image avx2 = default_level_frame(s);
+  EXPECT_EQ(generic.rgba, avx2.rgba);
 }
 
 }  // namespace
