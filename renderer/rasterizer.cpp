@@ -190,16 +190,23 @@ light_rig make_light_rig(const scene& s, std::vector<float>& soa) {
 // Inlined into both callers: most triangles of a dense mesh are rejected
 // within a few instructions, and a call would put the coordinates through memory.
 // The base colour is only looked up for triangles that are kept.
-template <bool Textured>
+template <bool Textured, class Verdict>
 [[gnu::always_inline]] inline void emit_triangle(chunk& c, const viewport& vp, const std::int32_t (&x)[3],
                                                  const std::int32_t (&y)[3], const float (&inv_w)[3],
-                                                 const float* const (&light)[3], const float* const (&uv)[3],
-                                                 const model_work& w, std::uint32_t triangle, bool cull,
-                                                 std::uint32_t id, bool coloured = false,
-                                                 const shadow_verdict* verdict = nullptr) {
+                                                 const float* const (&corner_light)[3],
+                                                 const float* const (&uv)[3], const model_work& w,
+                                                 std::uint32_t triangle, bool cull, std::uint32_t id,
+                                                 bool coloured, Verdict&& verdict_of) {
   placement p;
   if (!detail::place_triangle(x, y, vp, p)) return;
   if (cull && !p.front) return;
+  // A deferred model's triangle is judged once it proves visible; a clipped
+  // one's corners (`coloured`) already hold the verdict's light.
+  const shadow_verdict* verdict = verdict_of();
+  const bool own = verdict && !coloured;
+  const float* const light[3] = {own ? verdict->light[0] : corner_light[0],
+                                 own ? verdict->light[1] : corner_light[1],
+                                 own ? verdict->light[2] : corner_light[2]};
   const mesh& m = *w.model->mesh;
   const std::uint32_t material = m.triangle_material[triangle];
   // clamp(1 x c) is c for a colour already in [0, 1].
@@ -297,23 +304,24 @@ void setup_triangles(chunk& c, const model_work& w, const detail::vertex_hot* ho
     const detail::vertex_hot* v[3] = {&hot[idx[0]], &hot[idx[1]], &hot[idx[2]]};
     if (v[0]->outcode & v[1]->outcode & v[2]->outcode & detail::frustum_planes) continue;
     const std::uint32_t crossing = (v[0]->outcode | v[1]->outcode | v[2]->outcode) & detail::clipping_planes;
-    const bool sure = judged && judge(sf, w, t, idx, cold, factors, verdict);
     if (!crossing) {
       const std::int32_t x[3] = {v[0]->sx, v[1]->sx, v[2]->sx};
       const std::int32_t y[3] = {v[0]->sy, v[1]->sy, v[2]->sy};
       const float iw[3] = {v[0]->inv_w, v[1]->inv_w, v[2]->inv_w};
       // Addresses only: the light is read once the triangle proves visible.
-      const float* const light[3] = {sure ? verdict.light[0] : cold[idx[0]].light,
-                                     sure ? verdict.light[1] : cold[idx[1]].light,
-                                     sure ? verdict.light[2] : cold[idx[2]].light};
+      const float* const light[3] = {cold[idx[0]].light, cold[idx[1]].light, cold[idx[2]].light};
+      const auto verdict_of = [&]() __attribute__((always_inline))->const shadow_verdict* {
+        return judged && judge(sf, w, t, idx, cold, factors, verdict) ? &verdict : nullptr;
+      };
       if constexpr (Textured) {
         const float* const uv[3] = {&m.uvs[idx[0]].x, &m.uvs[idx[1]].x, &m.uvs[idx[2]].x};
-        emit_triangle<true>(c, vp, x, y, iw, light, uv, w, t, cull, id, false, sure ? &verdict : nullptr);
+        emit_triangle<true>(c, vp, x, y, iw, light, uv, w, t, cull, id, false, verdict_of);
       } else {
-        emit_triangle<false>(c, vp, x, y, iw, light, no_uv, w, t, cull, id, false, sure ? &verdict : nullptr);
+        emit_triangle<false>(c, vp, x, y, iw, light, no_uv, w, t, cull, id, false, verdict_of);
       }
       continue;
     }
+    const bool sure = judged && judge(sf, w, t, idx, cold, factors, verdict);
     // Colours are clamped at the vertices, then clipped (as in OpenGL): a
     // vertex lit beyond 1 must not brighten the points clipping makes. A
     // sure side of a shadowed triangle is clipped unclamped instead.
@@ -334,12 +342,13 @@ void setup_triangles(chunk& c, const model_work& w, const detail::vertex_hot* ho
         in[k].attr[7] = m.uvs[idx[k]].y;
       }
     }
-    detail::clip_and_emit(in, crossing, vp,
-                          [&](const auto& x, const auto& y, const auto& iw, const auto& attr) {
-                            const float* const uv[3] = {attr[0] + 6, attr[1] + 6, attr[2] + 6};
-                            emit_triangle<Textured>(c, vp, x, y, iw, attr, uv, w, t, cull, id,
-                                                    /*coloured=*/true, sure ? &verdict : nullptr);
-                          });
+    detail::clip_and_emit(
+        in, crossing, vp, [&](const auto& x, const auto& y, const auto& iw, const auto& attr) {
+          const float* const uv[3] = {attr[0] + 6, attr[1] + 6, attr[2] + 6};
+          emit_triangle<Textured>(c, vp, x, y, iw, attr, uv, w, t, cull, id,
+                                  /*coloured=*/true,
+                                  [&]() -> const shadow_verdict* { return sure ? &verdict : nullptr; });
+        });
   }
 }
 

@@ -236,10 +236,10 @@ using coverage = shadow_maps::coverage;
 
 // Texels a triangle's classification may visit; beyond that (a wall seen
 // from close by) it is left to its pixels.
-constexpr float max_classified_texels = 65536.0f;
+constexpr float max_classified_texels = float(1 << 20);
 // How far around a triangle's texels its pixels may look (the normal offset
 // of a lookup, and rounding), in texels.
-constexpr float classify_margin = 2.0f;
+constexpr float classify_margin = 1.0f;
 // The area (m^2) below which a triangle is left to its pixels.
 constexpr float min_classified_area = 0.0025f;
 // Triangles per classification task.
@@ -250,11 +250,14 @@ constexpr std::size_t triangles_per_task = 1024;
 struct texel_box {
   int x0, y0, x1, y1;
 };
-bool box_around(const float (&x)[3], const float (&y)[3], int size, texel_box& b) {
-  const float lo_x = std::min({x[0], x[1], x[2]}) - classify_margin;
-  const float hi_x = std::max({x[0], x[1], x[2]}) + classify_margin;
-  const float lo_y = std::min({y[0], y[1], y[2]}) - classify_margin;
-  const float hi_y = std::max({y[0], y[1], y[2]}) + classify_margin;
+bool box_around(const float* x, const float* y, int n, int size, texel_box& b) {
+  float lo_x = infinity, hi_x = -infinity, lo_y = infinity, hi_y = -infinity;
+  for (int k = 0; k < n; ++k) {
+    lo_x = std::min(lo_x, x[k] - classify_margin);
+    hi_x = std::max(hi_x, x[k] + classify_margin);
+    lo_y = std::min(lo_y, y[k] - classify_margin);
+    hi_y = std::max(hi_y, y[k] + classify_margin);
+  }
   if (!((hi_x - lo_x) * (hi_y - lo_y) <= max_classified_texels)) return false;
   b = {std::max(0, int(std::floor(lo_x))), std::max(0, int(std::floor(lo_y))),
        std::min(size - 1, int(std::floor(hi_x))), std::min(size - 1, int(std::floor(hi_y)))};
@@ -293,19 +296,58 @@ void block_ranges(const float* depth, int size, float* lo, float* hi) {
     }
 }
 
+// The texels whose centres lie within `classify_margin` of a convex polygon
+// (x, y in texels): only they are compared, so that a neighbour standing
+// higher than a triangle does not count against it.
+struct texel_region {
+  int n = 0;
+  float ex[8], ey[8], ec[8];  // per edge, the distance of (x, y) inside it: ex x + ey y + ec
+
+  texel_region(const float* x, const float* y, int count) {
+    float area = 0.0f;
+    for (int k = 0; k < count; ++k) area += x[k] * y[(k + 1) % count] - x[(k + 1) % count] * y[k];
+    const float sign = area >= 0.0f ? 1.0f : -1.0f;
+    for (int k = 0; k < count; ++k) {
+      const int j = (k + 1) % count;
+      const float dx = x[j] - x[k], dy = y[j] - y[k];
+      const float len = std::sqrt(dx * dx + dy * dy);
+      if (!(len > 1e-6f)) continue;
+      ex[n] = -sign * dy / len;
+      ey[n] = sign * dx / len;
+      ec[n] = -(ex[n] * x[k] + ey[n] * y[k]);
+      ++n;
+    }
+  }
+  bool holds(float x, float y) const {
+    for (int k = 0; k < n; ++k)
+      if (ex[k] * x + ey[k] * y + ec[k] < -classify_margin) return false;
+    return true;
+  }
+  // Whether no point of the rectangle [x0, x1] x [y0, y1] is within the margin.
+  bool misses(float x0, float y0, float x1, float y1) const {
+    for (int k = 0; k < n; ++k) {
+      const float best = ec[k] + std::max(ex[k] * x0, ex[k] * x1) + std::max(ey[k] * y0, ey[k] * y1);
+      if (best < -classify_margin) return true;
+    }
+    return false;
+  }
+};
+
 // Compares a triangle's plane, whose depth at texel (x, y) is plane(x, y)
-// (negative: the plane does not reach it), with the grid over box `b`: lit
-// where the stored depth is no nearer than the plane's less `slack`. A
-// square of texels whose range settles it is not visited texel by texel;
-// the plane's depth over a rectangle lies between its values at the corners.
+// (negative: the plane does not reach it), with the grid over the texels of
+// `region` in box `b`: lit where the stored depth is no nearer than the
+// plane's less `slack`. A square of texels whose range settles it is not
+// visited texel by texel; the plane's depth over a rectangle lies between
+// its values at the corners.
 template <class Plane>
-coverage walk(const grid_view& g, const texel_box& b, float slack, Plane plane) {
+coverage walk(const grid_view& g, const texel_box& b, const texel_region& region, float slack, Plane plane) {
   bool any_lit = false, any_shadowed = false;
   const int blocks = g.size / block;
   for (int by = b.y0 / block; by <= b.y1 / block; ++by)
     for (int bx = b.x0 / block; bx <= b.x1 / block; ++bx) {
       const int x0 = std::max(b.x0, bx * block), x1 = std::min(b.x1, bx * block + block - 1);
       const int y0 = std::max(b.y0, by * block), y1 = std::min(b.y1, by * block + block - 1);
+      if (region.misses(float(x0) + 0.5f, float(y0) + 0.5f, float(x1) + 0.5f, float(y1) + 0.5f)) continue;
       const float corner[4] = {plane(x0, y0), plane(x1, y0), plane(x0, y1), plane(x1, y1)};
       const float lo = std::min({corner[0], corner[1], corner[2], corner[3]});
       const float hi = std::max({corner[0], corner[1], corner[2], corner[3]});
@@ -317,6 +359,7 @@ coverage walk(const grid_view& g, const texel_box& b, float slack, Plane plane) 
       } else {
         for (int y = y0; y <= y1; ++y)
           for (int x = x0; x <= x1; ++x) {
+            if (!region.holds(float(x) + 0.5f, float(y) + 0.5f)) continue;
             if (g.depth[std::size_t(y) * std::size_t(g.size) + std::size_t(x)] >= plane(x, y) - slack)
               any_lit = true;
             else
@@ -328,53 +371,89 @@ coverage walk(const grid_view& g, const texel_box& b, float slack, Plane plane) 
   return verdict(any_lit, any_shadowed);
 }
 
-// A triangle (world corners p, unit normal n) against one light's cube: its
-// plane compared with the stored depth at every texel of its box, with the
-// slack of a lookup at its farthest corner. Only a triangle within one face
-// is classified.
+// A triangle (world corners p, unit normal n) against one light's cube:
+// against each face it reaches, the part of it within the face's frustum
+// (widened by the margin, so that lookups near the face's edge are covered),
+// its plane compared with the stored depth at every texel of that part's
+// box, with the slack of a lookup at its farthest corner. A triangle that
+// comes within a few centimetres of the light is left to its pixels.
 coverage classify_cube(const shadow_maps::cube& c, const glm::vec3 (&p)[3], const glm::vec3& n) {
-  int face = -1;
-  glm::vec3 local[3];
-  float r_max = 0.0f;
-  for (int k = 0; k < 3; ++k) {
-    const glm::vec3 v = p[k] - c.position;
-    const glm::vec3 a = glm::abs(v);
-    const int axis = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
-    const int f = 2 * axis + (v[axis] < 0.0f ? 1 : 0);
-    if (face >= 0 && f != face) return coverage::mixed;
-    face = f;
-    const face_frame fr = frame_of(f);
-    local[k] = {v[(axis + 1) % 3], v[(axis + 2) % 3], fr.sign * v[axis]};
-    if (!(local[k].z > 2.0f * self_distance)) return coverage::mixed;
-    r_max = std::max(r_max, glm::length(v));
-  }
+  if (!(std::abs(glm::dot(n, c.position - p[0])) > 4.0f * self_distance)) return coverage::mixed;
   const float half = 0.5f * float(c.size);
-  float x[3], y[3], z_min = local[0].z;
-  for (int k = 0; k < 3; ++k) {
-    x[k] = (local[k].x / local[k].z + 1.0f) * half;
-    y[k] = (local[k].y / local[k].z + 1.0f) * half;
-    z_min = std::min(z_min, local[k].z);
-  }
-  texel_box b;
-  if (!box_around(x, y, c.size, b)) return coverage::mixed;
-  // On the plane, 1/z is affine in (s, t): (nf . (s, t, 1)) / (nf . corner).
-  const glm::vec3 nf = glm::cross(local[1] - local[0], local[2] - local[0]);
-  const float c0 = glm::dot(nf, local[0]);
-  if (!(std::abs(c0) > 1e-12f)) return coverage::mixed;
+  const float widen = 1.0f + classify_margin / half;
   const glm::vec3 centre = (p[0] + p[1] + p[2]) / 3.0f - c.position;
   const float cos_theta = std::abs(glm::dot(n, centre)) / std::max(glm::length(centre), 1e-6f);
-  const float texel_world = 2.0f * r_max * r_max / (z_min * float(c.size));
-  const float slack = bias_for(texel_world, cos_theta) + normal_offset * texel_world;
   const std::size_t face_texels = std::size_t(c.size) * c.size;
   const std::size_t face_blocks = face_texels / (block * block);
-  const grid_view g{c.depth.data() + face_texels * std::size_t(face),
-                    c.block_min.data() + face_blocks * std::size_t(face),
-                    c.block_max.data() + face_blocks * std::size_t(face), c.size};
-  return walk(g, b, slack, [&](int ix, int iy) {
-    const float s = (float(ix) + 0.5f) / half - 1.0f, t = (float(iy) + 0.5f) / half - 1.0f;
-    const float inv_z = (nf.x * s + nf.y * t + nf.z) / c0;
-    return inv_z > 0.0f ? 1.0f / inv_z : -1.0f;
-  });
+  bool any_lit = false, any_shadowed = false;
+  for (int face = 0; face < 6; ++face) {
+    const face_frame fr = frame_of(face);
+    const int su = (fr.axis + 1) % 3, sv = (fr.axis + 2) % 3;
+    glm::vec3 local[3];
+    for (int k = 0; k < 3; ++k) {
+      const glm::vec3 v = p[k] - c.position;
+      local[k] = {v[su], v[sv], fr.sign * v[fr.axis]};
+    }
+    // Sutherland-Hodgman against the five planes of the widened frustum,
+    // each as a signed distance that is positive inside.
+    glm::vec3 poly[8], next[8];
+    int count = 3;
+    std::copy(std::begin(local), std::end(local), poly);
+    const auto inside = [&](const glm::vec3& q, int plane) {
+      switch (plane) {
+        case 0:
+          return q.z - 2.0f * self_distance;
+        case 1:
+          return widen * q.z - q.x;
+        case 2:
+          return widen * q.z + q.x;
+        case 3:
+          return widen * q.z - q.y;
+        default:
+          return widen * q.z + q.y;
+      }
+    };
+    for (int plane = 0; plane < 5 && count > 0; ++plane) {
+      int out = 0;
+      for (int k = 0; k < count; ++k) {
+        const glm::vec3& a = poly[k];
+        const glm::vec3& b = poly[(k + 1) % count];
+        const float da = inside(a, plane), db = inside(b, plane);
+        if (da >= 0.0f && out < 8) next[out++] = a;
+        if ((da >= 0.0f) != (db >= 0.0f) && out < 8) next[out++] = a + (b - a) * (da / (da - db));
+      }
+      count = out;
+      std::copy(next, next + out, poly);
+    }
+    if (count < 3) continue;
+    float x[8], y[8], z_min = infinity, r_max = 0.0f;
+    for (int k = 0; k < count; ++k) {
+      x[k] = (poly[k].x / poly[k].z + 1.0f) * half;
+      y[k] = (poly[k].y / poly[k].z + 1.0f) * half;
+      z_min = std::min(z_min, poly[k].z);
+      r_max = std::max(r_max, glm::length(poly[k]));
+    }
+    texel_box b;
+    if (!box_around(x, y, count, c.size, b)) return coverage::mixed;
+    // On the plane, 1/z is affine in (s, t): (nf . (s, t, 1)) / (nf . corner).
+    const glm::vec3 nf = glm::cross(local[1] - local[0], local[2] - local[0]);
+    const float c0 = glm::dot(nf, local[0]);
+    if (!(std::abs(c0) > 1e-12f)) return coverage::mixed;
+    const float texel_world = 2.0f * r_max * r_max / (z_min * float(c.size));
+    const float slack = bias_for(texel_world, cos_theta) + normal_offset * texel_world;
+    const grid_view g{c.depth.data() + face_texels * std::size_t(face),
+                      c.block_min.data() + face_blocks * std::size_t(face),
+                      c.block_max.data() + face_blocks * std::size_t(face), c.size};
+    const coverage here = walk(g, b, texel_region(x, y, count), slack, [&](int ix, int iy) {
+      const float s = (float(ix) + 0.5f) / half - 1.0f, t = (float(iy) + 0.5f) / half - 1.0f;
+      const float inv_z = (nf.x * s + nf.y * t + nf.z) / c0;
+      return inv_z > 0.0f ? 1.0f / inv_z : -1.0f;
+    });
+    if (here == coverage::mixed) return coverage::mixed;
+    (here == coverage::lit ? any_lit : any_shadowed) = true;
+    if (any_lit && any_shadowed) return coverage::mixed;
+  }
+  return verdict(any_lit, any_shadowed);
 }
 
 // The same against the sun's map, where depth is affine in the map's texels.
@@ -388,7 +467,7 @@ coverage classify_sun(const shadow_maps::sun_map& m, const glm::vec3 (&p)[3], co
   const float area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
   if (!(std::abs(area) > 1e-3f)) return coverage::mixed;
   texel_box b;
-  if (!box_around(x, y, m.size, b)) return coverage::mixed;
+  if (!box_around(x, y, 3, m.size, b)) return coverage::mixed;
   // d = d0 + gx (x - x0) + gy (y - y0) over the plane.
   const float gx = ((d[1] - d[0]) * (y[2] - y[0]) - (d[2] - d[0]) * (y[1] - y[0])) / area;
   const float gy = ((d[2] - d[0]) * (x[1] - x[0]) - (d[1] - d[0]) * (x[2] - x[0])) / area;
@@ -396,7 +475,7 @@ coverage classify_sun(const shadow_maps::sun_map& m, const glm::vec3 (&p)[3], co
   // A box that lies off the map is lit: nothing casts there.
   if (b.x0 > b.x1 || b.y0 > b.y1) return coverage::lit;
   const grid_view g{m.depth.data(), m.block_min.data(), m.block_max.data(), m.size};
-  return walk(g, b, slack, [&](int ix, int iy) {
+  return walk(g, b, texel_region(x, y, 3), slack, [&](int ix, int iy) {
     return d[0] + gx * (float(ix) + 0.5f - x[0]) + gy * (float(iy) + 0.5f - y[0]);
   });
 }

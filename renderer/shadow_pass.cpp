@@ -101,19 +101,19 @@ std::uint32_t channel(float lit, std::uint32_t texel) {
 
 namespace avx2 {
 void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
-                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups);
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x);
 }  // namespace avx2
 namespace generic {
 void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
-                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups);
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x);
 }  // namespace generic
 
 void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
-                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups) {
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x) {
   if (active_simd() == simd_level::avx2)
-    avx2::shade_lanes(f, maps, point_count, rays, fb, y, x, groups);
+    avx2::shade_lanes(f, maps, point_count, rays, fb, y, x);
   else
-    generic::shade_lanes(f, maps, point_count, rays, fb, y, x, groups);
+    generic::shade_lanes(f, maps, point_count, rays, fb, y, x);
 }
 
 void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<const shadow_chunk> chunks,
@@ -138,15 +138,10 @@ void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<cons
         last = &e;
       }
       const surface& f = *last;
-      // Eight pixels of one surface at once, as many times as they follow.
-      int groups = 0;
-      while (lanes && x + 8 * (groups + 1) <= fb.width &&
-             std::all_of(ids + x + 8 * groups, ids + x + 8 * (groups + 1),
-                         [&](std::uint32_t r) { return r == ref; }))
-        ++groups;
-      if (groups > 0) {
-        shade_lanes(f, maps, point_count, rays, fb, y, x, groups);
-        x += 8 * groups - 1;
+      if (lanes) {
+        // The pixels of this surface in this group of eight and the whole
+        // groups after it; the others of the group stay for the next step.
+        shade_lanes(f, maps, point_count, rays, fb, y, x & ~7);
         continue;
       }
       // The point the pixel centre's eye ray meets the triangle's plane, and

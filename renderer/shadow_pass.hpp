@@ -65,11 +65,13 @@ struct shadow_surface {
   std::vector<partial> partly;
 };
 
-// Lights `groups` runs of eight pixels of row y from column x on, all showing
-// surface `f`, eight at a time, as shade_shadowed_rows does one by one:
-// with the kernels the processor supports best.
+// Lights the pixels of row y that show surface `f` (their ids its ref) in
+// the group of eight from column x (a multiple of 8) on, and in the groups
+// after it while a whole group shows `f`, eight at a time, as
+// shade_shadowed_rows does one by one: with the kernels the processor
+// supports best.
 void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
-                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups);
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x);
 
 // Lights rows [row0, row1) of the frame: every pixel holding a shadow ref gets
 // docs/rendering.md "Shadows"' colour, the terms of the lights its point sees

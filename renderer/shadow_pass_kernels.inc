@@ -26,6 +26,7 @@ using v8f = float __attribute__((vector_size(32)));
 using v8i = std::int32_t __attribute__((vector_size(32)));
 constexpr int lanes = 8;
 constexpr v8f lane_offset = {0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f};
+constexpr v8i lane_index = {0, 1, 2, 3, 4, 5, 6, 7};
 
 [[gnu::always_inline]] inline v8f splat(float f) {
   return v8f{} + f;
@@ -59,7 +60,7 @@ constexpr v8f lane_offset = {0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f};
 #if defined(__AVX2__)
   const __m256 zero = _mm256_setzero_ps();
   return __builtin_bit_cast(v8f, _mm256_mask_i32gather_ps(zero, base, __builtin_bit_cast(__m256i, index),
-                                                         __builtin_bit_cast(__m256, use), 4));
+                                                          __builtin_bit_cast(__m256, use), 4));
 #else
   v8f out{};
   for (int i = 0; i < lanes; ++i)
@@ -74,6 +75,12 @@ constexpr v8f lane_offset = {0.0f, 1.0f, 2.0f, 3.0f, 4.0f, 5.0f, 6.0f, 7.0f};
   return any != 0;
 }
 
+[[gnu::always_inline]] inline bool all_lanes(v8i m) {
+  std::int32_t all = -1;
+  for (int i = 0; i < lanes; ++i) all &= m[i];
+  return all != 0;
+}
+
 // shadow_rules::bias_for, per lane.
 [[gnu::always_inline]] inline v8f bias_for(v8f texel_world, v8f cos_theta) {
   v8f c = cos_theta < 0.1f ? splat(0.1f) : cos_theta;
@@ -86,7 +93,8 @@ struct lanes3 {
 };
 
 // shadow_maps::sees_light, per lane: all-ones where the point sees the light.
-[[gnu::always_inline]] inline v8i sees_light(const shadow_maps::cube& c, const lanes3& p, const glm::vec3& normal) {
+[[gnu::always_inline]] inline v8i sees_light(const shadow_maps::cube& c, const lanes3& p,
+                                             const glm::vec3& normal) {
   using shadow_rules::self_distance;
   const v8f tx = c.position.x - p.x, ty = c.position.y - p.y, tz = c.position.z - p.z;
   const v8f dist = vsqrt(tx * tx + ty * ty + tz * tz);
@@ -106,22 +114,24 @@ struct lanes3 {
   const v8f t = is_x ? vz : (is_y ? vx : vy);
   const v8i in_front = z > self_distance;
   const v8f safe_z = in_front ? z : splat(1.0f);
+  const v8f inv_z = 1.0f / safe_z;
   const v8i axis = is_x ? splat(0) : (is_y ? splat(1) : splat(2));
   const v8i face = axis * 2 + (major < 0.0f ? splat(1) : splat(0));
   const float half = 0.5f * float(c.size);
-  const v8i ix = vclamp(__builtin_convertvector((s / safe_z + 1.0f) * half, v8i), 0, c.size - 1);
-  const v8i iy = vclamp(__builtin_convertvector((t / safe_z + 1.0f) * half, v8i), 0, c.size - 1);
+  const v8i ix = vclamp(__builtin_convertvector((s * inv_z + 1.0f) * half, v8i), 0, c.size - 1);
+  const v8i iy = vclamp(__builtin_convertvector((t * inv_z + 1.0f) * half, v8i), 0, c.size - 1);
   const v8i index = (face * c.size + iy) * c.size + ix;
   const v8i look = far_enough & in_front;
   const v8f stored = gather(c.depth.data(), index, look);
   const v8f r = vsqrt(vx * vx + vy * vy + vz * vz);
   const v8f safe_r = r > 0.0f ? r : splat(1.0f);
-  const v8f texel_world = 2.0f * r * r / (safe_z * float(c.size));
+  const v8f texel_world = (2.0f / float(c.size)) * r * r * inv_z;
   return ~look | (stored >= z - bias_for(texel_world, cos_theta) * (z / safe_r));
 }
 
 // shadow_maps::sees_sun, per lane.
-[[gnu::always_inline]] inline v8i sees_sun(const shadow_maps::sun_map& m, const lanes3& p, const glm::vec3& normal) {
+[[gnu::always_inline]] inline v8i sees_sun(const shadow_maps::sun_map& m, const lanes3& p,
+                                           const glm::vec3& normal) {
   const float cos_theta = -(normal.x * m.travel.x + normal.y * m.travel.y + normal.z * m.travel.z);
   const float offset = shadow_rules::normal_offset * m.texel;
   const v8f qx = p.x + normal.x * offset, qy = p.y + normal.y * offset, qz = p.z + normal.z * offset;
@@ -145,12 +155,18 @@ struct lanes3 {
 }  // namespace
 
 void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t point_count,
-                 const pixel_rays& rays, const frame_buffers& fb, int y, int x, int groups) {
+                 const pixel_rays& rays, const frame_buffers& fb, int y, int x) {
   const glm::vec3 row_ray = rays.ray00 + float(y) * rays.ray_dy;
-  const float plane = f.n.x * (f.p0.x - rays.eye.x) + f.n.y * (f.p0.y - rays.eye.y) + f.n.z * (f.p0.z - rays.eye.z);
+  const float plane =
+      f.n.x * (f.p0.x - rays.eye.x) + f.n.y * (f.p0.y - rays.eye.y) + f.n.z * (f.p0.z - rays.eye.z);
   const v8i id = splat(std::int32_t(f.id));
-  for (int g = 0; g < groups; ++g, x += lanes) {
+  for (;; x += lanes) {
     const std::size_t offset = std::size_t(y) * std::size_t(fb.stride) + std::size_t(x);
+    // The stride is a whole number of groups; pixels past the width are not the frame's.
+    v8i ids;
+    std::memcpy(&ids, fb.ids + offset, sizeof ids);
+    const v8i mine = (ids == splat(std::int32_t(f.ref))) & ((lane_index + x) < fb.width);
+    if (!any_lane(mine)) return;
     // The points the pixel centres' eye rays meet the triangle's plane, and
     // their barycentric coordinates there.
     const v8f px = lane_offset + float(x);
@@ -187,8 +203,12 @@ void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t p
     std::memcpy(&texel, fb.color + offset, sizeof texel);
     const v8i out = channel(r, texel & 0xff) | channel(gr, (texel >> 8) & 0xff) << 8 |
                     channel(b, (texel >> 16) & 0xff) << 16 | splat(std::int32_t(0xff000000u));
-    std::memcpy(fb.color + offset, &out, sizeof out);
-    std::memcpy(fb.ids + offset, &id, sizeof id);
+    const v8i was = texel;
+    const v8i kept = mine ? out : was;
+    std::memcpy(fb.color + offset, &kept, sizeof kept);
+    const v8i new_ids = mine ? id : ids;
+    std::memcpy(fb.ids + offset, &new_ids, sizeof new_ids);
+    if (!all_lanes(mine)) return;
   }
 }
 
