@@ -4,6 +4,7 @@
 // triangles against them share the grids' walks and the caster groups.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -22,15 +23,14 @@ using shadow_rules::bias_for;
 using shadow_rules::normal_offset;
 using shadow_rules::self_distance;
 constexpr float infinity = std::numeric_limits<float>::infinity();
-// Rows of the sun map per task: the sun's map is one big grid, split so that
-// both cores share it.
-constexpr int sun_rows_per_task = 256;
 
 // A grid of depths and the rectangle of rows a task fills.
 struct depth_grid {
   float* depth;
   int size;
-  int row0, row1;  // [row0, row1)
+  int row0, row1;                // [row0, row1)
+  int col0 = 0, col1 = 1 << 30;  // [col0, col1)
+  int row_base = 0;              // the row `depth` starts at (a band's first)
 };
 
 // Rasterizes one triangle into `g`, keeping the smaller depth per texel
@@ -72,9 +72,9 @@ void raster_min(const depth_grid& g, const float (&x)[3], const float (&y)[3], c
       else if (c < 0.0f)
         left = right + 1.0f;
     }
-    const int ix0 = std::max(0, int(std::ceil(left - 0.5f)));
-    const int ix1 = std::min(g.size - 1, int(std::floor(right - 0.5f)));
-    float* row = g.depth + std::size_t(iy) * std::size_t(g.size);
+    const int ix0 = std::max(g.col0, int(std::ceil(left - 0.5f)));
+    const int ix1 = std::min(std::min(g.size, g.col1) - 1, int(std::floor(right - 0.5f)));
+    float* row = g.depth + std::size_t(iy - g.row_base) * std::size_t(g.size);
     const float row_a = ay * py + ac;
     for (int ix = ix0; ix <= ix1; ++ix) {
       const float v = ax * (float(ix) + 0.5f) + row_a;
@@ -97,24 +97,44 @@ struct casters {
   std::vector<caster_group> groups;
 };
 
-casters casting_triangles(const scene& s) {
+casters casting_triangles(const scene& s, bool parallel) {
   casters out;
-  std::vector<glm::vec3> world;
+  // Where each casting model's corners and groups go, so that models fill
+  // their parts at once.
+  struct part {
+    const model_instance* model;
+    std::size_t corners, groups;
+  };
+  std::vector<part> parts;
+  std::size_t corners = 0, groups = 0;
   for (const model_instance& m : s.models) {
     if (!m.cast_shadows || !m.mesh) continue;
-    const glm::mat4 to_world(model_matrix(m));
-    world.resize(m.mesh->positions.size());
-    for (std::size_t i = 0; i < world.size(); ++i)
-      world[i] = glm::vec3(to_world * glm::vec4(m.mesh->positions[i], 1.0f));
-    for (std::size_t k = 0; k < m.mesh->indices.size(); ++k) {
-      if (k % (3 * triangles_per_group) == 0)
-        out.groups.push_back({out.corners.size(), out.corners.size(), {}});
-      const glm::vec3& p = world[m.mesh->indices[k]];
-      out.corners.push_back(p);
-      out.groups.back().end = out.corners.size();
-      out.groups.back().bounds.add(p);
-    }
+    parts.push_back({&m, corners, groups});
+    corners += m.mesh->indices.size();
+    groups += (m.mesh->indices.size() + 3 * triangles_per_group - 1) / (3 * triangles_per_group);
   }
+  out.corners.resize(corners);
+  out.groups.resize(groups);
+  const auto fill = [&](std::size_t i) {
+    const part& pt = parts[i];
+    const mesh& m = *pt.model->mesh;
+    const glm::mat4 to_world(model_matrix(*pt.model));
+    std::vector<glm::vec3> world(m.positions.size());
+    for (std::size_t v = 0; v < world.size(); ++v)
+      world[v] = glm::vec3(to_world * glm::vec4(m.positions[v], 1.0f));
+    for (std::size_t k = 0; k < m.indices.size(); ++k) {
+      caster_group& g = out.groups[pt.groups + k / (3 * triangles_per_group)];
+      if (k % (3 * triangles_per_group) == 0) g = {pt.corners + k, pt.corners + k, {}};
+      const glm::vec3& p = world[m.indices[k]];
+      out.corners[pt.corners + k] = p;
+      g.end = pt.corners + k + 1;
+      g.bounds.add(p);
+    }
+  };
+  if (parallel)
+    tbb::parallel_for(std::size_t(0), parts.size(), fill);
+  else
+    for (std::size_t i = 0; i < parts.size(); ++i) fill(i);
   return out;
 }
 
@@ -141,6 +161,79 @@ struct face_frame {
 };
 face_frame frame_of(int face) {
   return {face / 2, (face & 1) ? -1.0f : 1.0f};
+}
+
+// A rectangle of texels [x0, x1) x [y0, y1) of one grid, to draw again.
+struct texel_rect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+  bool empty() const { return x0 >= x1 || y0 >= y1; }
+  void add(const texel_rect& r) {
+    if (r.empty()) return;
+    if (empty()) {
+      *this = r;
+      return;
+    }
+    x0 = std::min(x0, r.x0);
+    y0 = std::min(y0, r.y0);
+    x1 = std::max(x1, r.x1);
+    y1 = std::max(y1, r.y1);
+  }
+  bool meets(const texel_rect& r) const { return x0 < r.x1 && r.x0 < x1 && y0 < r.y1 && r.y0 < y1; }
+};
+
+// How far around a changed model's box its texels are drawn again: the
+// rasterizer's widening and rounding.
+constexpr int redraw_margin = 2;
+
+// The texels of face `face` of a light at `light` (a grid of `size`) that box
+// `b` may cover; the whole face when part of it lies beside or behind the light.
+texel_rect face_rect(const aabb& box, const glm::vec3& light, int face, int size) {
+  const face_frame f = frame_of(face);
+  if (box.empty() || outside_face(box, light, f.axis, f.sign)) return {};
+  // Only the part in front of the light reaches the face.
+  aabb b = box;
+  if (f.sign > 0.0f)
+    b.min[f.axis] = std::max(b.min[f.axis], light[f.axis] + self_distance);
+  else
+    b.max[f.axis] = std::min(b.max[f.axis], light[f.axis] - self_distance);
+  if (!(b.min[f.axis] <= b.max[f.axis])) return {};
+  const int su = (f.axis + 1) % 3, sv = (f.axis + 2) % 3;
+  const float half = 0.5f * float(size);
+  float lo_x = infinity, hi_x = -infinity, lo_y = infinity, hi_y = -infinity;
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 c((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
+    const glm::vec3 v = c - light;
+    const float z = std::max(f.sign * v[f.axis], self_distance);
+    const float x = (v[su] / z + 1.0f) * half, y = (v[sv] / z + 1.0f) * half;
+    lo_x = std::min(lo_x, x);
+    hi_x = std::max(hi_x, x);
+    lo_y = std::min(lo_y, y);
+    hi_y = std::max(hi_y, y);
+  }
+  const auto clamp = [&](float v) { return int(std::clamp(v, -1.0f, float(size) + 1.0f)); };
+  return {std::max(0, clamp(std::floor(lo_x)) - redraw_margin),
+          std::max(0, clamp(std::floor(lo_y)) - redraw_margin),
+          std::min(size, clamp(std::ceil(hi_x)) + redraw_margin + 1),
+          std::min(size, clamp(std::ceil(hi_y)) + redraw_margin + 1)};
+}
+
+// The texels of the sun's map that box `b` may cover.
+texel_rect sun_rect(const aabb& b, const shadow_maps::sun_map& m) {
+  if (b.empty()) return {};
+  float lo_x = infinity, hi_x = -infinity, lo_y = infinity, hi_y = -infinity;
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 c((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
+    const float x = (glm::dot(m.u_axis, c) - m.u0) / m.texel, y = (glm::dot(m.v_axis, c) - m.v0) / m.texel;
+    lo_x = std::min(lo_x, x);
+    hi_x = std::max(hi_x, x);
+    lo_y = std::min(lo_y, y);
+    hi_y = std::max(hi_y, y);
+  }
+  const auto clamp = [&](float v) { return int(std::clamp(v, -1.0f, float(m.size) + 1.0f)); };
+  return {std::max(0, clamp(std::floor(lo_x)) - redraw_margin),
+          std::max(0, clamp(std::floor(lo_y)) - redraw_margin),
+          std::min(m.size, clamp(std::ceil(hi_x)) + redraw_margin + 1),
+          std::min(m.size, clamp(std::ceil(hi_y)) + redraw_margin + 1)};
 }
 
 // One casting triangle (corners t..t+2) on a face of a light's cube: clipped
@@ -183,25 +276,34 @@ void build_face_triangle(const std::vector<glm::vec3>& tris, std::size_t t, cons
 }
 
 // One face of a light's cube: every casting group that reaches into it.
-void build_face(const casters& all, const glm::vec3& light, int face, const depth_grid& g) {
+// Only the groups that reach rectangle `rect` of the face (the grid's rows
+// and columns) are drawn.
+void build_face(const casters& all, const glm::vec3& light, int face, const depth_grid& g,
+                const texel_rect& rect) {
   const face_frame f = frame_of(face);
+  const bool whole = rect.x0 == 0 && rect.y0 == 0 && rect.x1 == g.size && rect.y1 == g.size;
   for (const caster_group& group : all.groups) {
     if (outside_face(group.bounds, light, f.axis, f.sign)) continue;
+    if (!whole && !face_rect(group.bounds, light, face, g.size).meets(rect)) continue;
     for (std::size_t t = group.first; t < group.end; t += 3) build_face_triangle(all.corners, t, light, f, g);
   }
 }
 
-// Rows [g.row0, g.row1) of the sun's map.
-void build_sun_rows(const std::vector<glm::vec3>& tris, const shadow_maps::sun_map& m, depth_grid g) {
-  for (std::size_t t = 0; t + 2 < tris.size(); t += 3) {
-    float x[3], y[3], a[3];
-    for (int k = 0; k < 3; ++k) {
-      const glm::vec3& p = tris[t + std::size_t(k)];
-      x[k] = (glm::dot(m.u_axis, p) - m.u0) / m.texel;
-      y[k] = (glm::dot(m.v_axis, p) - m.v0) / m.texel;
-      a[k] = glm::dot(m.travel, p) - m.d0;
+// Rectangle `rect` of the sun's map (the grid's rows and columns): the groups that reach it.
+void build_sun_rows(const casters& all, const shadow_maps::sun_map& m, depth_grid g, const texel_rect& rect) {
+  const std::vector<glm::vec3>& tris = all.corners;
+  for (const caster_group& group : all.groups) {
+    if (!sun_rect(group.bounds, m).meets(rect)) continue;
+    for (std::size_t t = group.first; t + 2 < group.end; t += 3) {
+      float x[3], y[3], a[3];
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec3& p = tris[t + std::size_t(k)];
+        x[k] = (glm::dot(m.u_axis, p) - m.u0) / m.texel;
+        y[k] = (glm::dot(m.v_axis, p) - m.v0) / m.texel;
+        a[k] = glm::dot(m.travel, p) - m.d0;
+      }
+      raster_min(g, x, y, a, false);
     }
-    raster_min(g, x, y, a, false);
   }
 }
 
@@ -274,27 +376,21 @@ coverage verdict(bool any_lit, bool any_shadowed) {
 // square of texels, so that classification settles a whole square at once.
 constexpr int block = 8;
 struct grid_view {
-  const float* depth;
-  const float* block_min;
-  const float* block_max;
+  const shadow_maps::face_grid* const* bands;  // of band_rows rows each
+  int band_rows;
   int size;
+  float depth(int x, int y) const {
+    return bands[y / band_rows]->depth[std::size_t(y % band_rows) * std::size_t(size) + std::size_t(x)];
+  }
+  float lo(int bx, int by) const {
+    const int rows = band_rows / block;
+    return bands[by / rows]->block_min[std::size_t(by % rows) * std::size_t(size / block) + std::size_t(bx)];
+  }
+  float hi(int bx, int by) const {
+    const int rows = band_rows / block;
+    return bands[by / rows]->block_max[std::size_t(by % rows) * std::size_t(size / block) + std::size_t(bx)];
+  }
 };
-
-// The block ranges of a grid of `size` (a multiple of `block`).
-void block_ranges(const float* depth, int size, float* lo, float* hi) {
-  const int blocks = size / block;
-  for (int by = 0; by < blocks; ++by)
-    for (int bx = 0; bx < blocks; ++bx) {
-      float mn = infinity, mx = -infinity;
-      for (int y = by * block; y < (by + 1) * block; ++y)
-        for (int x = bx * block; x < (bx + 1) * block; ++x) {
-          mn = std::min(mn, depth[std::size_t(y) * std::size_t(size) + std::size_t(x)]);
-          mx = std::max(mx, depth[std::size_t(y) * std::size_t(size) + std::size_t(x)]);
-        }
-      lo[by * blocks + bx] = mn;
-      hi[by * blocks + bx] = mx;
-    }
-}
 
 // The texels whose centres lie within `classify_margin` of a convex polygon
 // (x, y in texels): only they are compared, so that a neighbour standing
@@ -342,7 +438,6 @@ struct texel_region {
 template <class Plane>
 coverage walk(const grid_view& g, const texel_box& b, const texel_region& region, float slack, Plane plane) {
   bool any_lit = false, any_shadowed = false;
-  const int blocks = g.size / block;
   for (int by = b.y0 / block; by <= b.y1 / block; ++by)
     for (int bx = b.x0 / block; bx <= b.x1 / block; ++bx) {
       const int x0 = std::max(b.x0, bx * block), x1 = std::min(b.x1, bx * block + block - 1);
@@ -352,15 +447,15 @@ coverage walk(const grid_view& g, const texel_box& b, const texel_region& region
       const float lo = std::min({corner[0], corner[1], corner[2], corner[3]});
       const float hi = std::max({corner[0], corner[1], corner[2], corner[3]});
       if (!(lo > 0.0f)) return coverage::mixed;
-      if (g.block_min[by * blocks + bx] >= hi - slack) {
+      if (g.lo(bx, by) >= hi - slack) {
         any_lit = true;
-      } else if (g.block_max[by * blocks + bx] < lo - slack) {
+      } else if (g.hi(bx, by) < lo - slack) {
         any_shadowed = true;
       } else {
         for (int y = y0; y <= y1; ++y)
           for (int x = x0; x <= x1; ++x) {
             if (!region.holds(float(x) + 0.5f, float(y) + 0.5f)) continue;
-            if (g.depth[std::size_t(y) * std::size_t(g.size) + std::size_t(x)] >= plane(x, y) - slack)
+            if (g.depth(x, y) >= plane(x, y) - slack)
               any_lit = true;
             else
               any_shadowed = true;
@@ -383,8 +478,6 @@ coverage classify_cube(const shadow_maps::cube& c, const glm::vec3 (&p)[3], cons
   const float widen = 1.0f + classify_margin / half;
   const glm::vec3 centre = (p[0] + p[1] + p[2]) / 3.0f - c.position;
   const float cos_theta = std::abs(glm::dot(n, centre)) / std::max(glm::length(centre), 1e-6f);
-  const std::size_t face_texels = std::size_t(c.size) * c.size;
-  const std::size_t face_blocks = face_texels / (block * block);
   bool any_lit = false, any_shadowed = false;
   for (int face = 0; face < 6; ++face) {
     const face_frame fr = frame_of(face);
@@ -441,9 +534,8 @@ coverage classify_cube(const shadow_maps::cube& c, const glm::vec3 (&p)[3], cons
     if (!(std::abs(c0) > 1e-12f)) return coverage::mixed;
     const float texel_world = 2.0f * r_max * r_max / (z_min * float(c.size));
     const float slack = bias_for(texel_world, cos_theta) + normal_offset * texel_world;
-    const grid_view g{c.depth.data() + face_texels * std::size_t(face),
-                      c.block_min.data() + face_blocks * std::size_t(face),
-                      c.block_max.data() + face_blocks * std::size_t(face), c.size};
+    const shadow_maps::face_grid* fg = c.faces[std::size_t(face)].get();
+    const grid_view g{&fg, c.size, c.size};
     const coverage here = walk(g, b, texel_region(x, y, count), slack, [&](int ix, int iy) {
       const float s = (float(ix) + 0.5f) / half - 1.0f, t = (float(iy) + 0.5f) / half - 1.0f;
       const float inv_z = (nf.x * s + nf.y * t + nf.z) / c0;
@@ -474,7 +566,7 @@ coverage classify_sun(const shadow_maps::sun_map& m, const glm::vec3 (&p)[3], co
   const float slack = bias_for(m.texel, std::abs(glm::dot(n, m.travel))) + normal_offset * m.texel;
   // A box that lies off the map is lit: nothing casts there.
   if (b.x0 > b.x1 || b.y0 > b.y1) return coverage::lit;
-  const grid_view g{m.depth.data(), m.block_min.data(), m.block_max.data(), m.size};
+  const grid_view g{m.band_view.data(), shadow_maps::sun_map::band_rows, m.size};
   return walk(g, b, texel_region(x, y, 3), slack, [&](int ix, int iy) {
     return d[0] + gx * (float(ix) + 0.5f - x[0]) + gy * (float(iy) + 0.5f - y[0]);
   });
@@ -485,7 +577,14 @@ bool keyed(const model_instance& m) {
   return m.mesh && (m.cast_shadows || m.receive_shadows);
 }
 shadow_maps::model_key key_of(const model_instance& m) {
-  return {m.mesh.get(), m.position, m.rotation, m.scale, m.pivot, m.cast_shadows};
+  shadow_maps::model_key k{m.mesh, m.position, m.rotation, m.scale, m.pivot, m.cast_shadows, {}};
+  const glm::mat4 to_world(model_matrix(m));
+  const aabb& b = m.mesh->bounds;
+  if (!b.empty())
+    for (int i = 0; i < 8; ++i)
+      k.bounds.add(glm::vec3(to_world * glm::vec4((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y,
+                                                  (i & 4) ? b.max.z : b.min.z, 1.0f)));
+  return k;
 }
 
 template <class F>
@@ -498,15 +597,68 @@ void run(std::size_t count, bool parallel, F&& f) {
 
 }  // namespace
 
+namespace {
+
+// The world boxes of the casting models in one list of keys and not in the
+// other (moved, added, removed, or no longer casting): what an edit changed.
+std::vector<aabb> changed_casters(const std::vector<shadow_maps::model_key>& before,
+                                  const std::vector<shadow_maps::model_key>& now) {
+  std::vector<aabb> out;
+  std::vector<bool> matched(before.size(), false);
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    if (!now[i].casts) continue;
+    // Most keys stay where they were: look there first.
+    std::size_t j = i < before.size() && !matched[i] && before[i] == now[i] ? i : before.size();
+    for (std::size_t k = 0; j == before.size() && k < before.size(); ++k)
+      if (!matched[k] && before[k] == now[i]) j = k;
+    if (j < before.size())
+      matched[j] = true;
+    else
+      out.push_back(now[i].bounds);
+  }
+  for (std::size_t k = 0; k < before.size(); ++k)
+    if (before[k].casts && !matched[k]) out.push_back(before[k].bounds);
+  return out;
+}
+
+void fill_rect(float* depth, int size, const texel_rect& r) {
+  for (int y = r.y0; y < r.y1; ++y)
+    std::fill(depth + std::size_t(y) * std::size_t(size) + std::size_t(r.x0),
+              depth + std::size_t(y) * std::size_t(size) + std::size_t(r.x1), infinity);
+}
+
+// The block ranges of the blocks of rectangle `r`.
+void block_ranges_of(const float* depth, int size, const texel_rect& r, float* lo, float* hi) {
+  const int blocks = size / block;
+  for (int by = r.y0 / block; by < (r.y1 + block - 1) / block; ++by)
+    for (int bx = r.x0 / block; bx < (r.x1 + block - 1) / block; ++bx) {
+      float mn = infinity, mx = -infinity;
+      for (int y = by * block; y < (by + 1) * block; ++y)
+        for (int x = bx * block; x < (bx + 1) * block; ++x) {
+          mn = std::min(mn, depth[std::size_t(y) * std::size_t(size) + std::size_t(x)]);
+          mx = std::max(mx, depth[std::size_t(y) * std::size_t(size) + std::size_t(x)]);
+        }
+      lo[by * blocks + bx] = mn;
+      hi[by * blocks + bx] = mx;
+    }
+}
+
+}  // namespace
+
+const shadow_maps::sun_map shadow_maps::no_sun_{};
+
 std::shared_ptr<const shadow_maps> shadow_maps::build(const scene& s, bool parallel,
-                                                      const shadow_map_settings& settings) {
+                                                      const shadow_map_settings& settings,
+                                                      const shadow_maps* before) {
   auto out = std::make_shared<shadow_maps>();
   for (const model_instance& m : s.models)
     if (keyed(m)) out->models_.push_back(key_of(m));
   for (const point_light& l : s.lights) out->light_positions_.push_back(l.position);
   out->has_sun_ = s.sun.has_value();
   if (s.sun) out->sun_direction_ = s.sun->direction;
-  const casters tris = casting_triangles(s);
+  const casters tris = casting_triangles(s, parallel);
+  const std::vector<aabb> changed =
+      before ? changed_casters(before->models_, out->models_) : std::vector<aabb>{};
 
   // Cube faces shrink (by halves) until every light's cube fits the budget beside the sun's map.
   const bool sun = s.sun && s.sun->power > 0.0f && glm::length(s.sun->direction) > 0.0f;
@@ -516,83 +668,204 @@ std::shared_ptr<const shadow_maps> shadow_maps::build(const scene& s, bool paral
          s.lights.size() * 6 * std::size_t(cube_size) * cube_size * sizeof(float) + sun_bytes >
              settings.budget_bytes)
     cube_size /= 2;
+
+  // What is drawn again: per light, per face, a rectangle; then the sun's.
+  // A cube or sun map nothing changed for is shared with `before`; one a
+  // change reaches is copied and drawn again where the change was.
+  std::vector<std::array<texel_rect, 6>> redraw(s.lights.size());
+  std::vector<std::shared_ptr<cube>> fresh(s.lights.size());
   out->cubes_.resize(s.lights.size());
+  out->reused_light_.assign(s.lights.size(), no_light);
+  out->from_light_.assign(s.lights.size(), no_light);
   for (std::size_t i = 0; i < s.lights.size(); ++i) {
-    out->cubes_[i].position = s.lights[i].position;
-    out->cubes_[i].size = cube_size;
-    out->cubes_[i].depth.assign(6 * std::size_t(cube_size) * cube_size, infinity);
-    out->cubes_[i].block_min.resize(6 * std::size_t(cube_size / block) * std::size_t(cube_size / block));
-    out->cubes_[i].block_max.resize(out->cubes_[i].block_min.size());
+    const glm::vec3 position = s.lights[i].position;
+    std::size_t old = no_light;
+    if (before)
+      for (std::size_t k = 0; k < before->cubes_.size() && old == no_light; ++k)
+        if (before->cubes_[k]->position == position && before->cubes_[k]->size == cube_size) old = k;
+    out->from_light_[i] = old;
+    if (old != no_light) {
+      bool any = false;
+      for (int face = 0; face < 6; ++face) {
+        for (const aabb& b : changed)
+          redraw[i][std::size_t(face)].add(face_rect(b, position, face, cube_size));
+        any = any || !redraw[i][std::size_t(face)].empty();
+      }
+      if (!any) {
+        out->cubes_[i] = before->cubes_[old];
+        out->reused_light_[i] = old;
+        continue;
+      }
+      fresh[i] = std::make_shared<cube>(*before->cubes_[old]);
+    } else {
+      fresh[i] = std::make_shared<cube>();
+      fresh[i]->position = position;
+      fresh[i]->size = cube_size;
+      redraw[i].fill({0, 0, cube_size, cube_size});
+    }
+    out->cubes_[i] = fresh[i];
   }
+  std::shared_ptr<sun_map> fresh_sun;
+  texel_rect sun_redraw;
+  out->reused_sun_ = false;
   if (sun) {
-    out->sun_ = sun_frame(tris.corners, s.sun->direction, settings.sun_size);
-    out->sun_.depth.assign(std::size_t(settings.sun_size) * settings.sun_size, infinity);
+    sun_map frame = sun_frame(tris.corners, s.sun->direction, settings.sun_size);
+    const sun_map* old = before && before->sun_ ? before->sun_.get() : nullptr;
+    if (old && old->size == frame.size && old->travel == frame.travel && old->u0 == frame.u0 &&
+        old->v0 == frame.v0 && old->texel == frame.texel && old->d0 == frame.d0) {
+      for (const aabb& b : changed) sun_redraw.add(sun_rect(b, *old));
+      if (sun_redraw.empty()) {
+        out->sun_ = before->sun_;
+        out->reused_sun_ = true;
+      } else {
+        fresh_sun = std::make_shared<sun_map>(*old);
+      }
+      out->sun_from_before_ = true;
+    } else {
+      fresh_sun = std::make_shared<sun_map>(std::move(frame));
+      fresh_sun->bands.resize(std::size_t((fresh_sun->size + sun_map::band_rows - 1) / sun_map::band_rows));
+      sun_redraw = {0, 0, fresh_sun->size, fresh_sun->size};
+    }
+    if (fresh_sun) out->sun_ = fresh_sun;
   }
-  const std::size_t faces = s.lights.size() * 6;
-  const std::size_t sun_tasks =
-      sun ? std::size_t((settings.sun_size + sun_rows_per_task - 1) / sun_rows_per_task) : 0;
-  run(faces + sun_tasks, parallel, [&](std::size_t task) {
-    if (task < faces) {
-      cube& c = out->cubes_[task / 6];
-      const int face = int(task % 6);
-      const std::size_t face_texels = std::size_t(c.size) * c.size;
-      build_face(tris, c.position, face,
-                 {c.depth.data() + face_texels * std::size_t(face), c.size, 0, c.size});
+
+  // The drawing, a task per face that has anything to draw and per band of the sun's rows.
+  struct task {
+    std::size_t light;  // no_light: the sun
+    int face;
+    texel_rect rect;
+  };
+  std::vector<task> tasks;
+  for (std::size_t i = 0; i < s.lights.size(); ++i)
+    if (fresh[i])
+      for (int face = 0; face < 6; ++face)
+        if (!redraw[i][std::size_t(face)].empty()) tasks.push_back({i, face, redraw[i][std::size_t(face)]});
+  if (fresh_sun)
+    for (int band = sun_redraw.y0 / sun_map::band_rows; band * sun_map::band_rows < sun_redraw.y1; ++band)
+      tasks.push_back({no_light,
+                       band,
+                       {sun_redraw.x0, std::max(sun_redraw.y0, band * sun_map::band_rows), sun_redraw.x1,
+                        std::min(sun_redraw.y1, (band + 1) * sun_map::band_rows)}});
+  run(tasks.size(), parallel, [&](std::size_t k) {
+    const task& t = tasks[k];
+    // The face or band before, copied, or a new one.
+    const auto fresh_grid = [](const std::shared_ptr<const face_grid>& was, int rows, int size) {
+      auto grid = was ? std::make_shared<face_grid>(*was) : std::make_shared<face_grid>();
+      if (!was) {
+        grid->depth.assign(std::size_t(rows) * std::size_t(size), infinity);
+        grid->block_min.resize(grid->depth.size() / (block * block));
+        grid->block_max.resize(grid->block_min.size());
+      }
+      return grid;
+    };
+    if (t.light == no_light) {
+      sun_map& m = *fresh_sun;
+      const int row_base = t.face * sun_map::band_rows;
+      auto grid =
+          fresh_grid(m.bands[std::size_t(t.face)], std::min(sun_map::band_rows, m.size - row_base), m.size);
+      const texel_rect local{t.rect.x0, t.rect.y0 - row_base, t.rect.x1, t.rect.y1 - row_base};
+      fill_rect(grid->depth.data(), m.size, local);
+      build_sun_rows(tris, m,
+                     {grid->depth.data(), m.size, t.rect.y0, t.rect.y1, t.rect.x0, t.rect.x1, row_base},
+                     t.rect);
+      block_ranges_of(grid->depth.data(), m.size, local, grid->block_min.data(), grid->block_max.data());
+      m.bands[std::size_t(t.face)] = std::move(grid);
       return;
     }
-    const int row0 = int(task - faces) * sun_rows_per_task;
-    sun_map& m = out->sun_;
-    build_sun_rows(tris.corners, m,
-                   {m.depth.data(), m.size, row0, std::min(m.size, row0 + sun_rows_per_task)});
+    cube& c = *fresh[t.light];
+    auto grid = fresh_grid(c.faces[std::size_t(t.face)], c.size, c.size);
+    float* depth = grid->depth.data();
+    fill_rect(depth, c.size, t.rect);
+    build_face(tris, c.position, t.face, {depth, c.size, t.rect.y0, t.rect.y1, t.rect.x0, t.rect.x1}, t.rect);
+    block_ranges_of(depth, c.size, t.rect, grid->block_min.data(), grid->block_max.data());
+    c.faces[std::size_t(t.face)] = std::move(grid);
   });
-  out->block_ranges(parallel);
-  out->classify(s, parallel);
+  if (fresh_sun) {
+    fresh_sun->band_view.clear();
+    for (const auto& band : fresh_sun->bands) fresh_sun->band_view.push_back(band.get());
+  }
+  out->classify(s, parallel, before, changed);
   return out;
 }
 
-void shadow_maps::block_ranges(bool parallel) {
-  const std::size_t faces = cubes_.size() * 6;
-  run(faces + (sun_.present ? 1 : 0), parallel, [&](std::size_t task) {
-    if (task == faces) {
-      const std::size_t blocks = sun_.depth.size() / (block * block);
-      sun_.block_min.resize(blocks);
-      sun_.block_max.resize(blocks);
-      render::block_ranges(sun_.depth.data(), sun_.size, sun_.block_min.data(), sun_.block_max.data());
-      return;
-    }
-    cube& c = cubes_[task / 6];
-    const std::size_t texels = std::size_t(c.size) * c.size, blocks = texels / (block * block);
-    const std::size_t face = task % 6;
-    render::block_ranges(c.depth.data() + texels * face, c.size, c.block_min.data() + blocks * face,
-                         c.block_max.data() + blocks * face);
-  });
-}
-
-void shadow_maps::classify(const scene& s, bool parallel) {
+void shadow_maps::classify(const scene& s, bool parallel, const shadow_maps* before,
+                           const std::vector<aabb>& changed) {
+  // Whether a change may reach the texels between a triangle and a light:
+  // a changed caster's box meets the box of the triangle and the light (or,
+  // for the sun, the triangle and where its light comes from), widened by
+  // what a lookup's texel and offset may add.
+  constexpr float reach = 0.05f;
+  const auto meets_change = [&](const aabb& hull) {
+    for (const aabb& b : changed)
+      if (b.min.x <= hull.max.x + reach && hull.min.x <= b.max.x + reach && b.min.y <= hull.max.y + reach &&
+          hull.min.y <= b.max.y + reach && b.min.z <= hull.max.z + reach && hull.min.z <= b.max.z + reach)
+        return true;
+    return false;
+  };
   struct job {
     std::size_t model;
     std::uint32_t first, end;
+    std::size_t old_start;  // the same model's classification in `before`, or no_coverage
   };
   std::vector<job> jobs;
   const std::size_t per_triangle = cubes_.size() + 1;
+  const std::size_t old_per_triangle = before ? before->cubes_.size() + 1 : 0;
   coverage_start_.assign(s.models.size(), no_coverage);
   coverage_mesh_.assign(s.models.size(), nullptr);
-  std::size_t total = 0;
+  key_coverage_.assign(models_.size(), no_coverage);
+  std::vector<bool> taken(before ? before->models_.size() : 0, false);
+  std::size_t total = 0, key = 0;
   for (std::size_t i = 0; i < s.models.size(); ++i) {
     const model_instance& m = s.models[i];
-    if (!m.receive_shadows || !m.mesh) continue;
+    if (!keyed(m)) continue;
+    const std::size_t this_key = key++;
+    if (!m.receive_shadows) continue;
     coverage_start_[i] = total;
+    key_coverage_[this_key] = total;
     coverage_mesh_[i] = m.mesh.get();
+    // The same model, placed the same, in `before`: its classification holds
+    // for every light whose map was not drawn again.
+    std::size_t old_start = no_coverage;
+    if (before) {
+      const std::vector<model_key>& old = before->models_;
+      std::size_t j = this_key < old.size() && !taken[this_key] && old[this_key] == models_[this_key]
+                          ? this_key
+                          : old.size();
+      for (std::size_t k = 0; j == old.size() && k < old.size(); ++k)
+        if (!taken[k] && old[k] == models_[this_key]) j = k;
+      if (j < old.size() && before->key_coverage_[j] != no_coverage) {
+        taken[j] = true;
+        old_start = before->key_coverage_[j];
+      }
+    }
     const std::size_t tris = m.mesh->triangle_count();
     total += tris * per_triangle;
     for (std::size_t t = 0; t < tris; t += triangles_per_task)
-      jobs.push_back({i, std::uint32_t(t), std::uint32_t(std::min(tris, t + triangles_per_task))});
+      jobs.push_back({i, std::uint32_t(t), std::uint32_t(std::min(tris, t + triangles_per_task)), old_start});
   }
   coverage_.assign(total, coverage::mixed);
   run(jobs.size(), parallel, [&](std::size_t j) {
     const model_instance& m = s.models[jobs[j].model];
     const glm::mat4 to_world(model_matrix(m));
+    const coverage* old =
+        jobs[j].old_start == no_coverage ? nullptr : before->coverage_.data() + jobs[j].old_start;
     for (std::uint32_t t = jobs[j].first; t < jobs[j].end; ++t) {
+      coverage* out = coverage_.data() + coverage_start_[jobs[j].model] + std::size_t(t) * per_triangle;
+      const coverage* was = old ? old + std::size_t(t) * old_per_triangle : nullptr;
+      bool all_kept = was != nullptr;
+      if (was) {
+        for (std::size_t l = 0; l < cubes_.size(); ++l) {
+          if (reused_light_[l] != no_light)
+            out[l] = was[reused_light_[l]];
+          else
+            all_kept = false;
+        }
+        if (reused_sun_)
+          out[cubes_.size()] = was[old_per_triangle - 1];
+        else
+          all_kept = false;
+      }
+      if (all_kept) continue;
       glm::vec3 p[3];
       for (int k = 0; k < 3; ++k)
         p[k] = glm::vec3(
@@ -604,9 +877,30 @@ void shadow_maps::classify(const scene& s, bool parallel) {
       // maps themselves: classifying the many of a dense mesh costs more.
       if (!(len > 2.0f * min_classified_area)) continue;
       const glm::vec3 n = g / len;
-      coverage* out = coverage_.data() + coverage_start_[jobs[j].model] + std::size_t(t) * per_triangle;
-      for (std::size_t l = 0; l < cubes_.size(); ++l) out[l] = classify_cube(cubes_[l], p, n);
-      out[cubes_.size()] = sun_.present ? classify_sun(sun_, p, n) : coverage::lit;
+      aabb own;
+      for (const glm::vec3& q : p) own.add(q);
+      for (std::size_t l = 0; l < cubes_.size(); ++l) {
+        if (was && reused_light_[l] != no_light) continue;
+        if (was && from_light_[l] != no_light) {
+          aabb hull = own;
+          hull.add(cubes_[l]->position);
+          if (!meets_change(hull)) {
+            out[l] = was[from_light_[l]];
+            continue;
+          }
+        }
+        out[l] = classify_cube(*cubes_[l], p, n);
+      }
+      if (was && reused_sun_) continue;
+      if (was && sun_from_before_ && sun_) {
+        aabb hull = own;
+        for (const glm::vec3& q : p) hull.add(q - sun_->travel * (glm::dot(sun_->travel, q) - sun_->d0));
+        if (!meets_change(hull)) {
+          out[cubes_.size()] = was[old_per_triangle - 1];
+          continue;
+        }
+      }
+      out[cubes_.size()] = sun_ ? classify_sun(*sun_, p, n) : coverage::lit;
     }
   });
 }
@@ -615,7 +909,8 @@ bool shadow_maps::matches(const scene& s) const {
   if (s.lights.size() != light_positions_.size() || s.sun.has_value() != has_sun_) return false;
   if (s.sun && s.sun->direction != sun_direction_) return false;
   // A sun map exists only for a sun that lights anything.
-  if (s.sun && (s.sun->power > 0.0f) != sun_.present && glm::length(s.sun->direction) > 0.0f) return false;
+  if (s.sun && (s.sun->power > 0.0f) != (sun_ != nullptr) && glm::length(s.sun->direction) > 0.0f)
+    return false;
   for (std::size_t i = 0; i < s.lights.size(); ++i)
     if (s.lights[i].position != light_positions_[i]) return false;
   std::size_t k = 0;
@@ -630,7 +925,7 @@ bool shadow_maps::matches(const scene& s) const {
 bool shadow_maps::sees_light(std::size_t light, const glm::vec3& point, const glm::vec3& normal) const {
   // Another scene's maps (see maps_for_frame) may have fewer lights.
   if (light >= cubes_.size()) return true;
-  const cube& c = cubes_[light];
+  const cube& c = *cubes_[light];
   const glm::vec3 to_light = c.position - point;
   const float dist = glm::length(to_light);
   if (!(dist > self_distance)) return true;
@@ -647,7 +942,7 @@ bool shadow_maps::sees_light(std::size_t light, const glm::vec3& point, const gl
   const float half = 0.5f * float(c.size);
   const int ix = std::clamp(int((v[(axis + 1) % 3] / z + 1.0f) * half), 0, c.size - 1);
   const int iy = std::clamp(int((v[(axis + 2) % 3] / z + 1.0f) * half), 0, c.size - 1);
-  const float stored = c.depth[(std::size_t(face) * c.size + std::size_t(iy)) * c.size + std::size_t(ix)];
+  const float stored = c.faces[std::size_t(face)]->depth[std::size_t(iy) * c.size + std::size_t(ix)];
   const float r = glm::length(v);
   // A texel spans 2/size in s and t, which at the point is r/z times that across the ray.
   const float texel_world = 2.0f * r * r / (z * float(c.size));
@@ -655,19 +950,23 @@ bool shadow_maps::sees_light(std::size_t light, const glm::vec3& point, const gl
 }
 
 bool shadow_maps::sees_sun(const glm::vec3& point, const glm::vec3& normal) const {
-  if (!sun_.present) return true;
-  const float cos_theta = -glm::dot(normal, sun_.travel);
-  const glm::vec3 p = point + normal * (normal_offset * sun_.texel);
-  const int ix = int(std::floor((glm::dot(sun_.u_axis, p) - sun_.u0) / sun_.texel));
-  const int iy = int(std::floor((glm::dot(sun_.v_axis, p) - sun_.v0) / sun_.texel));
-  if (ix < 0 || iy < 0 || ix >= sun_.size || iy >= sun_.size) return true;
-  const float stored = sun_.depth[std::size_t(iy) * std::size_t(sun_.size) + std::size_t(ix)];
-  return stored >= glm::dot(sun_.travel, p) - sun_.d0 - bias_for(sun_.texel, cos_theta);
+  if (!sun_) return true;
+  const sun_map& m = *sun_;
+  const float cos_theta = -glm::dot(normal, m.travel);
+  const glm::vec3 p = point + normal * (normal_offset * m.texel);
+  const int ix = int(std::floor((glm::dot(m.u_axis, p) - m.u0) / m.texel));
+  const int iy = int(std::floor((glm::dot(m.v_axis, p) - m.v0) / m.texel));
+  if (ix < 0 || iy < 0 || ix >= m.size || iy >= m.size) return true;
+  const float stored = m.at(ix, iy);
+  return stored >= glm::dot(m.travel, p) - m.d0 - bias_for(m.texel, cos_theta);
 }
 
 std::size_t shadow_maps::bytes() const {
-  std::size_t n = sun_.depth.size() * sizeof(float);
-  for (const cube& c : cubes_) n += c.depth.size() * sizeof(float);
+  std::size_t n = 0;
+  if (sun_)
+    for (const auto& band : sun_->bands) n += band->depth.size() * sizeof(float);
+  for (const auto& c : cubes_)
+    for (const auto& f : c->faces) n += f->depth.size() * sizeof(float);
   return n + coverage_.size() * sizeof(coverage) + coverage_start_.size() * sizeof(std::size_t);
 }
 
@@ -676,10 +975,12 @@ namespace {
 // Builds the maps of a copy of a scene on a thread of its own and makes them
 // the lineage's latest. The copy shares the scene's meshes; the thread holds
 // the lineage, so it may outlive the snapshot.
-void build_in_background(const scene& s, std::shared_ptr<shadow_lineage> lineage) {
+// `before`: the lineage's latest, from which what an edit did not reach is kept.
+void build_in_background(const scene& s, std::shared_ptr<shadow_lineage> lineage,
+                         std::shared_ptr<const shadow_maps> before) {
   scene copy = s;
-  std::thread([copy = std::move(copy), lineage = std::move(lineage)] {
-    auto maps = shadow_maps::build(copy, true);
+  std::thread([copy = std::move(copy), lineage = std::move(lineage), before = std::move(before)] {
+    auto maps = shadow_maps::build(copy, true, {}, before.get());
     std::lock_guard lock(lineage->mutex);
     lineage->latest = std::move(maps);
     lineage->building = false;
@@ -705,7 +1006,7 @@ maps_for_frame shadow_maps_of(const scene& s, bool parallel) {
     if (latest) {
       if (!slot.lineage->building) {
         slot.lineage->building = true;
-        build_in_background(s, slot.lineage);
+        build_in_background(s, slot.lineage, latest);
       }
       return {latest, false};
     }

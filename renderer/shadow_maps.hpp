@@ -1,5 +1,6 @@
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -46,9 +47,15 @@ struct shadow_map_settings {
 class shadow_maps {
  public:
   // Builds the maps of `s`; `parallel`: faces and lights on the caller's task
-  // arena, else on the calling thread.
+  // arena, else on the calling thread. With `before` (an earlier scene's of
+  // the same settings), what the change from it did not reach is kept: a
+  // light's cube or the sun's map no changed caster reaches is shared, one it
+  // reaches is copied and drawn again around the change only, and the
+  // classification of an unchanged model is kept for the maps that were
+  // shared.
   static std::shared_ptr<const shadow_maps> build(const scene& s, bool parallel,
-                                                  const shadow_map_settings& settings = {});
+                                                  const shadow_map_settings& settings = {},
+                                                  const shadow_maps* before = nullptr);
 
   // Whether these are the maps of `s`: the same point light positions, sun
   // direction and models that cast or receive (mesh, placement, casting), in
@@ -78,11 +85,16 @@ class shadow_maps {
   std::size_t light_count() const { return cubes_.size(); }
   std::size_t bytes() const;
 
+  // Depths of a square grid, or of a band of rows of one.
+  struct face_grid {
+    std::vector<float> depth;                 // rows x size
+    std::vector<float> block_min, block_max;  // per 8 x 8 texels
+  };
   struct cube {
     glm::vec3 position;
     int size;
-    std::vector<float> depth;                 // 6 faces of size x size, +X -X +Y -Y +Z -Z
-    std::vector<float> block_min, block_max;  // per face, per 8 x 8 texels
+    // +X -X +Y -Y +Z -Z; a face no edit reached is shared with the maps before.
+    std::array<std::shared_ptr<const face_grid>, 6> faces;
   };
   struct sun_map {
     bool present = false;
@@ -90,28 +102,55 @@ class shadow_maps {
     float u0 = 0.0f, v0 = 0.0f, texel = 1.0f;  // world units per texel
     float d0 = 0.0f;  // depth is measured from here, so that every caster's is positive
     int size = 0;
-    std::vector<float> depth;                 // along `travel`; +infinity where nothing casts
-    std::vector<float> block_min, block_max;  // per 8 x 8 texels
+    // Depth along `travel` (+infinity where nothing casts), in bands of
+    // band_rows rows (the last may have fewer): a band no edit reached is
+    // shared with the maps before.
+    static constexpr int band_rows = 256;
+    std::vector<std::shared_ptr<const face_grid>> bands;
+    std::vector<const face_grid*> band_view;  // the same, for lookups
+    float at(int x, int y) const {
+      return band_view[std::size_t(y / band_rows)]
+          ->depth[std::size_t(y % band_rows) * std::size_t(size) + std::size_t(x)];
+    }
   };
-  const cube& cube_of(std::size_t light) const { return cubes_[light]; }
-  const sun_map& sun() const { return sun_; }
+  const cube& cube_of(std::size_t light) const { return *cubes_[light]; }
+  const sun_map& sun() const { return sun_ ? *sun_ : no_sun_; }
+  // Whether light `light`'s cube (or, for light_count(), the sun's map) is
+  // the one of the maps this build started from (see build).
+  bool kept_from_before(std::size_t light) const {
+    return light < cubes_.size() ? reused_light_[light] != no_light : reused_sun_;
+  }
 
   // What the maps were built from, for matches().
   struct model_key {
-    const mesh* geometry;
+    std::shared_ptr<const mesh> geometry;  // held, so that no other mesh takes its address
     glm::vec3 position, rotation, scale;
     pivot_mode pivot;
     bool casts;
-    bool operator==(const model_key&) const = default;
+    aabb bounds;  // in the world, from the others
+    bool operator==(const model_key& o) const {
+      return geometry == o.geometry && position == o.position && rotation == o.rotation && scale == o.scale &&
+             pivot == o.pivot && casts == o.casts;
+    }
   };
 
  private:
   static constexpr std::size_t no_coverage = ~std::size_t(0);
-  void block_ranges(bool parallel);
-  void classify(const scene& s, bool parallel);
+  static constexpr std::size_t no_light = ~std::size_t(0);
+  static const sun_map no_sun_;
+  void classify(const scene& s, bool parallel, const shadow_maps* before, const std::vector<aabb>& changed);
 
-  std::vector<cube> cubes_;
-  sun_map sun_;
+  std::vector<std::shared_ptr<const cube>> cubes_;
+  std::shared_ptr<const sun_map> sun_;  // null: no sun lights the scene
+  // Per light, the index in `before` of the cube shared with it, or no_light;
+  // whether the sun's map was shared.
+  std::vector<std::size_t> reused_light_;
+  bool reused_sun_ = false;
+  // Per light, the index in `before` of the cube it was shared with or copied
+  // from, or no_light; whether the sun's map was copied from `before`'s.
+  std::vector<std::size_t> from_light_;
+  bool sun_from_before_ = false;
+  std::vector<std::size_t> key_coverage_;    // per models_ entry: its start in coverage_, or no_coverage
   std::vector<std::size_t> coverage_start_;  // per scene model
   std::vector<const mesh*> coverage_mesh_;   // per scene model
   std::vector<coverage> coverage_;

@@ -120,9 +120,15 @@ struct lanes3 {
   const float half = 0.5f * float(c.size);
   const v8i ix = vclamp(__builtin_convertvector((s * inv_z + 1.0f) * half, v8i), 0, c.size - 1);
   const v8i iy = vclamp(__builtin_convertvector((t * inv_z + 1.0f) * half, v8i), 0, c.size - 1);
-  const v8i index = (face * c.size + iy) * c.size + ix;
+  const v8i index = iy * c.size + ix;
   const v8i look = far_enough & in_front;
-  const v8f stored = gather(c.depth.data(), index, look);
+  // Each face is a grid of its own: a gather per face the lanes look into
+  // (mostly one).
+  v8f stored{};
+  for (int f = 0; f < 6; ++f) {
+    const v8i here = look & (face == f);
+    if (any_lane(here)) stored = here ? gather(c.faces[std::size_t(f)]->depth.data(), index, here) : stored;
+  }
   const v8f r = vsqrt(vx * vx + vy * vy + vz * vz);
   const v8f safe_r = r > 0.0f ? r : splat(1.0f);
   const v8f texel_world = (2.0f / float(c.size)) * r * r * inv_z;
@@ -141,7 +147,14 @@ struct lanes3 {
   const v8i inside = (fx >= 0.0f) & (fy >= 0.0f) & (fx < size) & (fy < size);
   const v8i ix = inside ? __builtin_convertvector(fx, v8i) : splat(0);
   const v8i iy = inside ? __builtin_convertvector(fy, v8i) : splat(0);
-  const v8f stored = gather(m.depth.data(), iy * m.size + ix, inside);
+  // A gather per band of rows the lanes look into (mostly one).
+  const v8i band = iy / shadow_maps::sun_map::band_rows;
+  const v8i index = (iy - band * shadow_maps::sun_map::band_rows) * m.size + ix;
+  v8f stored{};
+  for (std::size_t b = 0; b < m.band_view.size(); ++b) {
+    const v8i here = inside & (band == std::int32_t(b));
+    if (any_lane(here)) stored = here ? gather(m.band_view[b]->depth.data(), index, here) : stored;
+  }
   const v8f depth = m.travel.x * qx + m.travel.y * qy + m.travel.z * qz - m.d0;
   return ~inside | (stored >= depth - shadow_rules::bias_for(m.texel, cos_theta));
 }

@@ -6,7 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <string>
@@ -189,6 +192,52 @@ TEST(Shadows, TheDefaultLevelsMapsFitTheirBudget) {
   const auto maps = shadow_maps::build(s, false);
   EXPECT_EQ(maps->light_count(), s.lights.size());
   EXPECT_LE(maps->bytes(), std::size_t(64) << 20);
+}
+
+// An edit's maps, built from the maps before it, are the maps a whole build
+// makes: the column beside the hall's lamp moved by a metre.
+TEST(Shadows, MapsBuiltFromTheLastOnesAreTheWholeBuildsMaps) {
+  scene s = default_level();
+  s.shadows = true;
+  const auto before = shadow_maps::build(s, true);
+  std::size_t column = 0;
+  while (column < s.models.size() && s.models[column].position != glm::vec3(-6.4f, 0.0f, 2.6f)) ++column;
+  ASSERT_LT(column, s.models.size()) << "the hall's column m2";
+  s.models[column].position.x += 1.0f;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto kept = shadow_maps::build(s, true, {}, before.get());
+  const auto t1 = std::chrono::steady_clock::now();
+  const auto whole = shadow_maps::build(s, true);
+  const auto t2 = std::chrono::steady_clock::now();
+  std::printf("[ measures ] built from the last maps in %.1f ms, whole in %.1f ms\n",
+              std::chrono::duration<double, std::milli>(t1 - t0).count(),
+              std::chrono::duration<double, std::milli>(t2 - t1).count());
+  ASSERT_EQ(kept->light_count(), whole->light_count());
+  for (std::size_t l = 0; l < whole->light_count(); ++l) {
+    for (std::size_t f = 0; f < 6; ++f) {
+      EXPECT_EQ(kept->cube_of(l).faces[f]->depth, whole->cube_of(l).faces[f]->depth) << "light " << l;
+      EXPECT_EQ(kept->cube_of(l).faces[f]->block_min, whole->cube_of(l).faces[f]->block_min) << "light " << l;
+      EXPECT_EQ(kept->cube_of(l).faces[f]->block_max, whole->cube_of(l).faces[f]->block_max) << "light " << l;
+    }
+  }
+  ASSERT_EQ(kept->sun().bands.size(), whole->sun().bands.size());
+  for (std::size_t b = 0; b < whole->sun().bands.size(); ++b) {
+    EXPECT_EQ(kept->sun().bands[b]->depth, whole->sun().bands[b]->depth) << "band " << b;
+    EXPECT_EQ(kept->sun().bands[b]->block_min, whole->sun().bands[b]->block_min) << "band " << b;
+  }
+  for (std::size_t m = 0; m < s.models.size(); ++m) {
+    const mesh* geometry = s.models[m].mesh.get();
+    const auto* a = kept->coverage_of(m, geometry, 0);
+    const auto* b = whole->coverage_of(m, geometry, 0);
+    ASSERT_EQ(a == nullptr, b == nullptr);
+    if (!a) continue;
+    const std::size_t n = geometry->triangle_count() * (whole->light_count() + 1);
+    EXPECT_TRUE(std::equal(a, a + n, b)) << "model " << m;
+  }
+  // Nothing moved: everything is shared.
+  const auto again = shadow_maps::build(s, true, {}, kept.get());
+  for (std::size_t l = 0; l <= again->light_count(); ++l) EXPECT_TRUE(again->kept_from_before(l)) << l;
+  EXPECT_EQ(&again->cube_of(0), &kept->cube_of(0));
 }
 
 // The default level's hall from its spawn, with shadows, at a small size.
