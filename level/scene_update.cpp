@@ -6,6 +6,8 @@
 #include <utility>
 #include <vector>
 
+#include "renderer/shadow_maps.hpp"
+
 namespace roomcast::level {
 namespace {
 
@@ -47,6 +49,8 @@ void carry_shadow_lineage(const render::scene& old, render::scene& next) {
     if (!lineage->latest) lineage->latest = old.shadow_data->maps;
   }
   next.shadow_data->lineage = lineage;
+  std::lock_guard line(lineage->mutex);
+  lineage->unshown.push_back(next.shadow_data->made);
 }
 
 }  // namespace
@@ -55,7 +59,10 @@ result<built_scene> update_scene(const level_doc& before, const render::scene& o
                                  asset_store& assets) {
   if (old.models.size() != before.models.size() || old.sprites.size() != before.sprites.size()) {
     auto built = build_scene(next, assets.root(), assets);
-    if (built) carry_shadow_lineage(old, built->scene);
+    if (built) {
+      carry_shadow_lineage(old, built->scene);
+      render::start_shadow_maps(built->scene);
+    }
     return built;
   }
   const auto [mf, mb] = common_ends(before.models, next.models);
@@ -73,6 +80,7 @@ result<built_scene> update_scene(const level_doc& before, const render::scene& o
   for (std::size_t i = 0; i < scene.models.size(); ++i) scene.models[i].id = std::uint32_t(i + 1);
   for (std::size_t i = 0; i < scene.sprites.size(); ++i)
     scene.sprites[i].id = sprite_id_bit | std::uint32_t(i + 1);
+  render::start_shadow_maps(scene);
   return built;
 }
 

@@ -624,6 +624,9 @@ frame_stats render_frame(const scene& s, const camera& cam_in, frame_target targ
       const auto t_build = std::chrono::steady_clock::now();
       maps = shadow_maps_of(s, !frames_on_one_thread);
       stats.shadow_build_ms = ms_since(t_build);
+      stats.shadows_shown = maps.shown;
+      std::copy(maps.shown_ms, maps.shown_ms + std::min(maps.shown, maps_for_frame::shown_kept),
+                stats.shadows_shown_ms);
     }
     prepare_verdicts(s, rig, maps, ctx);
     transform_models(rig, vp, ctx);

@@ -6,6 +6,7 @@
 
 #include "renderer/image.hpp"
 #include "renderer/scene.hpp"
+#include "renderer/shadow_maps.hpp"
 
 namespace roomcast::render {
 
@@ -20,6 +21,10 @@ struct frame_stats {
   double raster_ms = 0.0;                 // tiles: clearing, rasterizing, copying out
   double shadow_build_ms = 0.0;           // building the scene's shadow maps (0: reused)
   double shade_ms = 0.0;                  // a shadowed frame's shading pass
+  // When this frame is the first to show edits' shadows: how long after
+  // each edit's snapshot was made (maps_for_frame::shown).
+  double shadows_shown_ms[maps_for_frame::shown_kept] = {};
+  int shadows_shown = 0;  // how many; the ms of the first shown_kept
 };
 
 // Where a frame goes: the colour image (RGBA, alpha 255) and, if wanted, an
@@ -29,7 +34,7 @@ struct frame_target {
   std::vector<std::uint32_t>* ids = nullptr;
 };
 
-// How a context draws its frames. No option changes a pixel.
+// How a context draws its frames. No option changes a pixel by more than rounding.
 struct render_options {
   // The coarse depth test per 8x8 block (docs/renderer.md "Coarse depth"):
   // skips blocks a triangle cannot reach. Off only to measure what it saves.

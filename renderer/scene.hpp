@@ -1,6 +1,8 @@
 #pragma once
 
+#include <chrono>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -77,6 +79,7 @@ struct sprite_instance {
 };
 
 class shadow_maps;  // renderer/shadow_maps.hpp
+struct scene;
 
 // The shadow maps built last for a line of scene snapshots, each made by an
 // edit from the one before (a session's): a new snapshot's frames are drawn
@@ -86,6 +89,14 @@ struct shadow_lineage {
   std::mutex mutex;
   std::shared_ptr<const shadow_maps> latest;
   bool building = false;
+  std::chrono::steady_clock::time_point building_made{};  // the snapshot being built's
+  // The newest snapshot a frame wanted maps for while a build ran: the build
+  // goes on to it as soon as it is done, without waiting for a frame.
+  std::shared_ptr<const scene> wanted;
+  // When each snapshot whose shadows no frame has shown yet was made, oldest
+  // first: the first frame drawn with a snapshot's own maps shows them, and
+  // those of every snapshot before it (see maps_for_frame::shown).
+  std::deque<std::chrono::steady_clock::time_point> unshown;
 };
 
 // Where a scene keeps its shadow maps: made with the scene and shared by its
@@ -94,6 +105,7 @@ struct shadow_lineage {
 // as they were, so a walking camera redoes no per-light work.
 struct shadow_slot {
   std::mutex mutex;
+  std::chrono::steady_clock::time_point made = std::chrono::steady_clock::now();
   std::shared_ptr<const shadow_maps> maps;
   std::shared_ptr<shadow_lineage> lineage;  // null: frames wait for their own maps
 };

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <mutex>
@@ -651,6 +652,7 @@ std::shared_ptr<const shadow_maps> shadow_maps::build(const scene& s, bool paral
                                                       const shadow_map_settings& settings,
                                                       const shadow_maps* before) {
   auto out = std::make_shared<shadow_maps>();
+  out->source_made_ = s.shadow_data ? s.shadow_data->made : std::chrono::steady_clock::now();
   for (const model_instance& m : s.models)
     if (keyed(m)) out->models_.push_back(key_of(m));
   for (const point_light& l : s.lights) out->light_positions_.push_back(l.position);
@@ -916,7 +918,11 @@ bool shadow_maps::matches(const scene& s) const {
   std::size_t k = 0;
   for (const model_instance& m : s.models) {
     if (!keyed(m)) continue;
-    if (k == models_.size() || !(models_[k] == key_of(m))) return false;
+    if (k == models_.size()) return false;
+    const model_key& key = models_[k];
+    if (key.geometry != m.mesh || key.position != m.position || key.rotation != m.rotation ||
+        key.scale != m.scale || key.pivot != m.pivot || key.casts != m.cast_shadows)
+      return false;
     ++k;
   }
   return k == models_.size();
@@ -979,15 +985,68 @@ namespace {
 void build_in_background(const scene& s, std::shared_ptr<shadow_lineage> lineage,
                          std::shared_ptr<const shadow_maps> before) {
   scene copy = s;
-  std::thread([copy = std::move(copy), lineage = std::move(lineage), before = std::move(before)] {
-    auto maps = shadow_maps::build(copy, true, {}, before.get());
-    std::lock_guard lock(lineage->mutex);
-    lineage->latest = std::move(maps);
-    lineage->building = false;
+  lineage->building = true;
+  lineage->building_made = s.shadow_data->made;
+  std::thread([copy = std::move(copy), lineage = std::move(lineage), before = std::move(before)]() mutable {
+    for (;;) {
+      auto maps = shadow_maps::build(copy, true, {}, before.get());
+      std::lock_guard lock(lineage->mutex);
+      lineage->latest = maps;
+      if (!lineage->wanted) {
+        lineage->building = false;
+        return;
+      }
+      copy = *lineage->wanted;
+      lineage->wanted.reset();
+      lineage->building_made = copy.shadow_data->made;
+      before = std::move(maps);
+    }
   }).detach();
 }
 
+// Has `s`'s maps built in the background from its lineage's latest: now if
+// no build runs, else as soon as the running one is done (unless that one is
+// for `s` or a newer snapshot). Called with the lineage's mutex held.
+void want_maps(const scene& s, shadow_lineage& lineage) {
+  if (!lineage.latest) return;
+  const auto made = s.shadow_data->made;
+  if (!lineage.building) {
+    build_in_background(s, s.shadow_data->lineage, lineage.latest);
+    return;
+  }
+  if (lineage.building_made >= made) return;
+  if (!lineage.wanted || lineage.wanted->shadow_data->made < made)
+    lineage.wanted = std::make_shared<const scene>(s);
+}
+
+// The maps a frame of `slot`'s scene is drawn with: the snapshots of its
+// lineage made up to the one they were built from are shown now. Called
+// with the lineage's mutex held when `locked`.
+maps_for_frame shown(shadow_slot& slot, std::shared_ptr<const shadow_maps> maps, bool exact,
+                     bool locked = false) {
+  maps_for_frame out{std::move(maps), exact};
+  if (!slot.lineage) return out;
+  const auto now = std::chrono::steady_clock::now();
+  std::unique_lock line(slot.lineage->mutex, std::defer_lock);
+  if (!locked) line.lock();
+  auto& unshown = slot.lineage->unshown;
+  while (!unshown.empty() && unshown.front() <= out.maps->source_made()) {
+    if (out.shown < maps_for_frame::shown_kept)
+      out.shown_ms[out.shown] = std::chrono::duration<double, std::milli>(now - unshown.front()).count();
+    ++out.shown;
+    unshown.pop_front();
+  }
+  return out;
+}
+
 }  // namespace
+
+void start_shadow_maps(const scene& s) {
+  if (!s.shadows || !s.shadow_data || !s.shadow_data->lineage) return;
+  std::lock_guard line(s.shadow_data->lineage->mutex);
+  if (s.shadow_data->lineage->latest && !s.shadow_data->lineage->latest->matches(s))
+    want_maps(s, *s.shadow_data->lineage);
+}
 
 maps_for_frame shadow_maps_of(const scene& s, bool parallel) {
   if (!s.shadow_data) return {shadow_maps::build(s, parallel), true};
@@ -995,20 +1054,19 @@ maps_for_frame shadow_maps_of(const scene& s, bool parallel) {
   // rather than build the same maps twice.
   shadow_slot& slot = *s.shadow_data;
   std::lock_guard lock(slot.mutex);
-  if (slot.maps && slot.maps->matches(s)) return {slot.maps, true};
+  if (slot.maps && slot.maps->matches(s)) return shown(slot, slot.maps, true);
   if (slot.lineage && parallel) {
     std::lock_guard line(slot.lineage->mutex);
     const auto& latest = slot.lineage->latest;
-    if (latest && latest->matches(s)) {
-      slot.maps = latest;
-      return {slot.maps, true};
-    }
+    if (latest && latest->matches(s)) slot.maps = latest;
+  }
+  if (slot.maps && slot.maps->matches(s)) return shown(slot, slot.maps, true);
+  if (slot.lineage && parallel) {
+    std::lock_guard line(slot.lineage->mutex);
+    const auto& latest = slot.lineage->latest;
     if (latest) {
-      if (!slot.lineage->building) {
-        slot.lineage->building = true;
-        build_in_background(s, slot.lineage, latest);
-      }
-      return {latest, false};
+      want_maps(s, *slot.lineage);
+      return shown(slot, latest, false, /*locked=*/true);
     }
   }
   slot.maps = shadow_maps::build(s, parallel);
@@ -1016,7 +1074,7 @@ maps_for_frame shadow_maps_of(const scene& s, bool parallel) {
     std::lock_guard line(slot.lineage->mutex);
     slot.lineage->latest = slot.maps;
   }
-  return {slot.maps, true};
+  return shown(slot, slot.maps, true);
 }
 
 }  // namespace roomcast::render

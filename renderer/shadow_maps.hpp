@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -83,6 +84,8 @@ class shadow_maps {
   bool sees_sun(const glm::vec3& p, const glm::vec3& normal) const;
 
   std::size_t light_count() const { return cubes_.size(); }
+  // When the snapshot these maps were built from was made (its shadow_slot's).
+  std::chrono::steady_clock::time_point source_made() const { return source_made_; }
   std::size_t bytes() const;
 
   // Depths of a square grid, or of a band of rows of one.
@@ -150,7 +153,9 @@ class shadow_maps {
   // from, or no_light; whether the sun's map was copied from `before`'s.
   std::vector<std::size_t> from_light_;
   bool sun_from_before_ = false;
-  std::vector<std::size_t> key_coverage_;    // per models_ entry: its start in coverage_, or no_coverage
+  std::vector<std::size_t> key_coverage_;
+  std::chrono::steady_clock::time_point
+      source_made_{};                        // per models_ entry: its start in coverage_, or no_coverage
   std::vector<std::size_t> coverage_start_;  // per scene model
   std::vector<const mesh*> coverage_mesh_;   // per scene model
   std::vector<coverage> coverage_;
@@ -168,7 +173,20 @@ class shadow_maps {
 struct maps_for_frame {
   std::shared_ptr<const shadow_maps> maps;
   bool exact = true;
+  // When these maps (exact or not) are the first to show snapshots of a
+  // lineage, those made up to the one they were built from (see
+  // shadow_lineage::unshown): how long after each was made, in ms, the
+  // oldest first; at most eight, the rest counted in `shown` only.
+  static constexpr int shown_kept = 8;
+  double shown_ms[shown_kept] = {};
+  int shown = 0;
 };
 maps_for_frame shadow_maps_of(const scene& s, bool parallel);
+
+// Starts building the maps of `s`, a new snapshot of a lineage whose latest
+// maps are another's, in the background now rather than at its first frame
+// (an edit calls it, so that the frames after it wait the least for its
+// shadows). Does nothing for a scene without shadows or without a lineage.
+void start_shadow_maps(const scene& s);
 
 }  // namespace roomcast::render

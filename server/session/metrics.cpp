@@ -73,6 +73,8 @@ std::string metrics::exposition() const {
                std::to_string(http_requests.load()));
   render_seconds.write(out, "roomcast_render_seconds", "Time to rasterize one frame.");
   encode_seconds.write(out, "roomcast_encode_seconds", "Time to encode one frame.");
+  shadow_lag_seconds.write(out, "roomcast_shadow_lag_seconds",
+                           "Time from an edit to the first frame drawn with its shadows.");
   return out;
 }
 

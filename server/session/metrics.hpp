@@ -35,6 +35,7 @@ struct metrics {
   std::atomic<std::uint64_t> http_requests{0};
   histogram render_seconds;
   histogram encode_seconds;
+  histogram shadow_lag_seconds;  // an edit to the first frame with its shadows
   // The server's node id (--node-id), exposed as roomcast_node_info{node="..."} 1
   // when set; set before the first connection, read-only after. Its characters
   // (A-Z a-z 0-9 . _ -) need no escaping in a label.

@@ -136,7 +136,13 @@ void render_pool::draw(const frame_job& job, worker& w) {
     if (!job.pick) render::add_avatars(with_avatars, job.avatars, outlines);
     scene = &with_avatars;
   }
-  render::render_frame(*scene, job.camera, {&w.color, job.pick || marked ? &w.ids : nullptr}, w.context);
+  const render::frame_stats drawn =
+      render::render_frame(*scene, job.camera, {&w.color, job.pick || marked ? &w.ids : nullptr}, w.context);
+  // Past the ones the frame kept, the last kept stands for them (a bound
+  // from above: they were made later).
+  for (int i = 0; i < drawn.shadows_shown; ++i)
+    stats_.shadow_lag_seconds.observe(
+        drawn.shadows_shown_ms[std::min(i, render::maps_for_frame::shown_kept - 1)] / 1000.0);
   // Markers before outlines, so a selected light's marker is outlined too;
   // handles last, over everything.
   render::draw_light_markers(w.color, w.ids, job.camera, scene->fov, job.lights);

@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "level/level_files.hpp"
 #include "level/scene_builder.hpp"
@@ -183,6 +184,38 @@ scene default_level() {
   auto built = level::build_scene(opened->level, opened->level_dir, assets);
   EXPECT_TRUE(built.ok()) << built.message();
   return built.ok() ? built->scene : scene{};
+}
+
+// A line of snapshots, as a session's edits make them: an edit's frames
+// show the shadows last built until its own are built in the background;
+// the first frame with them says how long after the edit it came.
+TEST(Shadows, AnEditsFramesShowItsShadowsOnceBuiltAndSayWhen) {
+  scene before = floor_and_cube();
+  before.shadow_data->lineage = std::make_shared<shadow_lineage>();
+  render_context ctx(2);
+  image out(200, 200);
+  frame_stats first = render_frame(before, above, {&out, nullptr}, ctx);
+  EXPECT_EQ(first.shadows_shown, 0) << "the first snapshot of a line is not an edit";
+  // The edit: the cube moves away, in a new snapshot of the same line.
+  scene after = before;
+  after.shadow_data = std::make_shared<shadow_slot>();
+  after.shadow_data->lineage = before.shadow_data->lineage;
+  after.models[1].position.x = -2.0f;
+  {
+    std::lock_guard line(after.shadow_data->lineage->mutex);
+    after.shadow_data->lineage->unshown.push_back(after.shadow_data->made);
+  }
+  frame_stats stats = render_frame(after, above, {&out, nullptr}, ctx);
+  EXPECT_EQ(stats.shadows_shown, 0);
+  EXPECT_EQ(red_at(out, in_shadow), 26) << "the old shadow, while the new maps are built";
+  for (int i = 0; i < 500 && stats.shadows_shown == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    stats = render_frame(after, above, {&out, nullptr}, ctx);
+  }
+  ASSERT_EQ(stats.shadows_shown, 1);
+  EXPECT_GT(stats.shadows_shown_ms[0], 0.0);
+  EXPECT_GT(red_at(out, in_shadow), 200) << "the cube's shadow went with it";
+  EXPECT_EQ(render_frame(after, above, {&out, nullptr}, ctx).shadows_shown, 0) << "shown once";
 }
 
 // The default level's maps, with its five lights and the sun, stay within
