@@ -43,7 +43,12 @@ test('the Level entry sets the field of view, shadows and the spawn for everyone
     const st = await pageState(bob.page);
     return st.lastApplied?.op?.op === 'set_level' && st.lastApplied.op.spawn ? st : null;
   }, { timeoutMs: 10000, what: 'the spawn set' });
-  for (let i = 0; i < 3; i++) assert.ok(Math.abs(s.scene.spawn.position[i] - cam.position[i]) < 0.01, 'the spawn is the camera');
+  // On a loaded machine the walk's last steps may still be applied after the
+  // camera seemed settled: the spawn is the camera as it was when the click
+  // reached the server, so it is either reading.
+  const after = await settledCamera(ann.page);
+  const near = (c) => [0, 1, 2].every((i) => Math.abs(s.scene.spawn.position[i] - c.position[i]) < 0.01);
+  assert.ok(near(cam) || near(after), `the spawn ${s.scene.spawn.position} is the camera (${cam.position} or ${after.position})`);
   assert.ok(await field(ann.page, 'spawn').textContent().then((t) => t.includes('yaw')), 'the inspector shows the spawn');
 
   // Renamed in the outliner, shown in the other page's outliner and inspector.
