@@ -39,16 +39,13 @@ test('the Level entry sets the field of view, shadows and the spawn for everyone
   await ann.page.keyboard.up('KeyA');
   const cam = await settledCamera(ann.page);
   await ann.page.locator('[data-action="spawn-here"]').click();
-  const s = await waitFor(async () => {
+  // Until Bob's scene has it: an earlier set_level's "applied" (the shadows
+  // above) may be the last Bob saw when the first look comes, on a loaded machine.
+  const near = (p) => p && [0, 1, 2].every((i) => Math.abs(p[i] - cam.position[i]) < 0.01);
+  await waitFor(async () => {
     const st = await pageState(bob.page);
-    return st.lastApplied?.op?.op === 'set_level' && st.lastApplied.op.spawn ? st : null;
-  }, { timeoutMs: 10000, what: 'the spawn set' });
-  // On a loaded machine the walk's last steps may still be applied after the
-  // camera seemed settled: the spawn is the camera as it was when the click
-  // reached the server, so it is either reading.
-  const after = await settledCamera(ann.page);
-  const near = (c) => [0, 1, 2].every((i) => Math.abs(s.scene.spawn.position[i] - c.position[i]) < 0.01);
-  assert.ok(near(cam) || near(after), `the spawn ${s.scene.spawn.position} is the camera (${cam.position} or ${after.position})`);
+    return st.lastApplied?.op?.op === 'set_level' && near(st.scene.spawn?.position) ? st : null;
+  }, { timeoutMs: 10000, what: `Bob to see the spawn at the camera, ${cam.position}` });
   assert.ok(await field(ann.page, 'spawn').textContent().then((t) => t.includes('yaw')), 'the inspector shows the spawn');
 
   // Renamed in the outliner, shown in the other page's outliner and inspector.
