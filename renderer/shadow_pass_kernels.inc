@@ -173,9 +173,10 @@ void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t p
   const float plane =
       f.n.x * (f.p0.x - rays.eye.x) + f.n.y * (f.p0.y - rays.eye.y) + f.n.z * (f.p0.z - rays.eye.z);
   const v8i id = splat(std::int32_t(f.id));
-  for (;; x += lanes) {
+  // The stride is a whole number of groups, so a group never leaves its row;
+  // pixels past the width are not the frame's.
+  for (; x < fb.width; x += lanes) {
     const std::size_t offset = std::size_t(y) * std::size_t(fb.stride) + std::size_t(x);
-    // The stride is a whole number of groups; pixels past the width are not the frame's.
     v8i ids;
     std::memcpy(&ids, fb.ids + offset, sizeof ids);
     const v8i mine = (ids == splat(std::int32_t(f.ref))) & ((lane_index + x) < fb.width);
