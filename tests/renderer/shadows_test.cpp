@@ -190,6 +190,9 @@ scene default_level() {
 // show the shadows last built until its own are built in the background;
 // the first frame with them says how long after the edit it came.
 TEST(Shadows, AnEditsFramesShowItsShadowsOnceBuiltAndSayWhen) {
+#if defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "under ThreadSanitizer frames run on one thread and build their own maps (rasterizer.cpp)";
+#endif
   scene before = floor_and_cube();
   before.shadow_data->lineage = std::make_shared<shadow_lineage>();
   render_context ctx(2);
@@ -229,18 +232,26 @@ TEST(Shadows, TheDefaultLevelsMapsFitTheirBudget) {
 
 // An edit's maps, built from the maps before it, are the maps a whole build
 // makes: the column beside the hall's lamp moved by a metre.
+// libtbb is not instrumented for ThreadSanitizer, which would take its tasks
+// for races and run them slowly: there the builds run on the calling thread.
+#if defined(__SANITIZE_THREAD__)
+constexpr bool in_parallel = false;
+#else
+constexpr bool in_parallel = true;
+#endif
+
 TEST(Shadows, MapsBuiltFromTheLastOnesAreTheWholeBuildsMaps) {
   scene s = default_level();
   s.shadows = true;
-  const auto before = shadow_maps::build(s, true);
+  const auto before = shadow_maps::build(s, in_parallel);
   std::size_t column = 0;
   while (column < s.models.size() && s.models[column].position != glm::vec3(-6.4f, 0.0f, 2.6f)) ++column;
   ASSERT_LT(column, s.models.size()) << "the hall's column m2";
   s.models[column].position.x += 1.0f;
   const auto t0 = std::chrono::steady_clock::now();
-  const auto kept = shadow_maps::build(s, true, {}, before.get());
+  const auto kept = shadow_maps::build(s, in_parallel, {}, before.get());
   const auto t1 = std::chrono::steady_clock::now();
-  const auto whole = shadow_maps::build(s, true);
+  const auto whole = shadow_maps::build(s, in_parallel);
   const auto t2 = std::chrono::steady_clock::now();
   std::printf("[ measures ] built from the last maps in %.1f ms, whole in %.1f ms\n",
               std::chrono::duration<double, std::milli>(t1 - t0).count(),
@@ -268,7 +279,7 @@ TEST(Shadows, MapsBuiltFromTheLastOnesAreTheWholeBuildsMaps) {
     EXPECT_TRUE(std::equal(a, a + n, b)) << "model " << m;
   }
   // Nothing moved: everything is shared.
-  const auto again = shadow_maps::build(s, true, {}, kept.get());
+  const auto again = shadow_maps::build(s, in_parallel, {}, kept.get());
   for (std::size_t l = 0; l <= again->light_count(); ++l) EXPECT_TRUE(again->kept_from_before(l)) << l;
   EXPECT_EQ(&again->cube_of(0), &kept->cube_of(0));
 }
