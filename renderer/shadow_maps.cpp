@@ -186,6 +186,15 @@ struct texel_rect {
 // rasterizer's widening and rounding.
 constexpr int redraw_margin = 2;
 
+// The texels of a grid of `size` within redraw_margin of [lo_x, hi_x] x [lo_y, hi_y].
+texel_rect rect_around(float lo_x, float lo_y, float hi_x, float hi_y, int size) {
+  const auto clamp = [&](float v) { return int(std::clamp(v, -1.0f, float(size) + 1.0f)); };
+  return {std::max(0, clamp(std::floor(lo_x)) - redraw_margin),
+          std::max(0, clamp(std::floor(lo_y)) - redraw_margin),
+          std::min(size, clamp(std::ceil(hi_x)) + redraw_margin + 1),
+          std::min(size, clamp(std::ceil(hi_y)) + redraw_margin + 1)};
+}
+
 // The texels of face `face` of a light at `light` (a grid of `size`) that box
 // `b` may cover; the whole face when part of it lies beside or behind the light.
 texel_rect face_rect(const aabb& box, const glm::vec3& light, int face, int size) {
@@ -211,11 +220,7 @@ texel_rect face_rect(const aabb& box, const glm::vec3& light, int face, int size
     lo_y = std::min(lo_y, y);
     hi_y = std::max(hi_y, y);
   }
-  const auto clamp = [&](float v) { return int(std::clamp(v, -1.0f, float(size) + 1.0f)); };
-  return {std::max(0, clamp(std::floor(lo_x)) - redraw_margin),
-          std::max(0, clamp(std::floor(lo_y)) - redraw_margin),
-          std::min(size, clamp(std::ceil(hi_x)) + redraw_margin + 1),
-          std::min(size, clamp(std::ceil(hi_y)) + redraw_margin + 1)};
+  return rect_around(lo_x, lo_y, hi_x, hi_y, size);
 }
 
 // The texels of the sun's map that box `b` may cover.
@@ -230,11 +235,7 @@ texel_rect sun_rect(const aabb& b, const shadow_maps::sun_map& m) {
     lo_y = std::min(lo_y, y);
     hi_y = std::max(hi_y, y);
   }
-  const auto clamp = [&](float v) { return int(std::clamp(v, -1.0f, float(m.size) + 1.0f)); };
-  return {std::max(0, clamp(std::floor(lo_x)) - redraw_margin),
-          std::max(0, clamp(std::floor(lo_y)) - redraw_margin),
-          std::min(m.size, clamp(std::ceil(hi_x)) + redraw_margin + 1),
-          std::min(m.size, clamp(std::ceil(hi_y)) + redraw_margin + 1)};
+  return rect_around(lo_x, lo_y, hi_x, hi_y, m.size);
 }
 
 // One casting triangle (corners t..t+2) on a face of a light's cube: clipped
