@@ -195,8 +195,8 @@ texel_rect rect_around(float lo_x, float lo_y, float hi_x, float hi_y, int size)
           std::min(size, clamp(std::ceil(hi_y)) + redraw_margin + 1)};
 }
 
-// The texels of face `face` of a light at `light` (a grid of `size`) that box
-// `b` may cover; the whole face when part of it lies beside or behind the light.
+// The texels of face `face` of a light at `light` (a grid of `size`) that the
+// part of `box` in front of the light may cover.
 texel_rect face_rect(const aabb& box, const glm::vec3& light, int face, int size) {
   const face_frame f = frame_of(face);
   if (box.empty() || outside_face(box, light, f.axis, f.sign)) return {};
