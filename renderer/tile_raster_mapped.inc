@@ -91,13 +91,46 @@ inline axis axis_of(v8f c, v8i n, bool clamp) {
   return r;
 }
 
+// Channels of texels, per lane, two to a lane's 32 bits (R | B << 16 and
+// G | A << 16), so that one 16-bit multiply weighs four channels of two pixels.
+struct texel_pairs {
+  v8i rb, ga;
+};
+
+using v16u = std::uint16_t __attribute__((vector_size(32)));
+
+inline texel_pairs split(v8i t) {
+  return {t & 0x00ff00ff, (t >> 8) & 0x00ff00ff};
+}
+
+// (a (256 - w) + b w + 128) >> 8 per 16-bit channel, w in 0..256 per lane:
+// at most 255 x 256 + 128 before the shift, so no channel reaches the next.
+inline v8i lerp_pairs(v8i a, v8i b, v8i w) {
+  const v8i iw = 256 - w;
+  const v16u wide_w = __builtin_bit_cast(v16u, w | (w << 16));
+  const v16u wide_iw = __builtin_bit_cast(v16u, iw | (iw << 16));
+  const v16u sum =
+      __builtin_bit_cast(v16u, a) * wide_iw + __builtin_bit_cast(v16u, b) * wide_w + std::uint16_t(128);
+  return __builtin_bit_cast(v8i, v16u(sum >> 8));
+}
+
+inline texel_pairs lerp(const texel_pairs& a, const texel_pairs& b, v8i w) {
+  return {lerp_pairs(a.rb, b.rb, w), lerp_pairs(a.ga, b.ga, w)};
+}
+
+// A weight in [0, 1] as 0..256.
+inline v8i weight_of(v8f a) {
+  return __builtin_convertvector(a * 256.0f + 0.5f, v8i);
+}
+
 // Filtered channels, 0..255, per lane.
 struct rgb_lanes {
   v8f r, g, b;
 };
 
-// Bilinear sample of level d (per lane) at (u, v).
-inline rgb_lanes sample_level(const mip_view& m, v8i d, v8f u, v8f v) {
+// Bilinear sample of level d (per lane) at (u, v), in 8-bit fixed point as
+// llvmpipe filters 8-bit textures: weights of 1/256, each lerp rounded.
+inline texel_pairs sample_level(const mip_view& m, v8i d, v8f u, v8f v) {
   v8i w = splat(m.width0) >> d, h = splat(m.height0) >> d;
   w = w < 1 ? splat(1) : w;
   h = h < 1 ? splat(1) : h;
@@ -106,13 +139,9 @@ inline rgb_lanes sample_level(const mip_view& m, v8i d, v8f u, v8f v) {
   const v8i row0 = start + y.i0 * w, row1 = start + y.i1 * w;
   const v8i t00 = gather(m.texels, row0 + x.i0), t10 = gather(m.texels, row0 + x.i1);
   const v8i t01 = gather(m.texels, row1 + x.i0), t11 = gather(m.texels, row1 + x.i1);
-  auto channel = [&](int shift) {
-    auto f = [&](v8i t) { return to_float((t >> shift) & 0xff); };
-    const v8f near_row = f(t00) + (f(t10) - f(t00)) * x.a;
-    const v8f far_row = f(t01) + (f(t11) - f(t01)) * x.a;
-    return near_row + (far_row - near_row) * y.a;
-  };
-  return {channel(0), channel(8), channel(16)};
+  const v8i wx = weight_of(x.a);
+  const texel_pairs near_row = lerp(split(t00), split(t10), wx), far_row = lerp(split(t01), split(t11), wx);
+  return lerp(near_row, far_row, weight_of(y.a));
 }
 
 // GL_LINEAR_MIPMAP_LINEAR: level 0 for a level of detail of 0 or less (and
@@ -122,14 +151,15 @@ inline rgb_lanes sample_trilinear(const mip_view& m, v8f lambda, v8f u, v8f v) {
   v8f lod = lambda > 0.0f ? lambda : splat(0.0f);
   lod = lod < top ? lod : splat(top);
   const v8i d1 = floor_int(lod);
-  const v8f f = lod - to_float(d1);
-  const rgb_lanes c1 = sample_level(m, d1, u, v);
-  // Where no lane blends the result is c1 exactly, so this changes no pixel.
-  if (!any_lane(f > 0.0f)) return c1;
-  v8i d2 = d1 + 1;
-  d2 = d2 > m.count - 1 ? splat(m.count - 1) : d2;
-  const rgb_lanes c2 = sample_level(m, d2, u, v);
-  return {c1.r + (c2.r - c1.r) * f, c1.g + (c2.g - c1.g) * f, c1.b + (c2.b - c1.b) * f};
+  const v8i f = weight_of(lod - to_float(d1));
+  texel_pairs c = sample_level(m, d1, u, v);
+  // Where no lane blends the result is c exactly, so this changes no pixel.
+  if (any_lane(f > 0)) {
+    v8i d2 = d1 + 1;
+    d2 = d2 > m.count - 1 ? splat(m.count - 1) : d2;
+    c = lerp(c, sample_level(m, d2, u, v), f);
+  }
+  return {to_float(c.rb & 0xffff), to_float(c.ga & 0xffff), to_float(c.rb >> 16)};
 }
 
 // log2 x for x >= 0 as llvmpipe takes it for the level of detail: the
