@@ -41,7 +41,8 @@ struct render_options {
   bool coarse_depth = true;
   // In a shadowed frame (docs/renderer.md "Shadows"): triangles the maps are
   // sure of drawn without the shading pass, and the pass eight pixels at a
-  // time. Off, every receiving pixel is lit one by one: only to compare.
+  // time. Off, every receiving pixel looks up every light that reaches it,
+  // whatever the maps' classification says: only to compare.
   bool shadow_shortcuts = true;
 };
 

@@ -24,8 +24,8 @@ float point_factor(const point_light& l, const glm::vec3& p, const glm::vec3& n)
 }
 
 void set_up(surface& f, std::uint64_t frame, std::uint32_t ref, const scene& s, const shadow_maps& maps,
-            std::span<const shadow_chunk> chunks, const glm::vec3& eye, const glm::vec3& sun_toward,
-            bool sun) {
+            std::span<const shadow_chunk> chunks, const glm::vec3& eye, const glm::vec3& sun_toward, bool sun,
+            bool classified) {
   const shadow_chunk& c = chunks[(ref & ~shadow_ref_bits) >> shadow_ref_local_bits];
   const std::uint32_t t = c.first_triangle + (ref & ((1u << shadow_ref_local_bits) - 1));
   const mesh& m = *c.model->mesh;
@@ -58,9 +58,9 @@ void set_up(surface& f, std::uint64_t frame, std::uint32_t ref, const scene& s, 
   f.partly.clear();
   // Another scene's maps (see maps_for_frame) show the shadows as they were:
   // their classification holds where the model still has its mesh and the
-  // lights are as many.
+  // lights are as many. Without `classified` every light is looked up.
   const shadow_maps::coverage* cover =
-      maps.light_count() == s.lights.size() ? maps.coverage_of(c.model_index, &m, t) : nullptr;
+      classified && maps.light_count() == s.lights.size() ? maps.coverage_of(c.model_index, &m, t) : nullptr;
   const std::size_t lights = s.lights.size() + (sun ? 1 : 0);
   for (std::size_t i = 0; i < lights; ++i) {
     if (cover && cover[i] == shadow_maps::coverage::shadowed) continue;
@@ -118,7 +118,7 @@ void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t p
 
 void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<const shadow_chunk> chunks,
                          const pixel_rays& rays, const frame_buffers& fb, std::uint64_t frame, int row0,
-                         int row1, bool lanes) {
+                         int row1, bool shortcuts) {
   const bool sun = s.sun && s.sun->power > 0.0f && glm::length(s.sun->direction) > 0.0f;
   const glm::vec3 sun_toward = sun ? -glm::normalize(s.sun->direction) : glm::vec3(0.0f);
   const std::size_t point_count = s.lights.size();
@@ -134,11 +134,11 @@ void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<cons
       if (!last || last->ref != ref) {
         surface& e = cache.entries[(ref * 2654435761u >> 16) & (surface_cache::slots - 1)];
         if (e.ref != ref || e.frame != frame)
-          set_up(e, frame, ref, s, maps, chunks, rays.eye, sun_toward, sun);
+          set_up(e, frame, ref, s, maps, chunks, rays.eye, sun_toward, sun, shortcuts);
         last = &e;
       }
       const surface& f = *last;
-      if (lanes) {
+      if (shortcuts) {
         // The pixels of this surface in this group of eight and the whole
         // groups after it; the others of the group stay for the next step.
         shade_lanes(f, maps, point_count, rays, fb, y, x & ~7);

@@ -75,12 +75,14 @@ void shade_lanes(const shadow_surface& f, const shadow_maps& maps, std::size_t p
 
 // Lights rows [row0, row1) of the frame: every pixel holding a shadow ref gets
 // docs/rendering.md "Shadows"' colour, the terms of the lights its point sees
-// summed and clamped, times the texel it holds; with `lanes`, runs of
-// eight pixels of one triangle go through shade_lanes. `frame`: a number no other
+// summed and clamped, times the texel it holds; with `shortcuts`, runs of
+// eight pixels of one triangle go through shade_lanes and the lights the
+// maps classified for a whole triangle are not looked up (without, every
+// pixel looks up every light that reaches it). `frame`: a number no other
 // frame of the process has (see surface_cache in shadow_pass.cpp). `maps`
 // may be another scene's (see maps_for_frame): they then show its shadows.
 void shade_shadowed_rows(const scene& s, const shadow_maps& maps, std::span<const shadow_chunk> chunks,
                          const pixel_rays& rays, const frame_buffers& fb, std::uint64_t frame, int row0,
-                         int row1, bool lanes = true);
+                         int row1, bool shortcuts = true);
 
 }  // namespace roomcast::render::detail

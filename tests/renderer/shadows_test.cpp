@@ -305,8 +305,11 @@ int pixels_off(const image& a, const image& b, int by) {
 }
 
 // The triangles the maps are sure of, drawn by the tile kernels with their
-// corners' light, and the shading pass in lanes, give the frame that lights
-// every pixel one by one: to the rounding of two ways of interpolating.
+// corners' light, and the shading pass in lanes sparing the lookups the
+// classification settled, give the frame that looks up every light at every
+// pixel one by one: to the rounding of two ways of interpolating. (So a
+// classification that says "lit" or "shadowed" where a lookup says otherwise
+// fails here.)
 TEST(Shadows, TheShortcutsDrawThePixelByPixelFrame) {
   scene s = default_level();
   s.shadows = true;
