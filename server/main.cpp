@@ -23,6 +23,7 @@ struct command_line {
   std::string log_level = "info";
   bool no_state = false;
   bool no_video = false;
+  bool full_size_under_load = false;
   int snapshot_every = 0;
 };
 
@@ -52,6 +53,9 @@ void add_basic_options(CLI::App& app, command_line& c) {
                  "/api/sessions: 1..64 of A-Z a-z 0-9 . _ - (default: the machine's host name)");
   app.add_option("--log-level", c.log_level, "trace, debug, info, warn, error or off")->capture_default_str();
   app.add_flag("--no-video", c.no_video, "Send JPEG frames to every client, also those that decode H.264");
+  app.add_flag("--full-size-under-load", c.full_size_under_load,
+               "Keep video frames at the view's size when the server cannot render them at the view's "
+               "frame rate (default: half the width and height until it can)");
 }
 
 // HTTPS and the addresses links name (docs/deploy.md).
@@ -116,6 +120,7 @@ void add_limit_options(CLI::App& app, server_options& o) {
 server_options finish(command_line& c) {
   server_options& o = c.options;
   o.video = !c.no_video;
+  o.half_size_under_load = !c.full_size_under_load;
   if (c.no_state) {
     o.state_dir.clear();
   } else if (o.state_dir.empty()) {

@@ -354,6 +354,7 @@ void server::share_settings() {
   state_.max_unacked_frames = options_.max_unacked_frames;
   state_.video = options_.video;
   state_.max_send_window = options_.max_send_window;
+  state_.half_size_under_load = options_.half_size_under_load;
   // Clients that ask for no size get the default view, which must fit too.
   state_.default_view.width = std::min(state_.default_view.width, options_.max_view_width);
   state_.default_view.height = std::min(state_.default_view.height, options_.max_view_height);

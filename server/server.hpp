@@ -66,6 +66,9 @@ struct server_options {
   // link (the window starts at max_unacked_frames; see send_window).
   std::uint32_t max_send_window = 16;
   bool video = true;  // the H.264 stream for clients that decode it; off: JPEG for all
+  // Video frames at half the view's size while the server cannot render them
+  // at the view's frame rate (render_load); off: frames come later instead.
+  bool half_size_under_load = true;
   std::uint64_t max_upload_bytes = level::default_max_upload_bytes;  // POST /api/assets
   std::uint64_t max_asset_triangles = 8'000'000;                     // one OBJ file
   // Every model of a level together (a mesh counts once per model using it).

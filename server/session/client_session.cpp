@@ -107,7 +107,8 @@ client_session::client_session(asio::any_io_executor strand, client_link& link, 
       link_(link),
       state_(state),
       rate_limit_(state.messages_per_second),
-      stream_(state.default_view, state.max_unacked_frames, state.max_send_window),
+      stream_(state.default_view, state.max_unacked_frames, state.max_send_window,
+              state.half_size_under_load),
       wake_timer_(strand) {}
 
 void client_session::on_text(std::string_view text) {

@@ -35,6 +35,7 @@ struct server_state {
   int max_view_height = roomcast::server::max_view_height;
   std::uint32_t max_unacked_frames = 2;
   std::uint32_t max_send_window = 16;  // the window's bound (send_window)
+  bool half_size_under_load = true;    // see server_options
   bool video = true;                   // clients that decode H.264 get the video stream (off: --no-video)
   std::unique_ptr<render_pool> renderer;
   // Fleet mode: opens here a session another node made, off the calling

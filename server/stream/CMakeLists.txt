@@ -8,6 +8,7 @@ add_library(roomcast_stream STATIC
   frame_formats.cpp
   frame_header.cpp
   rate_control.cpp
+  render_load.cpp
   send_window.cpp
   video_stream.cpp
 )

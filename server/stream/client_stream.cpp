@@ -29,10 +29,11 @@ constexpr int min_halved_width = 320, min_halved_height = 180;
 }  // namespace
 
 client_stream::client_stream(const view_settings& view, std::uint32_t initial_window,
-                             std::uint32_t max_window)
+                             std::uint32_t max_window, bool half_under_load)
     : view_(view),
       window_(initial_window, std::max(initial_window, max_window)),
-      rate_(default_bitrate_kbps(view.width, view.height)) {}
+      rate_(default_bitrate_kbps(view.width, view.height)),
+      half_under_load_(half_under_load) {}
 
 void client_stream::start(std::optional<int> width, std::optional<int> height, bool takes_video,
                           bool header_camera) {
@@ -122,15 +123,22 @@ void client_stream::plan_video(stream_frame& f, bool refresh) {
   f.video = video_;
   f.keyframe = std::exchange(keyframe_wanted_, false) || refresh;
   const int size_kbps = default_bitrate_kbps(v.width, v.height);
+  const bool halvable = v.width >= min_halved_width * 2 && v.height >= min_halved_height * 2;
   rate_.set_max(size_kbps);
-  rate_.allow_half_size(v.width >= min_halved_width * 2 && v.height >= min_halved_height * 2);
+  rate_.allow_half_size(halvable);
   f.bitrate_kbps = refresh ? size_kbps * refresh_bitrate_factor : rate_.bitrate_kbps();
-  if (rate_.half_size()) {
-    // Under half the floor: half the width and height (rate_control); the
-    // page scales the picture to its view, and picks are in the frame's pixels.
+  // Under load a still view's one sharper frame is still full size: it is one frame.
+  const bool for_load = !rate_.half_size() && halvable && half_under_load_ && load_.half_size() && !refresh;
+  in_render_half_ = rate_.half_size() || for_load;
+  if (in_render_half_) {
+    // Under half the floor (rate_control) or under load (render_load): half
+    // the width and height; the page scales the picture to its view, and
+    // picks are in the frame's pixels.
     v.width = (v.width / 2) & ~1;
     v.height = (v.height / 2) & ~1;
     if (refresh) f.bitrate_kbps /= 4;
+    // A quarter of the pixels needs no more than its own size's bitrate.
+    if (for_load) f.bitrate_kbps = std::min(f.bitrate_kbps, default_bitrate_kbps(v.width, v.height));
   }
 }
 
@@ -139,6 +147,9 @@ client_stream::rendered_outcome client_stream::rendered(clock::time_point now,
   const double took = std::chrono::duration<double>(now - last_render_).count();
   render_seconds_ = render_seconds_ == 0 ? took : render_seconds_ + (took - render_seconds_) / 8;
   const frame_view v = *std::exchange(in_render_, std::nullopt);
+  if (message && is_video(v.view))
+    load_.rendered(took, std::exchange(in_render_half_, false),
+                   std::chrono::duration<double>(frame_period()).count(), now);
   rendered_outcome out;
   if (!message) {
     if (is_video(v.view)) keyframe_wanted_ = true;
@@ -218,8 +229,11 @@ std::string client_stream::report(clock::time_point now) {
   if (is_video(view_)) {
     out["bitrate_kbps"] = rate_.bitrate_kbps();
     out["max_fps"] = std::round(stream_fps() * 10) / 10;
-    // The frames' size: half the view's on a link under half the floor.
+    // The frames' size: half the view's on a link under half the floor or
+    // while the server cannot keep up, and which of the two.
     if (sent_view_) out["size"] = json::array{sent_view_->view.width, sent_view_->view.height};
+    if (sent_view_ && sent_view_->view.width < (view_.width & ~1))
+      out["half_for"] = rate_.half_size() ? "link" : "load";
   }
   if (takes_video_ && !format_asked_) out["format_why"] = format_pick_.why();
   return json::serialize(out);

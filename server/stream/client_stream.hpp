@@ -10,6 +10,7 @@
 #include "renderer/scene.hpp"
 #include "server/stream/format_pick.hpp"
 #include "server/stream/rate_control.hpp"
+#include "server/stream/render_load.hpp"
 #include "server/stream/send_window.hpp"
 #include "server/stream/video_stream.hpp"
 #include "server/stream/view_settings.hpp"
@@ -24,7 +25,7 @@ struct frame_view {
 
 // What the stream asks of the render job of its next frame.
 struct stream_frame {
-  frame_view shown{};  // the view made even for video, halved on a slow link
+  frame_view shown{};  // the view made even for video, halved on a slow link or under load
   // For video: the client's encoder, whether this frame is a keyframe, and its bitrate.
   std::shared_ptr<video_stream> video{};
   bool keyframe = false;
@@ -34,18 +35,20 @@ struct stream_frame {
 
 // One client's stream of frames, from "a new frame is wanted" to the acks:
 // pacing (max_fps, the frame period), the send window, rate control and the
-// half size, the format pick, the video encoder's state and keyframes, the
-// sharper frame after a still moment, and the newest-frame slot (at most one
-// frame rendering and one waiting). It decides; its client_session renders,
-// sends and keeps the timers. Every call says what time it is, so the whole
-// of it runs in a test without sockets or a clock. Lives as long as its
+// half size (for the link, or for the server's load: render_load), the format pick, the video encoder's state
+// and keyframes, the sharper frame after a still moment, and the newest-frame slot (at most one frame
+// rendering and one waiting). It decides; its client_session renders, sends and keeps the timers. Every call
+// says what time it is, so the whole of it runs in a test without sockets or a clock. Lives as long as its
 // client_session, on that connection's strand.
 class client_stream {
  public:
   using clock = std::chrono::steady_clock;
 
-  // `initial_window` frames un-acked until the link is measured, `max_window` at most.
-  client_stream(const view_settings& view, std::uint32_t initial_window, std::uint32_t max_window);
+  // `initial_window` frames un-acked until the link is measured, `max_window`
+  // at most; `half_under_load`: video frames halve while the server cannot
+  // render them at the view's frame rate (render_load).
+  client_stream(const view_settings& view, std::uint32_t initial_window, std::uint32_t max_window,
+                bool half_under_load = true);
 
   // From hello: the size asked for, whether the client takes the video
   // stream (then it starts on video), whether its headers carry the camera.
@@ -129,14 +132,17 @@ class client_stream {
   // The newest-frame slot: the frame rendering (its view), the one waiting,
   // the one being written, and the view of the last one sent.
   std::optional<frame_view> in_render_;
+  bool in_render_half_ = false;  // it renders at half the view's size
   std::shared_ptr<std::vector<std::uint8_t>> pending_;
   frame_view pending_view_{};
   bool frame_in_write_ = false;
   std::uint32_t frames_sent_ = 0;
   std::optional<frame_view> sent_view_;
 
-  send_window window_;           // how many frames may be un-acked, from the acks
-  rate_control rate_;            // the video bitrate, from what the window measures
+  send_window window_;  // how many frames may be un-acked, from the acks
+  rate_control rate_;   // the video bitrate, from what the window measures
+  render_load load_;    // whether the server's load halves the frames
+  bool half_under_load_ = true;
   bool window_blocked_ = false;  // a frame waited for the window since the last rate update
   clock::time_point last_report_{};
   format_pick format_pick_;

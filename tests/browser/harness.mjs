@@ -42,7 +42,9 @@ export function copyLevels({ still = false } = {}) {
 
 // Starts `roomcast --port 0` on the repo's levels (or `levels`, a folder)
 // and page and resolves once it has printed its links. stop() ends it
-// (SIGTERM, then SIGKILL).
+// (SIGTERM, then SIGKILL). Its video frames keep the view's size however
+// long they take (`--full-size-under-load`), so that a test machine busy
+// with the browser does not halve them (the stream's own tests show that).
 export async function startServer(extraArgs = [], { levels = path.join(repoRoot, 'levels') } = {}) {
   if (!fs.existsSync(serverBin)) {
     throw new Error(`no server binary at ${serverBin}: build it, or set ROOMCAST_BIN`);
@@ -50,7 +52,7 @@ export async function startServer(extraArgs = [], { levels = path.join(repoRoot,
   // Each server keeps its sessions' journals in a folder of its own.
   const stateDir = fs.mkdtempSync(path.join(os.tmpdir(), 'roomcast-state-'));
   const args = ['--port', '0', '--levels', levels, '--level', 'default',
-    '--web', path.join(repoRoot, 'web'), '--state-dir', stateDir, ...extraArgs];
+    '--web', path.join(repoRoot, 'web'), '--state-dir', stateDir, '--full-size-under-load', ...extraArgs];
   const child = spawn(serverBin, args, { stdio: ['ignore', 'pipe', 'pipe'] });
   const killOnExit = () => child.kill('SIGKILL');
   process.on('exit', killOnExit);

@@ -275,6 +275,9 @@ test_server::test_server(const std::filesystem::path& levels, const std::filesys
   o.default_view.width = 64;
   o.default_view.height = 48;
   o.state_dir = state_.path() / "state";
+  // Frames keep the view's size on a test machine slowed by the sanitizers
+  // (the stream tests show the half size under load, render_load).
+  o.half_size_under_load = false;
   if (adjust) adjust(o);
   state_path_ = o.state_dir;
   server_ = std::make_unique<server::server>(o);

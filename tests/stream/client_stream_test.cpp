@@ -269,3 +269,96 @@ TEST(ClientStream, ALinkSlowerThanTheStreamHoldsItToTheLinkWhateverThePageDecode
 
 }  // namespace
 }  // namespace roomcast::server
+
+namespace roomcast::server {
+namespace {
+
+// A walker at 1280x720 on a fast link (acks 1 ms after a frame is sent)
+// whose frames take `took` from their start to their image at full size and
+// a third of it at half (the render pool's queue behind other viewers):
+// what the last frame was rendered at, and the last report's "half_for".
+// The view is still from `now + length` on.
+struct loaded_walk {
+  view_settings last{};
+  std::string half_for;
+};
+loaded_walk walk_loaded(client_stream& s, clock::time_point& now, clock::duration length,
+                        clock::duration took) {
+  loaded_walk out;
+  std::optional<stream_frame> rendering;
+  clock::time_point done_at{};
+  std::deque<std::pair<std::uint32_t, clock::time_point>> sent;
+  // The walk, then 100 ms for the last frame to be rendered, sent and acked.
+  const auto walk_end = now + length;
+  for (const auto end = walk_end + 100ms; now < end; now += 1ms) {
+    if (now < walk_end) s.changed();
+    if (!rendering && s.next(now).next == step::render) {
+      rendering = s.begin_frame(now, {}, false);
+      done_at = now + (rendering->shown.view.width < 1280 ? took / 3 : took);
+    }
+    if (rendering && now >= done_at) {
+      (void)s.rendered(now, message());
+      out.last = rendering->shown.view;
+      rendering.reset();
+    }
+    if (auto m = s.take_frame(now)) {
+      s.frame_written();
+      sent.push_back({read_frame_header(*m)->frame, now});
+    }
+    while (!sent.empty() && sent.front().second + 1ms <= now) {
+      const std::string report = s.acked(sent.front().first, 0ms, now).report;
+      sent.pop_front();
+      if (report.empty()) continue;
+      const auto o = boost::json::parse(report).as_object();
+      out.half_for = o.contains("half_for") ? std::string(o.at("half_for").as_string()) : "";
+    }
+  }
+  return out;
+}
+
+// render_load, through the stream: frames 2.4 periods late halve the view,
+// and once half-size frames are quick, full size comes back.
+TEST(ClientStream, VideoFramesTheServerCannotRenderInTimeComeAtHalfSizeUntilItCan) {
+  client_stream s(view_settings{}, 2, 16);
+  s.start(1280, 720, true, false);
+  auto now = clock::now();
+  const loaded_walk slow = walk_loaded(s, now, 4s, 40ms);
+  EXPECT_EQ(slow.last.width, 640);
+  EXPECT_EQ(slow.last.height, 360);
+  EXPECT_EQ(slow.half_for, "load");
+  const loaded_walk quick = walk_loaded(s, now, 4s, 6ms);
+  EXPECT_EQ(quick.last.width, 1280);
+  EXPECT_EQ(quick.half_for, "");
+}
+
+TEST(ClientStream, UnderLoadAStillViewsSharperFrameIsFullSize) {
+  client_stream s(view_settings{}, 2, 16);
+  s.start(1280, 720, true, false);
+  auto now = clock::now();
+  ASSERT_EQ(walk_loaded(s, now, 4s, 40ms).last.width, 640);
+  // Nothing changes any more: the one sharper frame is due 300 ms on.
+  now += 300ms;
+  ASSERT_EQ(s.next(now).next, step::refresh);
+  const stream_frame f = s.begin_frame(now, {}, true);
+  EXPECT_EQ(f.shown.view.width, 1280);
+  EXPECT_EQ(f.shown.view.height, 720);
+  EXPECT_TRUE(f.keyframe);
+}
+
+TEST(ClientStream, WithoutHalfSizeUnderLoadSlowFramesKeepTheViewsSize) {
+  client_stream s(view_settings{}, 2, 16, /*half_under_load=*/false);
+  s.start(1280, 720, true, false);
+  auto now = clock::now();
+  EXPECT_EQ(walk_loaded(s, now, 4s, 40ms).last.width, 1280);
+}
+
+// A view too small to halve (under 640x360) keeps its size under load.
+TEST(ClientStream, AViewTooSmallToHalveKeepsItsSizeUnderLoad) {
+  client_stream s(view_settings{}, 2, 16);
+  s.start(480, 270, true, false);
+  auto now = clock::now();
+  EXPECT_EQ(walk_loaded(s, now, 4s, 40ms).last.width, 480);
+}
+
+}  // namespace
+}  // namespace roomcast::server

@@ -98,8 +98,12 @@ export class Overlay {
     if (Number.isFinite(m.bitrate_kbps)) parts.push(`${fmt(m.bitrate_kbps, 0, ' kbit/s')} target`);
     // Under the floor bitrate the server lowers the frame rate.
     if (Number.isFinite(m.max_fps)) parts.push(`≤ ${fmt(m.max_fps, 0, ' fps')}`);
-    // And under half the floor it renders at half the view's size.
-    if (Array.isArray(m.size) && m.size.length === 2) parts.push(`${m.size[0]}×${m.size[1]}`);
+    // And under half the floor, or while it cannot keep up, it renders at
+    // half the view's size.
+    if (Array.isArray(m.size) && m.size.length === 2) {
+      const why = { link: ' (half: slow link)', load: ' (half: server busy)' }[m.half_for] ?? '';
+      parts.push(`${m.size[0]}×${m.size[1]}${why}`);
+    }
     // The server picks the format for this client: say why.
     if (typeof m.format_why === 'string') parts.push(m.format_why);
     return parts.join(' · ');
