@@ -32,7 +32,7 @@ class render_load {
  private:
   double full_seconds_ = 0, half_seconds_ = 0;  // smoothed, per size; 0: no frame yet
   bool half_ = false;
-  clock::time_point since_{};  // the first frame, or the last change of size
+  clock::time_point since_{};      // the first frame, or the last change of size
   clock::time_point last_full_{};  // the last return to full size
   clock::duration hold_ = first_hold;
 };
