@@ -35,10 +35,12 @@ struct stream_frame {
 
 // One client's stream of frames, from "a new frame is wanted" to the acks:
 // pacing (max_fps, the frame period), the send window, rate control and the
-// half size (for the link, or for the server's load: render_load), the format pick, the video encoder's state
-// and keyframes, the sharper frame after a still moment, and the newest-frame slot (at most one frame
-// rendering and one waiting). It decides; its client_session renders, sends and keeps the timers. Every call
-// says what time it is, so the whole of it runs in a test without sockets or a clock. Lives as long as its
+// half size (for the link, or for the server's load: render_load), the
+// format pick, the video encoder's state and keyframes, the sharper frame
+// after a still moment, and the newest-frame slot (at most one frame
+// rendering and one waiting). It decides; its client_session renders, sends
+// and keeps the timers. Every call says what time it is, so the whole of it
+// runs in a test without sockets or a clock. Lives as long as its
 // client_session, on that connection's strand.
 class client_stream {
  public:
